@@ -1,0 +1,98 @@
+"""Pinhole intrinsics, projection and back-projection in the camera optical frame.
+
+Pixel (u, v) has u along image columns (camera x, right) and v along rows (camera y, down);
+z is the depth along the optical axis, in metres.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Intrinsics:
+    fx: float
+    fy: float
+    cx: float
+    cy: float
+    width: int
+    height: int
+
+    def __post_init__(self) -> None:
+        for name in ("fx", "fy"):
+            value = getattr(self, name)
+            if not np.isfinite(value) or value <= 0:
+                raise ValueError(f"intrinsics.{name} must be a positive focal length in pixels, got {value}")
+        for name in ("width", "height"):
+            value = getattr(self, name)
+            if int(value) != value or value <= 0:
+                raise ValueError(f"intrinsics.{name} must be a positive whole number of pixels, got {value}")
+        for name in ("cx", "cy"):
+            if not np.isfinite(getattr(self, name)):
+                raise ValueError(f"intrinsics.{name} must be finite")
+
+    @property
+    def matrix(self) -> np.ndarray:
+        return np.array([[self.fx, 0.0, self.cx], [0.0, self.fy, self.cy], [0.0, 0.0, 1.0]])
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+    @classmethod
+    def from_array(cls, values: np.ndarray) -> "Intrinsics":
+        """From the stored [fx, fy, cx, cy, width, height] vector."""
+        fx, fy, cx, cy, width, height = (float(v) for v in values)
+        return cls(fx, fy, cx, cy, int(width), int(height))
+
+    def to_array(self) -> np.ndarray:
+        return np.array([self.fx, self.fy, self.cx, self.cy, self.width, self.height], dtype=np.float64)
+
+
+# Intel RealSense D435 colour stream intrinsics (typical factory values) at its two common modes.
+D435_NOMINAL = {
+    (640, 480): Intrinsics(615.0, 615.0, 320.0, 240.0, 640, 480),
+    (1280, 720): Intrinsics(922.5, 922.5, 640.0, 360.0, 1280, 720),
+}
+
+
+def sample_d435_intrinsics(rng: np.random.Generator, resolution: tuple[int, int] = (640, 480)) -> Intrinsics:
+    """Intrinsics drawn around a D435 at ``resolution`` (focal +-3 %, principal point +-2 %)."""
+    nominal = D435_NOMINAL[tuple(resolution)]
+    focal = nominal.fx * rng.uniform(0.97, 1.03)
+    return Intrinsics(
+        fx=focal,
+        fy=focal * rng.uniform(0.995, 1.005),
+        cx=nominal.cx * rng.uniform(0.98, 1.02),
+        cy=nominal.cy * rng.uniform(0.98, 1.02),
+        width=nominal.width,
+        height=nominal.height,
+    )
+
+
+def pixel_grid(intrinsics: Intrinsics) -> tuple[np.ndarray, np.ndarray]:
+    """(H, W) arrays of pixel column and row coordinates."""
+    return np.meshgrid(
+        np.arange(intrinsics.width, dtype=np.float64), np.arange(intrinsics.height, dtype=np.float64)
+    )
+
+
+def backproject(depth: np.ndarray, intrinsics: Intrinsics) -> np.ndarray:
+    """(H, W) depth in metres -> (H, W, 3) points in the camera frame (zero depth gives the origin)."""
+    if depth.shape != (intrinsics.height, intrinsics.width):
+        raise ValueError(
+            f"depth is {depth.shape[1]}x{depth.shape[0]} but intrinsics say {intrinsics.width}x{intrinsics.height}"
+        )
+    u, v = pixel_grid(intrinsics)
+    z = depth.astype(np.float64)
+    return np.stack([(u - intrinsics.cx) * z / intrinsics.fx, (v - intrinsics.cy) * z / intrinsics.fy, z], axis=-1)
+
+
+def project(points: np.ndarray, intrinsics: Intrinsics) -> tuple[np.ndarray, np.ndarray]:
+    """(N, 3) camera-frame points -> (N, 2) pixel coordinates (u, v) and (N,) depths."""
+    z = points[:, 2]
+    safe_z = np.where(np.abs(z) < 1e-12, 1e-12, z)
+    u = intrinsics.fx * points[:, 0] / safe_z + intrinsics.cx
+    v = intrinsics.fy * points[:, 1] / safe_z + intrinsics.cy
+    return np.stack([u, v], axis=-1), z

@@ -1,0 +1,80 @@
+"""Gripper collision checks: the gripper's boxes against meshes (python-fcl) and against the table.
+
+python-fcl has no batched query, so each (box, mesh) pair is one ``fcl.collide`` call (about 15 us).
+To keep that loop short, a vectorized bounding-sphere vs. mesh-AABB test first discards every pair
+that cannot touch; only the remaining pairs reach fcl.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import fcl
+import numpy as np
+
+from model.grasp import GraspSet
+from model.gripper import GripperGeometry
+
+
+@dataclass
+class CollisionMesh:
+    """A triangle mesh placed in the grasps' frame, ready for fcl."""
+
+    vertices: np.ndarray  # (V, 3), already transformed
+    triangles: np.ndarray  # (F, 3)
+    label: int = -1  # object id, so a grasp is not checked against its own object
+
+    def __post_init__(self) -> None:
+        model = fcl.BVHModel()
+        model.beginModel(len(self.vertices), len(self.triangles))
+        model.addSubModel(self.vertices.astype(np.float64), self.triangles.astype(np.int32))
+        model.endModel()
+        self.fcl_object = fcl.CollisionObject(model, fcl.Transform())
+        self.lower = self.vertices.min(axis=0)
+        self.upper = self.vertices.max(axis=0)
+
+
+def gripper_boxes_world(grasps: GraspSet, gripper: GripperGeometry) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Box centres (N, 3, 3) and sizes (N, 3, 3) in the grasps' frame, and their rotations (N, 3, 3)."""
+    local_centres, sizes = gripper.box_frames(grasps.widths, grasps.depths)
+    centres = np.einsum("nij,nkj->nki", grasps.rotations, local_centres) + grasps.translations[:, None, :]
+    return centres, sizes, grasps.rotations
+
+
+def box_corners(grasps: GraspSet, gripper: GripperGeometry) -> np.ndarray:
+    """(N, 3 boxes, 8 corners, 3) gripper box corners in the grasps' frame."""
+    centres, sizes, rotations = gripper_boxes_world(grasps, gripper)
+    signs = np.array(np.meshgrid([-1, 1], [-1, 1], [-1, 1], indexing="ij")).reshape(3, 8).T
+    local = signs[None, None] * sizes[:, :, None, :] / 2  # (N, 3, 8, 3)
+    return np.einsum("nij,nbkj->nbki", rotations, local) + centres[:, :, None, :]
+
+
+def below_plane(grasps: GraspSet, gripper: GripperGeometry, normal: np.ndarray, offset: float) -> np.ndarray:
+    """True where any gripper box reaches below the plane n . x = offset (the table top)."""
+    heights = box_corners(grasps, gripper) @ np.asarray(normal, float) - offset
+    return np.any(heights < 0.0, axis=(1, 2))
+
+
+def collides_with_meshes(
+    grasps: GraspSet, gripper: GripperGeometry, meshes: list[CollisionMesh], skip_own_object: bool = True
+) -> np.ndarray:
+    """True where a grasp's gripper intersects any mesh (a grasp's own object skipped if asked)."""
+    collided = np.zeros(len(grasps), dtype=bool)
+    if len(grasps) == 0 or not meshes:
+        return collided
+    centres, sizes, rotations = gripper_boxes_world(grasps, gripper)
+    radius = gripper.bounding_radius(grasps.widths, grasps.depths)
+    request = fcl.CollisionRequest()
+    for mesh in meshes:
+        gap = np.maximum(mesh.lower - grasps.translations, 0) + np.maximum(grasps.translations - mesh.upper, 0)
+        near = np.linalg.norm(gap, axis=1) <= radius
+        if skip_own_object:
+            near &= grasps.object_ids != mesh.label
+        for index in np.flatnonzero(near & ~collided):
+            for box in range(3):
+                shape = fcl.Box(*sizes[index, box])
+                placed = fcl.CollisionObject(shape, fcl.Transform(rotations[index], centres[index, box]))
+                if fcl.collide(placed, mesh.fcl_object, request, fcl.CollisionResult()) > 0:
+                    collided[index] = True
+                    break
+    return collided

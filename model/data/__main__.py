@@ -1,0 +1,180 @@
+"""Command line of the data engine.
+
+    python -m model.data generate --split train --scenes 500 --views 4 --seed 0 --workers 2 --out data/train
+    python -m model.data generate ... --shard 0/4        # one of 4 independent parts
+    python -m model.data annotate --split train --workers 2
+    python -m model.data bench
+    python -m model.data sample --out tests/data/sample
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import multiprocessing
+import shutil
+import statistics
+import sys
+import tempfile
+import time
+from functools import partial
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from model.data.annotate import AnnotationCache
+from model.data.generate import RESOLUTIONS, GenerationConfig, SceneGenerator, shard_indices
+from model.data.objects import SPLITS, get_object, usable_objects
+from model.gripper import load_gripper
+
+DEFAULT_CACHE = Path("cache/annotations")
+log = logging.getLogger("model.data")
+
+
+def _parse_shard(text: str) -> tuple[int, int]:
+    try:
+        part, parts = (int(x) for x in text.split("/"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--shard must look like I/N, got {text!r}") from None
+    if not 0 <= part < parts:
+        raise argparse.ArgumentTypeError(f"--shard {text}: need 0 <= I < N")
+    return part, parts
+
+
+def generate(args: argparse.Namespace) -> int:
+    config = GenerationConfig(
+        split=args.split, scenes=args.scenes, views=args.views, seed=args.seed,
+        num_points=args.num_points, resolution=args.resolution,
+    )
+    generator = SceneGenerator(config, args.out, args.cache)
+    indices = [i for i in shard_indices(args.scenes, args.shard) if not generator.is_done(i)]
+    print(f"{args.split}: {len(indices)} scenes to generate into {args.out} "
+          f"({args.scenes} in all, shard {args.shard[0]}/{args.shard[1]}), {args.workers} workers")
+    started = time.perf_counter()
+    views = skipped = 0
+    if args.workers > 1:
+        context = multiprocessing.get_context("spawn")
+        pool = context.Pool(args.workers)
+        # Mesh and annotation caches live per worker process, so each worker loads a mesh once.
+        results = pool.imap_unordered(generator.generate, indices)
+    else:
+        pool, results = None, map(generator.generate, indices)
+    for manifest in tqdm(results, total=len(indices), unit="scene", dynamic_ncols=True):
+        views += len(manifest["views"])
+        skipped += len(manifest["skipped"])
+    if pool is not None:
+        pool.close()
+        pool.join()
+    elapsed = time.perf_counter() - started
+    print(f"wrote {views} views in {elapsed:.0f} s; {skipped} skipped items (reasons in the scene manifests)")
+    return 0
+
+
+def _annotate_one(cache: AnnotationCache, name: str) -> tuple[str, int, float]:
+    spec = get_object(name)
+    already = cache.path(spec).exists()
+    started = time.perf_counter()
+    grasps = cache.get(spec)
+    return name, len(grasps), (float("nan") if already else time.perf_counter() - started)
+
+
+def annotate(args: argparse.Namespace) -> int:
+    names = [spec.name for spec in usable_objects(args.split)][: args.limit]
+    counts, seconds = [], []
+    cache = AnnotationCache(args.cache, load_gripper())
+    with multiprocessing.get_context("spawn").Pool(args.workers) as pool:
+        jobs = pool.imap_unordered(partial(_annotate_one, cache), names)
+        for name, count, elapsed in tqdm(jobs, total=len(names), unit="object"):
+            counts.append(count)
+            if np.isfinite(elapsed):
+                seconds.append(elapsed)
+    print(f"{len(names)} objects: mean {np.mean(counts):.0f} grasps/object (min {min(counts)}, "
+          f"{sum(c == 0 for c in counts)} with none)"
+          + (f"; {statistics.median(seconds):.2f} s/object median (new ones)" if seconds else ""))
+    return 0
+
+
+def bench(args: argparse.Namespace) -> int:
+    """Seconds per object annotation (fresh cache) and per view (annotations cached), one process."""
+    with tempfile.TemporaryDirectory() as scratch:
+        cache = AnnotationCache(Path(scratch) / "cache", load_gripper())
+        per_object, counts = [], []
+        for name in [f"blob{i:03d}" for i in range(0, 700, 700 // args.objects)][: args.objects]:
+            started = time.perf_counter()
+            counts.append(len(cache.get(get_object(name))))
+            per_object.append(time.perf_counter() - started)
+        print(f"annotation: {statistics.median(per_object):.2f} s/object median over {len(per_object)} objects, "
+              f"{np.mean(counts):.0f} grasps/object mean")
+        config = GenerationConfig(split="train", scenes=args.scenes, views=args.views, resolution="640x480")
+        generator = SceneGenerator(config, Path(scratch) / "warm", Path(scratch) / "cache")
+        for index in range(args.scenes):  # first pass fills the annotation cache
+            generator.generate(index)
+        timed = SceneGenerator(config, Path(scratch) / "timed", Path(scratch) / "cache")
+        per_view = []
+        for index in range(args.scenes):
+            started = time.perf_counter()
+            views = len(timed.generate(index)["views"])
+            if views:
+                per_view.append((time.perf_counter() - started) / views)
+        print(f"views (cached annotations, physics included): {statistics.median(per_view):.2f} s/view median, "
+              f"p90 {np.percentile(per_view, 90):.2f} over {len(per_view)} scenes x {args.views} views, one process")
+    return 0
+
+
+def sample(args: argparse.Namespace) -> int:
+    """The small committed sample under tests/: a fixed test scene of the seen split, 3 views."""
+    out = Path(args.out)
+    with tempfile.TemporaryDirectory() as scratch:
+        config = GenerationConfig(split="seen", scenes=1, views=3, seed=2026, resolution="640x480", min_objects=6)
+        manifest = SceneGenerator(config, scratch, args.cache).generate(0)
+        out.mkdir(parents=True, exist_ok=True)
+        for name in manifest["views"]:
+            shutil.copy(Path(scratch) / name, out / name)
+    print(f"wrote {len(manifest['views'])} views to {out}")
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m model.data", description=__doc__.splitlines()[0])
+    parser.add_argument("--log-level", default="WARNING")
+    commands = parser.add_subparsers(dest="command", required=True)
+
+    gen = commands.add_parser("generate", help="generate labelled views of one split")
+    gen.add_argument("--split", choices=SPLITS, required=True)
+    gen.add_argument("--scenes", type=int, required=True)
+    gen.add_argument("--views", type=int, default=4)
+    gen.add_argument("--seed", type=int, default=0)
+    gen.add_argument("--workers", type=int, default=1)
+    gen.add_argument("--out", type=Path, required=True)
+    gen.add_argument("--cache", type=Path, default=DEFAULT_CACHE)
+    gen.add_argument("--shard", type=_parse_shard, default=(0, 1), help="I/N: generate part I of N")
+    gen.add_argument("--num-points", type=int, default=20000)
+    gen.add_argument("--resolution", choices=sorted(RESOLUTIONS), default="mixed")
+    gen.set_defaults(run=generate)
+
+    ann = commands.add_parser("annotate", help="fill the per-object grasp annotation cache")
+    ann.add_argument("--split", choices=SPLITS, required=True)
+    ann.add_argument("--workers", type=int, default=1)
+    ann.add_argument("--limit", type=int, default=None)
+    ann.add_argument("--cache", type=Path, default=DEFAULT_CACHE)
+    ann.set_defaults(run=annotate)
+
+    ben = commands.add_parser("bench", help="seconds per object annotation and per view")
+    ben.add_argument("--objects", type=int, default=10)
+    ben.add_argument("--scenes", type=int, default=5)
+    ben.add_argument("--views", type=int, default=4)
+    ben.set_defaults(run=bench)
+
+    smp = commands.add_parser("sample", help="regenerate the committed sample views")
+    smp.add_argument("--out", type=Path, default=Path("tests/data/sample"))
+    smp.add_argument("--cache", type=Path, default=DEFAULT_CACHE)
+    smp.set_defaults(run=sample)
+
+    args = parser.parse_args(argv)
+    logging.basicConfig(level=args.log_level.upper(), format="%(levelname)s %(name)s: %(message)s")
+    return args.run(args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,69 @@
+"""The view file format: one compressed npz per rendered view (documented in docs/DATA.md).
+
+A file holds the sampled cloud with its labels, the RGB-D images it came from, the intrinsics and
+camera pose, and each object's name, scale and pose, so that the scene can be rebuilt exactly.
+Files are read with ``allow_pickle=False``: a view file can never run code.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+from pathlib import Path
+
+import numpy as np
+
+from model.camera import Intrinsics
+from model.data.labels import PointLabels
+from model.data.storage import atomic_save_npz
+
+FORMAT_VERSION = 1
+
+
+@dataclass
+class View:
+    points: np.ndarray  # (N, 3) float32, camera frame
+    colors: np.ndarray  # (N, 3) uint8
+    pixels: np.ndarray  # (N,) int32 flat pixel index of each point
+    labels: PointLabels
+    depth_image: np.ndarray  # (H, W) uint16, millimetres, 0 = missing
+    color_image: np.ndarray  # (H, W, 3) uint8
+    instance_image: np.ndarray  # (H, W) int16, noiseless instance ids
+    intrinsics: Intrinsics
+    camera_pose: np.ndarray  # (4, 4) T_world_cam
+    object_names: np.ndarray  # (K,) str; instance i is object i - 1
+    object_scales: np.ndarray  # (K, 3)
+    object_poses: np.ndarray  # (K, 4, 4) mesh frame -> world
+    split: str
+    scene_index: int
+    scene_seed: int
+    view_index: int
+
+    @property
+    def depth_metres(self) -> np.ndarray:
+        return self.depth_image.astype(np.float32) / 1000.0
+
+
+def save_view(path: str | Path, view: View) -> None:
+    arrays = {f.name: getattr(view, f.name) for f in fields(View) if f.name not in ("labels", "intrinsics")}
+    arrays.update({f"label_{name}": value for name, value in view.labels.as_arrays().items()})
+    arrays["intrinsics"] = view.intrinsics.to_array()
+    arrays["format_version"] = np.int64(FORMAT_VERSION)
+    atomic_save_npz(path, **{name: np.asarray(value) for name, value in arrays.items()})
+
+
+def load_view(path: str | Path) -> View:
+    with np.load(path, allow_pickle=False) as stored:
+        version = int(stored["format_version"])
+        if version != FORMAT_VERSION:
+            raise ValueError(f"{path}: view format {version}, this code reads {FORMAT_VERSION}")
+        labels = PointLabels(**{f.name: stored[f"label_{f.name}"] for f in fields(PointLabels)})
+        values = {f.name: stored[f.name] for f in fields(View) if f.name not in ("labels", "intrinsics")}
+        intrinsics = Intrinsics.from_array(stored["intrinsics"])
+    values["split"] = str(values["split"])
+    for name in ("scene_index", "scene_seed", "view_index"):
+        values[name] = int(values[name])
+    return View(labels=labels, intrinsics=intrinsics, **values)
+
+
+def view_paths(directory: str | Path) -> list[Path]:
+    return sorted(Path(directory).glob("scene_*_view_*.npz"))

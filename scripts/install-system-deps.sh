@@ -1,0 +1,15 @@
+#!/usr/bin/env bash
+# Open3D's shared-library dependencies. Installs with apt only what is missing, so it is a no-op
+# on a prepared machine and inside the container image.
+set -euo pipefail
+missing=()
+for pkg in libusb-1.0-0 libgl1 libgomp1; do
+  dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed" || missing+=("$pkg")
+done
+[ ${#missing[@]} -eq 0 ] && exit 0
+if [ "$(id -u)" -ne 0 ]; then
+  echo "Open3D needs ${missing[*]}; install them with: sudo apt-get install -y ${missing[*]}" >&2
+  exit 1
+fi
+apt-get update -qq
+DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}"

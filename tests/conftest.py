@@ -1,0 +1,30 @@
+from pathlib import Path
+
+import numpy as np
+import open3d as o3d
+import pytest
+
+from model.gripper import load_gripper
+
+SAMPLE_DIR = Path(__file__).parent / "data" / "sample"
+
+
+@pytest.fixture(scope="session")
+def gripper():
+    return load_gripper()
+
+
+@pytest.fixture(scope="session")
+def sample_paths():
+    paths = sorted(SAMPLE_DIR.glob("scene_*_view_*.npz"))
+    assert paths, f"committed sample missing under {SAMPLE_DIR} (make sample)"
+    return paths
+
+
+def box_mesh(size, centre=(0.0, 0.0, 0.0)) -> o3d.geometry.TriangleMesh:
+    """A closed box with the given full size, centred at ``centre``."""
+    size = np.broadcast_to(np.asarray(size, float), (3,))
+    mesh = o3d.geometry.TriangleMesh.create_box(*size)
+    mesh.translate(np.asarray(centre, float) - size / 2)
+    mesh.compute_triangle_normals()
+    return mesh
