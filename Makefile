@@ -5,7 +5,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 EXTRAS ?= train,eval,dev
 
-.PHONY: install test test-fast bench-data sample clean-venv
+.PHONY: install test serve bench-data sample clean-venv
 
 $(STAMP): requirements.lock pyproject.toml scripts/install-system-deps.sh
 	scripts/install-system-deps.sh
@@ -20,6 +20,10 @@ install: $(STAMP)
 
 test: $(STAMP)
 	$(PY) -m pytest -q
+
+serve:
+	@echo "The grasp service is not implemented yet (issue: the grasp service); nothing to serve." >&2
+	@exit 1
 
 bench-data: $(STAMP)
 	$(PY) -m model.data bench

@@ -117,7 +117,7 @@ class GraspSet:
         return cls(**{f.name: np.concatenate([getattr(s, f.name) for s in sets]) for f in fields(cls)})
 
     def to_arrays(self, prefix: str = "grasp_") -> dict[str, np.ndarray]:
-        """Compact float32/int32 arrays for npz storage (see docs/DATA_FORMAT.md)."""
+        """Compact float32/int32 arrays for npz storage (see docs/DATA.md)."""
         return {
             f"{prefix}{f.name}": getattr(self, f.name).astype(np.int32 if f.name == "object_ids" else np.float32)
             for f in fields(self)

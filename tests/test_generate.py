@@ -11,7 +11,7 @@ from model.data.__main__ import main as cli
 from model.data.generate import GenerationConfig, SceneGenerator, scene_seed, shard_indices
 from model.data.objects import get_object, load_mesh, usable_objects
 from model.data.scenes import PhysicsExploded, TableSimulation, build_scene
-from model.data.storage import atomic_save_npz
+from model.storage import atomic_save_npz
 from model.data.views import load_view, view_paths
 from model.frames import look_at
 

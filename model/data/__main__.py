@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from model.data.annotate import AnnotationCache
+from model.data.annotate import AnnotationCache, annotate_object
 from model.data.generate import RESOLUTIONS, GenerationConfig, SceneGenerator, shard_indices
 from model.data.objects import SPLITS, get_object, usable_objects
 from model.gripper import load_gripper
@@ -71,20 +71,12 @@ def generate(args: argparse.Namespace) -> int:
     return 0
 
 
-def _annotate_one(cache: AnnotationCache, name: str) -> tuple[str, int, float]:
-    spec = get_object(name)
-    already = cache.path(spec).exists()
-    started = time.perf_counter()
-    grasps = cache.get(spec)
-    return name, len(grasps), (float("nan") if already else time.perf_counter() - started)
-
-
 def annotate(args: argparse.Namespace) -> int:
     names = [spec.name for spec in usable_objects(args.split)][: args.limit]
     counts, seconds = [], []
     cache = AnnotationCache(args.cache, load_gripper())
     with multiprocessing.get_context("spawn").Pool(args.workers) as pool:
-        jobs = pool.imap_unordered(partial(_annotate_one, cache), names)
+        jobs = pool.imap_unordered(partial(annotate_object, cache), names)
         for name, count, elapsed in tqdm(jobs, total=len(names), unit="object"):
             counts.append(count)
             if np.isfinite(elapsed):

@@ -19,8 +19,8 @@ import numpy as np
 import open3d as o3d
 
 from model.collision import CollisionMesh, collides_with_meshes
-from model.data.objects import ObjectSpec, scaled_mesh
-from model.data.storage import atomic_save_npz
+from model.data.objects import ObjectSpec, get_object, scaled_mesh
+from model.storage import atomic_save_npz
 from model.frames import canonicalize_closing, fibonacci_sphere, grasp_rotation, normalize
 from model.grasp import GraspSet
 from model.gripper import GripperGeometry
@@ -125,3 +125,12 @@ class AnnotationCache:
             log.warning("object %s has no valid grasp; scenes will not use it", spec.name)
         # Return what was stored (float32), so results never depend on whether the cache was warm.
         return GraspSet.from_arrays(stored)
+
+
+def annotate_object(cache: AnnotationCache, name: str) -> tuple[str, int, float]:
+    """Fill the cache for one object: (name, grasp count, seconds, NaN if it was cached already)."""
+    spec = get_object(name)
+    already = cache.path(spec).exists()
+    started = time.perf_counter()
+    grasps = cache.get(spec)
+    return name, len(grasps), (float("nan") if already else time.perf_counter() - started)

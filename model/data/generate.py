@@ -22,7 +22,7 @@ from model.data.labels import label_points, scene_grasps_in_camera
 from model.data.objects import ObjectSpec, scaled_mesh, usable_objects
 from model.data.render import random_albedos, render, sample_viewpoint
 from model.data.scenes import PhysicsExploded, build_scene
-from model.data.storage import atomic_save_json
+from model.storage import atomic_save_json
 from model.data.views import View, save_view
 from model.frames import transform_points
 from model.gripper import GripperGeometry, load_gripper

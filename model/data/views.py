@@ -14,7 +14,7 @@ import numpy as np
 
 from model.camera import Intrinsics
 from model.data.labels import PointLabels
-from model.data.storage import atomic_save_npz
+from model.storage import atomic_save_npz
 
 FORMAT_VERSION = 1
 

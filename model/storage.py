@@ -2,24 +2,25 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import tempfile
-from collections.abc import Callable
+from collections.abc import Iterator
 from pathlib import Path
-from typing import IO
 
 import numpy as np
 
 
-def _atomic_write(path: str | Path, write: Callable[[IO[bytes]], None]) -> None:
-    """Run ``write`` on a temporary file beside ``path``, then rename it into place."""
+@contextlib.contextmanager
+def atomic_target(path: str | Path) -> Iterator[str]:
+    """Yield a temporary path beside ``path``; on success it is renamed onto ``path``, else removed."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=".tmp")
+    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    os.close(handle)
     try:
-        with os.fdopen(handle, "wb") as stream:
-            write(stream)
+        yield temporary
         os.chmod(temporary, 0o644)  # mkstemp creates 0600; data files are meant to be shared
         os.replace(temporary, path)
     except BaseException:
@@ -29,9 +30,11 @@ def _atomic_write(path: str | Path, write: Callable[[IO[bytes]], None]) -> None:
 
 def atomic_save_npz(path: str | Path, **arrays: np.ndarray) -> None:
     """Write a compressed npz atomically."""
-    _atomic_write(path, lambda stream: np.savez_compressed(stream, **arrays))
+    with atomic_target(path) as temporary, open(temporary, "wb") as stream:
+        np.savez_compressed(stream, **arrays)
 
 
 def atomic_save_json(path: str | Path, payload: dict) -> None:
     """Write indented JSON atomically."""
-    _atomic_write(path, lambda stream: stream.write(json.dumps(payload, indent=1).encode()))
+    with atomic_target(path) as temporary:
+        Path(temporary).write_text(json.dumps(payload, indent=1))

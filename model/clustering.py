@@ -1,0 +1,54 @@
+"""Instance grouping: mean shift on the 16-D instance embeddings.
+
+scikit-learn's ``MeanShift`` (flat kernel) is the reference; at 10,000+ points it takes seconds.
+``mean_shift`` follows the same algorithm on a random subsample, all seeds at once in torch:
+
+1. shift every seed to the mean of the subsample points within ``bandwidth`` until none moves;
+2. rank the converged modes by how many points lie within ``bandwidth`` and drop any mode within
+   ``bandwidth`` of a better one (scikit-learn's de-duplication);
+3. label every point with its nearest mode.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+
+
+@torch.no_grad()
+def mean_shift(
+    embeddings: np.ndarray | torch.Tensor,
+    bandwidth: float = 1.0,
+    max_samples: int = 2000,
+    max_seeds: int = 300,
+    max_iterations: int = 50,
+    seed: int = 0,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Cluster labels (N,) in 0..K-1 and modes (K, D) of ``embeddings`` (N, D)."""
+    points = torch.as_tensor(embeddings, dtype=torch.float32)
+    count = len(points)
+    if count == 0:
+        return np.zeros(0, dtype=np.int64), np.zeros((0, points.shape[1]), dtype=np.float32)
+    generator = torch.Generator().manual_seed(seed)
+    sample = points[torch.randperm(count, generator=generator)[:max_samples]]
+    modes = sample[torch.randperm(len(sample), generator=generator)[:max_seeds]].clone()
+    for _ in range(max_iterations):
+        within = (torch.cdist(modes, sample) <= bandwidth).float()  # (seeds, samples)
+        shifted = within @ sample / within.sum(1, keepdim=True).clamp(min=1.0)
+        moved = torch.linalg.norm(shifted - modes, dim=1).max()
+        modes = shifted
+        if moved < 1e-3 * bandwidth:
+            break
+    support = (torch.cdist(modes, sample) <= bandwidth).sum(1)
+    order = torch.argsort(support, descending=True, stable=True)
+    modes = modes[order]
+    close = torch.cdist(modes, modes) <= bandwidth
+    keep = torch.ones(len(modes), dtype=torch.bool)
+    for index in range(len(modes)):  # at most max_seeds modes: a short loop over modes, not points
+        if keep[index]:
+            suppressed = close[index].clone()
+            suppressed[: index + 1] = False
+            keep &= ~suppressed
+    modes = modes[keep]
+    labels = torch.cdist(points, modes).argmin(1)
+    return labels.numpy().astype(np.int64), modes.numpy()

@@ -1,0 +1,85 @@
+"""Per-point validation figures of the network, against view labels.
+
+Angles are in degrees, lengths in millimetres. v_C errors use |cos|, since a closing direction and
+its negation are the same jaw line.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+from sklearn.metrics import adjusted_rand_score
+
+from model.clustering import mean_shift
+
+
+def _angle_degrees(target: np.ndarray, predicted: np.ndarray, symmetric: bool) -> np.ndarray:
+    unit = predicted / np.maximum(np.linalg.norm(predicted, axis=1, keepdims=True), 1e-9)
+    cosine = np.sum(target * unit, axis=1)
+    if symmetric:
+        cosine = np.abs(cosine)
+    return np.degrees(np.arccos(np.clip(cosine, -1.0, 1.0)))
+
+
+class ValidationMetrics:
+    """Accumulates per-view predictions; ``summary()`` gives the figures of the model card."""
+
+    def __init__(self, bandwidth: float = 1.0):
+        self.bandwidth = bandwidth
+        self.true_positive = self.false_positive = self.false_negative = 0
+        self.approach_errors: list[np.ndarray] = []
+        self.closing_errors: list[np.ndarray] = []
+        self.width_errors: list[np.ndarray] = []
+        self.depth_errors: list[np.ndarray] = []
+        self.collision_correct: list[np.ndarray] = []
+        self.semantic_correct: list[np.ndarray] = []
+        self.rand_indices: list[float] = []
+
+    @torch.no_grad()
+    def add(self, outputs: dict[str, torch.Tensor], batch: dict[str, torch.Tensor]) -> None:
+        for index in range(batch["xyz"].shape[0]):
+            self._add_view({k: v[index].cpu().numpy() for k, v in outputs.items()}, {k: v[index].cpu().numpy() for k, v in batch.items()})
+
+    def _add_view(self, out: dict[str, np.ndarray], labels: dict[str, np.ndarray]) -> None:
+        graspable = labels["graspable"].astype(bool)
+        predicted = out["graspable_logits"][1] > out["graspable_logits"][0]
+        self.true_positive += int(np.sum(predicted & graspable))
+        self.false_positive += int(np.sum(predicted & ~graspable))
+        self.false_negative += int(np.sum(~predicted & graspable))
+        if graspable.any():
+            self.approach_errors.append(_angle_degrees(labels["approach"][graspable], out["approach"].T[graspable], False))
+            self.closing_errors.append(_angle_degrees(labels["closing"][graspable], out["closing"].T[graspable], True))
+            self.width_errors.append(1000 * np.abs(out["width"][graspable] - labels["width"][graspable]))
+            self.depth_errors.append(1000 * np.abs(out["depth"][graspable] - labels["depth"][graspable]))
+            if "collision_free_logits" in out:
+                free = out["collision_free_logits"][1] > out["collision_free_logits"][0]
+                self.collision_correct.append(free[graspable] == ~labels["collision"][graspable].astype(bool))
+        if "embedding" in out:
+            self.semantic_correct.append((out["semantic_logits"][1] > out["semantic_logits"][0]) == (labels["semantic"] > 0))
+            foreground = labels["instance"] > 0
+            if foreground.sum() > 1:
+                clusters, _ = mean_shift(out["embedding"].T[foreground], self.bandwidth)
+                self.rand_indices.append(float(adjusted_rand_score(labels["instance"][foreground], clusters)))
+
+    def summary(self) -> dict[str, float]:
+        def median(chunks):
+            return float(np.median(np.concatenate(chunks))) if chunks else float("nan")
+
+        def mean(chunks):
+            return float(np.mean(np.concatenate(chunks))) if chunks else float("nan")
+
+        predicted = self.true_positive + self.false_positive
+        actual = self.true_positive + self.false_negative
+        return {
+            "graspable_precision": self.true_positive / predicted if predicted else float("nan"),
+            "graspable_recall": self.true_positive / actual if actual else float("nan"),
+            "approach_error_median_deg": median(self.approach_errors),
+            "approach_error_mean_deg": mean(self.approach_errors),
+            "closing_error_median_deg": median(self.closing_errors),
+            "closing_error_mean_deg": mean(self.closing_errors),
+            "width_error_mean_mm": mean(self.width_errors),
+            "depth_error_mean_mm": mean(self.depth_errors),
+            "collision_accuracy": mean(self.collision_correct),
+            "semantic_accuracy": mean(self.semantic_correct),
+            "instance_ari": float(np.mean(self.rand_indices)) if self.rand_indices else float("nan"),
+        }

@@ -1,0 +1,134 @@
+"""The SSCL network (paper Table I): a PointNet++ encoder and three separate decoders.
+
+Encoder: SA(1024, 0.1, [32,32,64]) -> SA(256, 0.2, [64,64,128]) -> SA(64, 0.4, [128,128,256])
+-> SA(None, None, [256,256,512]). Each decoder: FP[256,256] -> FP[256,256] -> FP[256,128] ->
+FP[128,128,128], then its heads:
+
+* segmentation: MLP(128,128,2) semantic logits, MLP(128,128,16) instance embedding;
+* grasp: MLP(128,128,2) graspable logits, MLP(128,128,6) v_A and v_C, MLP(128,128,3) width,
+  depth, score;
+* collision: MLP(128,128,2) logits, class 1 = collision-free.
+
+Neighbours per ball: 32 at every level (PointNet++'s segmentation setting). At 20,000 points a
+0.1 m ball holds hundreds of points, so 32 is a sample of it; more costs time in the first level
+(the largest tensor of the encoder) without changing the receptive field.
+
+The ablations of the paper's Table II drop the segmentation and/or collision decoders
+(``NetworkConfig.segmentation`` / ``.collision``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+
+import torch
+from torch import nn
+
+from model.pointnet2 import FeaturePropagation, LevelSpec, PointGeometry, SetAbstraction, shared_mlp
+
+FEATURE_CHANNELS = 6  # RGB + normalized xyz
+EMBEDDING_DIM = 16
+
+ENCODER_LEVELS = (
+    LevelSpec(1024, 0.1, 32, (32, 32, 64)),
+    LevelSpec(256, 0.2, 32, (64, 64, 128)),
+    LevelSpec(64, 0.4, 32, (128, 128, 256)),
+    LevelSpec(None, None, None, (256, 256, 512)),
+)
+DECODER_WIDTHS = ((256, 256), (256, 256), (256, 128), (128, 128, 128))
+
+
+@dataclass(frozen=True)
+class NetworkConfig:
+    segmentation: bool = True
+    collision: bool = True
+    levels: tuple[LevelSpec, ...] = field(default=ENCODER_LEVELS)
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, values: dict) -> "NetworkConfig":
+        values = dict(values)
+        if "levels" in values:
+            values["levels"] = tuple(
+                LevelSpec(level["centroids"], level["radius"], level["neighbours"], tuple(level["widths"]))
+                for level in values["levels"]
+            )
+        return cls(**values)
+
+
+class Decoder(nn.Module):
+    """Four feature-propagation steps from the global feature back to every input point."""
+
+    def __init__(self, encoder_widths: list[int]):
+        super().__init__()
+        # encoder_widths: channels at levels 0 (input features) .. 4 (global)
+        layers, sparse = [], encoder_widths[-1]
+        for step, widths in enumerate(DECODER_WIDTHS):
+            skip = encoder_widths[len(encoder_widths) - 2 - step]
+            layers.append(FeaturePropagation(sparse + skip, widths))
+            sparse = widths[-1]
+        self.layers = nn.ModuleList(layers)
+
+    def forward(self, geometry: PointGeometry, encoded: list[torch.Tensor]) -> torch.Tensor:
+        features = encoded[-1]
+        for step, layer in enumerate(self.layers):
+            dense_level = len(encoded) - 2 - step
+            features = layer(geometry.interpolation[dense_level], features, encoded[dense_level])
+        return features
+
+
+def head(outputs: int) -> nn.Sequential:
+    """MLP(128, 128, outputs) on per-point 128-d decoder features."""
+    return shared_mlp([128, 128, 128, outputs], dims=1, final_activation=False)
+
+
+class SSCLNet(nn.Module):
+    def __init__(self, config: NetworkConfig = NetworkConfig()):
+        super().__init__()
+        self.config = config
+        channels = [FEATURE_CHANNELS]
+        encoder = []
+        for level in config.levels:
+            encoder.append(SetAbstraction(level, channels[-1]))
+            channels.append(level.widths[-1])
+        self.encoder = nn.ModuleList(encoder)
+        self.grasp_decoder = Decoder(channels)
+        self.graspable_head, self.rotation_head, self.grasp_values_head = head(2), head(6), head(3)
+        if config.segmentation:
+            self.segmentation_decoder = Decoder(channels)
+            self.semantic_head, self.embedding_head = head(2), head(EMBEDDING_DIM)
+        if config.collision:
+            self.collision_decoder = Decoder(channels)
+            self.collision_head = head(2)
+
+    def forward(self, xyz: torch.Tensor, features: torch.Tensor) -> dict[str, torch.Tensor]:
+        """xyz (B, N, 3) camera-frame metres, features (B, N, 6) -> per-point outputs (B, ..., N)."""
+        geometry = PointGeometry.build(xyz, list(self.config.levels))
+        encoded = [features.transpose(1, 2).contiguous()]
+        for depth, layer in enumerate(self.encoder):
+            encoded.append(layer(geometry, depth, encoded[-1]))
+
+        grasp = self.grasp_decoder(geometry, encoded)
+        rotation = self.rotation_head(grasp)
+        values = self.grasp_values_head(grasp)
+        outputs = {
+            "graspable_logits": self.graspable_head(grasp),
+            "approach": rotation[:, :3],
+            "closing": rotation[:, 3:],
+            "width": values[:, 0],
+            "depth": values[:, 1],
+            "score": values[:, 2],
+        }
+        if self.config.segmentation:
+            segmentation = self.segmentation_decoder(geometry, encoded)
+            outputs["semantic_logits"] = self.semantic_head(segmentation)
+            outputs["embedding"] = self.embedding_head(segmentation)
+        if self.config.collision:
+            outputs["collision_free_logits"] = self.collision_head(self.collision_decoder(geometry, encoded))
+        return outputs
+
+
+def parameter_count(network: nn.Module) -> int:
+    return sum(parameter.numel() for parameter in network.parameters())

@@ -1,0 +1,10 @@
+# A few steps on the committed sample (tests only).
+train: [tests/data/sample]
+num_points: 2048
+batch_size: 3
+epochs: 1000
+lr: 0.002
+workers: 0
+threads: 2
+checkpoint_every: 1000
+augment: {rotate: false, jitter_sigma: 0.0, max_dropout: 0.0, color_jitter: 0.0}

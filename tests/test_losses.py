@@ -1,0 +1,145 @@
+"""Each loss on hand-made tensors with known values."""
+
+import math
+
+import numpy as np
+import pytest
+import torch
+import torch.nn.functional as F
+
+from model.frames import random_rotations
+from model.losses import (
+    LossConfig,
+    decomposed_rotation_loss,
+    discriminative_loss,
+    quaternion_rotation_loss,
+    rotation_angle,
+    rotation_matrices,
+    sscl_loss,
+    weighted_cross_entropy,
+)
+
+BETA = (5.0, 1.0, 1.0)
+
+
+def test_variance_term_is_zero_inside_delta_v():
+    # two instances; every embedding within 0.4 of its centre (delta_v = 0.5)
+    embedding = torch.tensor([[0.0, 0.4, -0.4, 5.0, 5.3, 4.7], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]])
+    instance = torch.tensor([1, 1, 1, 2, 2, 2])
+    terms = discriminative_loss(embedding, instance, 0.5, 1.5, 0.01)
+    assert terms["var"].item() == 0.0
+    assert terms["dist"].item() == 0.0  # centres 5 apart > 2 * delta_d = 3
+
+
+def test_variance_term_known_value():
+    # one instance at x = -1, +1: centre 0, distances 1, hinge (1 - 0.5)^2 = 0.25
+    terms = discriminative_loss(torch.tensor([[-1.0, 1.0]]), torch.tensor([3, 3]), 0.5, 1.5, 0.01)
+    assert terms["var"].item() == pytest.approx(0.25)
+    assert terms["reg"].item() == pytest.approx(0.0)
+    assert terms["dist"].item() == 0.0  # a single instance pushes against nothing
+
+
+def test_distance_term_positive_when_centres_closer_than_2_delta_d():
+    instance = torch.tensor([1, 2])
+    close = discriminative_loss(torch.tensor([[0.0, 2.0]]), instance, 0.5, 1.5, 0.01)
+    # C = 2: (1 / (C (C - 1))) * 2 * (3 - 2)^2 = 1
+    assert close["dist"].item() == pytest.approx(1.0)
+    far = discriminative_loss(torch.tensor([[0.0, 3.5]]), instance, 0.5, 1.5, 0.01)
+    assert far["dist"].item() == 0.0
+    assert far["reg"].item() == pytest.approx((0.0 + 3.5) / 2)
+
+
+def test_background_points_are_ignored():
+    embedding = torch.tensor([[100.0, 0.0, 0.0]])
+    terms = discriminative_loss(embedding, torch.tensor([0, 1, 1]), 0.5, 1.5, 0.01)
+    assert terms["var"].item() == 0.0 and terms["reg"].item() == 0.0
+
+
+def _targets(count=64, seed=0):
+    rotations = torch.tensor(random_rotations(np.random.default_rng(seed), count), dtype=torch.float32)
+    rotations[rotations[:, 0, 1] < 0, :, 1:] *= -1  # canonical v_C
+    return rotations[:, :, 0], rotations[:, :, 1]
+
+
+def test_decomposed_rotation_loss_is_minimal_at_the_ground_truth():
+    approach, closing = _targets()
+    at_truth = decomposed_rotation_loss(approach, closing, approach, closing, BETA)
+    # offset 0, cosine -2 (both |cos| = 1), orthogonality 0
+    assert at_truth["rot"].item() == pytest.approx(-2.0, abs=1e-5)
+    generator = torch.Generator().manual_seed(1)
+    for _ in range(5):
+        noisy_a = approach + 0.2 * torch.randn(approach.shape, generator=generator)
+        noisy_c = closing + 0.2 * torch.randn(closing.shape, generator=generator)
+        assert decomposed_rotation_loss(approach, closing, noisy_a, noisy_c, BETA)["rot"] > at_truth["rot"]
+
+
+def test_rotation_losses_do_not_change_with_the_closing_flip():
+    approach, closing = _targets()
+    predicted_a, predicted_c = approach + 0.1, closing - 0.05
+    decomposed = decomposed_rotation_loss(approach, closing, predicted_a, predicted_c, BETA)["rot"]
+    assert decomposed_rotation_loss(approach, closing, predicted_a, -predicted_c, BETA)["rot"].item() == pytest.approx(decomposed.item())
+    assert decomposed_rotation_loss(approach, -closing, predicted_a, predicted_c, BETA)["rot"].item() == pytest.approx(decomposed.item())
+    quaternion = quaternion_rotation_loss(approach, closing, predicted_a, predicted_c)["rot"]
+    assert quaternion_rotation_loss(approach, closing, predicted_a, -predicted_c)["rot"].item() == pytest.approx(quaternion.item(), abs=1e-5)
+
+
+def test_orthogonality_term_is_zero_for_orthogonal_and_grows_with_alignment():
+    approach = torch.tensor([[1.0, 0.0, 0.0]])
+    orthogonal = decomposed_rotation_loss(approach, torch.tensor([[0.0, 1.0, 0.0]]), approach, torch.tensor([[0.0, 1.0, 0.0]]), BETA)
+    tilted = decomposed_rotation_loss(approach, torch.tensor([[0.0, 1.0, 0.0]]), approach, torch.tensor([[0.5, 1.0, 0.0]]), BETA)
+    assert orthogonal["orth"].item() == 0.0
+    assert tilted["orth"].item() == pytest.approx(0.5 / math.sqrt(1.25))
+
+
+def test_quaternion_angle_matches_the_geodesic_angle():
+    approach, closing = _targets(8)
+    target = rotation_matrices(approach, closing)
+    turn = torch.tensor([[1, 0, 0], [0, math.cos(0.3), -math.sin(0.3)], [0, math.sin(0.3), math.cos(0.3)]])
+    turned = target @ turn  # 0.3 rad about each grasp's own approach axis
+    np.testing.assert_allclose(rotation_angle(target, turned).numpy(), 0.3, atol=1e-3)
+    loss = quaternion_rotation_loss(approach, closing, turned[:, :, 0], turned[:, :, 1])["rot"]
+    assert loss.item() == pytest.approx(0.3, abs=1e-3)
+
+
+def test_weighted_cross_entropy_matches_a_hand_computation():
+    logits = torch.tensor([[2.0, 0.0], [0.0, 1.0], [1.0, 1.0]])
+    target = torch.tensor([0, 1, 1])
+    log_p = F.log_softmax(logits, dim=1)
+    weights = [1.0, 5.0, 5.0]
+    expected = -(weights[0] * log_p[0, 0] + weights[1] * log_p[1, 1] + weights[2] * log_p[2, 1]) / sum(weights)
+    assert weighted_cross_entropy(logits, target, (1.0, 5.0)).item() == pytest.approx(expected.item())
+
+
+def _fake_batch_and_outputs(points=50):
+    generator = torch.Generator().manual_seed(0)
+    approach, closing = _targets(points)
+    graspable = torch.zeros(1, points, dtype=torch.bool)
+    graspable[0, :20] = True
+    batch = {
+        "graspable": graspable, "approach": approach[None], "closing": closing[None],
+        "width": torch.full((1, points), 0.05), "depth": torch.full((1, points), 0.02), "score": torch.full((1, points), 0.8),
+        "semantic": torch.ones(1, points, dtype=torch.long), "instance": torch.randint(1, 3, (1, points), generator=generator),
+        "collision": torch.zeros(1, points, dtype=torch.bool),
+    }
+    outputs = {
+        "graspable_logits": torch.randn(1, 2, points, generator=generator),
+        "approach": approach.T[None].clone(), "closing": closing.T[None].clone(),
+        "width": torch.full((1, points), 0.06), "depth": torch.full((1, points), 0.02), "score": torch.full((1, points), 0.8),
+        "semantic_logits": torch.randn(1, 2, points, generator=generator),
+        "embedding": torch.randn(1, 16, points, generator=generator),
+        "collision_free_logits": torch.randn(1, 2, points, generator=generator),
+    }
+    return outputs, batch
+
+
+def test_total_combines_the_terms_with_the_paper_weights():
+    outputs, batch = _fake_batch_and_outputs()
+    terms = sscl_loss(outputs, batch, LossConfig())
+    assert terms["width"].item() == pytest.approx(0.01**2)
+    expected = terms["gp"] + terms["rot"] + 100 * terms["width"] + 1000 * terms["depth"] + 10 * terms["score"]
+    expected = expected + terms["sem"] + terms["var"] + terms["dist"] + 0.01 * terms["reg"] + terms["coll"]
+    assert terms["total"].item() == pytest.approx(expected.item(), rel=1e-5)
+    pose_only = sscl_loss(outputs, batch, LossConfig(segmentation=False, collision=False))
+    assert "sem" not in pose_only and "coll" not in pose_only
+    with pytest.raises(ValueError, match="rotation"):
+        LossConfig(rotation="euler")

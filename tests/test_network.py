@@ -1,0 +1,118 @@
+import csv
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from model.checkpoint import load_network, save_weights
+from model.network import NetworkConfig, SSCLNet, parameter_count
+from model.pointnet2 import ball_query, farthest_point_sample, three_nn
+from model.train import TrainConfig, train
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _cloud(points=3000, seed=0):
+    generator = torch.Generator().manual_seed(seed)
+    return torch.rand(2, points, 3, generator=generator) * torch.tensor([0.5, 0.4, 0.2]) + torch.tensor([0, 0, 0.6])
+
+
+def _reference_fps(xyz, count):
+    chosen, nearest, current = [], torch.full((xyz.shape[0],), float("inf")), 0
+    for _ in range(count):
+        chosen.append(current)
+        nearest = torch.minimum(nearest, ((xyz - xyz[current]) ** 2).sum(-1))
+        current = int(nearest.argmax())
+    return torch.tensor(chosen)
+
+
+def test_farthest_point_sampling_matches_the_reference_loop():
+    xyz = _cloud()
+    sampled = farthest_point_sample(xyz, 128)
+    for batch in range(2):
+        # the same samples (Open3D returns them in index order, the loop in selection order)
+        np.testing.assert_array_equal(np.sort(sampled[batch].numpy()), np.sort(_reference_fps(xyz[batch], 128).numpy()))
+
+
+def test_ball_query_returns_the_first_k_points_inside_the_radius():
+    xyz = _cloud()
+    centres = xyz[:, :200]
+    groups = ball_query(xyz, centres, 0.05, 16, chunk=256)
+    inside = torch.cdist(centres, xyz) < 0.05
+    for batch in range(2):
+        for centre in range(0, 200, 13):
+            expected = torch.nonzero(inside[batch, centre]).flatten()[:16]
+            got = groups[batch, centre]
+            assert torch.equal(got[: len(expected)], expected)
+            assert torch.all(got[len(expected):] == expected[0])  # padded with the first
+
+
+def test_three_nn_weights_interpolate_exactly_at_sparse_points():
+    xyz = _cloud()
+    sparse = xyz[:, :100]
+    index, weight = three_nn(xyz, sparse)
+    distance = torch.cdist(xyz, sparse)
+    np.testing.assert_allclose(index.numpy(), distance.topk(3, largest=False).indices.numpy())
+    np.testing.assert_allclose(weight.sum(-1).numpy(), 1.0, atol=1e-5)
+    assert torch.all(index[:, :100, 0] == torch.arange(100)) and torch.all(weight[:, :100, 0] > 0.999)
+
+
+def test_network_outputs_and_ablation_variants():
+    xyz = _cloud(2048)
+    features = torch.rand(2, 2048, 6)
+    full = SSCLNet().eval()
+    with torch.no_grad():
+        outputs = full(xyz, features)
+    assert outputs["graspable_logits"].shape == (2, 2, 2048)
+    assert outputs["embedding"].shape == (2, 16, 2048)
+    assert outputs["approach"].shape == outputs["closing"].shape == (2, 3, 2048)
+    assert outputs["collision_free_logits"].shape == (2, 2, 2048)
+    assert all(torch.isfinite(v).all() for v in outputs.values())
+    pose_only = SSCLNet(NetworkConfig(segmentation=False, collision=False)).eval()
+    with torch.no_grad():
+        assert "embedding" not in pose_only(xyz, features) and "collision_free_logits" not in pose_only(xyz, features)
+    assert parameter_count(pose_only) < parameter_count(full)
+
+
+def test_weights_round_trip_through_safetensors(tmp_path):
+    network = SSCLNet(NetworkConfig(collision=False)).eval()
+    save_weights(tmp_path / "w.safetensors", network, {"note": "test"})
+    loaded = load_network(tmp_path / "w.safetensors")
+    assert loaded.config == network.config
+    for (name, a), b in zip(network.state_dict().items(), loaded.state_dict().values()):
+        assert torch.equal(a, b), name
+    with pytest.raises(FileNotFoundError):
+        load_network(tmp_path / "missing.safetensors")
+
+
+def test_smoke_training_on_the_sample_lowers_the_loss_and_resumes(tmp_path):
+    config = TrainConfig.from_yaml(ROOT / "tests" / "smoke_train.yaml", {"out": str(tmp_path), "max_steps": 12})
+    config.train = [str(ROOT / "tests" / "data" / "sample")]
+    summary = train(config)
+    assert summary["steps"] == 12
+    losses = [float(row["total"]) for row in csv.DictReader(open(tmp_path / "losses.csv"))]
+    assert np.mean(losses[-3:]) < 0.5 * np.mean(losses[:3])
+    # a second chunk continues from last.pt rather than starting again
+    config.max_steps = 2
+    assert train(config)["steps"] == 14
+    assert load_network(tmp_path / "weights.safetensors") is not None
+
+
+@pytest.mark.slow
+def test_distributed_training_keeps_replicas_identical(tmp_path):
+    environment = {**os.environ, "PYTHONPATH": str(ROOT), "OMP_NUM_THREADS": "1"}
+    command = [
+        sys.executable, "-m", "torch.distributed.run", "--nproc_per_node=2", "--master_port=29533",
+        "-m", "model.train", "--config", str(ROOT / "tests" / "smoke_train.yaml"), "--out", str(tmp_path), "--max-steps", "3",
+    ]
+    result = subprocess.run(command, cwd=ROOT, env=environment, capture_output=True, text=True, timeout=600)
+    assert result.returncode == 0, result.stderr[-3000:]
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["world_size"] == 2 and summary["steps"] == 3
+    first, second = summary["replica_checksums"]
+    assert first == second
