@@ -4,8 +4,9 @@ scikit-learn's ``MeanShift`` (flat kernel) is the reference; at 10,000+ points i
 ``mean_shift`` follows the same algorithm on a random subsample, all seeds at once in torch:
 
 1. shift every seed to the mean of the subsample points within ``bandwidth`` until none moves;
-2. rank the converged modes by how many points lie within ``bandwidth`` and drop any mode within
-   ``bandwidth`` of a better one (scikit-learn's de-duplication);
+2. rank the converged modes by how many points lie within ``bandwidth``, drop modes supported by
+   under ``min_support`` of the sample, and drop any mode within ``bandwidth`` of a better one
+   (scikit-learn's de-duplication);
 3. label every point with its nearest mode.
 """
 
@@ -22,6 +23,7 @@ def mean_shift(
     max_samples: int = 2000,
     max_seeds: int = 300,
     max_iterations: int = 50,
+    min_support: float = 0.01,
     seed: int = 0,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Cluster labels (N,) in 0..K-1 and modes (K, D) of ``embeddings`` (N, D)."""
@@ -40,7 +42,9 @@ def mean_shift(
         if moved < 1e-3 * bandwidth:
             break
     support = (torch.cdist(modes, sample) <= bandwidth).sum(1)
+    # Seeds stranded between clusters keep a handful of points; they are not modes.
     order = torch.argsort(support, descending=True, stable=True)
+    order = order[support[order] >= max(min_support * len(sample), 1)]
     modes = modes[order]
     close = torch.cdist(modes, modes) <= bandwidth
     keep = torch.ones(len(modes), dtype=torch.bool)

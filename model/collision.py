@@ -78,3 +78,25 @@ def collides_with_meshes(
                     collided[index] = True
                     break
     return collided
+
+
+def points_in_gripper(grasps: GraspSet, gripper: GripperGeometry, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """GraspNet-style check of grasps against an observed cloud.
+
+    Returns, per grasp, whether any point lies inside a finger or the palm, and how many points lie
+    in the closing region between the fingers. Vectorized over (grasps x points); meant for the
+    few grasps that survive NMS.
+    """
+    local = np.einsum("nji,npj->npi", grasps.rotations, points[None] - grasps.translations[:, None])
+    x, y, z = local[..., 0], local[..., 1], local[..., 2]
+    half_width = grasps.widths[:, None] / 2
+    depth = grasps.depths[:, None]
+    tall = np.abs(z) < gripper.height / 2
+    along_fingers = (x > -gripper.base_depth) & (x < depth)
+    in_finger_band = (np.abs(y) > half_width) & (np.abs(y) < half_width + gripper.finger_width)
+    in_palm = (x > -gripper.base_depth - gripper.finger_width) & (x < -gripper.base_depth) & (
+        np.abs(y) < half_width + gripper.finger_width
+    )
+    collides = np.any(tall & ((along_fingers & in_finger_band) | in_palm), axis=1)
+    inner = np.sum(tall & along_fingers & (np.abs(y) <= half_width), axis=1)
+    return collides, inner

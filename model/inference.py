@@ -1,0 +1,331 @@
+"""Observation -> instance-level, collision-free grasps: the one function everything calls.
+
+    planner = GraspPlanner(load_network(), load_gripper())
+    result = planner.plan(Observation.from_rgbd(depth_m, color, intrinsics), PlannerOptions())
+    result.grasps, result.collision_free, result.instances, result.timings
+
+Stages (each a small function with arrays in and out, timed in ``result.timings``, ms):
+
+1. ``prepare_cloud``: back-projection, depth range, optional workspace box, sampling to N_p,
+   features exactly as in training (``model.pointcloud``);
+2. the network forward, for one observation or a batch;
+3. ``group_instances``: mean shift on the embeddings of predicted foreground points;
+4. ``select_grasps``: graspable points whose collision-free probability passes the threshold;
+5. ``pose_nms`` per instance (Algorithm 1), then top-k per instance and overall;
+6. optionally ``points_in_gripper``: an exact re-check of the final grasps against the observed
+   cloud with the gripper's geometry.
+
+Bad input raises ``InvalidObservation`` naming the field; an observation that is valid but yields
+no grasp gives an empty result whose ``reason`` says why.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+from model.camera import Intrinsics
+from model.clustering import mean_shift
+from model.collision import points_in_gripper
+from model.frames import canonicalize_closing, grasp_rotation
+from model.grasp import GraspSet
+from model.gripper import GripperGeometry
+from model.network import SSCLNet
+from model.nms import pose_nms
+from model.pointcloud import DEFAULT_NUM_POINTS, Cloud, box_mask, cloud_from_rgbd, point_features, sample_indices
+
+
+class InvalidObservation(ValueError):
+    """The input cannot be used; the message names the field and the problem."""
+
+    def __init__(self, field_name: str, problem: str):
+        super().__init__(f"{field_name}: {problem}")
+        self.field = field_name
+        self.problem = problem
+
+
+@dataclass(frozen=True)
+class Workspace:
+    """An axis-aligned box; ``frame_from_camera`` (4x4) maps camera points into the box's frame
+    (e.g. T_base_cam for a box in the robot base frame). None: the box is in the camera frame."""
+
+    lower: tuple[float, float, float]
+    upper: tuple[float, float, float]
+    frame_from_camera: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        if np.any(np.asarray(self.lower) >= np.asarray(self.upper)):
+            raise InvalidObservation("workspace", f"lower {tuple(self.lower)} must be below upper {tuple(self.upper)} on every axis")
+
+
+@dataclass(frozen=True)
+class PlannerOptions:
+    num_points: int = DEFAULT_NUM_POINTS
+    min_depth: float = 0.1
+    max_depth: float = 2.0
+    workspace: Workspace | None = None
+    graspable_threshold: float = 0.5
+    collision_threshold: float = 0.5  # minimum collision-free probability
+    min_score: float = 0.0
+    max_grasps_per_instance: int = 10
+    max_grasps: int = 50
+    target_instance: int | None = None
+    recheck: bool = True
+    min_inner_points: int = 5  # a re-checked grasp must hold at least this many observed points
+    nms_distance: float = 0.01
+    nms_angle: float = float(np.radians(30.0))
+    bandwidth: float = 1.0
+    seed: int = 0
+
+
+@dataclass
+class Observation:
+    """A camera-frame point cloud with colours, optionally with the image it came from."""
+
+    points: np.ndarray  # (N, 3) metres, camera frame
+    colors: np.ndarray  # (N, 3) uint8
+    pixels: np.ndarray  # (N,) flat pixel index, -1 without an image
+    intrinsics: Intrinsics | None = None
+
+    @classmethod
+    def from_rgbd(
+        cls, depth: np.ndarray, color: np.ndarray, intrinsics: Intrinsics, min_depth: float = 0.1, max_depth: float = 2.0
+    ) -> "Observation":
+        """Depth in metres (H, W) and colour (H, W, 3) uint8 at the intrinsics' size."""
+        depth = np.asarray(depth)
+        if depth.ndim != 2:
+            raise InvalidObservation("depth", f"must be a 2-D image, got shape {depth.shape}")
+        if depth.shape != (intrinsics.height, intrinsics.width):
+            raise InvalidObservation(
+                "depth", f"is {depth.shape[1]}x{depth.shape[0]} but the intrinsics say {intrinsics.width}x{intrinsics.height}"
+            )
+        if color.shape != depth.shape + (3,):
+            raise InvalidObservation("color", f"is {color.shape[1]}x{color.shape[0]} (shape {color.shape}) but depth is {depth.shape[1]}x{depth.shape[0]}")
+        if not np.issubdtype(depth.dtype, np.floating) or not np.all(np.isfinite(depth)):
+            raise InvalidObservation("depth", "must be finite floating-point metres (NaN or inf found)" if np.issubdtype(depth.dtype, np.floating) else f"must be floating-point metres, got dtype {depth.dtype}")
+        if not np.any(depth > 0):
+            raise InvalidObservation("depth", "has no valid (non-zero) pixel")
+        cloud = cloud_from_rgbd(depth, np.asarray(color, dtype=np.uint8), intrinsics, min_depth, max_depth)
+        if len(cloud.points) == 0:
+            raise InvalidObservation("depth", f"no pixel lies between min_depth {min_depth} m and max_depth {max_depth} m")
+        return cls(cloud.points, cloud.colors, cloud.pixels, intrinsics)
+
+    @classmethod
+    def from_points(cls, points: np.ndarray, colors: np.ndarray | None = None) -> "Observation":
+        points = np.asarray(points, dtype=np.float64)
+        if points.ndim != 2 or points.shape[1] != 3:
+            raise InvalidObservation("points", f"must be (N, 3), got shape {points.shape}")
+        if len(points) == 0:
+            raise InvalidObservation("points", "is empty")
+        if not np.all(np.isfinite(points)):
+            raise InvalidObservation("points", "contains NaN or inf")
+        if colors is None:
+            colors = np.full((len(points), 3), 128, dtype=np.uint8)
+        colors = np.asarray(colors)
+        if colors.shape != points.shape:
+            raise InvalidObservation("colors", f"must be (N, 3) like points {points.shape}, got {colors.shape}")
+        if np.issubdtype(colors.dtype, np.floating):  # accept 0..1 floats as well as 0..255 integers
+            colors = np.clip(colors * 255.0 if colors.max() <= 1.0 else colors, 0, 255)
+        return cls(points.astype(np.float32), colors.astype(np.uint8), np.full(len(points), -1, dtype=np.int64))
+
+
+@dataclass
+class Instance:
+    id: int
+    point_count: int
+    centroid: np.ndarray
+    lower: np.ndarray  # axis-aligned bounding box, camera frame
+    upper: np.ndarray
+    pixels: np.ndarray  # flat pixel indices of its points (-1 without an image)
+
+
+@dataclass
+class PlanResult:
+    grasps: GraspSet  # object_ids = instance ids
+    collision_free: np.ndarray  # (K,) predicted collision-free probability
+    instances: list[Instance]
+    timings: dict[str, float]  # milliseconds per stage and in total
+    cloud: Cloud  # the sampled network input
+    point_instances: np.ndarray  # (N_p,) instance id per sampled point, 0 = background
+    reason: str | None = None  # why there is no grasp, when there is none
+
+
+@dataclass
+class NetworkOutput:
+    """One observation's per-point predictions, channels last, as numpy arrays."""
+
+    foreground: np.ndarray  # (N,) bool
+    embedding: np.ndarray | None  # (N, 16)
+    graspable: np.ndarray  # (N,) probability
+    approach: np.ndarray  # (N, 3)
+    closing: np.ndarray  # (N, 3)
+    width: np.ndarray
+    depth: np.ndarray
+    score: np.ndarray
+    collision_free: np.ndarray  # (N,) probability (1 without a collision head)
+
+
+def prepare_cloud(observation: Observation, options: PlannerOptions, rng: np.random.Generator) -> tuple[Cloud, np.ndarray]:
+    """Workspace crop and sampling to N_p; returns the sampled cloud and its network features."""
+    keep = np.ones(len(observation.points), dtype=bool)
+    if options.workspace is not None:
+        keep = box_mask(observation.points, options.workspace.lower, options.workspace.upper, options.workspace.frame_from_camera)
+    if not keep.any():
+        raise InvalidObservation("workspace", "no point of the observation lies inside the workspace box")
+    kept = np.flatnonzero(keep)
+    chosen = kept[sample_indices(len(kept), options.num_points, rng)]
+    cloud = Cloud(observation.points[chosen].astype(np.float32), observation.colors[chosen], observation.pixels[chosen])
+    return cloud, point_features(cloud.points, cloud.colors)
+
+
+def _softmax_positive(logits: torch.Tensor) -> np.ndarray:
+    return torch.softmax(logits, dim=0)[1].numpy()
+
+
+@torch.no_grad()
+def run_network(network: SSCLNet, clouds: list[Cloud], features: list[np.ndarray], device: torch.device) -> list[NetworkOutput]:
+    """One batched forward pass over observations sampled to the same N_p."""
+    xyz = torch.from_numpy(np.stack([cloud.points for cloud in clouds])).to(device)
+    feats = torch.from_numpy(np.stack(features)).to(device)
+    outputs = {name: value.float().cpu() for name, value in network(xyz, feats).items()}
+    results = []
+    for index in range(len(clouds)):
+        out = {name: value[index] for name, value in outputs.items()}
+        results.append(NetworkOutput(
+            foreground=(_softmax_positive(out["semantic_logits"]) > 0.5) if "semantic_logits" in out else np.ones(xyz.shape[1], bool),
+            embedding=out["embedding"].T.numpy() if "embedding" in out else None,
+            graspable=_softmax_positive(out["graspable_logits"]),
+            approach=out["approach"].T.numpy(),
+            closing=out["closing"].T.numpy(),
+            width=out["width"].numpy(),
+            depth=out["depth"].numpy(),
+            score=out["score"].numpy(),
+            collision_free=_softmax_positive(out["collision_free_logits"]) if "collision_free_logits" in out else np.ones(xyz.shape[1]),
+        ))
+    return results
+
+
+def group_instances(output: NetworkOutput, bandwidth: float, seed: int = 0) -> np.ndarray:
+    """(N,) instance ids, 1..K by decreasing size, 0 for background. Without embeddings every
+    foreground point is one instance."""
+    labels = np.zeros(len(output.foreground), dtype=np.int64)
+    foreground = np.flatnonzero(output.foreground)
+    if len(foreground) == 0:
+        return labels
+    if output.embedding is None:
+        labels[foreground] = 1
+        return labels
+    clusters, _ = mean_shift(output.embedding[foreground], bandwidth, seed=seed)
+    sizes = np.bincount(clusters)
+    rank = np.empty_like(sizes)
+    rank[np.argsort(-sizes, kind="stable")] = np.arange(1, len(sizes) + 1)
+    labels[foreground] = rank[clusters]
+    return labels
+
+
+def select_grasps(
+    cloud: Cloud, output: NetworkOutput, instances: np.ndarray, gripper: GripperGeometry, options: PlannerOptions
+) -> tuple[GraspSet, np.ndarray]:
+    """Grasps at graspable, collision-free foreground points: G_C of Algorithm 1."""
+    chosen = (
+        (output.graspable > options.graspable_threshold)
+        & (output.collision_free > options.collision_threshold)
+        & (instances > 0)
+        & (output.score >= options.min_score)
+    )
+    if options.target_instance is not None:
+        chosen &= instances == options.target_instance
+    index = np.flatnonzero(chosen)
+    rotations = canonicalize_closing(grasp_rotation(output.approach[index], output.closing[index]))
+    grasps = GraspSet(
+        translations=cloud.points[index],
+        rotations=rotations,
+        widths=np.clip(output.width[index], 0.0, gripper.max_width),
+        depths=np.clip(output.depth[index], gripper.min_depth, gripper.max_depth),
+        heights=gripper.height,
+        scores=np.clip(output.score[index], 0.0, 1.0),
+        object_ids=instances[index],
+    )
+    return grasps, output.collision_free[index]
+
+
+def top_k(grasps: GraspSet, per_instance: int, overall: int) -> np.ndarray:
+    """Indices of the best ``per_instance`` grasps of each instance, then the best ``overall``."""
+    order = np.argsort(-grasps.scores, kind="stable")
+    ids = grasps.object_ids[order]
+    by_instance = np.argsort(ids, kind="stable")  # groups instances, keeps score order inside each
+    sorted_ids = ids[by_instance]
+    ranks = np.empty(len(order), dtype=np.int64)
+    ranks[by_instance] = np.arange(len(order)) - np.searchsorted(sorted_ids, sorted_ids, side="left")
+    return order[ranks < per_instance][:overall]
+
+
+def describe_instances(cloud: Cloud, labels: np.ndarray) -> list[Instance]:
+    instances = []
+    for instance in range(1, int(labels.max(initial=0)) + 1):  # one entry per instance, a handful
+        members = labels == instance
+        if not members.any():
+            continue
+        points = cloud.points[members]
+        instances.append(Instance(instance, int(members.sum()), points.mean(axis=0), points.min(axis=0), points.max(axis=0), np.unique(cloud.pixels[members])))
+    return instances
+
+
+class GraspPlanner:
+    """The planner: a loaded network and a gripper; ``plan`` maps an observation to grasps."""
+
+    def __init__(self, network: SSCLNet, gripper: GripperGeometry, device: str | torch.device = "cpu"):
+        self.network = network.eval().to(device)
+        self.gripper = gripper
+        self.device = torch.device(device)
+
+    def plan(self, observation: Observation, options: PlannerOptions = PlannerOptions()) -> PlanResult:
+        return self.plan_batch([observation], options)[0]
+
+    def plan_batch(self, observations: list[Observation], options: PlannerOptions = PlannerOptions()) -> list[PlanResult]:
+        """Plan several observations with one batched forward pass."""
+        started = time.perf_counter()
+        rng = np.random.default_rng(options.seed)
+        prepared = [prepare_cloud(observation, options, rng) for observation in observations]
+        prepare_ms = 1000 * (time.perf_counter() - started) / len(observations)
+        forward_started = time.perf_counter()
+        outputs = run_network(self.network, [c for c, _ in prepared], [f for _, f in prepared], self.device)
+        forward_ms = 1000 * (time.perf_counter() - forward_started) / len(observations)
+        return [
+            self._finish(cloud, output, options, {"prepare": prepare_ms, "forward": forward_ms}, started)
+            for (cloud, _), output in zip(prepared, outputs)
+        ]
+
+    def _finish(self, cloud: Cloud, output: NetworkOutput, options: PlannerOptions, timings: dict, started: float) -> PlanResult:
+        clock = time.perf_counter()
+        labels = group_instances(output, options.bandwidth, options.seed)
+        timings["cluster"] = 1000 * (time.perf_counter() - clock)
+        clock = time.perf_counter()
+        candidates, collision_free = select_grasps(cloud, output, labels, self.gripper, options)
+        survivors = pose_nms(candidates, options.nms_distance, options.nms_angle)
+        grasps, collision_free = candidates[survivors], collision_free[survivors]
+        timings["nms"] = 1000 * (time.perf_counter() - clock)
+        clock = time.perf_counter()
+        if options.recheck and len(grasps):
+            collides, inner = points_in_gripper(grasps, self.gripper, cloud.points)
+            valid = ~collides & (inner >= options.min_inner_points)
+            grasps, collision_free = grasps[valid], collision_free[valid]
+        best = top_k(grasps, options.max_grasps_per_instance, options.max_grasps)
+        grasps, collision_free = grasps[best], collision_free[best]
+        timings["recheck"] = 1000 * (time.perf_counter() - clock)
+        instances = describe_instances(cloud, labels)
+        timings["total"] = 1000 * (time.perf_counter() - started)
+        reason = None
+        if len(grasps) == 0:
+            if not output.foreground.any():
+                reason = "no object found in the cloud"
+            elif options.target_instance is not None and options.target_instance not in {i.id for i in instances}:
+                reason = f"instance {options.target_instance} not found"
+            elif len(candidates) == 0:
+                reason = "no graspable, collision-free point"
+            else:
+                reason = "every candidate grasp failed the gripper re-check"
+        return PlanResult(grasps, collision_free, instances, timings, cloud, labels, reason)
