@@ -21,6 +21,7 @@ no grasp gives an empty result whose ``reason`` says why.
 
 from __future__ import annotations
 
+import copy
 import time
 from dataclasses import dataclass
 
@@ -33,7 +34,7 @@ from model.collision import points_in_gripper
 from model.frames import canonicalize_closing, grasp_rotation
 from model.grasp import GraspSet
 from model.gripper import GripperGeometry
-from model.network import SSCLNet
+from model.network import SSCLNet, fuse_for_inference
 from model.nms import pose_nms
 from model.pointcloud import DEFAULT_NUM_POINTS, Cloud, box_mask, cloud_from_rgbd, point_features, sample_indices
 
@@ -277,8 +278,10 @@ def describe_instances(cloud: Cloud, labels: np.ndarray) -> list[Instance]:
 class GraspPlanner:
     """The planner: a loaded network and a gripper; ``plan`` maps an observation to grasps."""
 
-    def __init__(self, network: SSCLNet, gripper: GripperGeometry, device: str | torch.device = "cpu"):
-        self.network = network.eval().to(device)
+    def __init__(self, network: SSCLNet, gripper: GripperGeometry, device: str | torch.device = "cpu", fuse: bool = True):
+        # Batch norms folded into their convolutions: same outputs, a faster forward (tests compare).
+        network = fuse_for_inference(copy.deepcopy(network)) if fuse else network.eval()
+        self.network = network.to(device)
         self.gripper = gripper
         self.device = torch.device(device)
 

@@ -132,3 +132,29 @@ class SSCLNet(nn.Module):
 
 def parameter_count(network: nn.Module) -> int:
     return sum(parameter.numel() for parameter in network.parameters())
+
+
+def fuse_for_inference(network: SSCLNet) -> SSCLNet:
+    """Fold every batch norm into the convolution before it (eval mode; same outputs up to
+    float rounding, one pass over each activation fewer). Returns the network, modified."""
+    from torch.nn.utils.fusion import fuse_conv_bn_eval
+
+    network.eval()
+    for module in list(network.modules()):
+        if not isinstance(module, nn.Sequential):
+            continue
+        layers, fused, index = list(module), [], 0
+        while index < len(layers):
+            layer = layers[index]
+            following = layers[index + 1] if index + 1 < len(layers) else None
+            if isinstance(layer, (nn.Conv1d, nn.Conv2d)) and isinstance(following, (nn.BatchNorm1d, nn.BatchNorm2d)):
+                fused.append(fuse_conv_bn_eval(layer, following))
+                index += 2
+            else:
+                fused.append(layer)
+                index += 1
+        for name in list(module._modules):
+            del module._modules[name]
+        for position, layer in enumerate(fused):
+            module.add_module(str(position), layer)
+    return network

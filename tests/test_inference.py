@@ -155,3 +155,20 @@ def test_no_graspable_point_gives_an_empty_result_with_a_reason(random_planner, 
     observation = Observation.from_points(sample_view.points, sample_view.colors)
     result = random_planner.plan(observation, PlannerOptions(num_points=1024, graspable_threshold=1.0))
     assert len(result.grasps) == 0 and result.reason
+
+
+def test_fused_network_matches_eager(gripper, sample_view):
+    torch.manual_seed(1)
+    network = SSCLNet()
+    network.train()
+    xyz = torch.from_numpy(sample_view.points[None, :4096].copy())
+    features = torch.rand(1, 4096, 6)
+    with torch.no_grad():
+        network(xyz, features)  # non-trivial batch-norm statistics
+    network.eval()
+    fused = GraspPlanner(network, gripper).network
+    assert not any(isinstance(m, (torch.nn.BatchNorm1d, torch.nn.BatchNorm2d)) for m in fused.modules())
+    with torch.inference_mode():
+        eager, fast = network(xyz, features), fused(xyz, features)
+    for name in eager:
+        torch.testing.assert_close(fast[name], eager[name], rtol=1e-4, atol=1e-5)
