@@ -167,6 +167,7 @@ class NetworkOutput:
     depth: np.ndarray
     score: np.ndarray
     collision_free: np.ndarray  # (N,) probability (1 without a collision head)
+    # Grasp fields are computed at foreground points only; elsewhere they are 0.
 
 
 def prepare_cloud(observation: Observation, options: PlannerOptions, rng: np.random.Generator) -> tuple[Cloud, np.ndarray]:
@@ -182,31 +183,53 @@ def prepare_cloud(observation: Observation, options: PlannerOptions, rng: np.ran
     return cloud, point_features(cloud.points, cloud.colors)
 
 
-def _softmax_positive(logits: torch.Tensor) -> np.ndarray:
-    return torch.softmax(logits, dim=0)[1].numpy()
+def _positive_probability(logits: torch.Tensor) -> np.ndarray:
+    return torch.softmax(logits.float(), dim=-1)[..., 1].cpu().numpy()
 
 
 @torch.no_grad()
 def run_network(network: SSCLNet, clouds: list[Cloud], features: list[np.ndarray], device: torch.device) -> list[NetworkOutput]:
-    """One batched forward pass over observations sampled to the same N_p."""
+    """One batched forward pass over observations sampled to the same N_p.
+
+    The grasp and collision decoders' last, per-point step runs only at predicted foreground
+    points: its outputs elsewhere are never used, and per-point layers do not mix points, so the
+    values computed are exactly those of the full forward (a test checks).
+    """
     xyz = torch.from_numpy(np.stack([cloud.points for cloud in clouds])).to(device)
     feats = torch.from_numpy(np.stack(features)).to(device)
-    outputs = {name: value.float().cpu() for name, value in network(xyz, feats).items()}
-    results = []
-    for index in range(len(clouds)):
-        out = {name: value[index] for name, value in outputs.items()}
-        results.append(NetworkOutput(
-            foreground=(_softmax_positive(out["semantic_logits"]) > 0.5) if "semantic_logits" in out else np.ones(xyz.shape[1], bool),
-            embedding=out["embedding"].T.numpy() if "embedding" in out else None,
-            graspable=_softmax_positive(out["graspable_logits"]),
-            approach=out["approach"].T.numpy(),
-            closing=out["closing"].T.numpy(),
-            width=out["width"].numpy(),
-            depth=out["depth"].numpy(),
-            score=out["score"].numpy(),
-            collision_free=_softmax_positive(out["collision_free_logits"]) if "collision_free_logits" in out else np.ones(xyz.shape[1]),
-        ))
-    return results
+    batch, count = xyz.shape[:2]
+    geometry, encoded = network.encode(xyz, feats)
+    if network.config.segmentation:
+        segmentation = network.segment(geometry, encoded)
+        foreground = _positive_probability(segmentation["semantic_logits"]).reshape(-1) > 0.5
+        embedding = segmentation["embedding"].float().cpu().numpy()
+    else:
+        foreground, embedding = np.ones(batch * count, dtype=bool), None
+    rows = np.flatnonzero(foreground)
+    partial = network.grasp_at(geometry, encoded, torch.from_numpy(rows).to(device))
+
+    def scatter(values: np.ndarray, fill: float = 0.0) -> np.ndarray:
+        full = np.full((batch * count, *values.shape[1:]), fill, dtype=np.float32)
+        full[rows] = values
+        return full.reshape(batch, count, *values.shape[1:])
+
+    graspable = scatter(_positive_probability(partial["graspable_logits"]))
+    collision_free = (
+        scatter(_positive_probability(partial["collision_free_logits"])) if "collision_free_logits" in partial
+        else np.ones((batch, count), dtype=np.float32)
+    )
+    fields = {name: scatter(partial[name].float().cpu().numpy()) for name in ("approach", "closing", "width", "depth", "score")}
+    foreground = foreground.reshape(batch, count)
+    return [
+        NetworkOutput(
+            foreground=foreground[index],
+            embedding=None if embedding is None else embedding[index],
+            graspable=graspable[index],
+            collision_free=collision_free[index],
+            **{name: value[index] for name, value in fields.items()},
+        )
+        for index in range(batch)
+    ]
 
 
 def group_instances(output: NetworkOutput, bandwidth: float, seed: int = 0) -> np.ndarray:

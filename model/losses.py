@@ -46,13 +46,13 @@ class LossConfig:
 def discriminative_loss(
     embedding: torch.Tensor, instance: torch.Tensor, delta_v: float, delta_d: float, alpha: float
 ) -> dict[str, torch.Tensor]:
-    """L_var, L_dist, L_reg of one scene: embedding (D, N), instance (N,) with 0 = background."""
+    """L_var, L_dist, L_reg of one scene: embedding (N, D), instance (N,) with 0 = background."""
     foreground = instance > 0
     zero = embedding.sum() * 0.0
     if not foreground.any():
         return {"var": zero, "dist": zero, "reg": zero}
     labels, inverse = torch.unique(instance[foreground], return_inverse=True)
-    vectors = embedding[:, foreground].T  # (M, D)
+    vectors = embedding[foreground]  # (M, D)
     count = len(labels)
     sizes = torch.zeros(count, device=vectors.device).index_add_(0, inverse, torch.ones(len(inverse), device=vectors.device))
     centres = torch.zeros(count, vectors.shape[1], device=vectors.device).index_add_(0, inverse, vectors) / sizes[:, None]
@@ -121,17 +121,16 @@ def weighted_cross_entropy(logits: torch.Tensor, target: torch.Tensor, weights: 
 def sscl_loss(outputs: dict[str, torch.Tensor], batch: dict[str, torch.Tensor], config: LossConfig) -> dict[str, torch.Tensor]:
     """All terms (each a scalar tensor) and their weighted sum under ``"total"``.
 
-    ``outputs`` come from ``SSCLNet`` (channels first); ``batch`` holds the per-point labels
+    ``outputs`` come from ``SSCLNet`` (B, N, k); ``batch`` holds the per-point labels
     (B, N[, 3]) of ``model.dataset``.
     """
     terms: dict[str, torch.Tensor] = {}
     graspable = batch["graspable"].bool()
-    terms["gp"] = weighted_cross_entropy(outputs["graspable_logits"], graspable, config.graspable_weights)
+    terms["gp"] = weighted_cross_entropy(outputs["graspable_logits"].reshape(-1, 2), graspable.reshape(-1), config.graspable_weights)
     total = terms["gp"]
 
     if graspable.any():
-        approach = outputs["approach"].transpose(1, 2)[graspable]
-        closing = outputs["closing"].transpose(1, 2)[graspable]
+        approach, closing = outputs["approach"][graspable], outputs["closing"][graspable]
         approach_target, closing_target = batch["approach"][graspable], batch["closing"][graspable]
         if config.rotation == "decomposed":
             rotation = decomposed_rotation_loss(approach_target, closing_target, approach, closing, config.beta)
@@ -144,7 +143,7 @@ def sscl_loss(outputs: dict[str, torch.Tensor], batch: dict[str, torch.Tensor], 
         total = total + rotation["rot"]
 
     if config.segmentation:
-        terms["sem"] = F.cross_entropy(outputs["semantic_logits"], batch["semantic"].long())
+        terms["sem"] = F.cross_entropy(outputs["semantic_logits"].reshape(-1, 2), batch["semantic"].reshape(-1).long())
         parts = [
             discriminative_loss(embedding, instance, config.delta_v, config.delta_d, config.alpha)
             for embedding, instance in zip(outputs["embedding"], batch["instance"])
@@ -155,7 +154,7 @@ def sscl_loss(outputs: dict[str, torch.Tensor], batch: dict[str, torch.Tensor], 
         total = total + terms["sem"] + terms["ins"]
 
     if config.collision and graspable.any():
-        logits = outputs["collision_free_logits"].transpose(1, 2)[graspable]
+        logits = outputs["collision_free_logits"][graspable]
         collision_free = ~batch["collision"].bool()[graspable]
         terms["coll"] = F.cross_entropy(logits, collision_free.long())
         total = total + terms["coll"]

@@ -42,23 +42,23 @@ class ValidationMetrics:
 
     def _add_view(self, out: dict[str, np.ndarray], labels: dict[str, np.ndarray]) -> None:
         graspable = labels["graspable"].astype(bool)
-        predicted = out["graspable_logits"][1] > out["graspable_logits"][0]
+        predicted = out["graspable_logits"][:, 1] > out["graspable_logits"][:, 0]
         self.true_positive += int(np.sum(predicted & graspable))
         self.false_positive += int(np.sum(predicted & ~graspable))
         self.false_negative += int(np.sum(~predicted & graspable))
         if graspable.any():
-            self.approach_errors.append(_angle_degrees(labels["approach"][graspable], out["approach"].T[graspable], False))
-            self.closing_errors.append(_angle_degrees(labels["closing"][graspable], out["closing"].T[graspable], True))
+            self.approach_errors.append(_angle_degrees(labels["approach"][graspable], out["approach"][graspable], False))
+            self.closing_errors.append(_angle_degrees(labels["closing"][graspable], out["closing"][graspable], True))
             self.width_errors.append(1000 * np.abs(out["width"][graspable] - labels["width"][graspable]))
             self.depth_errors.append(1000 * np.abs(out["depth"][graspable] - labels["depth"][graspable]))
             if "collision_free_logits" in out:
-                free = out["collision_free_logits"][1] > out["collision_free_logits"][0]
+                free = out["collision_free_logits"][:, 1] > out["collision_free_logits"][:, 0]
                 self.collision_correct.append(free[graspable] == ~labels["collision"][graspable].astype(bool))
         if "embedding" in out:
-            self.semantic_correct.append((out["semantic_logits"][1] > out["semantic_logits"][0]) == (labels["semantic"] > 0))
+            self.semantic_correct.append((out["semantic_logits"][:, 1] > out["semantic_logits"][:, 0]) == (labels["semantic"] > 0))
             foreground = labels["instance"] > 0
             if foreground.sum() > 1:
-                clusters, _ = mean_shift(out["embedding"].T[foreground], self.bandwidth)
+                clusters, _ = mean_shift(out["embedding"][foreground], self.bandwidth)
                 self.rand_indices.append(float(adjusted_rand_score(labels["instance"][foreground], clusters)))
 
     def summary(self) -> dict[str, float]:

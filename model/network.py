@@ -24,7 +24,7 @@ from dataclasses import asdict, dataclass, field
 import torch
 from torch import nn
 
-from model.pointnet2 import FeaturePropagation, LevelSpec, PointGeometry, SetAbstraction, shared_mlp
+from model.pointnet2 import FeaturePropagation, LevelSpec, PointGeometry, PointMLP, SetAbstraction
 
 FEATURE_CHANNELS = 6  # RGB + normalized xyz
 EMBEDDING_DIM = 16
@@ -71,20 +71,27 @@ class Decoder(nn.Module):
             sparse = widths[-1]
         self.layers = nn.ModuleList(layers)
 
-    def forward(self, geometry: PointGeometry, encoded: list[torch.Tensor]) -> torch.Tensor:
+    def forward(self, geometry: PointGeometry, encoded: list[torch.Tensor], rows: torch.Tensor | None = None) -> torch.Tensor:
+        """(B, N, 128) features of every input point, or (R, 128) of the flat ``rows`` only: the
+        coarse levels are cheap, the last step is where the per-point cost is."""
         features = encoded[-1]
+        last = len(self.layers) - 1
         for step, layer in enumerate(self.layers):
             dense_level = len(encoded) - 2 - step
-            features = layer(geometry.interpolation[dense_level], features, encoded[dense_level])
+            features = layer(geometry.interpolation[dense_level], features, encoded[dense_level], rows if step == last else None)
+            if step < last or rows is None:
+                features = features.reshape(*encoded[dense_level].shape[:2], features.shape[-1])
         return features
 
 
-def head(outputs: int) -> nn.Sequential:
+def head(outputs: int) -> PointMLP:
     """MLP(128, 128, outputs) on per-point 128-d decoder features."""
-    return shared_mlp([128, 128, 128, outputs], dims=1, final_activation=False)
+    return PointMLP([128, 128, 128, outputs], final_activation=False)
 
 
 class SSCLNet(nn.Module):
+    """Outputs are channels last: (B, N, k) per point; or (R, k) for ``rows`` in ``grasp_at``."""
+
     def __init__(self, config: NetworkConfig = NetworkConfig()):
         super().__init__()
         self.config = config
@@ -103,30 +110,41 @@ class SSCLNet(nn.Module):
             self.collision_decoder = Decoder(channels)
             self.collision_head = head(2)
 
-    def forward(self, xyz: torch.Tensor, features: torch.Tensor) -> dict[str, torch.Tensor]:
-        """xyz (B, N, 3) camera-frame metres, features (B, N, 6) -> per-point outputs (B, ..., N)."""
+    def encode(self, xyz: torch.Tensor, features: torch.Tensor) -> tuple[PointGeometry, list[torch.Tensor]]:
+        """xyz (B, N, 3) camera-frame metres, features (B, N, 6) -> geometry and per-level features."""
         geometry = PointGeometry.build(xyz, list(self.config.levels))
-        encoded = [features.transpose(1, 2).contiguous()]
+        encoded = [features]
         for depth, layer in enumerate(self.encoder):
             encoded.append(layer(geometry, depth, encoded[-1]))
+        return geometry, encoded
 
-        grasp = self.grasp_decoder(geometry, encoded)
+    def segment(self, geometry: PointGeometry, encoded: list[torch.Tensor]) -> dict[str, torch.Tensor]:
+        features = self.segmentation_decoder(geometry, encoded)
+        return {"semantic_logits": self.semantic_head(features), "embedding": self.embedding_head(features)}
+
+    def grasp_at(self, geometry: PointGeometry, encoded: list[torch.Tensor], rows: torch.Tensor | None = None) -> dict[str, torch.Tensor]:
+        """Grasp (and collision) outputs at every point, or only at flat ``rows`` into B * N."""
+        grasp = self.grasp_decoder(geometry, encoded, rows)
         rotation = self.rotation_head(grasp)
         values = self.grasp_values_head(grasp)
         outputs = {
             "graspable_logits": self.graspable_head(grasp),
-            "approach": rotation[:, :3],
-            "closing": rotation[:, 3:],
-            "width": values[:, 0],
-            "depth": values[:, 1],
-            "score": values[:, 2],
+            "approach": rotation[..., :3],
+            "closing": rotation[..., 3:],
+            "width": values[..., 0],
+            "depth": values[..., 1],
+            "score": values[..., 2],
         }
-        if self.config.segmentation:
-            segmentation = self.segmentation_decoder(geometry, encoded)
-            outputs["semantic_logits"] = self.semantic_head(segmentation)
-            outputs["embedding"] = self.embedding_head(segmentation)
         if self.config.collision:
-            outputs["collision_free_logits"] = self.collision_head(self.collision_decoder(geometry, encoded))
+            outputs["collision_free_logits"] = self.collision_head(self.collision_decoder(geometry, encoded, rows))
+        return outputs
+
+    def forward(self, xyz: torch.Tensor, features: torch.Tensor) -> dict[str, torch.Tensor]:
+        """Every output at every point, (B, N, k)."""
+        geometry, encoded = self.encode(xyz, features)
+        outputs = self.grasp_at(geometry, encoded)
+        if self.config.segmentation:
+            outputs.update(self.segment(geometry, encoded))
         return outputs
 
 
@@ -135,20 +153,20 @@ def parameter_count(network: nn.Module) -> int:
 
 
 def fuse_for_inference(network: SSCLNet) -> SSCLNet:
-    """Fold every batch norm into the convolution before it (eval mode; same outputs up to
-    float rounding, one pass over each activation fewer). Returns the network, modified."""
-    from torch.nn.utils.fusion import fuse_conv_bn_eval
+    """Fold every batch norm into the linear layer before it (eval mode; same outputs up to float
+    rounding, one pass over each activation fewer). Returns the network, modified."""
+    from torch.nn.utils.fusion import fuse_linear_bn_eval
 
     network.eval()
     for module in list(network.modules()):
-        if not isinstance(module, nn.Sequential):
+        if not isinstance(module, PointMLP):
             continue
         layers, fused, index = list(module), [], 0
         while index < len(layers):
             layer = layers[index]
             following = layers[index + 1] if index + 1 < len(layers) else None
-            if isinstance(layer, (nn.Conv1d, nn.Conv2d)) and isinstance(following, (nn.BatchNorm1d, nn.BatchNorm2d)):
-                fused.append(fuse_conv_bn_eval(layer, following))
+            if isinstance(layer, nn.Linear) and isinstance(following, nn.BatchNorm1d):
+                fused.append(fuse_linear_bn_eval(layer, following))
                 index += 2
             else:
                 fused.append(layer)

@@ -12,6 +12,7 @@ fewer than ``k`` points repeat their first (the centroid itself is always inside
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -19,6 +20,8 @@ import open3d as o3d
 import torch
 from scipy.spatial import cKDTree
 from torch import nn
+
+warnings.filterwarnings("ignore", message="Sparse CSR tensor support is in beta state")
 
 
 @torch.no_grad()
@@ -94,10 +97,26 @@ def three_nn(dense: torch.Tensor, sparse: torch.Tensor) -> tuple[torch.Tensor, t
 
 
 def gather(features: torch.Tensor, index: torch.Tensor) -> torch.Tensor:
-    """Features (B, C, N) at ``index`` (B, ...) -> (B, C, ...)."""
-    batch, channels, _ = features.shape
-    flat = index.reshape(batch, 1, -1).expand(-1, channels, -1)
-    return features.gather(2, flat).reshape(batch, channels, *index.shape[1:])
+    """Channels-last features (B, N, C) at ``index`` (B, ...) -> (B, ..., C)."""
+    batch = torch.arange(features.shape[0], device=features.device).view(-1, *([1] * (index.dim() - 1)))
+    return features[batch, index]
+
+
+def interpolate(sparse: torch.Tensor, index: torch.Tensor, weight: torch.Tensor) -> torch.Tensor:
+    """Weighted sum of rows: sparse (M, C), index and weight (R, k) -> (R, C).
+
+    As a CSR matrix product: about 5x faster on the CPU than gathering (R, k, C) and summing, and
+    differentiable with respect to ``sparse``.
+    """
+    rows, k = index.shape
+    matrix = torch.sparse_csr_tensor(
+        torch.arange(0, rows * k + 1, k, device=index.device),
+        index.reshape(-1),
+        weight.reshape(-1).to(sparse.dtype),
+        size=(rows, sparse.shape[0]),
+        check_invariants=False,  # built right here: row pointers are exact, indices in range
+    )
+    return torch.sparse.mm(matrix, sparse)
 
 
 @dataclass(frozen=True)
@@ -116,7 +135,9 @@ class PointGeometry:
 
     xyz: list[torch.Tensor]  # level 0 = input points (B, N, 3), then each level's centroids
     groups: list[torch.Tensor | None]  # per SA level: (B, M, k) indices into the previous level
-    interpolation: list[tuple[torch.Tensor, torch.Tensor] | None]  # per FP step: dense <- sparse
+    # per level below the top: (B * N_level, 3) indices into the flattened (B * N_level+1) level
+    # above, and their weights; None where the level above is the single global point.
+    interpolation: list[tuple[torch.Tensor, torch.Tensor] | None]
 
     @classmethod
     @torch.no_grad()
@@ -132,24 +153,35 @@ class PointGeometry:
             centres = previous.gather(1, centre_index.unsqueeze(-1).expand(-1, -1, 3))
             groups.append(ball_query(previous, centres, level.radius, level.neighbours))
             positions.append(centres)
-        interpolation = [
-            None if positions[i + 1].shape[1] == 1 else three_nn(positions[i], positions[i + 1])
-            for i in range(len(levels))
-        ]
+        interpolation = []
+        for dense, sparse in zip(positions[:-1], positions[1:]):
+            if sparse.shape[1] == 1:
+                interpolation.append(None)
+                continue
+            index, weight = three_nn(dense, sparse)
+            offset = (torch.arange(dense.shape[0], device=dense.device) * sparse.shape[1]).view(-1, 1, 1)
+            interpolation.append(((index + offset).reshape(-1, index.shape[-1]), weight.reshape(-1, weight.shape[-1])))
         return cls(positions, groups, interpolation)
 
 
-def shared_mlp(widths: list[int], dims: int, final_activation: bool = True) -> nn.Sequential:
-    """1x1 convolutions with batch norm and ReLU; ``dims`` is 1 (per point) or 2 (per group)."""
-    conv, norm = (nn.Conv1d, nn.BatchNorm1d) if dims == 1 else (nn.Conv2d, nn.BatchNorm2d)
-    layers: list[nn.Module] = []
-    for index, (width_in, width_out) in enumerate(zip(widths[:-1], widths[1:])):
-        last = index == len(widths) - 2
-        if last and not final_activation:
-            layers.append(conv(width_in, width_out, 1))
-        else:
-            layers += [conv(width_in, width_out, 1, bias=False), norm(width_out), nn.ReLU(inplace=True)]
-    return nn.Sequential(*layers)
+class PointMLP(nn.Sequential):
+    """Shared per-point MLP on channels-last features (..., C): linear layers with batch norm and
+    ReLU (the last layer bare when ``final_activation`` is False). Linear on (points, C) is the
+    faster layout for these matrix products on the CPU."""
+
+    def __init__(self, widths: list[int], final_activation: bool = True):
+        layers: list[nn.Module] = []
+        for index, (width_in, width_out) in enumerate(zip(widths[:-1], widths[1:])):
+            if index == len(widths) - 2 and not final_activation:
+                layers.append(nn.Linear(width_in, width_out))
+            else:
+                layers += [nn.Linear(width_in, width_out, bias=False), nn.BatchNorm1d(width_out), nn.ReLU(inplace=True)]
+        super().__init__(*layers)
+
+    def forward(self, features: torch.Tensor) -> torch.Tensor:
+        shape = features.shape
+        out = super().forward(features.reshape(-1, shape[-1]))
+        return out.reshape(*shape[:-1], out.shape[-1])
 
 
 class SetAbstraction(nn.Module):
@@ -158,18 +190,18 @@ class SetAbstraction(nn.Module):
     def __init__(self, level: LevelSpec, in_channels: int):
         super().__init__()
         self.level = level
-        self.mlp = shared_mlp([in_channels + 3, *level.widths], dims=2)
+        self.mlp = PointMLP([in_channels + 3, *level.widths])
 
     def forward(self, geometry: PointGeometry, depth: int, features: torch.Tensor) -> torch.Tensor:
+        """Features (B, N, C) of level ``depth`` -> (B, M, C') of the next level."""
         xyz, centres = geometry.xyz[depth], geometry.xyz[depth + 1]
-        points = xyz.transpose(1, 2)  # (B, 3, N)
         group = geometry.groups[depth]
         if group is None:  # group everything around the mean
-            grouped = torch.cat([points - centres.transpose(1, 2), features], dim=1).unsqueeze(-1)
+            grouped = torch.cat([xyz - centres, features], dim=-1).unsqueeze(1)  # (B, 1, N, 3 + C)
         else:
-            relative = gather(points, group) - centres.transpose(1, 2).unsqueeze(-1)
-            grouped = torch.cat([relative, gather(features, group)], dim=1)  # (B, 3 + C, M, k)
-        return self.mlp(grouped).max(dim=-1).values
+            relative = gather(xyz, group) - centres.unsqueeze(2)
+            grouped = torch.cat([relative, gather(features, group)], dim=-1)  # (B, M, k, 3 + C)
+        return self.mlp(grouped).max(dim=2).values
 
 
 class FeaturePropagation(nn.Module):
@@ -177,14 +209,25 @@ class FeaturePropagation(nn.Module):
 
     def __init__(self, in_channels: int, widths: tuple[int, ...]):
         super().__init__()
-        self.mlp = shared_mlp([in_channels, *widths], dims=1)
+        self.mlp = PointMLP([in_channels, *widths])
 
     def forward(
-        self, interpolation: tuple[torch.Tensor, torch.Tensor] | None, sparse: torch.Tensor, skip: torch.Tensor
+        self,
+        interpolation: tuple[torch.Tensor, torch.Tensor] | None,
+        sparse: torch.Tensor,
+        skip: torch.Tensor,
+        rows: torch.Tensor | None = None,
     ) -> torch.Tensor:
-        if interpolation is None:  # a single global feature: broadcast it
-            dense = sparse.expand(-1, -1, skip.shape[-1])
+        """sparse (B, M, C), skip (B, N, C2) -> (B, N, C'); or, given flat ``rows`` into B * N,
+        only those points -> (R, C')."""
+        batch, count = skip.shape[:2]
+        skip_rows = skip.reshape(batch * count, -1)
+        if rows is None:
+            rows = torch.arange(batch * count, device=skip.device)
+        if interpolation is None:  # a single global feature per cloud: broadcast it
+            dense = sparse.reshape(batch, -1)[torch.div(rows, count, rounding_mode="floor")]
         else:
             index, weight = interpolation
-            dense = (gather(sparse, index) * weight.unsqueeze(1)).sum(-1)
-        return self.mlp(torch.cat([dense, skip], dim=1))
+            dense = interpolate(sparse.reshape(-1, sparse.shape[-1]), index[rows], weight[rows])
+        out = self.mlp(torch.cat([dense, skip_rows[rows]], dim=-1))
+        return out

@@ -24,7 +24,7 @@ BETA = (5.0, 1.0, 1.0)
 
 def test_variance_term_is_zero_inside_delta_v():
     # two instances; every embedding within 0.4 of its centre (delta_v = 0.5)
-    embedding = torch.tensor([[0.0, 0.4, -0.4, 5.0, 5.3, 4.7], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]])
+    embedding = torch.tensor([[0.0, 0.4, -0.4, 5.0, 5.3, 4.7], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]]).T
     instance = torch.tensor([1, 1, 1, 2, 2, 2])
     terms = discriminative_loss(embedding, instance, 0.5, 1.5, 0.01)
     assert terms["var"].item() == 0.0
@@ -33,7 +33,7 @@ def test_variance_term_is_zero_inside_delta_v():
 
 def test_variance_term_known_value():
     # one instance at x = -1, +1: centre 0, distances 1, hinge (1 - 0.5)^2 = 0.25
-    terms = discriminative_loss(torch.tensor([[-1.0, 1.0]]), torch.tensor([3, 3]), 0.5, 1.5, 0.01)
+    terms = discriminative_loss(torch.tensor([[-1.0], [1.0]]), torch.tensor([3, 3]), 0.5, 1.5, 0.01)
     assert terms["var"].item() == pytest.approx(0.25)
     assert terms["reg"].item() == pytest.approx(0.0)
     assert terms["dist"].item() == 0.0  # a single instance pushes against nothing
@@ -41,16 +41,16 @@ def test_variance_term_known_value():
 
 def test_distance_term_positive_when_centres_closer_than_2_delta_d():
     instance = torch.tensor([1, 2])
-    close = discriminative_loss(torch.tensor([[0.0, 2.0]]), instance, 0.5, 1.5, 0.01)
+    close = discriminative_loss(torch.tensor([[0.0], [2.0]]), instance, 0.5, 1.5, 0.01)
     # C = 2: (1 / (C (C - 1))) * 2 * (3 - 2)^2 = 1
     assert close["dist"].item() == pytest.approx(1.0)
-    far = discriminative_loss(torch.tensor([[0.0, 3.5]]), instance, 0.5, 1.5, 0.01)
+    far = discriminative_loss(torch.tensor([[0.0], [3.5]]), instance, 0.5, 1.5, 0.01)
     assert far["dist"].item() == 0.0
     assert far["reg"].item() == pytest.approx((0.0 + 3.5) / 2)
 
 
 def test_background_points_are_ignored():
-    embedding = torch.tensor([[100.0, 0.0, 0.0]])
+    embedding = torch.tensor([[100.0], [0.0], [0.0]])
     terms = discriminative_loss(embedding, torch.tensor([0, 1, 1]), 0.5, 1.5, 0.01)
     assert terms["var"].item() == 0.0 and terms["reg"].item() == 0.0
 
@@ -122,12 +122,12 @@ def _fake_batch_and_outputs(points=50):
         "collision": torch.zeros(1, points, dtype=torch.bool),
     }
     outputs = {
-        "graspable_logits": torch.randn(1, 2, points, generator=generator),
-        "approach": approach.T[None].clone(), "closing": closing.T[None].clone(),
+        "graspable_logits": torch.randn(1, points, 2, generator=generator),
+        "approach": approach[None].clone(), "closing": closing[None].clone(),
         "width": torch.full((1, points), 0.06), "depth": torch.full((1, points), 0.02), "score": torch.full((1, points), 0.8),
-        "semantic_logits": torch.randn(1, 2, points, generator=generator),
-        "embedding": torch.randn(1, 16, points, generator=generator),
-        "collision_free_logits": torch.randn(1, 2, points, generator=generator),
+        "semantic_logits": torch.randn(1, points, 2, generator=generator),
+        "embedding": torch.randn(1, points, 16, generator=generator),
+        "collision_free_logits": torch.randn(1, points, 2, generator=generator),
     }
     return outputs, batch
 

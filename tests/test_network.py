@@ -11,7 +11,7 @@ import torch
 
 from model.checkpoint import load_network, save_weights
 from model.network import NetworkConfig, SSCLNet, parameter_count
-from model.pointnet2 import ball_query, farthest_point_sample, three_nn
+from model.pointnet2 import ball_query, farthest_point_sample, interpolate, three_nn
 from model.train import TrainConfig, train
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -52,6 +52,17 @@ def test_ball_query_returns_the_first_k_points_inside_the_radius():
             assert torch.all(got[len(expected):] == expected[0])  # padded with the first
 
 
+def test_interpolation_as_a_sparse_product_matches_a_gather():
+    generator = torch.Generator().manual_seed(3)
+    sparse = torch.randn(50, 8, generator=generator, requires_grad=True)
+    index = torch.randint(0, 50, (200, 3), generator=generator)
+    weight = torch.rand(200, 3, generator=generator)
+    expected = (sparse[index] * weight[..., None]).sum(1)
+    torch.testing.assert_close(interpolate(sparse, index, weight), expected)
+    interpolate(sparse, index, weight).sum().backward()
+    assert sparse.grad is not None and torch.isfinite(sparse.grad).all()
+
+
 def test_three_nn_weights_interpolate_exactly_at_sparse_points():
     xyz = _cloud()
     sparse = xyz[:, :100]
@@ -68,10 +79,17 @@ def test_network_outputs_and_ablation_variants():
     full = SSCLNet().eval()
     with torch.no_grad():
         outputs = full(xyz, features)
-    assert outputs["graspable_logits"].shape == (2, 2, 2048)
-    assert outputs["embedding"].shape == (2, 16, 2048)
-    assert outputs["approach"].shape == outputs["closing"].shape == (2, 3, 2048)
-    assert outputs["collision_free_logits"].shape == (2, 2, 2048)
+    assert outputs["graspable_logits"].shape == (2, 2048, 2)
+    assert outputs["embedding"].shape == (2, 2048, 16)
+    assert outputs["approach"].shape == outputs["closing"].shape == (2, 2048, 3)
+    assert outputs["collision_free_logits"].shape == (2, 2048, 2)
+    # grasp outputs at chosen points only equal the full forward at those points
+    with torch.no_grad():
+        geometry, encoded = full.encode(xyz, features)
+        rows = torch.tensor([0, 17, 2048 + 5, 4095])
+        partial = full.grasp_at(geometry, encoded, rows)
+    for name, value in partial.items():
+        torch.testing.assert_close(value, outputs[name].reshape(4096, *outputs[name].shape[2:])[rows])
     assert all(torch.isfinite(v).all() for v in outputs.values())
     pose_only = SSCLNet(NetworkConfig(segmentation=False, collision=False)).eval()
     with torch.no_grad():
