@@ -5,7 +5,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 EXTRAS ?= train,eval,dev
 
-.PHONY: install test serve bench-data sample clean-venv
+.PHONY: install test serve openapi grpc-stubs bench-data sample clean-venv
 
 $(STAMP): requirements.lock pyproject.toml scripts/install-system-deps.sh
 	scripts/install-system-deps.sh
@@ -21,9 +21,16 @@ install: $(STAMP)
 test: $(STAMP)
 	$(PY) -m pytest -q
 
-serve:
-	@echo "The grasp service is not implemented yet (issue: the grasp service); nothing to serve." >&2
-	@exit 1
+# Serves the bundled model on 127.0.0.1:8000 (override with SSCL_HOST / SSCL_PORT, see README).
+serve: $(STAMP)
+	$(PY) -m service
+
+openapi: $(STAMP)
+	$(PY) -m service.openapi
+
+grpc-stubs: $(STAMP)
+	$(PY) -m grpc_tools.protoc -I openapi --python_out=service/grpc_gen --grpc_python_out=service/grpc_gen openapi/grasp.proto
+	sed -i 's/^import grasp_pb2 as grasp__pb2/from service.grpc_gen import grasp_pb2 as grasp__pb2/' service/grpc_gen/grasp_pb2_grpc.py
 
 bench-data: $(STAMP)
 	$(PY) -m model.data bench

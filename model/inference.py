@@ -151,6 +151,7 @@ class PlanResult:
     timings: dict[str, float]  # milliseconds per stage and in total
     cloud: Cloud  # the sampled network input
     point_instances: np.ndarray  # (N_p,) instance id per sampled point, 0 = background
+    network_output: "NetworkOutput"  # kept so that target queries can re-select without a forward
     reason: str | None = None  # why there is no grasp, when there is none
 
 
@@ -321,11 +322,16 @@ class GraspPlanner:
         outputs = run_network(self.network, [c for c, _ in prepared], [f for _, f in prepared], self.device)
         forward_ms = 1000 * (time.perf_counter() - forward_started) / len(observations)
         return [
-            self._finish(cloud, output, options, {"prepare": prepare_ms, "forward": forward_ms}, started)
+            self.finish(cloud, output, options, {"prepare": prepare_ms, "forward": forward_ms}, started)
             for (cloud, _), output in zip(prepared, outputs)
         ]
 
-    def _finish(self, cloud: Cloud, output: NetworkOutput, options: PlannerOptions, timings: dict, started: float) -> PlanResult:
+    def finish(
+        self, cloud: Cloud, output: NetworkOutput, options: PlannerOptions, timings: dict | None = None, started: float | None = None
+    ) -> PlanResult:
+        """Stages 3-6 on a network output: also how a target query re-selects on a cached scene."""
+        timings = dict(timings or {})
+        started = time.perf_counter() if started is None else started
         clock = time.perf_counter()
         labels = group_instances(output, options.bandwidth, options.seed)
         timings["cluster"] = 1000 * (time.perf_counter() - clock)
@@ -354,4 +360,4 @@ class GraspPlanner:
                 reason = "no graspable, collision-free point"
             else:
                 reason = "every candidate grasp failed the gripper re-check"
-        return PlanResult(grasps, collision_free, instances, timings, cloud, labels, reason)
+        return PlanResult(grasps, collision_free, instances, timings, cloud, labels, output, reason)

@@ -57,26 +57,27 @@ def farthest_point_sample(xyz: torch.Tensor, count: int) -> torch.Tensor:
 
 
 @torch.no_grad()
-def ball_query(xyz: torch.Tensor, centres: torch.Tensor, radius: float, k: int, chunk: int = 1024) -> torch.Tensor:
+def ball_query(xyz: torch.Tensor, centres: torch.Tensor, radius: float, k: int, chunk: int = 512) -> torch.Tensor:
     """Indices (B, M, k) of the first k points of ``xyz`` (B, N, 3) within ``radius`` of each centre.
 
-    Points are scanned in index chunks and a centre stops once it has k; in a randomly ordered
-    cloud most centres are full after the first chunk, so the full M x N distance matrix is never
-    built.
+    Points are scanned in index blocks of ``chunk``, and only the centres still short of k go on to
+    the next block: in a randomly ordered cloud most centres fill up in the first blocks, so the
+    full M x N distance matrix is never built.
     """
     groups = torch.full(centres.shape[:2] + (k,), -1, dtype=torch.long, device=xyz.device)
     for batch_index in range(xyz.shape[0]):
         points, found = xyz[batch_index], torch.zeros(centres.shape[1], dtype=torch.long, device=xyz.device)
         active = torch.arange(centres.shape[1], device=xyz.device)
         for start in range(0, points.shape[0], chunk):
-            inside = torch.cdist(centres[batch_index, active], points[start : start + chunk]) < radius
+            if len(active) == 0:
+                break
+            stop = start + chunk
+            inside = torch.cdist(centres[batch_index, active], points[start:stop]) < radius
             slot = inside.cumsum(-1) - 1 + found[active, None]
             row, column = (inside & (slot < k)).nonzero(as_tuple=True)
             groups[batch_index, active[row], slot[row, column]] = column + start
             found[active] = torch.clamp(found[active] + inside.sum(-1), max=k)
             active = active[found[active] < k]
-            if len(active) == 0:
-                break
     first = groups[..., :1].clamp(min=0)
     return torch.where(groups < 0, first.expand_as(groups), groups)
 
@@ -87,7 +88,7 @@ def three_nn(dense: torch.Tensor, sparse: torch.Tensor) -> tuple[torch.Tensor, t
     inverse-distance weights (B, N, 3) that sum to 1. A k-d tree (scipy) on the CPU."""
     k = min(3, sparse.shape[1])
     if dense.device.type == "cpu":
-        results = [cKDTree(s).query(d, k=k) for d, s in zip(dense.numpy(), sparse.numpy())]
+        results = [cKDTree(s).query(d, k=k, workers=-1) for d, s in zip(dense.numpy(), sparse.numpy())]
         distance = torch.from_numpy(np.stack([r[0] for r in results]).reshape(dense.shape[0], -1, k)).float()
         index = torch.from_numpy(np.stack([r[1] for r in results]).reshape(dense.shape[0], -1, k)).long()
     else:

@@ -1,0 +1,32 @@
+# sscl-grasp service image: CPU torch, Open3D's system libraries, the bundled weights baked in.
+# Installs from requirements.lock, the same file `make` uses, so the two cannot drift.
+#   docker build --build-arg TORCH_INDEX_URL=<PyTorch CPU wheel index> -t sscl-grasp .
+#   docker run -p 8000:8000 sscl-grasp
+FROM python:3.11-slim
+
+# PyPI's torch==2.13.0 is a multi-GB CUDA build; the CPU build comes from PyTorch's CPU index.
+ARG TORCH_INDEX_URL
+ENV PIP_NO_CACHE_DIR=1 PYTHONDONTWRITEBYTECODE=1 PYTHONUNBUFFERED=1 \
+    SSCL_HOST=0.0.0.0 SSCL_PORT=8000
+
+WORKDIR /app
+COPY scripts/install-system-deps.sh scripts/
+RUN scripts/install-system-deps.sh && rm -rf /var/lib/apt/lists/*
+
+COPY requirements.lock .
+RUN test -n "$TORCH_INDEX_URL" || (echo "pass --build-arg TORCH_INDEX_URL=<PyTorch CPU wheel index>" >&2; exit 1) \
+ && pip install --index-url "$TORCH_INDEX_URL" torch==2.13.0 \
+ && pip install -r requirements.lock
+
+COPY pyproject.toml README.md ./
+COPY model model
+COPY service service
+COPY clients clients
+COPY openapi openapi
+RUN pip install --no-deps . && useradd --create-home --uid 10001 sscl
+USER sscl
+
+EXPOSE 8000 50051
+HEALTHCHECK --interval=30s --timeout=5s --start-period=60s --retries=3 \
+  CMD python -c "import urllib.request,sys; sys.exit(urllib.request.urlopen('http://127.0.0.1:8000/healthz').status != 200)"
+ENTRYPOINT ["python", "-m", "service"]

@@ -1,0 +1,219 @@
+"""HTTP front end (FastAPI). Start with ``make serve`` or
+``uvicorn --factory service.app:create_app --host 127.0.0.1 --port 8000``.
+
+The ``GraspService`` is created in the lifespan, loaded and warmed up before ``/readyz`` turns
+green, and handed to routes by dependency injection; there is no module-level state.
+"""
+
+from __future__ import annotations
+
+import base64
+import io
+import json
+import logging
+from contextlib import asynccontextmanager
+from typing import Annotated
+
+import numpy as np
+from fastapi import Depends, FastAPI, Path, Query, Request
+from fastapi.exceptions import RequestValidationError
+from fastapi.responses import JSONResponse, Response
+from prometheus_client import CONTENT_TYPE_LATEST, generate_latest
+from pydantic import ValidationError
+from starlette.datastructures import UploadFile
+
+from model.inference import InvalidObservation
+from service.core import GraspService, NotFound, ServiceBusy, Settings
+from service.decoding import decode_points
+from service.schemas import ErrorResponse, GraspRequest, GraspResponse, ModelInfo, TargetRequest
+
+log = logging.getLogger("service")
+
+MULTIPART_SCHEMA = {
+    "type": "object",
+    "properties": {
+        "depth": {"type": "string", "format": "binary", "description": "depth.png (16-bit) or depth.npy (float metres)"},
+        "color": {"type": "string", "format": "binary", "description": "color.png or color.jpg"},
+        "points": {"type": "string", "format": "binary", "description": "points.ply, points.pcd or points.npy"},
+        "intrinsics": {"type": "string", "description": "CameraIntrinsics as JSON"},
+        "camera_pose": {"type": "string", "description": "4x4 T_base_cam as JSON"},
+        "workspace": {"type": "string", "description": "WorkspaceBox as JSON"},
+        "options": {"type": "string", "description": "GraspOptions as JSON"},
+    },
+}
+ERRORS = {
+    404: {"model": ErrorResponse, "description": "unknown scene or instance"},
+    413: {"model": ErrorResponse, "description": "request too large"},
+    422: {"model": ErrorResponse, "description": "invalid input; the body names the field and the problem"},
+    503: {"model": ErrorResponse, "description": "at capacity; retry after the Retry-After header"},
+    504: {"model": ErrorResponse, "description": "the request timed out"},
+}
+
+
+def get_service(request: Request) -> GraspService:
+    return request.app.state.service
+
+
+Service = Annotated[GraspService, Depends(get_service)]
+
+
+def _error(status: int, field: str, problem: str, headers: dict | None = None) -> JSONResponse:
+    return JSONResponse({"detail": {"field": field, "problem": problem}}, status_code=status, headers=headers)
+
+
+async def _read_upload(form, name: str) -> tuple[bytes, str] | None:
+    value = form.get(name)
+    if value is None:
+        return None
+    if isinstance(value, UploadFile):
+        return await value.read(), value.filename or name
+    return str(value).encode(), name
+
+
+async def parse_grasp_request(request: Request) -> GraspRequest:
+    """A ``GraspRequest`` from a JSON body or a multipart upload (files become base64 fields, so
+    both encodings of the same content get the same scene id)."""
+    content_type = request.headers.get("content-type", "")
+    if content_type.startswith("multipart/form-data"):
+        form = await request.form()
+        unknown = set(form.keys()) - set(MULTIPART_SCHEMA["properties"])
+        if unknown:
+            raise InvalidObservation(sorted(unknown)[0], f"unknown form field; expected {sorted(MULTIPART_SCHEMA['properties'])}")
+        fields: dict = {}
+        for name in ("depth", "color", "points"):
+            upload = await _read_upload(form, name)
+            if upload is not None:
+                data, filename = upload
+                if name == "points" and not filename.lower().endswith(".npy"):
+                    points, colors = decode_points(data, filename)
+                    stacked = np.column_stack([points, colors]) if colors is not None else points
+                    buffer = io.BytesIO()
+                    np.save(buffer, stacked)
+                    data = buffer.getvalue()
+                fields[name] = base64.b64encode(data).decode()
+        for name in ("intrinsics", "camera_pose", "workspace", "options"):
+            upload = await _read_upload(form, name)
+            if upload is not None:
+                try:
+                    fields[name] = json.loads(upload[0])
+                except json.JSONDecodeError:
+                    raise InvalidObservation(name, "is not valid JSON") from None
+        parsed = GraspRequest.model_validate(fields)
+    elif content_type.startswith("application/json") or not content_type:
+        parsed = GraspRequest.model_validate_json((await request.body()) or b"{}")
+    else:
+        raise InvalidObservation("content-type", f"{content_type!r} is not supported; send application/json or multipart/form-data")
+    return parsed
+
+
+def create_app(settings: Settings | None = None, service: GraspService | None = None) -> FastAPI:
+    settings = settings or Settings.from_env()
+    logging.basicConfig(level=settings.log_level.upper(), format="%(asctime)s %(levelname)s %(name)s: %(message)s")
+
+    @asynccontextmanager
+    async def lifespan(app: FastAPI):
+        app.state.service = service or GraspService(settings)
+        app.state.service.warm_up()
+        grpc_server = None
+        if settings.grpc_port:
+            from service.grpc_server import start_grpc_server
+
+            grpc_server, _ = await start_grpc_server(app.state.service, settings.host, settings.grpc_port)
+        log.info("model loaded and warmed up; serving")
+        yield
+        if grpc_server is not None:
+            await grpc_server.stop(grace=1)
+        app.state.service.close()
+
+    app = FastAPI(
+        title="sscl-grasp",
+        version="0.1.0",
+        summary="6-DoF parallel-jaw grasps per object instance from RGB-D or point clouds (SSCL).",
+        lifespan=lifespan,
+    )
+
+    @app.middleware("http")
+    async def limits_and_metrics(request: Request, call_next):
+        length = request.headers.get("content-length")
+        route = request.scope.get("path", "")
+        if length is not None and length.isdigit() and int(length) > settings.max_body_bytes:
+            response = _error(413, "body", f"{length} bytes exceeds the {settings.max_body_bytes}-byte limit")
+        else:
+            response = await call_next(request)
+        template = request.scope.get("route").path if request.scope.get("route") is not None else route
+        if hasattr(request.app.state, "service"):
+            request.app.state.service.metrics.requests.labels(template, str(response.status_code)).inc()
+        return response
+
+    @app.exception_handler(InvalidObservation)
+    async def invalid(_request: Request, error: InvalidObservation):
+        return _error(422, error.field, error.problem)
+
+    @app.exception_handler(ValidationError)
+    async def invalid_schema(_request: Request, error: ValidationError):
+        return JSONResponse({"detail": json.loads(error.json(include_url=False))}, status_code=422)
+
+    @app.exception_handler(RequestValidationError)
+    async def invalid_request(_request: Request, error: RequestValidationError):
+        return JSONResponse({"detail": json.loads(json.dumps(error.errors(), default=str))}, status_code=422)
+
+    @app.exception_handler(NotFound)
+    async def not_found(_request: Request, error: NotFound):
+        return _error(404, "scene_id" if "scene" in str(error) else "instance", str(error))
+
+    @app.exception_handler(ServiceBusy)
+    async def busy(_request: Request, error: ServiceBusy):
+        return _error(503, "service", str(error), {"Retry-After": str(error.retry_after)})
+
+    @app.exception_handler(TimeoutError)
+    async def timed_out(_request: Request, _error: TimeoutError):
+        return _error(504, "service", f"the request took longer than {settings.request_timeout_s} s")
+
+    @app.post(
+        "/grasps",
+        response_model=GraspResponse,
+        responses={**ERRORS, 200: {"content": {"application/octet-stream": {}}, "description": "JSON, or a GraspGroup .npy with format=graspnet"}},
+        openapi_extra={"requestBody": {"required": True, "content": {
+            "application/json": {"schema": {"$ref": "#/components/schemas/GraspRequest"}},
+            "multipart/form-data": {"schema": MULTIPART_SCHEMA},
+        }}},
+        summary="Grasps for the whole scene, grouped per instance",
+    )
+    async def grasps(request: Request, service: Service, format: Annotated[str, Query(pattern="^(json|graspnet)$")] = "json"):
+        response = await service.detect(await parse_grasp_request(request))
+        if format == "graspnet":
+            buffer = io.BytesIO()
+            np.save(buffer, service.graspnet_array(response.scene_id))
+            return Response(buffer.getvalue(), media_type="application/octet-stream", headers={"X-Scene-Id": response.scene_id})
+        return response
+
+    @app.post("/grasps/{instance}", response_model=GraspResponse, responses=ERRORS, summary="Grasps for one target instance")
+    async def target_grasps(instance: Annotated[int, Path(ge=0, description="instance id; 0 to name it by pixel or point")],
+                            target: TargetRequest, service: Service):
+        return await service.target(instance or None, target)
+
+    @app.get("/healthz", summary="The process is alive")
+    async def healthz() -> dict:
+        return {"status": "ok"}
+
+    @app.get("/readyz", summary="The model is loaded and warmed up", responses={503: {"model": ErrorResponse}})
+    async def readyz(request: Request):
+        service = getattr(request.app.state, "service", None)
+        if service is None or not service.ready:
+            return _error(503, "model", "not loaded yet")
+        return {"status": "ready"}
+
+    @app.get("/metrics", summary="Prometheus metrics", response_class=Response)
+    async def metrics(service: Service):
+        return Response(generate_latest(service.metrics.registry), media_type=CONTENT_TYPE_LATEST)
+
+    @app.get("/v1/model", response_model=ModelInfo, summary="Model name, version, architecture, gripper, data card")
+    async def model(service: Service):
+        return service.model_info
+
+    @app.get("/scenes/{scene_id}/overlay.png", response_class=Response, responses={404: {"model": ErrorResponse}},
+             summary="The colour image with the final grasps drawn")
+    async def overlay(scene_id: str, service: Service):
+        return Response(service.overlay_png(scene_id), media_type="image/png")
+
+    return app

@@ -1,0 +1,322 @@
+"""The service's logic, shared by the HTTP and gRPC front ends.
+
+``GraspService`` owns the planner, a bounded worker pool with a bounded queue, the LRU cache of
+recent scenes and the Prometheus metrics. It takes validated schema objects and returns schema
+objects; the front ends only translate transports and errors.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import hashlib
+import json
+import logging
+import os
+import threading
+from collections import OrderedDict
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import torch
+from prometheus_client import CollectorRegistry, Counter, Gauge, Histogram, ProcessCollector
+from scipy.spatial.transform import Rotation
+
+from model.camera import Intrinsics
+from model.checkpoint import BUNDLED_WEIGHTS, load_network, read_metadata
+from model.gripper import load_gripper
+from model.inference import GraspPlanner, InvalidObservation, Observation, PlanResult, PlannerOptions, Workspace
+from model.network import parameter_count
+from service.decoding import decode_base64, decode_color, decode_depth, decode_points
+from service.schemas import (
+    Box2D,
+    Box3D,
+    GraspOut,
+    GraspRequest,
+    GraspResponse,
+    InstanceOut,
+    ModelInfo,
+    TargetRequest,
+)
+
+log = logging.getLogger("service")
+
+
+class ServiceBusy(RuntimeError):
+    """Every worker and queue slot is taken; the client should retry after ``retry_after`` s."""
+
+    def __init__(self, retry_after: int):
+        super().__init__("the grasp service is at capacity")
+        self.retry_after = retry_after
+
+
+class NotFound(LookupError):
+    """An unknown scene or instance; the message says which."""
+
+
+@dataclass(frozen=True)
+class Settings:
+    """Configuration from environment variables (documented in README)."""
+
+    weights: Path = BUNDLED_WEIGHTS
+    device: str = "cpu"
+    workers: int = 1
+    queue_size: int = 4
+    cache_size: int = 32
+    torch_threads: int = 2
+    max_body_bytes: int = 32 * 1024 * 1024
+    request_timeout_s: float = 30.0
+    log_level: str = "INFO"
+    host: str = "127.0.0.1"
+    port: int = 8000
+    grpc_port: int = 0  # 0: no gRPC server in this process
+
+    @classmethod
+    def from_env(cls, environ: dict | None = None) -> "Settings":
+        environ = os.environ if environ is None else environ
+        kinds = {"weights": Path, "device": str, "workers": int, "queue_size": int, "cache_size": int, "torch_threads": int,
+                 "max_body_bytes": int, "request_timeout_s": float, "log_level": str, "host": str, "port": int, "grpc_port": int}
+        values = {}
+        for name, kind in kinds.items():
+            key = f"SSCL_{name.upper()}"
+            if key in environ:
+                try:
+                    values[name] = kind(environ[key])
+                except ValueError:
+                    raise ValueError(f"{key}={environ[key]!r} is not a valid {kind.__name__}") from None
+        return cls(**values)
+
+
+@dataclass
+class CachedScene:
+    result: PlanResult
+    options: PlannerOptions
+    color: np.ndarray | None
+    intrinsics: Intrinsics | None
+    camera_pose: np.ndarray | None
+
+
+@dataclass
+class Metrics:
+    registry: CollectorRegistry = field(default_factory=CollectorRegistry)
+
+    def __post_init__(self) -> None:
+        self.requests = Counter("sscl_requests", "Requests by route and status", ["route", "status"], registry=self.registry)
+        self.latency = Histogram("sscl_stage_seconds", "Latency per pipeline stage", ["stage"], registry=self.registry,
+                                 buckets=(0.005, 0.01, 0.025, 0.05, 0.1, 0.2, 0.3, 0.5, 1.0, 2.0, 5.0, 10.0))
+        self.queue_depth = Gauge("sscl_queue_depth", "Requests running or waiting for a worker", registry=self.registry)
+        ProcessCollector(registry=self.registry)  # process_resident_memory_bytes and friends
+
+
+def scene_hash(payload: bytes) -> str:
+    return hashlib.sha256(payload).hexdigest()[:24]
+
+
+def _to_options(request: GraspRequest) -> PlannerOptions:
+    options = request.options
+    workspace = None
+    if request.workspace is not None:
+        frame = np.asarray(request.camera_pose) if request.workspace.frame == "base" else None
+        workspace = Workspace(tuple(request.workspace.lower), tuple(request.workspace.upper), frame)
+    return PlannerOptions(
+        num_points=options.num_points, workspace=workspace, collision_threshold=options.collision_threshold,
+        min_score=options.min_score, max_grasps_per_instance=options.max_grasps_per_instance,
+        max_grasps=options.max_grasps, recheck=options.recheck,
+    )
+
+
+def decode_observation(request: GraspRequest) -> tuple[Observation, np.ndarray | None]:
+    """The request's observation and its colour image (None for point clouds)."""
+    if request.points is not None:
+        points, colors = decode_points(decode_base64("points", request.points))
+        return Observation.from_points(points, colors), None
+    k = request.intrinsics
+    intrinsics = Intrinsics(k.fx, k.fy, k.cx, k.cy, k.width, k.height)
+    depth = decode_depth(decode_base64("depth", request.depth), k.depth_scale)
+    if request.color is not None:
+        color = decode_color(decode_base64("color", request.color))
+    else:
+        color = np.full(depth.shape + (3,), 128, dtype=np.uint8)
+    if request.camera_pose is not None and not np.all(np.isfinite(request.camera_pose)):
+        raise InvalidObservation("camera_pose", "contains NaN or inf")
+    return Observation.from_rgbd(depth, color, intrinsics), color
+
+
+class GraspService:
+    def __init__(self, settings: Settings):
+        self.settings = settings
+        torch.set_num_threads(settings.torch_threads)
+        self.gripper = load_gripper()
+        network = load_network(settings.weights, settings.device)
+        self.metadata = read_metadata(settings.weights)
+        self.planner = GraspPlanner(network, self.gripper, settings.device)
+        self.model_info = ModelInfo(
+            name="sscl", version=str(self.metadata.get("version", "0.1.0")),
+            architecture="SSCL: PointNet++ encoder + segmentation/grasp/collision decoders (Li et al. 2021, Table I)",
+            parameters=parameter_count(network), gripper=self.gripper.as_dict(),
+            data_card={k: v for k, v in self.metadata.items() if k in ("steps", "epochs_completed", "wall_seconds", "train_config")},
+        )
+        self.executor = ThreadPoolExecutor(max_workers=settings.workers, thread_name_prefix="planner")
+        self._slots = threading.BoundedSemaphore(settings.workers + settings.queue_size)
+        self._in_flight = 0
+        self._lock = threading.Lock()
+        self._cache: OrderedDict[str, CachedScene] = OrderedDict()
+        self.metrics = Metrics()
+        self.ready = False
+
+    def warm_up(self) -> None:
+        """One small plan, so the first real request does not pay for lazy initialization."""
+        rng = np.random.default_rng(0)
+        points = rng.uniform([-0.2, -0.2, 0.5], [0.2, 0.2, 0.8], (2048, 3))
+        self.planner.plan(Observation.from_points(points), PlannerOptions(num_points=2048))
+        self.ready = True
+
+    def close(self) -> None:
+        self.executor.shutdown(wait=False, cancel_futures=True)
+
+    async def _run(self, function, *args):
+        """Run blocking work on the bounded pool; ServiceBusy at once when the queue is full."""
+        if not self._slots.acquire(blocking=False):
+            raise ServiceBusy(retry_after=max(1, int(np.ceil(self.settings.queue_size * 0.5))))
+        with self._lock:
+            self._in_flight += 1
+            self.metrics.queue_depth.set(self._in_flight)
+
+        def release(_future) -> None:
+            with self._lock:
+                self._in_flight -= 1
+                self.metrics.queue_depth.set(self._in_flight)
+            self._slots.release()
+
+        future = self.executor.submit(function, *args)
+        future.add_done_callback(release)  # the slot frees when the work ends, even after a timeout
+        return await asyncio.wait_for(asyncio.wrap_future(future), timeout=self.settings.request_timeout_s)
+
+    # -- scenes -------------------------------------------------------------------------------
+    def _remember(self, scene_id: str, scene: CachedScene) -> None:
+        with self._lock:
+            self._cache[scene_id] = scene
+            self._cache.move_to_end(scene_id)
+            while len(self._cache) > self.settings.cache_size:
+                self._cache.popitem(last=False)
+
+    def cached(self, scene_id: str) -> CachedScene:
+        with self._lock:
+            scene = self._cache.get(scene_id)
+            if scene is not None:
+                self._cache.move_to_end(scene_id)
+        if scene is None:
+            raise NotFound(f"scene {scene_id} is not in the cache (it may have been evicted); send the observation again")
+        return scene
+
+    def _plan(self, request: GraspRequest, scene_id: str) -> CachedScene:
+        observation, color = decode_observation(request)
+        options = _to_options(request)
+        result = self.planner.plan(observation, options)
+        for stage, value in result.timings.items():
+            self.metrics.latency.labels(stage).observe(value / 1000)
+        pose = np.asarray(request.camera_pose) if request.camera_pose is not None else None
+        scene = CachedScene(result, options, color, observation.intrinsics, pose)
+        self._remember(scene_id, scene)
+        return scene
+
+    async def detect(self, request: GraspRequest, scene_id: str | None = None) -> GraspResponse:
+        scene_id = scene_id or scene_hash(request.model_dump_json().encode())
+        try:
+            scene = self.cached(scene_id)
+        except NotFound:
+            scene = await self._run(self._plan, request, scene_id)
+        return self.response(scene_id, scene, scene.result)
+
+    async def target(self, instance: int | None, target: TargetRequest) -> GraspResponse:
+        """Grasps for one instance, named by id, pixel or point, on a cached or resent scene."""
+        if target.scene is not None:
+            scene_id = target.scene_id or scene_hash(target.scene.model_dump_json().encode())
+            await self.detect(target.scene, scene_id)
+        elif target.scene_id is None:
+            raise InvalidObservation("scene_id", "give scene_id of an earlier /grasps response, or the scene itself")
+        else:
+            scene_id = target.scene_id
+        scene = self.cached(scene_id)
+        instance = self._resolve_instance(scene, instance, target)
+        options = PlannerOptions(**{**scene.options.__dict__, "target_instance": instance})
+        result = await self._run(self.planner.finish, scene.result.cloud, scene.result.network_output, options)
+        return self.response(scene_id, scene, result)
+
+    def _resolve_instance(self, scene: CachedScene, instance: int | None, target: TargetRequest) -> int:
+        result = scene.result
+        known = {i.id for i in result.instances}
+        if target.pixel is not None:
+            if scene.intrinsics is None:
+                raise InvalidObservation("pixel", "the scene was sent as a point cloud; name the instance by id or point")
+            u, v = target.pixel
+            if u >= scene.intrinsics.width or v >= scene.intrinsics.height:
+                raise InvalidObservation("pixel", f"({u}, {v}) lies outside the {scene.intrinsics.width}x{scene.intrinsics.height} image")
+            rows, cols = np.divmod(result.cloud.pixels, scene.intrinsics.width)
+            distance = np.hypot(cols - u, rows - v)
+            nearest = int(np.argmin(distance))
+            instance = int(result.point_instances[nearest]) if distance[nearest] <= 10 else 0
+            if instance == 0:
+                raise NotFound(f"no object instance at pixel ({u}, {v})")
+        elif target.point is not None:
+            distance = np.linalg.norm(result.cloud.points - np.asarray(target.point), axis=1)
+            nearest = int(np.argmin(distance))
+            instance = int(result.point_instances[nearest]) if distance[nearest] <= 0.02 else 0
+            if instance == 0:
+                raise NotFound(f"no object instance within 2 cm of point {tuple(target.point)}")
+        if instance is None:
+            raise InvalidObservation("instance", "name the instance by id (path), pixel or point")
+        if instance not in known:
+            raise NotFound(f"instance {instance} is not in scene (known: {sorted(known)})")
+        return instance
+
+    # -- responses ----------------------------------------------------------------------------
+    def response(self, scene_id: str, scene: CachedScene, result: PlanResult) -> GraspResponse:
+        grasps = result.grasps
+        quaternions = Rotation.from_matrix(grasps.rotations).as_quat() if len(grasps) else np.zeros((0, 4))
+        base = scene.camera_pose
+        out = []
+        for index in range(len(grasps)):  # building response objects: one per returned grasp (<= max_grasps)
+            rotation, translation = grasps.rotations[index], grasps.translations[index]
+            entry = dict(
+                instance_id=int(grasps.object_ids[index]), score=float(grasps.scores[index]),
+                collision_free_probability=float(result.collision_free[index]), width=float(grasps.widths[index]),
+                depth=float(grasps.depths[index]), height=float(grasps.heights[index]), translation=tuple(translation.tolist()),
+                rotation=tuple(map(tuple, rotation.tolist())), quaternion=tuple(quaternions[index].tolist()),
+                approach=tuple(rotation[:, 0].tolist()), closing=tuple(rotation[:, 1].tolist()),
+            )
+            if base is not None:
+                entry["translation_base"] = tuple((base[:3, :3] @ translation + base[:3, 3]).tolist())
+                entry["rotation_base"] = tuple(map(tuple, (base[:3, :3] @ rotation).tolist()))
+            out.append(GraspOut(**entry))
+        instances = []
+        for instance in result.instances:
+            box = None
+            pixels = instance.pixels[instance.pixels >= 0]
+            if scene.intrinsics is not None and len(pixels):
+                rows, cols = np.divmod(pixels, scene.intrinsics.width)
+                box = Box2D(u_min=int(cols.min()), v_min=int(rows.min()), u_max=int(cols.max()), v_max=int(rows.max()))
+            instances.append(InstanceOut(
+                id=instance.id, point_count=instance.point_count, centroid=tuple(instance.centroid.tolist()),
+                bbox=Box3D(lower=tuple(instance.lower.tolist()), upper=tuple(instance.upper.tolist())), box_2d=box,
+            ))
+        return GraspResponse(
+            scene_id=scene_id, model=self.model_info, base_frame_included=base is not None, instances=instances,
+            grasps=out, reason=result.reason, timings_ms={k: round(v, 2) for k, v in result.timings.items()},
+        )
+
+    def graspnet_array(self, scene_id: str) -> np.ndarray:
+        return self.cached(scene_id).result.grasps.to_graspnet_array()
+
+    def overlay_png(self, scene_id: str) -> bytes:
+        from service.overlay import draw_grasps
+
+        scene = self.cached(scene_id)
+        if scene.color is None or scene.intrinsics is None:
+            raise NotFound(f"scene {scene_id} was sent as a point cloud: there is no image to draw on")
+        return draw_grasps(scene.color, scene.intrinsics, scene.result.grasps, self.gripper)
+
+    def model_card(self) -> dict:
+        return json.loads(self.model_info.model_dump_json())
+

@@ -1,0 +1,92 @@
+"""Bytes at the edge -> validated arrays. Every failure names the field and the problem."""
+
+from __future__ import annotations
+
+import base64
+import binascii
+import io
+import os
+import tempfile
+
+import numpy as np
+import open3d as o3d
+from PIL import Image, UnidentifiedImageError
+
+from model.inference import InvalidObservation
+
+MAX_INPUT_POINTS = 2_000_000
+
+
+def decode_base64(field: str, text: str) -> bytes:
+    try:
+        return base64.b64decode(text, validate=True)
+    except (binascii.Error, ValueError):
+        raise InvalidObservation(field, "is not valid base64") from None
+
+
+def _npy(field: str, data: bytes) -> np.ndarray:
+    try:
+        return np.load(io.BytesIO(data), allow_pickle=False)
+    except Exception:  # numpy raises several types for malformed files
+        raise InvalidObservation(field, "is not a readable .npy array (object arrays are refused)") from None
+
+
+def decode_depth(data: bytes, depth_scale: float, field: str = "depth") -> np.ndarray:
+    """A 16-bit PNG in ``depth_scale`` units per metre, or a float .npy in metres -> float32 metres."""
+    if data[:6] == b"\x93NUMPY":
+        array = _npy(field, data)
+        if array.dtype not in (np.float32, np.float64):
+            raise InvalidObservation(field, f".npy depth must be float32 or float64 metres, got {array.dtype}")
+        return array.astype(np.float32)
+    try:
+        image = Image.open(io.BytesIO(data))
+        image.load()
+    except (UnidentifiedImageError, OSError, ValueError):
+        raise InvalidObservation(field, "is not a readable PNG or .npy file") from None
+    if image.format != "PNG" or image.mode not in ("I;16", "I;16B", "I"):
+        raise InvalidObservation(field, f"must be a 16-bit single-channel PNG, got {image.format} mode {image.mode}")
+    array = np.asarray(image)
+    if image.mode == "I" and (array.min() < 0 or array.max() > 65535):
+        raise InvalidObservation(field, "PNG values outside the 16-bit range")
+    return (array.astype(np.float32) / depth_scale).astype(np.float32)
+
+
+def decode_color(data: bytes, field: str = "color") -> np.ndarray:
+    try:
+        image = Image.open(io.BytesIO(data))
+        image.load()
+    except (UnidentifiedImageError, OSError, ValueError):
+        raise InvalidObservation(field, "is not a readable PNG or JPEG image") from None
+    if image.format not in ("PNG", "JPEG"):
+        raise InvalidObservation(field, f"must be PNG or JPEG, got {image.format}")
+    if image.mode not in ("RGB", "RGBA", "L"):
+        raise InvalidObservation(field, f"must be 8-bit RGB, got mode {image.mode}")
+    return np.asarray(image.convert("RGB"))
+
+
+def decode_points(data: bytes, filename: str = "points.npy", field: str = "points") -> tuple[np.ndarray, np.ndarray | None]:
+    """(N, 3) points and optional (N, 3) uint8 colours from .npy, .ply or .pcd bytes."""
+    suffix = os.path.splitext(filename)[1].lower() or ".npy"
+    if suffix == ".npy" or data[:6] == b"\x93NUMPY":
+        array = _npy(field, data)
+        if array.ndim != 2 or array.shape[1] not in (3, 6) or not np.issubdtype(array.dtype, np.number):
+            raise InvalidObservation(field, f"must be a numeric (N, 3) or (N, 6) array, got {array.dtype} {array.shape}")
+        points, colors = array[:, :3].astype(np.float64), (array[:, 3:] if array.shape[1] == 6 else None)
+    elif suffix in (".ply", ".pcd"):
+        with tempfile.NamedTemporaryFile(suffix=suffix) as handle:  # Open3D reads clouds from paths only
+            handle.write(data)
+            handle.flush()
+            cloud = o3d.io.read_point_cloud(handle.name)
+        points = np.asarray(cloud.points)
+        if len(points) == 0:
+            raise InvalidObservation(field, f"is not a readable {suffix} point cloud, or it is empty")
+        colors = np.asarray(cloud.colors) * 255.0 if cloud.has_colors() else None
+    else:
+        raise InvalidObservation(field, f"unsupported point cloud format {suffix!r}; use .npy, .ply or .pcd")
+    if len(points) > MAX_INPUT_POINTS:
+        raise InvalidObservation(field, f"has {len(points)} points; at most {MAX_INPUT_POINTS} are accepted")
+    if colors is not None:
+        if not np.all(np.isfinite(colors)) or colors.min() < 0 or colors.max() > 255:
+            raise InvalidObservation(field, "colours must be finite and within 0-255")
+        colors = colors.astype(np.uint8)
+    return points, colors

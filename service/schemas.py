@@ -1,0 +1,156 @@
+"""Request and response schemas of the grasp service: the one definition, shared with the client.
+
+Units are metres and radians; poses and grasps are in the camera optical frame unless a field says
+``base`` (docs/CONVENTIONS.md). Unknown fields are rejected (422), so a typo in an option name is
+an error rather than silently ignored.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+
+Vector3 = tuple[float, float, float]
+Matrix3 = tuple[Vector3, Vector3, Vector3]
+Matrix4 = tuple[tuple[float, float, float, float], tuple[float, float, float, float], tuple[float, float, float, float], tuple[float, float, float, float]]
+
+MAX_POINTS_OPTION = 50000
+
+
+class Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+
+class CameraIntrinsics(Strict):
+    fx: float = Field(gt=0, description="focal length along x, pixels")
+    fy: float = Field(gt=0, description="focal length along y, pixels")
+    cx: float
+    cy: float
+    width: int = Field(gt=0, le=8192)
+    height: int = Field(gt=0, le=8192)
+    depth_scale: float = Field(1000.0, gt=0, description="depth PNG units per metre (1000: millimetres); ignored for float .npy depth in metres")
+
+
+class WorkspaceBox(Strict):
+    lower: Vector3
+    upper: Vector3
+    frame: Literal["camera", "base"] = Field("camera", description="'base' needs camera_pose")
+
+    @model_validator(mode="after")
+    def _ordered(self) -> "WorkspaceBox":
+        if any(low >= high for low, high in zip(self.lower, self.upper)):
+            raise ValueError("workspace.lower must be below workspace.upper on every axis")
+        return self
+
+
+class GraspOptions(Strict):
+    max_grasps: int = Field(50, ge=1, le=1000)
+    max_grasps_per_instance: int = Field(10, ge=1, le=1000)
+    min_score: float = Field(0.0, ge=0.0, le=1.0)
+    collision_threshold: float = Field(0.5, ge=0.0, le=1.0, description="minimum predicted collision-free probability")
+    num_points: int = Field(20000, ge=1024, le=MAX_POINTS_OPTION)
+    recheck: bool = Field(True, description="exact point-in-gripper re-check of the final grasps")
+
+
+class GraspRequest(Strict):
+    """Either depth (+ colour) with intrinsics, or a point cloud."""
+
+    depth: str | None = Field(None, description="base64 16-bit PNG (depth_scale units) or float32 .npy (metres)")
+    color: str | None = Field(None, description="base64 PNG or JPEG, same size as depth")
+    intrinsics: CameraIntrinsics | None = None
+    points: str | None = Field(None, description="base64 .npy (N, 3) float, or (N, 6) with RGB 0-255 in the last three columns")
+    camera_pose: Matrix4 | None = Field(None, description="T_base_cam: camera -> robot base, row-major 4x4")
+    workspace: WorkspaceBox | None = None
+    options: GraspOptions = Field(default_factory=GraspOptions)
+
+    @model_validator(mode="after")
+    def _one_input(self) -> "GraspRequest":
+        if (self.depth is None) == (self.points is None):
+            raise ValueError("give exactly one of depth (with intrinsics) or points")
+        if self.depth is not None and self.intrinsics is None:
+            raise ValueError("intrinsics are required with depth")
+        if self.workspace is not None and self.workspace.frame == "base" and self.camera_pose is None:
+            raise ValueError("workspace.frame 'base' needs camera_pose")
+        return self
+
+
+class TargetRequest(Strict):
+    """Name the instance of ``POST /grasps/{instance}`` by id (path), pixel or 3-D point."""
+
+    scene_id: str | None = Field(None, description="id of an earlier /grasps result; else send the scene again below")
+    pixel: tuple[int, int] | None = Field(None, description="(u, v): the instance seen at this pixel")
+    point: Vector3 | None = Field(None, description="camera-frame point: the instance nearest to it")
+    scene: GraspRequest | None = Field(None, description="the observation, when the scene is not (or no longer) cached")
+
+    @field_validator("pixel")
+    @classmethod
+    def _non_negative(cls, value):
+        if value is not None and min(value) < 0:
+            raise ValueError("pixel coordinates must be non-negative")
+        return value
+
+
+class Box3D(Strict):
+    lower: Vector3
+    upper: Vector3
+
+
+class Box2D(Strict):
+    u_min: int
+    v_min: int
+    u_max: int
+    v_max: int
+
+
+class InstanceOut(Strict):
+    id: int
+    point_count: int
+    centroid: Vector3
+    bbox: Box3D
+    box_2d: Box2D | None = Field(None, description="image-space box of the instance's sampled points (RGB-D input only)")
+
+
+class GraspOut(Strict):
+    instance_id: int
+    score: float
+    collision_free_probability: float
+    width: float
+    depth: float
+    height: float
+    translation: Vector3
+    rotation: Matrix3 = Field(description="columns: approach, closing, approach x closing")
+    quaternion: tuple[float, float, float, float] = Field(description="(x, y, z, w)")
+    approach: Vector3
+    closing: Vector3
+    translation_base: Vector3 | None = None
+    rotation_base: Matrix3 | None = None
+
+
+class ModelInfo(Strict):
+    name: str
+    version: str
+    architecture: str
+    parameters: int
+    gripper: dict
+    data_card: dict
+
+
+class GraspResponse(Strict):
+    scene_id: str
+    model: ModelInfo
+    frame: Literal["camera"] = "camera"
+    base_frame_included: bool
+    instances: list[InstanceOut]
+    grasps: list[GraspOut]
+    reason: str | None = Field(None, description="why there is no grasp, when there is none")
+    timings_ms: dict[str, float]
+
+
+class ErrorDetail(Strict):
+    field: str
+    problem: str
+
+
+class ErrorResponse(Strict):
+    detail: str | list[dict] | ErrorDetail
