@@ -18,15 +18,20 @@ from pathlib import Path
 import httpx
 import numpy as np
 
+from clients.encoding import rgbd_request
 from model.data.views import load_view, view_paths
+from service.schemas import GraspOptions
 
 SAMPLE = Path(__file__).resolve().parents[1] / "tests" / "data" / "sample"
 
 
 def _bodies(num_points: int) -> list[dict]:
-    from tests.service_helpers import rgbd_body
-
-    return [rgbd_body(load_view(path), num_points=num_points) for path in view_paths(SAMPLE)]
+    bodies = []
+    for path in view_paths(SAMPLE):
+        view = load_view(path)
+        request = rgbd_request(view.depth_image, view.color_image, view.intrinsics, GraspOptions(num_points=num_points))
+        bodies.append(request.model_dump(exclude_none=True))
+    return bodies
 
 
 def _rss(client: httpx.Client) -> float:

@@ -2,54 +2,25 @@
 
 from __future__ import annotations
 
-import base64
-import io
 import socket
 import threading
 import time
 
-import numpy as np
 import uvicorn
-from PIL import Image
 
+from clients.encoding import b64, intrinsics_schema, jpeg_bytes, npy_bytes, png_bytes, rgbd_request  # noqa: F401
 from model.data.views import View
-
-
-def png_bytes(array: np.ndarray) -> bytes:
-    buffer = io.BytesIO()
-    Image.fromarray(array).save(buffer, format="PNG")
-    return buffer.getvalue()
-
-
-def jpeg_bytes(array: np.ndarray) -> bytes:
-    buffer = io.BytesIO()
-    Image.fromarray(array).save(buffer, format="JPEG", quality=90)
-    return buffer.getvalue()
-
-
-def npy_bytes(array: np.ndarray) -> bytes:
-    buffer = io.BytesIO()
-    np.save(buffer, array)
-    return buffer.getvalue()
-
-
-def b64(data: bytes) -> str:
-    return base64.b64encode(data).decode()
+from service.schemas import GraspOptions
 
 
 def intrinsics_json(view: View) -> dict:
-    k = view.intrinsics
-    return {"fx": k.fx, "fy": k.fy, "cx": k.cx, "cy": k.cy, "width": k.width, "height": k.height}
+    return intrinsics_schema(view.intrinsics).model_dump(exclude={"depth_scale"})
 
 
 def rgbd_body(view: View, num_points: int = 2048, **extra) -> dict:
     """A JSON /grasps body with the view's depth PNG (mm) and colour PNG."""
-    body = {
-        "depth": b64(png_bytes(view.depth_image)),
-        "color": b64(png_bytes(view.color_image)),
-        "intrinsics": intrinsics_json(view),
-        "options": {"num_points": num_points},
-    }
+    request = rgbd_request(view.depth_image, view.color_image, view.intrinsics, GraspOptions(num_points=num_points))
+    body = request.model_dump(exclude_none=True)
     body.update(extra)
     return body
 

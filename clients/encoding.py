@@ -1,0 +1,66 @@
+"""Encoding observations into the service's request schema (shared by the client, tools, tests)."""
+
+from __future__ import annotations
+
+import base64
+import io
+
+import numpy as np
+from PIL import Image
+
+from model.camera import Intrinsics
+from service.schemas import CameraIntrinsics, GraspOptions, GraspRequest, WorkspaceBox
+
+
+def png_bytes(array: np.ndarray) -> bytes:
+    """PNG of an 8-bit RGB/grey image or a 16-bit single-channel image."""
+    buffer = io.BytesIO()
+    Image.fromarray(np.ascontiguousarray(array)).save(buffer, format="PNG")
+    return buffer.getvalue()
+
+
+def jpeg_bytes(array: np.ndarray, quality: int = 90) -> bytes:
+    buffer = io.BytesIO()
+    Image.fromarray(np.ascontiguousarray(array)).save(buffer, format="JPEG", quality=quality)
+    return buffer.getvalue()
+
+
+def npy_bytes(array: np.ndarray) -> bytes:
+    buffer = io.BytesIO()
+    np.save(buffer, array)
+    return buffer.getvalue()
+
+
+def b64(data: bytes) -> str:
+    return base64.b64encode(data).decode()
+
+
+def intrinsics_schema(intrinsics: Intrinsics, depth_scale: float = 1000.0) -> CameraIntrinsics:
+    return CameraIntrinsics(fx=intrinsics.fx, fy=intrinsics.fy, cx=intrinsics.cx, cy=intrinsics.cy,
+                            width=intrinsics.width, height=intrinsics.height, depth_scale=depth_scale)
+
+
+def rgbd_request(
+    depth: np.ndarray,
+    color: np.ndarray | None,
+    intrinsics: Intrinsics,
+    options: GraspOptions | None = None,
+    camera_pose: np.ndarray | None = None,
+    workspace: WorkspaceBox | None = None,
+) -> GraspRequest:
+    """uint16 depth in millimetres goes as a 16-bit PNG, float depth in metres as .npy."""
+    depth = np.asarray(depth)
+    encoded = png_bytes(depth) if depth.dtype == np.uint16 else npy_bytes(depth.astype(np.float32))
+    return GraspRequest(
+        depth=b64(encoded),
+        color=b64(png_bytes(color)) if color is not None else None,
+        intrinsics=intrinsics_schema(intrinsics),
+        camera_pose=None if camera_pose is None else tuple(map(tuple, np.asarray(camera_pose, float).tolist())),
+        workspace=workspace,
+        options=options or GraspOptions(),
+    )
+
+
+def cloud_request(points: np.ndarray, colors: np.ndarray | None = None, options: GraspOptions | None = None, **fields) -> GraspRequest:
+    array = np.asarray(points, np.float32) if colors is None else np.column_stack([points, colors]).astype(np.float32)
+    return GraspRequest(points=b64(npy_bytes(array)), options=options or GraspOptions(), **fields)
