@@ -1,0 +1,1 @@
+"""Kinova Jaco2 adapter: service grasps -> checked kinova-ros action goals."""

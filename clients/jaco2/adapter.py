@@ -1,0 +1,229 @@
+"""A camera-frame grasp -> a checked Kinova Jaco2 motion plan of kinova-ros action goals.
+
+Frames (docs/CONVENTIONS.md for the grasp frame):
+
+* camera -> base: eye-in-hand T_base_cam = T_base_tool(at capture) . T_tool_cam, with T_tool_cam
+  from a hand-eye calibration (easy_handeye / OpenCV calibrateHandEye give the camera pose in the
+  tool frame); or a fixed T_base_cam for a static camera. Both come from a YAML file.
+* grasp -> Jaco2 tool: the tool frame's +z points out of the hand toward the fingertips and the
+  fingers close along tool x, so tool z = grasp x (approach), tool x = grasp y (closing),
+  tool y = z x x. The tool frame sits ``tool_offset`` behind the point between the fingertips.
+
+Plan: open fingers, pre-grasp (backed off along the approach), grasp, close, lift (up in the base
+frame), retreat. Every arm goal carries the finger state, so the fingers never open by accident.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+import yaml
+from scipy.spatial.transform import Rotation
+
+from clients.jaco2.kinematics import HOME_JOINTS, inverse_kinematics, kinova_euler
+from service.schemas import GraspOut
+
+ROBOTS = {"j2n6s300": 3, "j2n6s200": 2, "j2s7s300": 3}  # robot type -> finger count
+
+
+@dataclass(frozen=True)
+class Calibration:
+    """Camera pose: eye-in-hand (T_tool_cam, needs the tool pose at capture) or fixed (T_base_cam)."""
+
+    mode: str  # "eye_in_hand" or "fixed"
+    transform: np.ndarray  # T_tool_cam or T_base_cam
+
+    @classmethod
+    def from_yaml(cls, path: str | Path) -> "Calibration":
+        values = yaml.safe_load(Path(path).read_text())
+        if "T_tool_cam" in values:
+            return cls("eye_in_hand", _matrix(values["T_tool_cam"], "T_tool_cam"))
+        if "T_base_cam" in values:
+            return cls("fixed", _matrix(values["T_base_cam"], "T_base_cam"))
+        if "transformation" in values:  # easy_handeye's eye-in-hand output
+            t = values["transformation"]
+            rotation = Rotation.from_quat([t["qx"], t["qy"], t["qz"], t["qw"]]).as_matrix()
+            return cls("eye_in_hand", _pose(rotation, [t["x"], t["y"], t["z"]]))
+        raise ValueError(f"{path}: needs T_tool_cam, T_base_cam or an easy_handeye 'transformation'")
+
+    def base_from_camera(self, tool_pose: np.ndarray | None = None) -> np.ndarray:
+        if self.mode == "fixed":
+            return self.transform
+        if tool_pose is None:
+            raise ValueError("an eye-in-hand calibration needs the tool pose at capture time (--tool-pose)")
+        return tool_pose @ self.transform
+
+
+def _pose(rotation, translation) -> np.ndarray:
+    pose = np.eye(4)
+    pose[:3, :3], pose[:3, 3] = rotation, translation
+    return pose
+
+
+def _matrix(values, name: str) -> np.ndarray:
+    matrix = np.asarray(values, dtype=float)
+    if matrix.shape != (4, 4) or not np.allclose(matrix[3], [0, 0, 0, 1]):
+        raise ValueError(f"{name} must be a 4x4 homogeneous transform")
+    rotation = matrix[:3, :3]
+    if not np.allclose(rotation.T @ rotation, np.eye(3), atol=1e-4) or np.linalg.det(rotation) < 0:
+        raise ValueError(f"{name} rotation is not a proper rotation")
+    return matrix
+
+
+@dataclass(frozen=True)
+class AdapterConfig:
+    robot: str = "j2n6s300"
+    tool_offset: float = 0.05  # m, end-effector frame -> point between the fingertips (KG-3 default)
+    pregrasp_distance: float = 0.10
+    lift_height: float = 0.10
+    max_opening: float = 0.17  # m, the gripper's stroke
+    closed_turns: float = 6800.0
+    open_margin: float = 0.02  # extra opening before the approach, m
+    workspace_lower: tuple[float, float, float] = (-0.8, -0.8, -0.1)
+    workspace_upper: tuple[float, float, float] = (0.8, 0.8, 0.9)
+    table_height: float = 0.0  # z of the table top in the base frame
+    table_clearance: float = 0.01
+    max_upward_approach: float = 0.2  # reject approaches with v_A . z_base above this (from below)
+
+    def __post_init__(self) -> None:
+        if self.robot not in ROBOTS:
+            raise ValueError(f"robot must be one of {sorted(ROBOTS)}, got {self.robot!r}")
+
+    @classmethod
+    def from_yaml(cls, path: str | Path | None) -> "AdapterConfig":
+        if path is None:
+            return cls()
+        values = yaml.safe_load(Path(path).read_text()) or {}
+        return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in values.items()})
+
+    @property
+    def base_frame(self) -> str:
+        return f"{self.robot}_link_base"
+
+    def turns_for_width(self, width: float) -> float:
+        """Finger goal in Kinova turns (0 open .. closed_turns closed) for an opening in metres."""
+        opening = np.clip(width / self.max_opening, 0.0, 1.0)
+        return float(self.closed_turns * (1.0 - opening))
+
+
+def tool_rotation(grasp_rotation_base: np.ndarray) -> np.ndarray:
+    """Grasp frame (x approach, y closing) -> Jaco2 tool frame (z approach, x closing)."""
+    approach, closing = grasp_rotation_base[:, 0], grasp_rotation_base[:, 1]
+    return np.stack([closing, np.cross(approach, closing), approach], axis=1)
+
+
+@dataclass
+class Step:
+    kind: str  # "arm" or "fingers"
+    name: str
+    goal: dict  # the kinova_msgs goal message, as rosbridge JSON
+    action: str  # action server name
+    action_type: str
+    fingers: dict  # finger goal held during this step (SetFingersPositionGoal); the executor re-asserts it
+    theta_xyz: list[float] | None = None  # Kinova ThetaX/Y/Z of an arm goal (R = Rx Ry Rz), radians
+
+
+@dataclass
+class Plan:
+    grasp: GraspOut
+    steps: list[Step]
+    joints: dict[str, list[float]] = field(default_factory=dict)  # IK solution per arm step
+
+    def as_dict(self) -> dict:
+        return {"grasp": self.grasp.model_dump(), "steps": [asdict(s) for s in self.steps], "joints": self.joints}
+
+
+class Jaco2Adapter:
+    def __init__(self, config: AdapterConfig = AdapterConfig()):
+        self.config = config
+
+    def _finger_goal(self, turns: float) -> dict:
+        count = ROBOTS[self.config.robot]
+        values = [turns] * count + [0.0] * (3 - count)
+        return {"fingers": {"finger1": values[0], "finger2": values[1], "finger3": values[2]}}
+
+    def _arm_step(self, name: str, pose: np.ndarray, finger_turns: float) -> Step:
+        quaternion = Rotation.from_matrix(pose[:3, :3]).as_quat()
+        goal = {
+            "pose": {
+                "header": {"frame_id": self.config.base_frame},
+                "pose": {"position": dict(zip("xyz", map(float, pose[:3, 3]))),
+                         "orientation": dict(zip("xyzw", map(float, quaternion)))},
+            },
+        }
+        return Step("arm", name, goal, f"/{self.config.robot}_driver/pose_action/tool_pose", "kinova_msgs/ArmPoseAction",
+                    self._finger_goal(finger_turns), list(map(float, kinova_euler(pose[:3, :3]))))
+
+    def _finger_step(self, name: str, turns: float) -> Step:
+        goal = self._finger_goal(turns)
+        return Step("fingers", name, goal, self.finger_action, "kinova_msgs/SetFingersPositionAction", goal)
+
+    @property
+    def finger_action(self) -> str:
+        return f"/{self.config.robot}_driver/fingers_action/finger_positions"
+
+    def tool_poses(self, grasp: GraspOut, base_from_camera: np.ndarray) -> dict[str, np.ndarray]:
+        """Base-frame tool poses of the plan's arm steps for one camera-frame grasp."""
+        rotation = base_from_camera[:3, :3] @ np.asarray(grasp.rotation)
+        fingertip = base_from_camera[:3, :3] @ np.asarray(grasp.translation) + base_from_camera[:3, 3] + grasp.depth * rotation[:, 0]
+        tool = tool_rotation(rotation)
+        approach = rotation[:, 0]
+        at_grasp = fingertip - self.config.tool_offset * approach
+        poses = {
+            "pregrasp": _pose(tool, at_grasp - self.config.pregrasp_distance * approach),
+            "grasp": _pose(tool, at_grasp),
+            "lift": _pose(tool, at_grasp + [0.0, 0.0, self.config.lift_height]),
+        }
+        poses["retreat"] = _pose(tool, poses["lift"][:3, 3] - self.config.pregrasp_distance * approach)
+        return poses
+
+    def check(self, grasp: GraspOut, base_from_camera: np.ndarray) -> tuple[str | None, dict]:
+        """None if the grasp passes every safety check, else the reason; and the IK solutions."""
+        config = self.config
+        rotation = base_from_camera[:3, :3] @ np.asarray(grasp.rotation)
+        if grasp.width > config.max_opening:
+            return f"too wide: {grasp.width:.3f} m exceeds the gripper stroke {config.max_opening:.3f} m", {}
+        if rotation[2, 0] > config.max_upward_approach:
+            return f"approach from below the table (approach z component {rotation[2, 0]:.2f})", {}
+        poses = self.tool_poses(grasp, base_from_camera)
+        lower, upper = np.asarray(config.workspace_lower), np.asarray(config.workspace_upper)
+        fingertip = poses["grasp"][:3, 3] + config.tool_offset * rotation[:, 0]
+        for name, point in [("grasp point", fingertip)] + [(n, p[:3, 3]) for n, p in poses.items()]:
+            if np.any(point < lower) or np.any(point > upper):
+                return f"outside the workspace: {name} at {np.round(point, 3).tolist()}", {}
+        if fingertip[2] < config.table_height + config.table_clearance:
+            return f"too close to the table: fingertips at z {fingertip[2]:.3f} m", {}
+        joints = {}
+        if config.robot.startswith("j2n6"):
+            seed = HOME_JOINTS
+            for name in ("pregrasp", "grasp", "lift", "retreat"):
+                solution = inverse_kinematics(poses[name], seed=seed)
+                if not solution.success:
+                    return f"unreachable: no IK solution for the {name} pose ({solution.position_error * 1000:.0f} mm off)", {}
+                joints[name] = solution.joints.tolist()
+                seed = solution.joints
+        return None, joints
+
+    def plan(self, grasps: list[GraspOut], base_from_camera: np.ndarray) -> tuple[Plan | None, list[tuple[GraspOut, str]]]:
+        """The best-scoring grasp that passes every check, its plan, and why the others were refused."""
+        rejected = []
+        for grasp in sorted(grasps, key=lambda g: -g.score):
+            reason, joints = self.check(grasp, base_from_camera)
+            if reason is not None:
+                rejected.append((grasp, reason))
+                continue
+            poses = self.tool_poses(grasp, base_from_camera)
+            opened = self.config.turns_for_width(grasp.width + self.config.open_margin)
+            closed = self.config.closed_turns
+            steps = [
+                self._finger_step("open", opened),
+                self._arm_step("pregrasp", poses["pregrasp"], opened),
+                self._arm_step("grasp", poses["grasp"], opened),
+                self._finger_step("close", closed),
+                self._arm_step("lift", poses["lift"], closed),
+                self._arm_step("retreat", poses["retreat"], closed),
+            ]
+            return Plan(grasp, steps, joints), rejected
+        return None, rejected
