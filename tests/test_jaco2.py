@@ -153,3 +153,39 @@ def test_rosbridge_executor_aborts_on_a_failed_goal():
             RosbridgeExecutor(f"ws://127.0.0.1:{peer.port}", timeout=10).execute(_plan())
     assert error.value.step == "pregrasp"
     assert len([s for s, _ in peer.goals if s.endswith("tool_pose")]) == 1  # nothing sent after the failure
+
+
+def test_cli_dry_run_against_a_real_server(tmp_path, sample_paths, capsys):
+    """The CLI end to end on loopback: files in, the service's grasps, checks, a printed plan or
+    the reason there is none (the weights here are untrained, so none may pass)."""
+    import json as json_module
+
+    import torch
+
+    from clients.encoding import png_bytes
+    from clients.jaco2.__main__ import main
+    from model.checkpoint import save_weights
+    from model.data.views import load_view
+    from model.network import SSCLNet
+    from service.app import create_app
+    from service.core import Settings
+    from tests.service_helpers import ServerThread
+
+    view = load_view(sample_paths[0])
+    (tmp_path / "c.png").write_bytes(png_bytes(view.color_image))
+    (tmp_path / "d.png").write_bytes(png_bytes(view.depth_image))
+    k = view.intrinsics
+    (tmp_path / "k.json").write_text(json_module.dumps({"fx": k.fx, "fy": k.fy, "cx": k.cx, "cy": k.cy, "width": k.width, "height": k.height}))
+    # a static camera 0.6 m above the base, looking down
+    (tmp_path / "calib.yaml").write_text("T_base_cam: [[1, 0, 0, 0.3], [0, -1, 0, -0.2], [0, 0, -1, 0.6], [0, 0, 0, 1]]\n")
+    torch.manual_seed(0)
+    save_weights(tmp_path / "w.safetensors", SSCLNet().eval())
+    with ServerThread(create_app(Settings(weights=tmp_path / "w.safetensors"))) as url:
+        code = main(["--server", url, "--color", str(tmp_path / "c.png"), "--depth", str(tmp_path / "d.png"),
+                     "--intrinsics", str(tmp_path / "k.json"), "--calib", str(tmp_path / "calib.yaml"), "--dry-run", "--num-points", "2048"])
+    out, err = capsys.readouterr()
+    if code == 0:
+        plan = json_module.loads(out)
+        assert [step["name"] for step in plan["steps"]] == ["open", "pregrasp", "grasp", "close", "lift", "retreat"]
+    else:
+        assert code == 1 and "no grasp passed the checks" in err

@@ -26,6 +26,7 @@ from tqdm import tqdm
 from model.data.annotate import AnnotationCache, annotate_object
 from model.data.generate import RESOLUTIONS, GenerationConfig, SceneGenerator, shard_indices
 from model.data.objects import SPLITS, get_object, usable_objects
+from model.data.views import view_paths
 from model.gripper import load_gripper
 
 DEFAULT_CACHE = Path("cache/annotations")
@@ -84,6 +85,17 @@ def annotate(args: argparse.Namespace) -> int:
     print(f"{len(names)} objects: mean {np.mean(counts):.0f} grasps/object (min {min(counts)}, "
           f"{sum(c == 0 for c in counts)} with none)"
           + (f"; {statistics.median(seconds):.2f} s/object median (new ones)" if seconds else ""))
+    return 0
+
+
+def relabel(args: argparse.Namespace) -> int:
+    """Recompute the labels of existing view files in place, after a change of the labelling rule."""
+    paths = view_paths(args.dir)
+    generator = SceneGenerator(GenerationConfig(split="train", scenes=0), args.dir, args.cache)
+    with multiprocessing.get_context("spawn").Pool(args.workers) as pool:
+        for _ in tqdm(pool.imap_unordered(generator.relabel, paths), total=len(paths), unit="view"):
+            pass
+    print(f"relabelled {len(paths)} views in {args.dir}")
     return 0
 
 
@@ -151,6 +163,12 @@ def main(argv: list[str] | None = None) -> int:
     ann.add_argument("--limit", type=int, default=None)
     ann.add_argument("--cache", type=Path, default=DEFAULT_CACHE)
     ann.set_defaults(run=annotate)
+
+    rel = commands.add_parser("relabel", help="recompute the labels of existing views in place")
+    rel.add_argument("--dir", type=Path, required=True)
+    rel.add_argument("--workers", type=int, default=1)
+    rel.add_argument("--cache", type=Path, default=DEFAULT_CACHE)
+    rel.set_defaults(run=relabel)
 
     ben = commands.add_parser("bench", help="seconds per object annotation and per view")
     ben.add_argument("--objects", type=int, default=10)

@@ -19,11 +19,11 @@ from model.camera import sample_d435_intrinsics
 from model.collision import CollisionMesh
 from model.data.annotate import AnnotationCache, AnnotationConfig
 from model.data.labels import label_points, scene_grasps_in_camera
-from model.data.objects import ObjectSpec, scaled_mesh, usable_objects
+from model.data.objects import ObjectSpec, get_object, scaled_mesh, usable_objects
 from model.data.render import random_albedos, render, sample_viewpoint
 from model.data.scenes import PhysicsExploded, build_scene
 from model.storage import atomic_save_json
-from model.data.views import View, save_view
+from model.data.views import View, load_view, save_view
 from model.frames import transform_points
 from model.gripper import GripperGeometry, load_gripper
 from model.pointcloud import DEFAULT_NUM_POINTS, box_mask, cloud_from_rgbd, sample_indices
@@ -102,6 +102,27 @@ class SceneGenerator:
         atomic_save_json(manifest_path(self.out, index), manifest)
         return manifest
 
+    def label(
+        self, points: np.ndarray, instance: np.ndarray, annotations: list, world_meshes: list, poses: np.ndarray, camera_pose: np.ndarray
+    ):
+        """Per-point labels of one view (camera-frame points, instance ids, objects in the world)."""
+        camera_from_world = np.linalg.inv(camera_pose)
+        collision_meshes = [
+            CollisionMesh(transform_points(camera_from_world, np.asarray(mesh.vertices)), np.asarray(mesh.triangles), i)
+            for i, mesh in enumerate(world_meshes, start=1)
+        ]
+        grasps = scene_grasps_in_camera(annotations, poses, camera_pose)
+        return label_points(points, instance, grasps, self.gripper, collision_meshes, camera_pose)
+
+    def relabel(self, path: Path) -> None:
+        """Recompute the labels of an existing view file in place (same result as regenerating it)."""
+        view = load_view(path)
+        specs = [get_object(str(name)) for name in view.object_names]
+        annotations = [self.annotations.get(spec) for spec in specs]
+        world_meshes = [scaled_mesh(spec).transform(pose) for spec, pose in zip(specs, view.object_poses)]
+        view.labels = self.label(view.points, view.labels.instance, annotations, world_meshes, view.object_poses, view.camera_pose)
+        save_view(path, view)
+
     def _pick_objects(self, rng: np.random.Generator, manifest: dict) -> list[tuple[ObjectSpec, object]]:
         count = int(rng.integers(self.config.min_objects, self.config.max_objects + 1))
         chosen = []
@@ -146,19 +167,7 @@ class SceneGenerator:
             kept = np.flatnonzero(inside)
             kept = kept[sample_indices(len(kept), self.config.num_points, rng)]
             points, instance = cloud.points[kept], instance[kept]
-            camera_from_world = np.linalg.inv(camera_pose)
-            collision_meshes = [
-                CollisionMesh(transform_points(camera_from_world, np.asarray(mesh.vertices)), np.asarray(mesh.triangles), i)
-                for i, mesh in enumerate(world_meshes, start=1)
-            ]
-            labels = label_points(
-                points,
-                instance,
-                scene_grasps_in_camera(annotations, scene.poses, camera_pose),
-                self.gripper,
-                collision_meshes,
-                camera_pose,
-            )
+            labels = self.label(points, instance, annotations, world_meshes, scene.poses, camera_pose)
             view = View(
                 points=points,
                 colors=cloud.colors[kept],

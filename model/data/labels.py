@@ -4,7 +4,8 @@
 * graspable: a scene grasp of the point's own object with score > 0.5 has its grasp point within
   5 mm of the point (the SSCL paper's point-grasp mapping);
 * the assigned grasp is, among those grasps, the best-scoring collision-free one if any, else the
-  best-scoring one; so a point is labelled colliding only when every nearby grasp collides;
+  best-scoring one; so a point is labelled colliding only when every nearby grasp collides. Ties
+  (scores come in 0.1 steps) go to the approach nearest the camera ray, then the narrowest opening;
 * collision: the assigned grasp's gripper intersects the table or another object (python-fcl).
 
 Rotations are re-canonicalized in the camera frame, where the network predicts them.
@@ -24,6 +25,7 @@ from model.gripper import GripperGeometry
 
 GRASPABLE_SCORE = 0.5
 MAPPING_RADIUS = 0.005
+RAY_BIN_DEGREES = 10.0  # approach-to-camera-ray angles closer than this count as equal
 
 
 @dataclass
@@ -107,8 +109,17 @@ def label_points(
 
     candidates, grasp_of_pair = np.unique(grasp_of_pair, return_inverse=True)
     collides = scene_collisions(grasps[candidates], gripper, meshes, camera_pose)
-    # Rank pairs by (collision-free, score) and keep each point's first: lexsort sorts by the last key first.
-    preference = np.lexsort((-grasps.scores[candidates][grasp_of_pair], collides[grasp_of_pair], point_of_pair))
+    # Rank pairs by (collision-free, score, approach nearest the camera ray, narrowest opening) and
+    # keep each point's first. Scores come in 0.1 steps, so many nearby grasps tie; the two geometric
+    # tie-breaks make the point -> grasp mapping a function of what the camera sees, which the
+    # network can learn, instead of an arbitrary pick among equals. lexsort sorts by the last key first.
+    pair_grasps = candidates[grasp_of_pair]
+    rays = points[point_of_pair] / np.maximum(np.linalg.norm(points[point_of_pair], axis=1, keepdims=True), 1e-9)
+    ray_angle = np.arccos(np.clip(np.sum(grasps.approaches[pair_grasps] * rays, axis=1), -1.0, 1.0))
+    ray_bin = np.floor(ray_angle / np.radians(RAY_BIN_DEGREES))
+    preference = np.lexsort((
+        grasps.widths[pair_grasps], ray_bin, -grasps.scores[pair_grasps], collides[grasp_of_pair], point_of_pair
+    ))
     ordered_points = point_of_pair[preference]
     first = np.concatenate([[True], ordered_points[1:] != ordered_points[:-1]])
     chosen_points = ordered_points[first]
