@@ -303,7 +303,7 @@ class GraspPlanner:
     """The planner: a loaded network and a gripper; ``plan`` maps an observation to grasps."""
 
     def __init__(self, network: SSCLNet, gripper: GripperGeometry, device: str | torch.device = "cpu", fuse: bool = True):
-        # Batch norms folded into their convolutions: same outputs, a faster forward (tests compare).
+        # Batch norms folded into the linear layers before them: same outputs, a faster forward (a test compares).
         network = fuse_for_inference(copy.deepcopy(network)) if fuse else network.eval()
         self.network = network.to(device)
         self.gripper = gripper

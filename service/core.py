@@ -15,7 +15,7 @@ import os
 import threading
 from collections import OrderedDict
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -240,7 +240,7 @@ class GraspService:
             scene_id = target.scene_id
         scene = self.cached(scene_id)
         instance = self._resolve_instance(scene, instance, target)
-        options = PlannerOptions(**{**scene.options.__dict__, "target_instance": instance})
+        options = replace(scene.options, target_instance=instance)
         result = await self._run(self.planner.finish, scene.result.cloud, scene.result.network_output, options)
         return self.response(scene_id, scene, result)
 
