@@ -29,8 +29,7 @@ from model.network import parameter_count  # noqa: E402
 from model.train import validate  # noqa: E402
 
 TARGETS = {
-    "graspable_precision": ">= 0.80 (at recall >= 0.50)",
-    "graspable_recall": ">= 0.50",
+    "graspable_precision_at_recall_0.5": ">= 0.80",
     "approach_error_median_deg": "<= 15",
     "closing_error_median_deg": "<= 20",
     "collision_accuracy": ">= 0.85",

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 import torch
-from sklearn.metrics import adjusted_rand_score
+from sklearn.metrics import adjusted_rand_score, precision_recall_curve
 
 from model.clustering import mean_shift
 
@@ -34,6 +34,8 @@ class ValidationMetrics:
         self.collision_correct: list[np.ndarray] = []
         self.semantic_correct: list[np.ndarray] = []
         self.rand_indices: list[float] = []
+        self.graspable_probabilities: list[np.ndarray] = []
+        self.graspable_labels: list[np.ndarray] = []
 
     @torch.no_grad()
     def add(self, outputs: dict[str, torch.Tensor], batch: dict[str, torch.Tensor]) -> None:
@@ -43,6 +45,9 @@ class ValidationMetrics:
     def _add_view(self, out: dict[str, np.ndarray], labels: dict[str, np.ndarray]) -> None:
         graspable = labels["graspable"].astype(bool)
         predicted = out["graspable_logits"][:, 1] > out["graspable_logits"][:, 0]
+        logits = out["graspable_logits"]
+        self.graspable_probabilities.append(1.0 / (1.0 + np.exp(logits[:, 0] - logits[:, 1])))
+        self.graspable_labels.append(graspable)
         self.true_positive += int(np.sum(predicted & graspable))
         self.false_positive += int(np.sum(predicted & ~graspable))
         self.false_negative += int(np.sum(~predicted & graspable))
@@ -61,6 +66,16 @@ class ValidationMetrics:
                 clusters, _ = mean_shift(out["embedding"][foreground], self.bandwidth)
                 self.rand_indices.append(float(adjusted_rand_score(labels["instance"][foreground], clusters)))
 
+    def precision_at_recall(self, recall: float) -> float:
+        """Precision at the strictest probability threshold that still reaches ``recall``."""
+        if not self.graspable_labels:
+            return float("nan")
+        labels = np.concatenate(self.graspable_labels)
+        if not labels.any():
+            return float("nan")
+        precision, achieved, _ = precision_recall_curve(labels, np.concatenate(self.graspable_probabilities))
+        return float(precision[achieved >= recall].max())
+
     def summary(self) -> dict[str, float]:
         def median(chunks):
             return float(np.median(np.concatenate(chunks))) if chunks else float("nan")
@@ -73,6 +88,7 @@ class ValidationMetrics:
         return {
             "graspable_precision": self.true_positive / predicted if predicted else float("nan"),
             "graspable_recall": self.true_positive / actual if actual else float("nan"),
+            "graspable_precision_at_recall_0.5": self.precision_at_recall(0.5),
             "approach_error_median_deg": median(self.approach_errors),
             "approach_error_mean_deg": mean(self.approach_errors),
             "closing_error_median_deg": median(self.closing_errors),
