@@ -1,0 +1,54 @@
+"""Eager vs torch.compile forward at 20,000 points (same process, same input; median of runs).
+
+    python scripts/bench_compile.py [--weights model/weights/sscl.safetensors]
+"""
+
+import argparse
+import statistics
+import time
+
+import numpy as np
+import torch
+
+from model.checkpoint import BUNDLED_WEIGHTS, load_network
+from model.data.views import load_view, view_paths
+from model.inference import Observation, PlannerOptions, prepare_cloud
+from model.network import fuse_for_inference
+
+
+def median_ms(function, runs: int) -> float:
+    function()
+    times = []
+    for _ in range(runs):
+        started = time.perf_counter()
+        function()
+        times.append(time.perf_counter() - started)
+    return 1000 * statistics.median(times)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--weights", default=str(BUNDLED_WEIGHTS))
+    parser.add_argument("--runs", type=int, default=5)
+    args = parser.parse_args()
+    torch.set_num_threads(2)
+    view = load_view(view_paths("tests/data/sample")[0])
+    cloud, features = prepare_cloud(Observation.from_points(view.points, view.colors), PlannerOptions(), np.random.default_rng(0))
+    xyz, feats = torch.from_numpy(cloud.points[None]), torch.from_numpy(features[None])
+    eager = fuse_for_inference(load_network(args.weights))
+    with torch.inference_mode():
+        reference = eager(xyz, feats)
+        eager_ms = median_ms(lambda: eager(xyz, feats), args.runs)
+        started = time.perf_counter()
+        compiled = torch.compile(eager)
+        compiled(xyz, feats)
+        compile_s = time.perf_counter() - started
+        compiled_ms = median_ms(lambda: compiled(xyz, feats), args.runs)
+        outputs = compiled(xyz, feats)
+    worst = max(float((outputs[k] - reference[k]).abs().max()) for k in reference)
+    print(f"full forward at 20000 points: eager {eager_ms:.0f} ms, torch.compile {compiled_ms:.0f} ms "
+          f"(compile {compile_s:.0f} s, max |difference| {worst:.2e}), median of {args.runs}")
+
+
+if __name__ == "__main__":
+    main()
