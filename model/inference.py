@@ -337,12 +337,19 @@ class GraspPlanner:
         timings["cluster"] = 1000 * (time.perf_counter() - clock)
         clock = time.perf_counter()
         candidates, collision_free = select_grasps(cloud, output, labels, self.gripper, options)
-        survivors = pose_nms(candidates, options.nms_distance, options.nms_angle)
+        survivors = pose_nms(candidates, options.nms_distance, options.nms_angle, max_candidates=1024)
         grasps, collision_free = candidates[survivors], collision_free[survivors]
         timings["nms"] = 1000 * (time.perf_counter() - clock)
         clock = time.perf_counter()
         if options.recheck and len(grasps):
-            collides, inner = points_in_gripper(grasps, self.gripper, cloud.points)
+            # Re-check only the best few per instance (twice what is returned), against the points
+            # near them: the exact test is (grasps x points), so both are kept small.
+            shortlist = top_k(grasps, 2 * options.max_grasps_per_instance, 2 * options.max_grasps)
+            grasps, collision_free = grasps[shortlist], collision_free[shortlist]
+            reach = float(self.gripper.bounding_radius(np.array([self.gripper.max_width]), np.array([self.gripper.max_depth]))[0])
+            lower, upper = grasps.translations.min(axis=0) - reach, grasps.translations.max(axis=0) + reach
+            nearby = cloud.points[box_mask(cloud.points, lower, upper)]
+            collides, inner = points_in_gripper(grasps, self.gripper, nearby)
             valid = ~collides & (inner >= options.min_inner_points)
             grasps, collision_free = grasps[valid], collision_free[valid]
         best = top_k(grasps, options.max_grasps_per_instance, options.max_grasps)

@@ -62,8 +62,11 @@ def main(argv: list[str] | None = None) -> int:
                 # a distinct min_score per request: a new scene id, so every request runs the model
                 body["options"] = dict(body["options"], min_score=round(1e-6 * (index * 100000 + sequence), 6))
                 started = time.perf_counter()
+                retry_after = 0.0
                 try:
-                    code = http.post("/grasps", json=body).status_code
+                    response = http.post("/grasps", json=body)
+                    code = response.status_code
+                    retry_after = float(response.headers.get("retry-after", 0)) if code == 503 else 0.0
                 except httpx.HTTPError as error:
                     code = f"error: {type(error).__name__}"
                 with lock:
@@ -71,6 +74,7 @@ def main(argv: list[str] | None = None) -> int:
                     if code == 200:
                         latencies.append(time.perf_counter() - started)
                 sequence += 1
+                time.sleep(min(retry_after, max(0.0, deadline - time.monotonic())))  # as a client should
 
     def watch_memory() -> None:
         with httpx.Client(base_url=args.url, timeout=10) as http:

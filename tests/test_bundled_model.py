@@ -1,0 +1,75 @@
+"""The bundled checkpoint: it loads, predicts well above chance on the committed sample, and the
+pipeline's grasps lie on objects."""
+
+import numpy as np
+import pytest
+import torch
+from scipy.spatial import cKDTree
+from sklearn.cluster import MeanShift
+from sklearn.metrics import adjusted_rand_score
+
+from model.checkpoint import BUNDLED_WEIGHTS, load_network, read_metadata
+from model.clustering import mean_shift
+from model.data.views import load_view
+from model.dataset import ViewDataset
+from model.inference import GraspPlanner, Observation, PlannerOptions, prepare_cloud, run_network
+from model.metrics import ValidationMetrics
+
+
+@pytest.fixture(scope="module")
+def network():
+    torch.set_num_threads(2)
+    return load_network(BUNDLED_WEIGHTS)
+
+
+@pytest.fixture(scope="module")
+def views(sample_paths):
+    return [load_view(path) for path in sample_paths]
+
+
+def test_bundled_weights_carry_their_provenance():
+    metadata = read_metadata(BUNDLED_WEIGHTS)
+    assert metadata["steps"] > 0 and metadata["network_config"]["segmentation"] and metadata["network_config"]["collision"]
+    assert BUNDLED_WEIGHTS.stat().st_size < 30 * 2**20
+
+
+def test_graspable_precision_on_the_sample_is_well_above_chance(network, sample_paths):
+    dataset = ViewDataset(sample_paths, 20000)
+    metrics = ValidationMetrics()
+    base_rate = []
+    with torch.no_grad():
+        for index in range(len(dataset)):
+            batch = {k: v[None] for k, v in dataset[index].items()}
+            metrics.add(network(batch["xyz"], batch["features"]), batch)
+            base_rate.append(batch["graspable"].float().mean().item())
+    figures = metrics.summary()
+    chance = float(np.mean(base_rate))
+    # chance = the fraction of graspable points (about 0.08 here); an untrained network sits near it
+    assert figures["graspable_precision"] > 3 * chance, (figures, chance)
+    assert figures["graspable_recall"] > 0.2
+    assert figures["semantic_accuracy"] > 0.85
+
+
+def test_pipeline_grasps_lie_on_objects(network, gripper, views):
+    planner = GraspPlanner(network, gripper)
+    total = 0
+    for view in views:
+        result = planner.plan(Observation.from_rgbd(view.depth_metres, view.color_image, view.intrinsics))
+        if len(result.grasps) == 0:
+            continue
+        total += len(result.grasps)
+        object_points = view.points[view.labels.instance > 0]
+        distance, _ = cKDTree(object_points).query(result.grasps.translations)
+        assert distance.max() < 0.01, distance.max()
+    assert total > 0, "no grasp on any sample view"
+
+
+def test_fast_mean_shift_agrees_with_scikit_learn_on_real_embeddings(network, views):
+    view = views[0]
+    cloud, features = prepare_cloud(Observation.from_points(view.points, view.colors), PlannerOptions(), np.random.default_rng(0))
+    output = run_network(network, [cloud], [features], torch.device("cpu"))[0]
+    embedding = output.embedding[output.foreground]
+    sample = np.random.default_rng(0).choice(len(embedding), min(3000, len(embedding)), replace=False)
+    ours, _ = mean_shift(embedding[sample], bandwidth=1.0)
+    reference = MeanShift(bandwidth=1.0, bin_seeding=True).fit_predict(embedding[sample])
+    assert adjusted_rand_score(reference, ours) >= 0.95
