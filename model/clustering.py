@@ -20,9 +20,9 @@ import torch
 def mean_shift(
     embeddings: np.ndarray | torch.Tensor,
     bandwidth: float = 1.0,
-    max_samples: int = 2000,
-    max_seeds: int = 300,
-    max_iterations: int = 50,
+    max_samples: int = 1000,
+    max_seeds: int = 120,
+    max_iterations: int = 25,
     min_support: float = 0.01,
     seed: int = 0,
 ) -> tuple[np.ndarray, np.ndarray]:

@@ -337,14 +337,14 @@ class GraspPlanner:
         timings["cluster"] = 1000 * (time.perf_counter() - clock)
         clock = time.perf_counter()
         candidates, collision_free = select_grasps(cloud, output, labels, self.gripper, options)
-        survivors = pose_nms(candidates, options.nms_distance, options.nms_angle, max_candidates=1024)
+        survivors = pose_nms(candidates, options.nms_distance, options.nms_angle)
         grasps, collision_free = candidates[survivors], collision_free[survivors]
         timings["nms"] = 1000 * (time.perf_counter() - clock)
         clock = time.perf_counter()
         if options.recheck and len(grasps):
-            # Re-check only the best few per instance (twice what is returned), against the points
+            # Re-check only the best few per instance (a few more than are returned), against the points
             # near them: the exact test is (grasps x points), so both are kept small.
-            shortlist = top_k(grasps, 2 * options.max_grasps_per_instance, 2 * options.max_grasps)
+            shortlist = top_k(grasps, options.max_grasps_per_instance + 5, options.max_grasps + 25)
             grasps, collision_free = grasps[shortlist], collision_free[shortlist]
             reach = float(self.gripper.bounding_radius(np.array([self.gripper.max_width]), np.array([self.gripper.max_depth]))[0])
             lower, upper = grasps.translations.min(axis=0) - reach, grasps.translations.max(axis=0) + reach

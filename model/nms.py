@@ -34,22 +34,26 @@ def suppression_matrix(grasps: GraspSet, distance: float, angle: float) -> np.nd
     return close & (grasps.object_ids[:, None] == grasps.object_ids[None])
 
 
-def pose_nms(grasps: GraspSet, distance: float = 0.01, angle: float = np.radians(30.0), max_candidates: int = 4096) -> np.ndarray:
+def pose_nms(grasps: GraspSet, distance: float = 0.01, angle: float = np.radians(30.0), max_candidates: int = 512) -> np.ndarray:
     """Indices of the surviving grasps, best score first.
 
     ``object_ids`` hold the instance of each grasp; grasps of different instances never suppress
-    each other. Only the ``max_candidates`` best grasps are considered (the matrix is N x N).
+    each other, so each instance gets its own (n_i x n_i) matrix (a loop over the few instances).
+    Only the ``max_candidates`` best grasps of each instance are considered.
     """
-    order = np.argsort(-grasps.scores, kind="stable")[:max_candidates]
-    close = suppression_matrix(grasps[order], distance, angle)
-    remaining = np.ones(len(order), dtype=bool)
     kept = []
-    while remaining.any():
-        best = int(np.argmax(remaining))  # first remaining = best remaining score
-        kept.append(best)
-        remaining &= ~close[best]
-        remaining[best] = False
-    return order[np.array(kept, dtype=np.int64)]
+    for instance in np.unique(grasps.object_ids):
+        members = np.flatnonzero(grasps.object_ids == instance)
+        order = members[np.argsort(-grasps.scores[members], kind="stable")[:max_candidates]]
+        close = suppression_matrix(grasps[order], distance, angle)
+        remaining = np.ones(len(order), dtype=bool)
+        while remaining.any():
+            best = int(np.argmax(remaining))  # first remaining = best remaining score
+            kept.append(order[best])
+            remaining &= ~close[best]
+            remaining[best] = False
+    kept = np.array(kept, dtype=np.int64)
+    return kept[np.lexsort((kept, -grasps.scores[kept]))]
 
 
 def pose_nms_reference(grasps: GraspSet, distance: float = 0.01, angle: float = np.radians(30.0)) -> np.ndarray:
