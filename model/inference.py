@@ -308,6 +308,8 @@ class GraspPlanner:
         self.network = network.to(device)
         self.gripper = gripper
         self.device = torch.device(device)
+        # The farthest any part of the gripper gets from its grasp point: crops the re-check cloud.
+        self._reach = float(gripper.bounding_radius(np.array([gripper.max_width]), np.array([gripper.max_depth]))[0])
 
     def plan(self, observation: Observation, options: PlannerOptions = PlannerOptions()) -> PlanResult:
         return self.plan_batch([observation], options)[0]
@@ -346,8 +348,8 @@ class GraspPlanner:
             # near them: the exact test is (grasps x points), so both are kept small.
             shortlist = top_k(grasps, options.max_grasps_per_instance + 5, options.max_grasps + 25)
             grasps, collision_free = grasps[shortlist], collision_free[shortlist]
-            reach = float(self.gripper.bounding_radius(np.array([self.gripper.max_width]), np.array([self.gripper.max_depth]))[0])
-            lower, upper = grasps.translations.min(axis=0) - reach, grasps.translations.max(axis=0) + reach
+            lower = grasps.translations.min(axis=0) - self._reach
+            upper = grasps.translations.max(axis=0) + self._reach
             nearby = cloud.points[box_mask(cloud.points, lower, upper)]
             collides, inner = points_in_gripper(grasps, self.gripper, nearby)
             valid = ~collides & (inner >= options.min_inner_points)
