@@ -5,14 +5,15 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 EXTRAS ?= train,eval,dev
 
-.PHONY: install test serve openapi grpc-stubs bench-data sample clean-venv
+.PHONY: install test serve openapi grpc-stubs bench-data sample evaluate evaluate-small clean-venv
 
-$(STAMP): requirements.lock pyproject.toml scripts/install-system-deps.sh
+$(STAMP): requirements.lock requirements-nodeps.txt pyproject.toml scripts/install-system-deps.sh
 	scripts/install-system-deps.sh
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	# requirements.lock pins every package (torch==2.13.0, the CPU build); the project itself adds none.
 	$(PY) -m pip install --quiet -r requirements.lock
+	$(PY) -m pip install --quiet --no-deps -r requirements-nodeps.txt
 	$(PY) -m pip install --quiet --no-deps -e .
 	touch $@
 
@@ -38,6 +39,13 @@ bench-data: $(STAMP)
 # Rebuild the committed sample views under tests/data/sample (deterministic).
 sample: $(STAMP)
 	$(PY) -m model.data sample --out tests/data/sample
+
+# The whole evaluation (issue #7): AP vs peers, ablations, simulated robot; report in results/eval.
+evaluate: $(STAMP)
+	$(PY) -m model.evaluation --out results/eval
+
+evaluate-small: $(STAMP)
+	$(PY) -m model.evaluation --small --out results/eval-small
 
 clean-venv:
 	rm -rf $(VENV)

@@ -114,3 +114,10 @@ def is_proper_rotation(rotations: np.ndarray, atol: float = 1e-6) -> np.ndarray:
     gram = np.swapaxes(rotations, -1, -2) @ rotations
     orthonormal = np.all(np.abs(gram - np.eye(3)) < atol, axis=(-1, -2))
     return orthonormal & (np.abs(np.linalg.det(rotations) - 1.0) < atol)
+
+
+def rotation_from_z_approach(rotations: np.ndarray) -> np.ndarray:
+    """GraspNet rotations from gripper frames with approach = z and closing = x (Contact-GraspNet,
+    Panda/franka convention). [v_A, v_C, v_A x v_C] = [z, x, z x x] = [z, x, y]: a cyclic column
+    permutation, so the result is still a proper rotation."""
+    return np.asarray(rotations)[..., :, [2, 0, 1]]

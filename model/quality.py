@@ -40,11 +40,13 @@ def raycasting_scene(mesh: o3d.geometry.TriangleMesh) -> o3d.t.geometry.Raycasti
 
 
 def find_jaw_contacts(
-    scene: o3d.t.geometry.RaycastingScene, centres: np.ndarray, closings: np.ndarray, reach: float
+    scene: o3d.t.geometry.RaycastingScene, centres: np.ndarray, closings: np.ndarray, reach: float | np.ndarray
 ) -> JawContacts:
-    """Contacts of jaws that start ``reach`` from ``centres`` on both sides and close along ``closings``."""
+    """Contacts of jaws that start ``reach`` (one value, or one per jaw) from ``centres`` on both
+    sides and close along ``closings``."""
     count = len(centres)
-    origins = np.concatenate([centres + reach * closings, centres - reach * closings])
+    reach = np.broadcast_to(np.asarray(reach, dtype=np.float64), (count,))
+    origins = np.concatenate([centres + reach[:, None] * closings, centres - reach[:, None] * closings])
     directions = np.concatenate([-closings, closings])
     rays = np.concatenate([origins, directions], axis=1).astype(np.float32)
     hits = scene.cast_rays(o3d.core.Tensor(rays))

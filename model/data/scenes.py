@@ -82,6 +82,11 @@ class TableSimulation:
         self.centres.append(centre)
         return body
 
+    def remove(self, body: int) -> None:
+        index = self.bodies.index(body)
+        pybullet.removeBody(body, physicsClientId=self.client)
+        del self.bodies[index], self.centres[index]
+
     def top_height(self) -> float:
         """Highest point of any body's bounding box (0 for an empty table)."""
         tops = [pybullet.getAABB(body, physicsClientId=self.client)[1][2] for body in self.bodies]
@@ -129,27 +134,31 @@ class TableSimulation:
         return False
 
 
-def build_scene(objects: list[ObjectSpec], seed: int, drop_area: float = 0.12) -> Scene:
-    """Drop ``objects`` one by one onto the table and let them settle.
+def drop_objects(simulation: TableSimulation, objects: list[ObjectSpec], rng: np.random.Generator, drop_area: float = 0.12) -> np.ndarray:
+    """Drop ``objects`` one by one into ``simulation`` and let them settle; True per object left on the table.
 
-    Raises PhysicsExploded when the simulation diverges or never comes to rest. Objects that roll
-    off the table are left out of the returned scene.
+    Raises PhysicsExploded when the simulation diverges or never comes to rest.
     """
-    rng = np.random.default_rng(seed)
     rotations = random_rotations(rng, len(objects))
+    for spec, rotation in zip(objects, rotations):
+        position = np.array([*rng.uniform(-drop_area, drop_area, 2), 0.0])
+        # Start just above everything placed so far, so that no two bodies start interpenetrating.
+        radius = np.linalg.norm(load_mesh(spec.physics_mesh).extents * np.asarray(spec.scale)) / 2
+        position[2] = simulation.top_height() + radius + 0.01
+        simulation.add_object(spec, position, rotation)
+        simulation.step(60)
+        simulation.check_sane()
+    if not simulation.settle():
+        raise PhysicsExploded("objects did not come to rest")
+    poses = simulation.poses()
+    return np.all(np.abs(poses[:, :2, 3]) < TABLE_HALF_SIZE - 0.02, axis=1) & (poses[:, 2, 3] > -0.05)
+
+
+def build_scene(objects: list[ObjectSpec], seed: int, drop_area: float = 0.12) -> Scene:
+    """A settled scene of ``objects``; those that roll off the table are left out of it."""
     with TableSimulation() as simulation:
-        for spec, rotation in zip(objects, rotations):
-            position = np.array([*rng.uniform(-drop_area, drop_area, 2), 0.0])
-            # Start just above everything placed so far, so that no two bodies start interpenetrating.
-            radius = np.linalg.norm(load_mesh(spec.physics_mesh).extents * np.asarray(spec.scale)) / 2
-            position[2] = simulation.top_height() + radius + 0.01
-            simulation.add_object(spec, position, rotation)
-            simulation.step(60)
-            simulation.check_sane()
-        if not simulation.settle():
-            raise PhysicsExploded("objects did not come to rest")
+        on_table = drop_objects(simulation, objects, np.random.default_rng(seed), drop_area)
         poses = simulation.poses()
-    on_table = np.all(np.abs(poses[:, :2, 3]) < TABLE_HALF_SIZE - 0.02, axis=1) & (poses[:, 2, 3] > -0.05)
     for spec in np.array(objects, dtype=object)[~on_table]:
         log.info("scene %d: %s fell off the table and is left out", seed, spec.name)
     return Scene([spec for spec, keep in zip(objects, on_table) if keep], poses[on_table], seed)

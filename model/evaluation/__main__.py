@@ -1,0 +1,126 @@
+"""One command for the whole evaluation: ``python -m model.evaluation --out results/eval``.
+
+AP on the seen/similar/novel views for ours and the peers (graspnetAPI's scorer and the fast one),
+the ablations (trained here to a fixed step budget, then scored), the simulated robot experiment,
+and ``<out>/report.md`` with its plots. Every stage writes CSV files and resumes from them, so a
+long run can be stopped and continued. ``--small`` is the CI-sized version on the committed sample.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import shlex
+import sys
+import time
+from pathlib import Path
+
+from model.evaluation import ablation, benchmark, simulation
+from model.evaluation.methods import METHODS, make_method
+from model.evaluation.report import write_report
+from model.gripper import load_gripper
+
+log = logging.getLogger("model.evaluation")
+REPO = Path(__file__).resolve().parents[2]
+SAMPLE = REPO / "tests" / "data" / "sample"
+SMOKE_CONFIG = REPO / "tests" / "smoke_train.yaml"
+# Seconds per view or attempt on this 2-core machine (measured; used only for the estimate).
+PREDICT_SECONDS = {"sscl": 0.6, "geometric": 2.5, "contact_graspnet": 6.0}
+SCORE_SECONDS = {"graspnet": 6.0, "fast": 0.3}
+TRAIN_STEP_SECONDS = 1.45
+ATTEMPTS_PER_SCENE, PHYSICS_SECONDS = 6, 2.5
+
+
+def parse(argv: list[str] | None) -> argparse.Namespace:
+    parser = argparse.ArgumentParser(prog="python -m model.evaluation", description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, default=Path("results/eval"))
+    parser.add_argument("--small", action="store_true", help="CI size: 2 sample views, 1 simulated scene, a few training steps")
+    parser.add_argument("--data", type=Path, default=Path("data"), help="folder with the seen/similar/novel view folders")
+    parser.add_argument("--splits", default="seen,similar,novel")
+    parser.add_argument("--scenes", type=int, default=30, help="scenes per split")
+    parser.add_argument("--views-per-scene", type=int, default=2)
+    parser.add_argument("--methods", default=",".join(METHODS))
+    parser.add_argument("--scorer", choices=benchmark.SCORERS, default="graspnet", help="scorer of the main table (the fast one always runs too)")
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--ablation-steps", type=int, default=300, help="training budget of every ablation variant (0: skip)")
+    parser.add_argument("--ablation-scenes", type=int, default=30, help="scenes per split (1 view each) to score ablations on")
+    parser.add_argument("--sim-scenes", type=int, default=10, help="simulated scenes per object count (0: skip)")
+    parser.add_argument("--sim-minutes", type=float, default=None, help="stop the simulation after this long (resumable)")
+    return parser.parse_args(argv)
+
+
+def estimate_seconds(views: int, methods: list[str], scorers: list[str], workers: int, ablation_views: int, args) -> float:
+    predict = views * sum(PREDICT_SECONDS[m] for m in methods)
+    score = views * len(methods) * sum(SCORE_SECONDS[s] for s in scorers) / workers
+    ablations = len(ablation.VARIANTS) * (args.ablation_steps * TRAIN_STEP_SECONDS + ablation_views * (PREDICT_SECONDS["sscl"] + SCORE_SECONDS["fast"]))
+    scenes = args.sim_scenes * len(simulation.ExperimentConfig().object_counts)
+    sim = scenes * sum(ATTEMPTS_PER_SCENE * (PREDICT_SECONDS[m] + PHYSICS_SECONDS) for m in methods)
+    if args.sim_minutes is not None:
+        sim = min(sim, 60 * args.sim_minutes)
+    return predict + score + ablations + sim
+
+
+def main(argv: list[str] | None = None) -> int:
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(message)s")
+    args = parse(argv)
+    out = args.out
+    methods = [m for m in args.methods.split(",") if m]
+    unknown = set(methods) - set(METHODS)
+    if unknown:
+        raise SystemExit(f"--methods: unknown {sorted(unknown)}; choose from {METHODS}")
+    if args.small:
+        splits, view_sets = ["seen"], [benchmark.ViewSet("seen", tuple(sorted(SAMPLE.glob("scene_*_view_*.npz")))[:2])]
+        ablation_sets, train_dirs, base_config = view_sets, [str(SAMPLE)], SMOKE_CONFIG
+        args.ablation_steps, args.sim_scenes = min(args.ablation_steps, 2), min(args.sim_scenes, 1)
+        sim_config = simulation.ExperimentConfig(object_counts=(5,), scenes_per_count=args.sim_scenes, max_attempts=2)
+    else:
+        splits = [s for s in args.splits.split(",") if s]
+        view_sets = [benchmark.select_views(args.data / s, s, args.scenes, args.views_per_scene) for s in splits]
+        ablation_sets = [benchmark.select_views(args.data / s, s, args.ablation_scenes, 1) for s in splits]
+        train_dirs, base_config = None, ablation.BASE_CONFIG
+        sim_config = simulation.ExperimentConfig(scenes_per_count=args.sim_scenes)
+    for views in view_sets:
+        if not views.paths:
+            raise SystemExit(f"no views for split {views.split!r} under {args.data / views.split}: generate them first (README)")
+    scorers = [args.scorer] + [s for s in benchmark.SCORERS if s != args.scorer]
+    views = sum(len(v.paths) for v in view_sets)
+    ablation_views = sum(len(v.paths) for v in ablation_sets) if args.ablation_steps else 0
+    estimate = estimate_seconds(views, methods, scorers, args.workers, ablation_views, args)
+    print(f"expected runtime: about {estimate / 60:.0f} min ({views} views x {len(methods)} methods, "
+          f"{len(ablation.VARIANTS) if args.ablation_steps else 0} ablation variants x {args.ablation_steps} steps, "
+          f"{args.sim_scenes} simulated scenes per object count); every stage resumes if stopped", flush=True)
+    started = time.monotonic()
+    gripper = load_gripper()
+    predictors = {name: make_method(name, gripper) for name in methods}
+    benchmark.predict(out, view_sets, predictors)
+    for scorer in scorers:
+        benchmark.score(out, view_sets, methods, scorer, args.workers)
+    ablations = []
+    if args.ablation_steps:
+        weights = ablation.train_variants(out / "ablation", args.ablation_steps, train_dirs=train_dirs, base=base_config)
+        variant_methods = {f"ablation:{name}": make_method("sscl", gripper, weights=path) for name, path in weights.items()}
+        benchmark.predict(out, ablation_sets, variant_methods)
+        benchmark.score(out, ablation_sets, list(variant_methods), "fast", args.workers)
+        ablations = list(weights)
+    if args.sim_scenes:
+        deadline = time.monotonic() + 60 * args.sim_minutes if args.sim_minutes else None
+        simulation.run_experiment(out, predictors, gripper, sim_config, deadline)
+    meta = {
+        "title": "small (CI)" if args.small else "full",
+        "command": "python -m model.evaluation " + " ".join(shlex.quote(a) for a in (argv if argv is not None else sys.argv[1:])),
+        "scorers": scorers,
+        "facts": {
+            "views": ", ".join(f"{v.split}: {len(v.paths)} views of {len({p.name.split('_view_')[0] for p in v.paths})} scenes" for v in view_sets),
+            "machine": "2 CPU cores, no GPU; each method's time is its median wall time per view, measured in the same run",
+            "wall time of this run": f"{(time.monotonic() - started) / 60:.1f} min",
+        },
+        "ablation_budget": f"Budget: every variant trained from scratch for {args.ablation_steps} steps (batch and points of `{base_config.name}`), on the same views; scored on {ablation_views} views (1 per scene).",
+        "simulation": f"Novel-split objects, one oblique RGB-D view per attempt, at most {sim_config.max_attempts} attempts per scene; "
+                      "success = lifted and still held after the wait. Counts of scenes and attempts are per row.",
+    }
+    print(f"report: {write_report(out, methods, splits, ablations, meta)}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

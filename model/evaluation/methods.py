@@ -1,0 +1,59 @@
+"""Ours and the peers behind one signature: ``method(frame) -> GraspSet`` in the camera frame.
+
+A ``Frame`` is what a robot's camera gives: RGB-D, intrinsics and the camera pose in a z-up table
+frame (Contact-GraspNet needs the pose; the others ignore it). ``make_method`` builds each by name,
+so the AP benchmark and the simulated robot call exactly the same thing.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from model.camera import Intrinsics
+from model.checkpoint import BUNDLED_WEIGHTS, load_network
+from model.data.views import View
+from model.evaluation.geometric import antipodal_grasps
+from model.grasp import GraspSet
+from model.gripper import GripperGeometry
+from model.inference import GraspPlanner, Observation, PlannerOptions
+
+METHODS = ("sscl", "geometric", "contact_graspnet")
+
+
+@dataclass
+class Frame:
+    depth: np.ndarray  # (H, W) metres, 0 = missing
+    color: np.ndarray  # (H, W, 3) uint8
+    intrinsics: Intrinsics
+    camera_pose: np.ndarray  # T_table_cam
+
+    @classmethod
+    def from_view(cls, view: View) -> "Frame":
+        return cls(view.depth_metres, view.color_image, view.intrinsics, view.camera_pose)
+
+    def observation(self) -> Observation:
+        return Observation.from_rgbd(self.depth, self.color, self.intrinsics)
+
+
+Method = Callable[[Frame], GraspSet]
+
+
+def make_method(name: str, gripper: GripperGeometry, weights: Path = BUNDLED_WEIGHTS, seed: int = 0) -> Method:
+    if name == "sscl":
+        planner = GraspPlanner(load_network(weights), gripper)
+        # More than the service's default, so that the evaluation's own NMS and top-k do the cut.
+        options = PlannerOptions(max_grasps_per_instance=20, max_grasps=100, seed=seed)
+        return lambda frame: planner.plan(frame.observation(), options).grasps
+    if name == "geometric":
+        rng = np.random.default_rng(seed)
+        return lambda frame: antipodal_grasps(frame.observation().points, gripper, rng)
+    if name == "contact_graspnet":
+        from model.evaluation.contact_graspnet import ContactGraspNet
+
+        network = ContactGraspNet(gripper, seed)
+        return lambda frame: network.predict(frame.observation().points, frame.camera_pose)
+    raise ValueError(f"unknown method {name!r}; choose from {METHODS}")

@@ -1,0 +1,46 @@
+"""Append-only CSV logs, as VGN keeps its experiments: one row per event, written as it happens.
+
+A run resumes by reading what its CSV already holds. Each row is written with one ``write`` and
+flushed, so a killed run loses at most the row in flight; a torn last line is skipped on reading.
+"""
+
+from __future__ import annotations
+
+import csv
+import os
+from pathlib import Path
+
+
+class CsvLog:
+    def __init__(self, path: str | Path, columns: list[str]):
+        self.path, self.columns = Path(path), list(columns)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        if self.path.exists() and self.path.stat().st_size:
+            with open(self.path, newline="") as stream:
+                header = next(csv.reader(stream), [])
+            if header != self.columns:
+                raise ValueError(f"{self.path}: columns {header} differ from {self.columns}; use another output folder")
+        else:
+            with open(self.path, "w", newline="") as stream:
+                stream.write(",".join(self.columns) + "\n")
+
+    def rows(self) -> list[dict[str, str]]:
+        with open(self.path, newline="") as stream:
+            return [row for row in csv.DictReader(stream) if None not in row.values() and len(row) == len(self.columns)]
+
+    def append(self, **values) -> None:
+        missing = set(self.columns) - set(values)
+        if missing:
+            raise ValueError(f"{self.path}: row lacks {sorted(missing)}")
+        line = ",".join(_cell(values[column]) for column in self.columns) + "\n"
+        with open(self.path, "a", newline="") as stream:
+            stream.write(line)
+            stream.flush()
+            os.fsync(stream.fileno())
+
+
+def _cell(value) -> str:
+    text = f"{value:.6g}" if isinstance(value, float) else str(value)
+    if any(character in text for character in ',"\n'):
+        raise ValueError(f"CSV value {text!r} holds a separator")
+    return text
