@@ -12,6 +12,7 @@ the grasps it keeps. ``pose_nms_reference`` is the plain loop of the paper, for 
 from __future__ import annotations
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from model.grasp import GraspSet
 
@@ -21,17 +22,34 @@ FLIP = np.diag([1.0, -1.0, -1.0])
 def rotation_distance(first: np.ndarray, second: np.ndarray) -> np.ndarray:
     """Pairwise symmetric angles (A, B) between rotations (A, 3, 3) and (B, 3, 3)."""
     # trace(R1^T R2) = sum of the elementwise product, for all pairs at once; likewise for the twin.
-    traces = np.einsum("aij,bij->ab", first, second)
-    twin_traces = np.einsum("aij,bij->ab", first, second @ FLIP)
-    cosine = (np.maximum(traces, twin_traces) - 1.0) / 2.0
-    return np.arccos(np.clip(cosine, -1.0, 1.0))
+    return _angle(np.einsum("aij,bij->ab", first, second), np.einsum("aij,bij->ab", first, second @ FLIP))
+
+
+def paired_rotation_distance(first: np.ndarray, second: np.ndarray) -> np.ndarray:
+    """Symmetric angles (N,) between rotations first[n] and second[n]."""
+    return _angle(np.einsum("nij,nij->n", first, second), np.einsum("nij,nij->n", first, second @ FLIP))
+
+
+def _angle(traces: np.ndarray, twin_traces: np.ndarray) -> np.ndarray:
+    # trace(R1^T R2) = 1 + 2 cos(angle); the twin's trace gives the angle to the flipped grasp.
+    return np.arccos(np.clip((np.maximum(traces, twin_traces) - 1.0) / 2.0, -1.0, 1.0))
 
 
 def suppression_matrix(grasps: GraspSet, distance: float, angle: float) -> np.ndarray:
-    """(N, N) True where grasp j is within both thresholds of grasp i (and of the same instance)."""
-    gaps = np.linalg.norm(grasps.translations[:, None] - grasps.translations[None], axis=-1)
-    close = (gaps < distance) & (rotation_distance(grasps.rotations, grasps.rotations) < angle)
-    return close & (grasps.object_ids[:, None] == grasps.object_ids[None])
+    """(N, N) True where grasp j is within both thresholds of grasp i (and of the same instance).
+
+    A k-d tree finds the pairs within ``distance`` first; only those (a small fraction of N^2)
+    get the rotation test.
+    """
+    count = len(grasps)
+    close = np.zeros((count, count), dtype=bool)
+    pairs = cKDTree(grasps.translations).query_pairs(distance, output_type="ndarray")
+    first, second = pairs[:, 0], pairs[:, 1]
+    near = paired_rotation_distance(grasps.rotations[first], grasps.rotations[second]) < angle
+    near &= grasps.object_ids[first] == grasps.object_ids[second]
+    close[first[near], second[near]] = close[second[near], first[near]] = True
+    close[np.arange(count), np.arange(count)] = True
+    return close
 
 
 def pose_nms(grasps: GraspSet, distance: float = 0.01, angle: float = np.radians(30.0), max_candidates: int = 512) -> np.ndarray:

@@ -45,8 +45,9 @@ Method = Callable[[Frame], GraspSet]
 def make_method(name: str, gripper: GripperGeometry, weights: Path = BUNDLED_WEIGHTS, seed: int = 0) -> Method:
     if name == "sscl":
         planner = GraspPlanner(load_network(weights), gripper)
-        # More than the service's default, so that the evaluation's own NMS and top-k do the cut.
-        options = PlannerOptions(max_grasps_per_instance=20, max_grasps=100, seed=seed)
+        # More grasps than the service's default, so that the evaluation's own NMS and top-k do the
+        # cut, and thresholds of 0.3 (AP 7.0 vs 4.1 at 0.5 on six training-split views, fast scorer).
+        options = PlannerOptions(graspable_threshold=0.3, collision_threshold=0.3, max_grasps_per_instance=20, max_grasps=100, seed=seed)
         return lambda frame: planner.plan(frame.observation(), options).grasps
     if name == "geometric":
         rng = np.random.default_rng(seed)

@@ -51,7 +51,10 @@ def scorer_agreement(out: Path) -> dict:
     path = out / "scores_graspnet.csv"
     rows = CsvLog(path, SCORE_COLUMNS).rows() if path.exists() else []
     grasps = sum(int(r["evaluated"]) for r in rows)
-    fraction = lambda column: sum(int(r[column]) for r in rows) / grasps if grasps else float("nan")  # noqa: E731
+
+    def fraction(column: str) -> float:
+        return sum(int(r[column]) for r in rows) / grasps if grasps else float("nan")
+
     return {"grasps": grasps, "views": len(rows), "same_label": fraction("same_label"), "same_success": fraction("same_success")}
 
 
