@@ -7,12 +7,13 @@ EXTRAS ?= train,eval,dev
 
 .PHONY: install test serve openapi grpc-stubs bench-data sample evaluate evaluate-small clean-venv
 
-$(STAMP): requirements.lock requirements-nodeps.txt pyproject.toml scripts/install-system-deps.sh
+$(STAMP): requirements.lock requirements-eval.lock requirements-nodeps.txt pyproject.toml scripts/install-system-deps.sh
 	scripts/install-system-deps.sh
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	# requirements.lock pins every package (torch==2.13.0, the CPU build); the project itself adds none.
 	$(PY) -m pip install --quiet -r requirements.lock
+	$(PY) -m pip install --quiet -r requirements-eval.lock
 	$(PY) -m pip install --quiet --no-deps -r requirements-nodeps.txt
 	$(PY) -m pip install --quiet --no-deps -e .
 	touch $@
