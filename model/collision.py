@@ -14,6 +14,7 @@ import numpy as np
 
 from model.grasp import GraspSet
 from model.gripper import GripperGeometry
+from model.pointcloud import box_mask
 
 
 @dataclass
@@ -99,4 +100,20 @@ def points_in_gripper(grasps: GraspSet, gripper: GripperGeometry, points: np.nda
     )
     collides = np.any(tall & ((along_fingers & in_finger_band) | in_palm), axis=1)
     inner = np.sum(tall & along_fingers & (np.abs(y) <= half_width), axis=1)
+    return collides, inner
+
+
+def points_in_gripper_local(
+    grasps: GraspSet, gripper: GripperGeometry, points: np.ndarray, reach: float, chunk: int = 16
+) -> tuple[np.ndarray, np.ndarray]:
+    """``points_in_gripper`` over a whole cloud, each chunk of nearby grasps against only the points
+    within ``reach`` (the gripper's bounding radius) of its box: the (grasps x points) arrays stay small."""
+    collides = np.zeros(len(grasps), dtype=bool)
+    inner = np.zeros(len(grasps), dtype=np.int64)
+    order = np.argsort(grasps.translations[:, 0], kind="stable")  # spatially coherent chunks crop tighter
+    for start in range(0, len(order), chunk):  # a loop over a few chunks, each vectorized
+        members = order[start:start + chunk]
+        centres = grasps.translations[members]
+        nearby = points[box_mask(points, centres.min(axis=0) - reach, centres.max(axis=0) + reach)]
+        collides[members], inner[members] = points_in_gripper(grasps[members], gripper, nearby)
     return collides, inner

@@ -12,7 +12,7 @@ Stages (each a small function with arrays in and out, timed in ``result.timings`
 3. ``group_instances``: mean shift on the embeddings of predicted foreground points;
 4. ``select_grasps``: graspable points whose collision-free probability passes the threshold;
 5. ``pose_nms`` per instance (Algorithm 1), then top-k per instance and overall;
-6. optionally ``points_in_gripper``: an exact re-check of the final grasps against the observed
+6. optionally ``points_in_gripper_local``: an exact re-check of the final grasps against the observed
    cloud with the gripper's geometry.
 
 Bad input raises ``InvalidObservation`` naming the field; an observation that is valid but yields
@@ -30,7 +30,7 @@ import torch
 
 from model.camera import Intrinsics
 from model.clustering import mean_shift
-from model.collision import points_in_gripper
+from model.collision import points_in_gripper_local
 from model.frames import canonicalize_closing, grasp_rotation
 from model.grasp import GraspSet
 from model.gripper import GripperGeometry
@@ -348,10 +348,7 @@ class GraspPlanner:
             # near them: the exact test is (grasps x points), so both are kept small.
             shortlist = top_k(grasps, options.max_grasps_per_instance + 5, options.max_grasps + 25)
             grasps, collision_free = grasps[shortlist], collision_free[shortlist]
-            lower = grasps.translations.min(axis=0) - self._reach
-            upper = grasps.translations.max(axis=0) + self._reach
-            nearby = cloud.points[box_mask(cloud.points, lower, upper)]
-            collides, inner = points_in_gripper(grasps, self.gripper, nearby)
+            collides, inner = points_in_gripper_local(grasps, self.gripper, cloud.points, self._reach)
             valid = ~collides & (inner >= options.min_inner_points)
             grasps, collision_free = grasps[valid], collision_free[valid]
         best = top_k(grasps, options.max_grasps_per_instance, options.max_grasps)

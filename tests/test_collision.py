@@ -1,7 +1,8 @@
 import numpy as np
 import pytest
 
-from model.collision import CollisionMesh, below_plane, box_corners, collides_with_meshes
+from model.collision import CollisionMesh, below_plane, box_corners, collides_with_meshes, points_in_gripper, points_in_gripper_local
+from model.frames import random_rotations
 from model.grasp import GraspSet
 from tests.conftest import box_mesh
 
@@ -53,3 +54,17 @@ def test_table_plane(gripper):
     up = np.array([0, 0, 1.0])
     assert below_plane(grasp, gripper, up, 0.0).tolist() == [False]
     assert below_plane(grasp, gripper, up, 0.015).tolist() == [True]
+
+
+def test_chunked_local_recheck_equals_the_full_cloud_check(gripper):
+    rng = np.random.default_rng(3)
+    points = rng.uniform(-0.2, 0.2, (3000, 3))
+    count = 60
+    grasps = GraspSet(rng.uniform(-0.15, 0.15, (count, 3)), random_rotations(rng, count), rng.uniform(0.02, 0.1, count),
+                      rng.uniform(0.01, 0.04, count), gripper.height, 1.0, 1)
+    reach = float(gripper.bounding_radius(np.array([gripper.max_width]), np.array([gripper.max_depth]))[0])
+    collides, inner = points_in_gripper(grasps, gripper, points)
+    local_collides, local_inner = points_in_gripper_local(grasps, gripper, points, reach, chunk=7)
+    assert collides.any() and not collides.all()
+    np.testing.assert_array_equal(local_collides, collides)
+    np.testing.assert_array_equal(local_inner, inner)
