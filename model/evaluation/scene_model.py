@@ -19,7 +19,7 @@ from model.data.objects import get_object, scaled_mesh
 from model.data.scenes import TABLE_HALF_SIZE
 from model.data.views import View
 from model.frames import invert_transform, transform_points
-from model.storage import atomic_target
+from model.storage import atomic_save_npz, atomic_target
 
 MODEL_VOXEL = 0.008  # GraspNet's voxel size for the object model points
 TABLE_GRID = 0.008
@@ -93,6 +93,17 @@ def signed_distance_grid(mesh: o3d.geometry.TriangleMesh, cells: int = SDF_CELLS
     return distances.astype(np.float64), origin, resolution
 
 
+def object_sdf(name: str, directory: Path = EVAL_MODEL_DIR) -> tuple[np.ndarray, np.ndarray, float]:
+    """The object's SDF grid (values, origin, resolution), computed once and cached as npz."""
+    path = Path(directory) / f"{get_object(name).key}.sdf.npz"
+    if path.exists():
+        with np.load(path) as stored:
+            return stored["values"], stored["origin"], float(stored["resolution"])
+    values, origin, resolution = signed_distance_grid(object_mesh(name))
+    atomic_save_npz(path, values=values.astype(np.float32), origin=origin, resolution=np.float64(resolution))
+    return values.astype(np.float32), origin, resolution
+
+
 def export_dexnet_model(name: str, directory: Path = EVAL_MODEL_DIR) -> Path:
     """Write ``<name>.obj`` and ``<name>.sdf`` (once) and return the path without extension."""
     stem = Path(directory) / get_object(name).key  # keys hold dots: append, never with_suffix
@@ -103,7 +114,7 @@ def export_dexnet_model(name: str, directory: Path = EVAL_MODEL_DIR) -> Path:
         lines += ["f %d %d %d" % tuple(f + 1) for f in np.asarray(mesh.triangles)]
         with atomic_target(obj_path) as temporary:
             Path(temporary).write_text("\n".join(lines) + "\n")
-        values, origin, resolution = signed_distance_grid(mesh)
+        values, origin, resolution = object_sdf(name, directory)
         # dex-net's SdfFile: dims, origin, resolution, then one value a line with x varying fastest.
         header = "%d %d %d\n%.7f %.7f %.7f\n%.9f\n" % (*values.shape, *origin, resolution)
         with atomic_target(sdf_path) as temporary:
