@@ -104,7 +104,7 @@ class TableSimulation:
             rotation = Rotation.from_quat(orientation).as_matrix()
             # PyBullet reports the centre-of-mass frame; the mesh frame sits -centre from it.
             poses.append(make_transform(rotation, np.asarray(position) - rotation @ centre))
-        return np.array(poses)
+        return np.array(poses).reshape(-1, 4, 4)
 
     def speeds(self) -> np.ndarray:
         """(K, 2) linear and angular speed of every body."""
