@@ -199,8 +199,8 @@ def test_small_evaluation_writes_the_report(tmp_path):
     assert result.returncode == 0, result.stderr[-3000:]
     assert "expected runtime" in result.stdout
     report = (tmp_path / "report.md").read_text()
-    for method in ("sscl", "geometric", "contact_graspnet", "ablation", "Simulated robot"):
-        assert method in report
+    for section in ("| sscl |", "| geometric |", "| contact_graspnet |", "Ablations", "| quaternion |", "Simulated robot"):
+        assert section in report
     assert (tmp_path / "precision_graspnet.png").stat().st_size > 1000
     rows = CsvLog(tmp_path / "attempts.csv", ["method", "objects", "seed", "scene", "run", "attempt", "proposed", "success", "object", "remaining", "plan_seconds", "scene_done"]).rows()
     assert {r["method"] for r in rows} == {"sscl", "geometric", "contact_graspnet"}
