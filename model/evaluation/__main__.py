@@ -86,9 +86,9 @@ def main(argv: list[str] | None = None) -> int:
     views = sum(len(v.paths) for v in view_sets)
     ablation_views = sum(len(v.paths) for v in ablation_sets) if args.ablation_steps else 0
     estimate = estimate_seconds(views, methods, scorers, args.workers, ablation_views, args)
-    print(f"expected runtime: about {estimate / 60:.0f} min ({views} views x {len(methods)} methods, "
+    print(f"expected runtime from scratch: about {estimate / 60:.0f} min ({views} views x {len(methods)} methods, "
           f"{len(ablation.VARIANTS) if args.ablation_steps else 0} ablation variants x {args.ablation_steps} steps, "
-          f"{args.sim_scenes} simulated scenes per object count); every stage resumes if stopped", flush=True)
+          f"{args.sim_scenes} simulated scenes per object count); stages already in the CSV files are skipped", flush=True)
     started = time.monotonic()
     gripper = load_gripper()
     predictors = {name: make_method(name, gripper) for name in methods}
