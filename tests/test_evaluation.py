@@ -21,7 +21,7 @@ from model.evaluation.graspnet_adapter import _import_graspnet_api, graspnet_eva
 from model.evaluation.records import CsvLog
 from model.evaluation.scene_model import SceneModel, export_dexnet_model, object_mesh
 from model.evaluation.scorer import label_grasps, select_for_evaluation
-from model.evaluation.simulation import ExperimentConfig, SimulatedGripper, execute_grasp, summarize_attempts
+from model.evaluation.simulation import ATTEMPT_COLUMNS, ExperimentConfig, SimulatedGripper, execute_grasp, summarize_attempts
 from model.frames import grasp_rotation, is_proper_rotation, look_at, rotation_from_z_approach
 from model.grasp import GraspSet
 from model.inference import Observation
@@ -167,16 +167,15 @@ def test_simulated_gripper_lifts_a_cube_and_misses_beside_it(gripper):
 
 
 def test_attempt_log_resumes_and_ignores_unfinished_runs(tmp_path):
-    columns = ["method", "objects", "seed", "scene", "run", "attempt", "proposed", "success", "object", "remaining", "plan_seconds", "scene_done"]
-    log = CsvLog(tmp_path / "attempts.csv", columns)
-    row = dict(method="m", objects=5, seed=0, scene=0, object="", remaining=4, plan_seconds=0.1)
+    log = CsvLog(tmp_path / "attempts.csv", ATTEMPT_COLUMNS)
+    row = dict(method="m", objects=5, seed=0, scene=0, layout=0, object="", placed=4, remaining=3, plan_seconds=0.1)
     log.append(run="a", attempt=0, proposed=3, success=1, scene_done=0, **row)
     log.append(run="a", attempt=1, proposed=0, success=0, scene_done=1, **row)
     log.append(run="b", attempt=0, proposed=2, success=1, scene_done=0, **{**row, "scene": 1})  # interrupted
     with open(log.path, "a") as stream:
         stream.write("m,5,0")  # a torn last line
-    table = summarize_attempts(CsvLog(tmp_path / "attempts.csv", columns).rows())
-    assert table[("m", 5)] == {"scenes": 1, "attempts": 1, "success_rate": 1.0, "completion_rate": 0.2}
+    table = summarize_attempts(CsvLog(tmp_path / "attempts.csv", ATTEMPT_COLUMNS).rows())
+    assert table[("m", 5)] == {"scenes": 1, "placed": 4, "attempts": 1, "success_rate": 1.0, "completion_rate": 0.25}
     with pytest.raises(ValueError, match="columns"):
         CsvLog(log.path, ["other"])
 
@@ -202,5 +201,5 @@ def test_small_evaluation_writes_the_report(tmp_path):
     for section in ("| sscl |", "| geometric |", "| contact_graspnet |", "Ablations", "| quaternion |", "Simulated robot"):
         assert section in report
     assert (tmp_path / "precision_graspnet.png").stat().st_size > 1000
-    rows = CsvLog(tmp_path / "attempts.csv", ["method", "objects", "seed", "scene", "run", "attempt", "proposed", "success", "object", "remaining", "plan_seconds", "scene_done"]).rows()
+    rows = CsvLog(tmp_path / "attempts.csv", ATTEMPT_COLUMNS).rows()
     assert {r["method"] for r in rows} == {"sscl", "geometric", "contact_graspnet"}

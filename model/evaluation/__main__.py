@@ -29,6 +29,7 @@ PREDICT_SECONDS = {"sscl": 0.6, "geometric": 2.5, "contact_graspnet": 6.0}
 SCORE_SECONDS = {"graspnet": 6.0, "fast": 0.3}
 TRAIN_STEP_SECONDS = 1.45
 ATTEMPTS_PER_SCENE, PHYSICS_SECONDS = 6, 2.5
+STAGES = ("ap", "ablation", "simulation")
 
 
 def parse(argv: list[str] | None) -> argparse.Namespace:
@@ -46,6 +47,9 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
     parser.add_argument("--ablation-scenes", type=int, default=30, help="scenes per split (1 view each) to score ablations on")
     parser.add_argument("--sim-scenes", type=int, default=10, help="simulated scenes per object count (0: skip)")
     parser.add_argument("--sim-minutes", type=float, default=None, help="stop the simulation after this long (resumable)")
+    parser.add_argument("--stages", default=",".join(STAGES),
+                        help="stages to run now (the report covers whatever the output folder holds); e.g. one "
+                             "process per method running only 'simulation' shares the two cores with the others")
     return parser.parse_args(argv)
 
 
@@ -68,6 +72,9 @@ def main(argv: list[str] | None = None) -> int:
     unknown = set(methods) - set(METHODS)
     if unknown:
         raise SystemExit(f"--methods: unknown {sorted(unknown)}; choose from {METHODS}")
+    stages = [s for s in args.stages.split(",") if s]
+    if set(stages) - set(STAGES):
+        raise SystemExit(f"--stages: unknown {sorted(set(stages) - set(STAGES))}; choose from {list(STAGES)}")
     if args.small:
         splits, view_sets = ["seen"], [benchmark.ViewSet("seen", tuple(sorted(SAMPLE.glob("scene_*_view_*.npz")))[:2])]
         ablation_sets, train_dirs, base_config = view_sets, [str(SAMPLE)], SMOKE_CONFIG
@@ -79,11 +86,15 @@ def main(argv: list[str] | None = None) -> int:
         ablation_sets = [benchmark.select_views(args.data / s, s, args.ablation_scenes, 1) for s in splits]
         train_dirs, base_config = None, ablation.BASE_CONFIG
         sim_config = simulation.ExperimentConfig(scenes_per_count=args.sim_scenes)
-    for views in view_sets:
+    for views in view_sets if {"ap", "ablation"} & set(stages) else []:
         if not views.paths:
             raise SystemExit(f"no views for split {views.split!r} under {args.data / views.split}: generate them first (README)")
     scorers = [args.scorer] + [s for s in benchmark.SCORERS if s != args.scorer]
-    views = sum(len(v.paths) for v in view_sets)
+    if "ablation" not in stages:
+        args.ablation_steps = 0
+    if "simulation" not in stages:
+        args.sim_scenes = 0
+    views = sum(len(v.paths) for v in view_sets) if "ap" in stages else 0
     ablation_views = sum(len(v.paths) for v in ablation_sets) if args.ablation_steps else 0
     estimate = estimate_seconds(views, methods, scorers, args.workers, ablation_views, args)
     print(f"expected runtime from scratch: about {estimate / 60:.0f} min ({views} views x {len(methods)} methods, "
@@ -92,19 +103,19 @@ def main(argv: list[str] | None = None) -> int:
     started = time.monotonic()
     gripper = load_gripper()
     predictors = {name: make_method(name, gripper) for name in methods}
-    benchmark.predict(out, view_sets, predictors)
-    for scorer in scorers:
-        benchmark.score(out, view_sets, methods, scorer, args.workers)
-    ablations = []
+    if "ap" in stages:
+        benchmark.predict(out, view_sets, predictors)
+        for scorer in scorers:
+            benchmark.score(out, view_sets, methods, scorer, args.workers)
     if args.ablation_steps:
         weights = ablation.train_variants(out / "ablation", args.ablation_steps, train_dirs=train_dirs, base=base_config)
         variant_methods = {f"ablation:{name}": make_method("sscl", gripper, weights=path) for name, path in weights.items()}
         benchmark.predict(out, ablation_sets, variant_methods)
         benchmark.score(out, ablation_sets, list(variant_methods), "fast", args.workers)
-        ablations = list(weights)
     if args.sim_scenes:
         deadline = time.monotonic() + 60 * args.sim_minutes if args.sim_minutes else None
         simulation.run_experiment(out, predictors, gripper, sim_config, deadline)
+    ablations = [name for name in ablation.VARIANTS if any(benchmark.load_precisions(out, "fast", f"ablation:{name}", s) for s in splits)]
     meta = {
         "title": "small (CI)" if args.small else "full",
         "command": "python -m model.evaluation " + " ".join(shlex.quote(a) for a in (argv if argv is not None else sys.argv[1:])),
@@ -116,7 +127,9 @@ def main(argv: list[str] | None = None) -> int:
         },
         "ablation_budget": f"Budget: every variant trained from scratch for {args.ablation_steps} steps (batch and points of `{base_config.name}`), on the same views; scored on {ablation_views} views (1 per scene).",
         "simulation": f"Novel-split objects, one oblique RGB-D view per attempt, at most {sim_config.max_attempts} attempts per scene; "
-                      "success = lifted and still held after the wait. Counts of scenes and attempts are per row.",
+                      "success = lifted and still held after the wait; completion = objects removed / objects on the table after the drop "
+                      "(objects placed). A pile that never came to rest was redrawn from the next layout seed, the same for every method. "
+                      "Counts of scenes, objects and attempts are per row.",
     }
     print(f"report: {write_report(out, methods, splits, ablations, meta)}")
     return 0

@@ -15,14 +15,15 @@ class CsvLog:
     def __init__(self, path: str | Path, columns: list[str]):
         self.path, self.columns = Path(path), list(columns)
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        if self.path.exists() and self.path.stat().st_size:
+        try:
+            # Exclusive creation: runs sharing an output folder (one per method) never truncate each other.
+            with open(self.path, "x", newline="") as stream:
+                stream.write(",".join(self.columns) + "\n")
+        except FileExistsError:
             with open(self.path, newline="") as stream:
                 header = next(csv.reader(stream), [])
             if header != self.columns:
-                raise ValueError(f"{self.path}: columns {header} differ from {self.columns}; use another output folder")
-        else:
-            with open(self.path, "w", newline="") as stream:
-                stream.write(",".join(self.columns) + "\n")
+                raise ValueError(f"{self.path}: columns {header} differ from {self.columns}; use another output folder") from None
 
     def rows(self) -> list[dict[str, str]]:
         with open(self.path, newline="") as stream:

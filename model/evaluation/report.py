@@ -139,12 +139,12 @@ def write_report(out: Path, methods: list[str], splits: list[str], ablations: li
     if attempts_path.exists():
         table = summarize_attempts(CsvLog(attempts_path, ATTEMPT_COLUMNS).rows())
         lines += ["## 3. Simulated robot experiment (Table IV)", "", meta.get("simulation", ""), ""]
-        lines += ["| method | objects | scenes | attempts | success rate | completion rate |", "|---|---|---|---|---|---|"]
+        lines += ["| method | objects | scenes | objects placed | attempts | success rate | completion rate |", "|---|---|---|---|---|---|---|"]
         for (method, count), values in table.items():
-            lines.append(f"| {method} | {count} | {values['scenes']} | {values['attempts']} | "
+            lines.append(f"| {method} | {count} | {values['scenes']} | {values['placed']} | {values['attempts']} | "
                          f"{100 * values['success_rate']:.1f}% | {100 * values['completion_rate']:.1f}% |")
         for name, (success, completion) in PAPER_ROBOT.items():
-            lines.append(f"| {name} | 5/8/10 | 9 | - | {success:.1f}% | {completion:.1f}% |")
+            lines.append(f"| {name} | 5/8/10 | 9 | - | - | {success:.1f}% | {completion:.1f}% |")
         if table:
             plot_success(table, out / "success.png")
             lines += ["", "![success rates](success.png)", ""]

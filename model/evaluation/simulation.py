@@ -38,7 +38,7 @@ from model.grasp import GraspSet
 from model.gripper import GripperGeometry
 
 log = logging.getLogger(__name__)
-ATTEMPT_COLUMNS = ["method", "objects", "seed", "scene", "run", "attempt", "proposed", "success", "object", "remaining", "plan_seconds", "scene_done"]
+ATTEMPT_COLUMNS = ["method", "objects", "seed", "scene", "layout", "run", "attempt", "proposed", "success", "object", "placed", "remaining", "plan_seconds", "scene_done"]
 
 
 @dataclass(frozen=True)
@@ -52,6 +52,9 @@ class ExperimentConfig:
     hold_seconds: float = 1.0
     finger_force: float = 30.0
     move_seconds: float = 0.6
+    # A pile that never comes to rest (or diverges) is redrawn from the next layout seed, the same
+    # for every method, so each object count still gets its scenes.
+    layouts_per_scene: int = 4
 
 
 class SimulatedGripper:
@@ -141,8 +144,8 @@ def execute_grasp(simulation: TableSimulation, hand: SimulatedGripper, grasp: Gr
     return held[0] if held else None
 
 
-def scene_seed(method_seed: int, objects: int, scene: int) -> int:
-    digest = hashlib.sha256(f"sscl-sim:{method_seed}:{objects}:{scene}".encode()).digest()
+def scene_seed(method_seed: int, objects: int, scene: int, layout: int = 0) -> int:
+    digest = hashlib.sha256(f"sscl-sim:{method_seed}:{objects}:{scene}:{layout}".encode()).digest()
     return int.from_bytes(digest[:8], "little")
 
 
@@ -171,7 +174,7 @@ def run_scene(method: Method, gripper: GripperGeometry, count: int, seed: int, c
             started = time.perf_counter()
             grasps = method(frame) if np.any(view.depth > 0) else GraspSet.empty()
             plan_seconds = time.perf_counter() - started
-            row = {"attempt": attempt, "proposed": len(grasps), "success": 0, "object": "", "plan_seconds": plan_seconds}
+            row = {"attempt": attempt, "proposed": len(grasps), "success": 0, "object": "", "placed": len(placed), "plan_seconds": plan_seconds}
             if len(grasps) == 0:
                 yield {**row, "remaining": len(simulation.bodies), "scene_done": 1}
                 return
@@ -213,13 +216,21 @@ def run_experiment(
                 if deadline is not None and time.monotonic() > deadline:
                     log.info("time limit reached; rerun to continue from %s", attempts.path)
                     return
-                seed = config.seeds[scene % len(config.seeds)]
-                run = uuid.uuid4().hex[:8]  # rows of an interrupted run of this scene are ignored
-                try:
-                    for row in run_scene(method, gripper, count, scene_seed(seed, count, scene), config):
-                        attempts.append(method=name, objects=count, seed=seed, scene=scene, run=run, **row)
-                except PhysicsExploded as error:
-                    log.warning("%s: %d objects, scene %d skipped: %s", name, count, scene, error)
+                run_scene_layouts(attempts, name, method, gripper, count, scene, config)
+
+
+def run_scene_layouts(attempts: CsvLog, name: str, method: Method, gripper: GripperGeometry, count: int, scene: int, config: ExperimentConfig) -> None:
+    """Run one scene into ``attempts``, redrawing its layout while the physics rejects it."""
+    seed = config.seeds[scene % len(config.seeds)]
+    for layout in range(config.layouts_per_scene):
+        run = uuid.uuid4().hex[:8]  # rows of an interrupted or rejected run of this scene are ignored
+        try:
+            for row in run_scene(method, gripper, count, scene_seed(seed, count, scene, layout), config):
+                attempts.append(method=name, objects=count, seed=seed, scene=scene, layout=layout, run=run, **row)
+            return
+        except PhysicsExploded as error:
+            log.warning("%s: %d objects, scene %d, layout %d rejected: %s", name, count, scene, layout, error)
+    log.warning("%s: %d objects, scene %d skipped: no layout of %d came to rest", name, count, scene, config.layouts_per_scene)
 
 
 def summarize_attempts(rows: list[dict[str, str]]) -> dict[tuple[str, int], dict[str, float]]:
@@ -231,10 +242,12 @@ def summarize_attempts(rows: list[dict[str, str]]) -> dict[tuple[str, int], dict
         tries = [r for r in mine if int(r["proposed"]) > 0]
         successes = sum(int(r["success"]) for r in mine)
         runs = {r["run"] for r in mine}
+        placed = sum(int(r["placed"]) for r in mine if r["attempt"] == "0")  # objects on the table at the start
         table[key] = {
             "scenes": len(runs),
+            "placed": placed,
             "attempts": len(tries),
             "success_rate": successes / len(tries) if tries else float("nan"),
-            "completion_rate": successes / (key[1] * len(runs)),
+            "completion_rate": successes / placed if placed else float("nan"),
         }
     return table
