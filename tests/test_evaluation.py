@@ -72,11 +72,11 @@ def test_fast_scorer_agrees_with_graspnet_api(labelled_view):
     evaluated, reference = graspnet_eval_view(grasps, scene)
     assert len(evaluated) >= 30 and np.any(reference > 0) and np.any(reference < 0)
     fast = label_grasps(evaluated, scene)
-    # The issue asks for the same label on 95% of the grasps; measured 0.88 on this view (0.91-0.95 on
-    # others; the full run's figure is in the report): the gap is one friction level or a contact
-    # that dex-net's SDF line search misses.
-    assert np.mean(np.isclose(fast, reference)) >= 0.85
-    assert np.mean((fast > 0) == (reference > 0)) >= 0.85
+    # The issue asks for the same label on 95% of the grasps; measured 0.96 on this view (0.94 and
+    # 1.0 on the other two sample views; ray-cast contacts gave 0.88 here). What is left are jaws on
+    # flat stretches of the SDF, where dex-net's own fit rejects or accepts by rounding.
+    assert np.mean(np.isclose(fast, reference)) >= 0.93
+    assert np.mean((fast > 0) == (reference > 0)) >= 0.93
     # Its own selection (NMS, assignment, top-k) keeps about as many grasps as graspnetAPI's.
     assert abs(len(select_for_evaluation(grasps, scene)) - len(evaluated)) <= 5
 

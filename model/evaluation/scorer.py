@@ -4,11 +4,12 @@ The same steps as ``graspnetAPI.utils.eval_utils.eval_grasp``: pose-NMS (3 cm, 3
 assigned to the object with the nearest model point, the best 10 per object kept and then those
 scoring at least the 50th best overall, a collision and emptiness test of the gripper against the
 model points and the table (cropped to the object's box + 5 cm, as there), and force closure at
-mu in {0.2, ..., 1.2}. Force closure uses ray-cast jaw contacts on the mesh (``model.quality``)
-instead of dex-net's SDF line search: both close the jaws along the same line from the open
-fingers, and both test the contact line against each friction cone. The contact normals are
-dex-net's (a plane fitted to the SDF around the contact, ``surface_normals``): with the mesh's
-own triangle normals a tenth of the grasps moved by one friction level. ``tests/test_evaluation.py``
+mu in {0.2, ..., 1.2}. Force closure follows dex-net on the same SDF grid that is exported for
+it: its line search for each jaw's contact with the quadratic zero-crossing fit
+(``sdf_jaw_contact``), its plane-fit normals (``surface_normals``) and its friction-cone test, all
+vectorized over the grasps. Ray-cast contacts on the mesh with these normals agreed on 93.6% of
+the labels; the line search moves contacts near edges and thin parts, where the grid and the mesh
+differ, and brings that up. ``tests/test_evaluation.py``
 checks the agreement with graspnetAPI on the committed sample; the report gives it on every
 graspnetAPI-scored view.
 """
@@ -30,7 +31,7 @@ from model.grasp import GraspSet
 from model.gripper import GripperGeometry, load_gripper
 from model.nms import pose_nms
 from model.pointcloud import box_mask
-from model.quality import find_jaw_contacts, minimum_friction, raycasting_scene
+from model.quality import minimum_friction
 
 PER_OBJECT = 10
 CROP_MARGIN = 0.05
@@ -60,8 +61,10 @@ def select_for_evaluation(grasps: GraspSet, scene: SceneModel, per_object: int =
 
 @lru_cache(maxsize=256)
 def cached_sdf(name: str) -> tuple[np.ndarray, np.ndarray, float]:
-    """The object's signed-distance grid: the same one ``export_dexnet_model`` writes for dex-net."""
-    return object_sdf(name)
+    """The object's signed-distance grid as dex-net reads it from ``export_dexnet_model``'s text file
+    (float64 of values written with 6 decimals): its zero-crossing fits are that sensitive."""
+    values, origin, resolution = object_sdf(name)
+    return np.round(values.astype(np.float64), 6), origin, resolution
 
 
 def sdf_values(grid: tuple[np.ndarray, np.ndarray, float], coords: np.ndarray) -> np.ndarray:
@@ -118,19 +121,78 @@ def label_grasps(grasps: GraspSet, scene: SceneModel, gripper: GripperGeometry |
         object_from_camera = invert_transform(scene.poses[index])
         centres = transform_points(object_from_camera, group.fingertip_centres)
         closings = transform_directions(object_from_camera, group.closings)
-        # dex-net starts each jaw at the grasp's own half-width from the fingertip centre.
-        contacts = find_jaw_contacts(raycasting_scene(scene.meshes[index]), centres, closings, reach=group.widths / 2)
         grid = cached_sdf(scene.names[index])
-        (positive, positive_ok), (negative, negative_ok) = (surface_normals(grid, p) for p in (contacts.positive_point, contacts.negative_point))
+        # dex-net's jaws: one starts at c - w/2 v_C and closes along +v_C, the other from c + w/2 v_C along -v_C.
+        (negative_point, negative_found), (positive_point, positive_found) = (
+            sdf_jaw_contact(grid, centres - sign * group.widths[:, None] / 2 * closings, sign * closings, group.widths) for sign in (1.0, -1.0)
+        )
+        (positive, positive_ok), (negative, negative_ok) = (surface_normals(grid, p) for p in (positive_point, negative_point))
         # dex-net's friction test uses |n . axis| (normal orientation ignored): orient both along the jaw forces.
         positive *= np.sign(np.sum(positive * closings, axis=1, keepdims=True) + 1e-12)
         negative *= -np.sign(np.sum(negative * closings, axis=1, keepdims=True) - 1e-12)
         mu = minimum_friction(closings, positive, negative, FRICTIONS)
-        # Each dex-net jaw searches only from its open position to the centre, within the surface tolerance.
-        tolerance = grid[2] * np.sqrt(2) / 2
-        reached = (np.sum((contacts.positive_point - centres) * closings, axis=1) >= -tolerance) & (
-            np.sum((centres - contacts.negative_point) * closings, axis=1) >= -tolerance
-        )
-        mu = np.where(contacts.valid & reached & positive_ok & negative_ok, mu, np.inf)
+        distinct = np.any(positive_point != negative_point, axis=1)
+        mu = np.where(positive_found & negative_found & positive_ok & negative_ok & distinct, mu, np.inf)
         labels[members[free]] = np.where(np.isfinite(mu), mu, -1.0)
     return labels
+
+
+def sdf_jaw_contact(grid: tuple[np.ndarray, np.ndarray, float], starts: np.ndarray, directions: np.ndarray, widths: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """dex-net's ``find_contact`` for many jaws at once: object-frame contact points and whether found.
+
+    Each jaw samples its line from ``starts`` along ``directions`` for half its grasp's width, at
+    max(int(width / resolution), 3) points. The contact is the first sample on the surface
+    (|sdf| < resolution * sqrt(2) / 2) whose quadratic zero crossing exists and whose next sample
+    is not closer to the surface; it is moved to that zero crossing. As in dex-net, the search
+    stops at that sample: if the crossing is off the surface the jaw finds no contact.
+    """
+    _, origin, resolution = grid
+    threshold = resolution * np.sqrt(2) / 2
+    counts = np.maximum((widths / resolution).astype(np.int64), 3)
+    longest = int(counts.max())
+    step = np.arange(longest)[None, :]
+    fractions = step / np.maximum(counts[:, None] - 1, 1)
+    line = starts[:, None, :] + (fractions * widths[:, None] / 2)[..., None] * directions[:, None, :]
+    # dex-net's PointCloud holds the line in float32; on flat stretches of the SDF that rounding is
+    # what lifts the parabola's leading coefficient over 1e-10, so it is kept.
+    coords = (line.astype(np.float32).astype(np.float64) - origin) / resolution
+    inside_line = step < counts[:, None]
+    values = sdf_values(grid, coords)
+    # The three samples of each quadratic fit: (k-1, k, k+1), shifted inwards at the two ends.
+    first = np.clip(step - 1, 0, counts[:, None] - 3)
+    rows = np.arange(len(starts))[:, None]
+    x1, x2, x3 = (coords[rows, np.minimum(first + i, longest - 1)] for i in range(3))
+    y1, y2, y3 = (values[rows, np.minimum(first + i, longest - 1)] for i in range(3))
+    zero_crossing, has_crossing = quadratic_zero_crossing(x1, y1, x2, y2, x3, y3)
+    after = values[rows, np.minimum(step + 1, longest - 1)]
+    last = step == counts[:, None] - 1
+    candidate = inside_line & (np.abs(values) < threshold) & has_crossing & (last | (np.abs(after) >= np.abs(values)))
+    found = candidate.any(axis=1)
+    chosen = zero_crossing[np.arange(len(starts)), np.argmax(candidate, axis=1)]
+    on_surface = np.abs(sdf_values(grid, chosen)) < threshold
+    return origin + resolution * chosen, found & on_surface
+
+
+def quadratic_zero_crossing(x1, y1, x2, y2, x3, y3, eps: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+    """dex-net's ``Sdf3D.find_zero_crossing_quadratic`` over arrays of collinear sample triples.
+
+    The parabola through (0, y1), (t2, y2), (t3, y3) along the line; its last real root in [0, 10]
+    in NumPy's ``roots`` order, else its vertex; none when it is (nearly) a line, with a leading
+    coefficient below 1e-10, or when the crossing lies more than ``eps`` grid cells from x1.
+    """
+    t2 = np.linalg.norm(x2 - x1, axis=-1)
+    t3 = np.linalg.norm(x3 - x1, axis=-1)
+    ones, zeros = np.ones_like(t2), np.zeros_like(t2)
+    design = np.stack([np.stack([zeros, zeros, ones], -1), np.stack([t2 ** 2, t2, ones], -1), np.stack([t3 ** 2, t3, ones], -1)], -2)
+    a, b, c = np.moveaxis(np.linalg.solve(design, np.stack([y1, y2, y3], -1)[..., None])[..., 0], -1, 0)
+    curved = np.abs(a) >= 1e-10
+    safe_a = np.where(curved, a, 1.0)
+    # numpy.roots takes the eigenvalues of the companion matrix; the same batched call keeps its order.
+    companion = np.stack([np.stack([-b / safe_a, -c / safe_a], -1), np.stack([ones, zeros], -1)], -2)
+    roots = np.linalg.eigvals(companion)
+    usable = (roots.imag == 0) & (roots.real >= 0) & (roots.real <= 10)
+    last_usable = np.where(usable[..., 1], roots.real[..., 1], roots.real[..., 0])
+    t_zero = np.where(usable.any(-1), last_usable, -b / (2 * safe_a))
+    valid = curved & (np.abs(t_zero) <= eps)
+    direction = (x2 - x1) / np.maximum(t2, 1e-12)[..., None]
+    return x1 + t_zero[..., None] * direction, valid
