@@ -83,7 +83,7 @@ def main(argv: list[str] | None = None) -> int:
         f"synthetic scenes of pybullet_data meshes, docs/DATA.md), seed {config.get('seed')}.",
         f"- Config: `model/config/train_cpu.yaml` ({config.get('num_points')} points per view, batch {config.get('batch_size')}, "
         f"Adam lr {config.get('lr')}, halved every {config.get('lr_step_epochs')} epochs).",
-        f"- Command: `python -m model.train --config model/config/train_cpu.yaml"
+        "- Command: `python -m model.train --config model/config/train_cpu.yaml"
         + (f" --time-limit-minutes {config['time_limit_minutes']:g}" if config.get("time_limit_minutes") else "")
         + f"`, then `python -m model.card --run {args.run}`.",
         f"- Steps {metadata.get('steps')}, epochs completed {metadata.get('epochs_completed')}, "

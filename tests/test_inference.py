@@ -10,7 +10,7 @@ from model.camera import Intrinsics
 from model.clustering import mean_shift
 from model.collision import points_in_gripper
 from model.data.views import load_view
-from model.frames import random_rotations, rotation_about_z
+from model.frames import random_rotations
 from model.grasp import GraspSet
 from model.inference import GraspPlanner, InvalidObservation, Observation, PlannerOptions, Workspace, top_k
 from model.network import SSCLNet
