@@ -20,7 +20,7 @@ from model.evaluation.geometric import antipodal_grasps
 from model.evaluation.graspnet_adapter import _import_graspnet_api, graspnet_eval_view
 from model.evaluation.records import CsvLog
 from model.evaluation.scene_model import SceneModel, export_dexnet_model, object_mesh
-from model.evaluation.scorer import label_grasps, select_for_evaluation
+from model.evaluation.scorer import cached_sdf, label_grasps, quadratic_zero_crossing, sdf_jaw_contact, select_for_evaluation
 from model.evaluation.simulation import ATTEMPT_COLUMNS, ExperimentConfig, SimulatedGripper, execute_grasp, summarize_attempts
 from model.frames import grasp_rotation, is_proper_rotation, look_at, rotation_from_z_approach
 from model.grasp import GraspSet
@@ -52,6 +52,51 @@ def test_sdf_export_is_read_by_dexnet_with_the_right_frame(tmp_path):
     outside = np.asarray(mesh.get_max_bound()) + 0.004
     assert sdf[sdf.transform_pt_obj_to_grid(centre)] < -0.02  # deep inside
     assert sdf[sdf.transform_pt_obj_to_grid(outside)] > 0.0
+
+
+def test_zero_crossing_matches_dexnet_on_random_triples():
+    _import_graspnet_api()
+    from graspnetAPI.utils.dexnet.grasping.meshpy.sdf import Sdf3D
+
+    rng = np.random.default_rng(0)
+    count = 400
+    x1 = rng.uniform(0, 50, (count, 3))
+    direction = rng.normal(size=(count, 3))
+    direction /= np.linalg.norm(direction, axis=1, keepdims=True)
+    step = rng.uniform(0.3, 0.6, (count, 1))
+    values = rng.normal(0, 0.002, (count, 3))
+    x2, x3 = x1 + step * direction, x1 + 2 * step * direction
+    points, valid = quadratic_zero_crossing(x1, values[:, 0], x2, values[:, 1], x3, values[:, 2])
+    expected = [Sdf3D.find_zero_crossing_quadratic(a, y[0], b, y[1], c, y[2]) for a, b, c, y in zip(x1, x2, x3, values)]
+    assert valid.tolist() == [e is not None for e in expected]
+    assert 0.2 < valid.mean() < 0.95  # both outcomes occur
+    np.testing.assert_allclose(points[valid], np.array([e for e in expected if e is not None]), atol=1e-9)
+
+
+def test_jaw_contacts_match_dexnet_line_search(sample_paths):
+    _import_graspnet_api()
+    from graspnetAPI.utils.dexnet.grasping.grasp import ParallelJawPtGrasp3D
+
+    from model.evaluation.graspnet_adapter import _dexnet_model
+
+    scene = SceneModel.from_view(load_view(sample_paths[0]))
+    radii = [np.linalg.norm(mesh.get_max_bound() - mesh.get_min_bound()) / 2 for mesh in scene.meshes]
+    index = int(np.argmin(radii))
+    name, mesh = scene.names[index], scene.meshes[index]
+    centre = (np.asarray(mesh.get_min_bound()) + np.asarray(mesh.get_max_bound())) / 2
+    rng = np.random.default_rng(1)
+    axes = rng.normal(size=(60, 3))
+    axes /= np.linalg.norm(axes, axis=1, keepdims=True)
+    width = 2 * radii[index] + 0.01  # each jaw starts outside the object and closes to its centre
+    starts = centre + rng.normal(0, 0.005, (60, 3)) - width / 2 * axes
+    points, found = sdf_jaw_contact(cached_sdf(name), starts, axes, np.full(60, width))
+    obj = _dexnet_model(name)
+    agree = []
+    for start, axis, point, ok in zip(starts, axes, points, found):
+        line = ParallelJawPtGrasp3D.create_line_of_action(start, axis, width, obj, int(obj.sdf.transform_pt_obj_to_grid(width)))
+        expected_ok, contact = ParallelJawPtGrasp3D.find_contact(line, obj)
+        agree.append(expected_ok == ok and (not ok or np.linalg.norm(contact.point - point) < 1e-6))
+    assert np.mean(found) > 0.5 and np.mean(agree) >= 0.95
 
 
 @pytest.fixture(scope="module")
