@@ -11,7 +11,7 @@ import torch
 from model.camera import D435_NOMINAL
 from model.data.objects import get_object
 from model.data.render import render
-from model.data.scenes import TableSimulation
+from model.data.scenes import PhysicsExploded, TableSimulation
 from model.data.views import load_view
 from model.evaluation import ablation
 from model.evaluation.ap import FRICTIONS, precision_at_k, summarize
@@ -21,6 +21,7 @@ from model.evaluation.graspnet_adapter import _import_graspnet_api, graspnet_eva
 from model.evaluation.records import CsvLog
 from model.evaluation.scene_model import SceneModel, export_dexnet_model, object_mesh
 from model.evaluation.scorer import cached_sdf, label_grasps, quadratic_zero_crossing, sdf_jaw_contact, select_for_evaluation
+from model.evaluation import simulation
 from model.evaluation.simulation import ATTEMPT_COLUMNS, ExperimentConfig, SimulatedGripper, execute_grasp, summarize_attempts
 from model.frames import grasp_rotation, is_proper_rotation, look_at, rotation_from_z_approach
 from model.grasp import GraspSet
@@ -209,6 +210,41 @@ def test_simulated_gripper_lifts_a_cube_and_misses_beside_it(gripper):
             grasp = GraspSet([top], grasp_rotation(np.array([[0.0, 0, -1]]), np.array([[1.0, 0, 0]])), [0.07], [0.03], 0.02, [1.0], [1])
             outcomes.append(execute_grasp(simulation, hand, grasp, config) == body)
     assert outcomes == [True, False]
+
+
+def _one_grasp_method(frame):
+    """A stand-in planner: one top-down grasp 20 cm in front of the camera."""
+    return GraspSet([[0.0, 0.0, 0.2]], grasp_rotation(np.array([[0.0, 0, 1]]), np.array([[1.0, 0, 0]])), [0.05], [0.02], 0.02, [1.0], [1])
+
+
+def test_a_diverging_attempt_fails_and_ends_the_scene(tmp_path, gripper, monkeypatch):
+    def explode(*args, **kwargs):
+        raise PhysicsExploded("body thrown out of the workspace")
+
+    monkeypatch.setattr(simulation, "execute_grasp", explode)
+    log = CsvLog(tmp_path / "attempts.csv", ATTEMPT_COLUMNS)
+    simulation.run_scene_layouts(log, "stand-in", _one_grasp_method, gripper, 3, 0, ExperimentConfig(max_attempts=5))
+    rows = log.rows()
+    assert [(r["attempt"], r["success"], r["scene_done"], r["layout"]) for r in rows] == [("0", "0", "1", "0")]
+
+
+def test_a_rejected_drop_redraws_the_layout(tmp_path, gripper, monkeypatch):
+    drops = []
+    real_drop = simulation.drop_objects
+
+    def first_drop_fails(*args, **kwargs):
+        drops.append(1)
+        if len(drops) == 1:
+            raise PhysicsExploded("objects did not come to rest")
+        return real_drop(*args, **kwargs)
+
+    monkeypatch.setattr(simulation, "drop_objects", first_drop_fails)
+    monkeypatch.setattr(simulation, "execute_grasp", lambda *args, **kwargs: None)  # every grasp misses
+    log = CsvLog(tmp_path / "attempts.csv", ATTEMPT_COLUMNS)
+    simulation.run_scene_layouts(log, "stand-in", _one_grasp_method, gripper, 3, 0, ExperimentConfig(max_attempts=2))
+    rows = log.rows()
+    assert [(r["layout"], r["attempt"], r["scene_done"]) for r in rows] == [("1", "0", "0"), ("1", "1", "1")]
+    assert int(rows[0]["placed"]) >= 2
 
 
 def test_attempt_log_resumes_and_ignores_unfinished_runs(tmp_path):

@@ -128,7 +128,8 @@ def main(argv: list[str] | None = None) -> int:
         "ablation_budget": f"Budget: every variant trained from scratch for {args.ablation_steps} steps (batch and points of `{base_config.name}`), on the same views; scored on {ablation_views} views (1 per scene).",
         "simulation": f"Novel-split objects, one oblique RGB-D view per attempt, at most {sim_config.max_attempts} attempts per scene; "
                       "success = lifted and still held after the wait; completion = objects removed / objects on the table after the drop "
-                      "(objects placed). A pile that never came to rest was redrawn from the next layout seed, the same for every method. "
+                      "(objects placed). A dropped pile that never came to rest was redrawn from the next layout seed, the same for every method; "
+                      "an attempt after which the physics diverged counts as a failure and ends its scene. "
                       "Counts of scenes, objects and attempts are per row.",
     }
     print(f"report: {write_report(out, methods, splits, ablations, meta)}")

@@ -52,8 +52,8 @@ class ExperimentConfig:
     hold_seconds: float = 1.0
     finger_force: float = 30.0
     move_seconds: float = 0.6
-    # A pile that never comes to rest (or diverges) is redrawn from the next layout seed, the same
-    # for every method, so each object count still gets its scenes.
+    # A pile that never comes to rest (or diverges) when dropped is redrawn from the next layout
+    # seed, the same for every method, so each object count still gets its scenes.
     layouts_per_scene: int = 4
 
 
@@ -179,12 +179,19 @@ def run_scene(method: Method, gripper: GripperGeometry, count: int, seed: int, c
                 yield {**row, "remaining": len(simulation.bodies), "scene_done": 1}
                 return
             best = int(np.argmax(grasps.scores))
-            held = execute_grasp(simulation, hand, grasps.transformed(camera_pose)[best : best + 1], config)
-            if held is not None:
-                row.update(success=1, object=placed[held][0].name)
-                simulation.remove(held)
-            hand.park()
-            simulation.settle(max_seconds=2.0)
+            try:
+                held = execute_grasp(simulation, hand, grasps.transformed(camera_pose)[best : best + 1], config)
+                if held is not None:
+                    row.update(success=1, object=placed[held][0].name)
+                    simulation.remove(held)
+                hand.park()
+                simulation.settle(max_seconds=2.0)
+            except PhysicsExploded as error:
+                # The gripper was driven into the pile hard enough to make the physics diverge: like a
+                # robot that sweeps the table, the scene cannot go on. It ends here, on the same layout.
+                log.warning("scene %d: attempt %d ended the scene: %s", seed, attempt, error)
+                yield {**row, "remaining": len(simulation.bodies), "scene_done": 1}
+                return
             fallen = [body for body, pose in zip(list(simulation.bodies), simulation.poses()) if pose[2, 3] < -0.05 or np.any(np.abs(pose[:2, 3]) > 0.45)]
             for body in fallen:
                 simulation.remove(body)
@@ -220,7 +227,11 @@ def run_experiment(
 
 
 def run_scene_layouts(attempts: CsvLog, name: str, method: Method, gripper: GripperGeometry, count: int, scene: int, config: ExperimentConfig) -> None:
-    """Run one scene into ``attempts``, redrawing its layout while the physics rejects it."""
+    """Run one scene into ``attempts``, redrawing its layout while the physics rejects the drop.
+
+    Only the drop, which does not depend on the method, can reject a layout (``run_scene`` raises
+    before its first attempt); so every method plays the same layout of each scene.
+    """
     seed = config.seeds[scene % len(config.seeds)]
     for layout in range(config.layouts_per_scene):
         run = uuid.uuid4().hex[:8]  # rows of an interrupted or rejected run of this scene are ignored
