@@ -284,3 +284,6 @@ def test_small_evaluation_writes_the_report(tmp_path):
     assert (tmp_path / "precision_graspnet.png").stat().st_size > 1000
     rows = CsvLog(tmp_path / "attempts.csv", ATTEMPT_COLUMNS).rows()
     assert {r["method"] for r in rows} == {"sscl", "geometric", "contact_graspnet"}
+    timings = CsvLog(tmp_path / "timing.csv", ["method", "split", "view", "seconds"]).rows()
+    assert {r["method"] for r in timings} == {"sscl", "geometric", "contact_graspnet"}
+    assert "from the timing stage" in report

@@ -29,7 +29,7 @@ PREDICT_SECONDS = {"sscl": 0.6, "geometric": 2.5, "contact_graspnet": 6.0}
 SCORE_SECONDS = {"graspnet": 6.0, "fast": 0.3}
 TRAIN_STEP_SECONDS = 1.45
 ATTEMPTS_PER_SCENE, PHYSICS_SECONDS = 6, 2.5
-STAGES = ("ap", "ablation", "simulation")
+STAGES = ("ap", "ablation", "simulation", "timing")
 
 
 def parse(argv: list[str] | None) -> argparse.Namespace:
@@ -47,14 +47,15 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
     parser.add_argument("--ablation-scenes", type=int, default=30, help="scenes per split (1 view each) to score ablations on")
     parser.add_argument("--sim-scenes", type=int, default=10, help="simulated scenes per object count (0: skip)")
     parser.add_argument("--sim-minutes", type=float, default=None, help="stop the simulation after this long (resumable)")
+    parser.add_argument("--timing-views", type=int, default=5, help="views per split that the timing stage times each method on")
     parser.add_argument("--stages", default=",".join(STAGES),
                         help="stages to run now (the report covers whatever the output folder holds); e.g. one "
                              "process per method running only 'simulation' shares the two cores with the others")
     return parser.parse_args(argv)
 
 
-def estimate_seconds(views: int, methods: list[str], scorers: list[str], workers: int, ablation_views: int, args) -> float:
-    predict = views * sum(PREDICT_SECONDS[m] for m in methods)
+def estimate_seconds(views: int, methods: list[str], scorers: list[str], workers: int, ablation_views: int, timed_views: int, args) -> float:
+    predict = (views + timed_views) * sum(PREDICT_SECONDS[m] for m in methods)
     score = views * len(methods) * sum(SCORE_SECONDS[s] for s in scorers) / workers
     ablations = len(ablation.VARIANTS) * (args.ablation_steps * TRAIN_STEP_SECONDS + ablation_views * (PREDICT_SECONDS["sscl"] + SCORE_SECONDS["fast"]))
     scenes = args.sim_scenes * len(simulation.ExperimentConfig().object_counts)
@@ -94,9 +95,10 @@ def main(argv: list[str] | None = None) -> int:
         args.ablation_steps = 0
     if "simulation" not in stages:
         args.sim_scenes = 0
+    timing_views = (1 if args.small else args.timing_views) if "timing" in stages else 0
     views = sum(len(v.paths) for v in view_sets) if "ap" in stages else 0
     ablation_views = sum(len(v.paths) for v in ablation_sets) if args.ablation_steps else 0
-    estimate = estimate_seconds(views, methods, scorers, args.workers, ablation_views, args)
+    estimate = estimate_seconds(views, methods, scorers, args.workers, ablation_views, timing_views * len(view_sets), args)
     print(f"expected runtime from scratch: about {estimate / 60:.0f} min ({views} views x {len(methods)} methods, "
           f"{len(ablation.VARIANTS) if args.ablation_steps else 0} ablation variants x {args.ablation_steps} steps, "
           f"{args.sim_scenes} simulated scenes per object count); stages already in the CSV files are skipped", flush=True)
@@ -115,6 +117,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.sim_scenes:
         deadline = time.monotonic() + 60 * args.sim_minutes if args.sim_minutes else None
         simulation.run_experiment(out, predictors, gripper, sim_config, deadline)
+    if timing_views:
+        benchmark.time_methods(out, view_sets, predictors, timing_views)
     ablations = [name for name in ablation.VARIANTS if any(benchmark.load_precisions(out, "fast", f"ablation:{name}", s) for s in splits)]
     meta = {
         "title": "small (CI)" if args.small else "full",
@@ -122,7 +126,7 @@ def main(argv: list[str] | None = None) -> int:
         "scorers": scorers,
         "facts": {
             "views": ", ".join(f"{v.split}: {len(v.paths)} views of {len({p.name.split('_view_')[0] for p in v.paths})} scenes" for v in view_sets),
-            "machine": "2 CPU cores, no GPU; each method's time is its median wall time per view, measured in the same run",
+            "machine": "2 CPU cores, no GPU",
             "wall time of this run": f"{(time.monotonic() - started) / 60:.1f} min",
         },
         "ablation_budget": f"Budget: every variant trained from scratch for {args.ablation_steps} steps (batch and points of `{base_config.name}`), on the same views; scored on {ablation_views} views (1 per scene).",

@@ -11,6 +11,7 @@ Two phases, so that timings are clean and scoring can be parallel:
    ``precision/<scorer>/...npy`` the Precision@k matrix (k x mu) behind them.
 
 Both phases skip what their CSV already holds, so an interrupted run continues where it stopped.
+``time_methods`` (the ``timing`` stage) re-times each method on a few views with the machine idle.
 """
 
 from __future__ import annotations
@@ -35,6 +36,7 @@ from model.storage import atomic_target
 log = logging.getLogger(__name__)
 SCORERS = ("graspnet", "fast")
 PREDICTION_COLUMNS = ["method", "split", "view", "seconds", "grasps"]
+TIMING_COLUMNS = ["method", "split", "view", "seconds"]
 # same_label / same_success: on graspnetAPI-scored views, how many grasps the fast scorer labels alike.
 SCORE_COLUMNS = ["method", "split", "view", "evaluated", "successes", "same_label", "same_success", "AP", "AP0.8", "AP0.4"]
 
@@ -58,22 +60,42 @@ def prediction_path(out: Path, method: str, split: str, view: Path) -> Path:
     return out / "predictions" / method / split / f"{view.stem}.npy"
 
 
-def predict(out: Path, view_sets: list[ViewSet], methods: dict[str, Method]) -> None:
-    log_file = CsvLog(out / "predictions.csv", PREDICTION_COLUMNS)
+def _pending(log_file: CsvLog, view_sets: list[ViewSet], methods: dict[str, Method], views_per_split: int | None = None):
+    """(name, method, split, view path) of every prediction that ``log_file`` does not hold yet."""
     done = {(r["method"], r["split"], r["view"]) for r in log_file.rows()}
     for name, method in methods.items():
         for views in view_sets:
-            for path in views.paths:
-                if (name, views.split, path.stem) in done:
-                    continue
-                frame = Frame.from_view(load_view(path))
-                started = time.perf_counter()
-                grasps = method(frame)
-                seconds = time.perf_counter() - started
-                with atomic_target(prediction_path(out, name, views.split, path)) as temporary, open(temporary, "wb") as stream:
-                    np.save(stream, grasps.to_graspnet_array())
-                log_file.append(method=name, split=views.split, view=path.stem, seconds=seconds, grasps=len(grasps))
-                log.info("%s %s %s: %d grasps in %.2f s", name, views.split, path.stem, len(grasps), seconds)
+            for path in views.paths[:views_per_split]:
+                if (name, views.split, path.stem) not in done:
+                    yield name, method, views.split, path
+
+
+def _timed(method: Method, path: Path) -> tuple[GraspSet, float]:
+    frame = Frame.from_view(load_view(path))
+    started = time.perf_counter()
+    grasps = method(frame)
+    return grasps, time.perf_counter() - started
+
+
+def predict(out: Path, view_sets: list[ViewSet], methods: dict[str, Method]) -> None:
+    log_file = CsvLog(out / "predictions.csv", PREDICTION_COLUMNS)
+    for name, method, split, path in _pending(log_file, view_sets, methods):
+        grasps, seconds = _timed(method, path)
+        with atomic_target(prediction_path(out, name, split, path)) as temporary, open(temporary, "wb") as stream:
+            np.save(stream, grasps.to_graspnet_array())
+        log_file.append(method=name, split=split, view=path.stem, seconds=seconds, grasps=len(grasps))
+        log.info("%s %s %s: %d grasps in %.2f s", name, split, path.stem, len(grasps), seconds)
+
+
+def time_methods(out: Path, view_sets: list[ViewSet], methods: dict[str, Method], views_per_split: int) -> None:
+    """The ``timing`` stage: each method's wall time on the first views of each split, into
+    ``timing.csv``. Run it with the machine otherwise idle; ``predict`` times whatever load the
+    run had (e.g. the simulation running beside it), so the report prefers these."""
+    log_file = CsvLog(out / "timing.csv", TIMING_COLUMNS)
+    for name, method, split, path in _pending(log_file, view_sets, methods, views_per_split):
+        _, seconds = _timed(method, path)
+        log_file.append(method=name, split=split, view=path.stem, seconds=seconds)
+        log.info("timing %s %s %s: %.2f s", name, split, path.stem, seconds)
 
 
 def score_view(task: tuple[str, Path, Path]) -> dict:

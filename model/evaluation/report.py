@@ -12,7 +12,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from model.evaluation.ap import summarize  # noqa: E402
-from model.evaluation.benchmark import SCORE_COLUMNS, load_precisions  # noqa: E402
+from model.evaluation.benchmark import PREDICTION_COLUMNS, SCORE_COLUMNS, TIMING_COLUMNS, load_precisions  # noqa: E402
 from model.evaluation.records import CsvLog  # noqa: E402
 from model.evaluation.simulation import ATTEMPT_COLUMNS, summarize_attempts  # noqa: E402
 from model.storage import atomic_target  # noqa: E402
@@ -26,18 +26,23 @@ PAPER_ABLATION_SEEN_AP = {"pose": 25.57, "pose+seg": 26.62, "pose+coll": 34.58, 
 PAPER_ROBOT = {"SSCL (paper, real Jaco2)": (76.0, 82.6), "GPD 3-channel (paper)": (61.5, 69.6)}
 
 
-def _median_seconds(out: Path) -> dict[tuple[str, str], float]:
-    path = out / "predictions.csv"
-    if not path.exists():
-        return {}
-    times: dict[tuple[str, str], list[float]] = {}
-    for row in CsvLog(path, ["method", "split", "view", "seconds", "grasps"]).rows():
-        times.setdefault((row["method"], row["split"]), []).append(float(row["seconds"]))
-    return {key: statistics.median(values) for key, values in times.items()}
+def _median_seconds(out: Path) -> tuple[dict[tuple[str, str], float], str]:
+    """Median seconds per view per (method, split), from the timing stage if it ran, and where from."""
+    for name, columns, source in (
+        ("timing.csv", TIMING_COLUMNS, "the timing stage (`timing.csv`: a few views per split, nothing else running)"),
+        ("predictions.csv", PREDICTION_COLUMNS, "the prediction stage (`predictions.csv`, under whatever else ran then)"),
+    ):
+        if (out / name).exists():
+            times: dict[tuple[str, str], list[float]] = {}
+            for row in CsvLog(out / name, columns).rows():
+                times.setdefault((row["method"], row["split"]), []).append(float(row["seconds"]))
+            if times:
+                return {key: statistics.median(values) for key, values in times.items()}, source
+    return {}, "nowhere"
 
 
 def ap_table(out: Path, scorer: str, methods: list[str], splits: list[str]) -> list[dict]:
-    seconds = _median_seconds(out)
+    seconds, _ = _median_seconds(out)
     rows = []
     for method in methods:
         for split in splits:
@@ -119,6 +124,7 @@ def write_report(out: Path, methods: list[str], splits: list[str], ablations: li
         for name, values in PAPER_AP.items():
             cells = " | ".join(" | ".join(f"{v:.2f}" for v in values[s]) if s in values else "- | - | -" for s in splits)
             lines.append(f"| {name} | {cells} | GraspNet-1B | - |")
+        lines += ["", f"s/view: median wall time per view on this machine, from {_median_seconds(out)[1]}."]
         plot = f"precision_{scorer}.png"
         plot_precision(out, scorer, methods, splits, out / plot)
         lines += ["", f"![Precision@k]({plot})", ""]
