@@ -279,6 +279,7 @@ def test_small_evaluation_writes_the_report(tmp_path):
     assert result.returncode == 0, result.stderr[-3000:]
     assert "expected runtime" in result.stdout
     report = (tmp_path / "report.md").read_text()
+    assert f"python -m model.evaluation --small --out {tmp_path}  # started" in report
     for section in ("| sscl |", "| geometric |", "| contact_graspnet |", "Ablations", "| quaternion |", "Simulated robot"):
         assert section in report
     assert (tmp_path / "precision_graspnet.png").stat().st_size > 1000

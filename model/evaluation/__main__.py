@@ -17,6 +17,7 @@ from pathlib import Path
 
 from model.evaluation import ablation, benchmark, simulation
 from model.evaluation.methods import METHODS, make_method
+from model.evaluation.records import append_json_line, read_json_lines
 from model.evaluation.report import write_report
 from model.gripper import load_gripper
 
@@ -30,6 +31,7 @@ SCORE_SECONDS = {"graspnet": 6.0, "fast": 0.3}
 TRAIN_STEP_SECONDS = 1.45
 ATTEMPTS_PER_SCENE, PHYSICS_SECONDS = 6, 2.5
 STAGES = ("ap", "ablation", "simulation", "timing")
+INVOCATIONS = "invocations.jsonl"  # every command that ran a stage into the output folder
 
 
 def parse(argv: list[str] | None) -> argparse.Namespace:
@@ -49,8 +51,8 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
     parser.add_argument("--sim-minutes", type=float, default=None, help="stop the simulation after this long (resumable)")
     parser.add_argument("--timing-views", type=int, default=5, help="views per split that the timing stage times each method on")
     parser.add_argument("--stages", default=",".join(STAGES),
-                        help="stages to run now (the report covers whatever the output folder holds); e.g. one "
-                             "process per method running only 'simulation' shares the two cores with the others")
+                        help="stages to run now, or 'report' for none (the report covers whatever the output folder "
+                             "holds); e.g. one process per method running only 'simulation' shares the two cores")
     return parser.parse_args(argv)
 
 
@@ -73,9 +75,9 @@ def main(argv: list[str] | None = None) -> int:
     unknown = set(methods) - set(METHODS)
     if unknown:
         raise SystemExit(f"--methods: unknown {sorted(unknown)}; choose from {METHODS}")
-    stages = [s for s in args.stages.split(",") if s]
+    stages = [s for s in args.stages.split(",") if s and s != "report"]
     if set(stages) - set(STAGES):
-        raise SystemExit(f"--stages: unknown {sorted(set(stages) - set(STAGES))}; choose from {list(STAGES)}")
+        raise SystemExit(f"--stages: unknown {sorted(set(stages) - set(STAGES))}; choose from {list(STAGES)} or 'report' (only rewrite the report)")
     if args.small:
         splits, view_sets = ["seen"], [benchmark.ViewSet("seen", tuple(sorted(SAMPLE.glob("scene_*_view_*.npz")))[:2])]
         ablation_sets, train_dirs, base_config = view_sets, [str(SAMPLE)], SMOKE_CONFIG
@@ -102,7 +104,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"expected runtime from scratch: about {estimate / 60:.0f} min ({views} views x {len(methods)} methods, "
           f"{len(ablation.VARIANTS) if args.ablation_steps else 0} ablation variants x {args.ablation_steps} steps, "
           f"{args.sim_scenes} simulated scenes per object count); stages already in the CSV files are skipped", flush=True)
-    started = time.monotonic()
+    started, started_at = time.monotonic(), time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
     gripper = load_gripper()
     predictors = {name: make_method(name, gripper) for name in methods}
     if "ap" in stages:
@@ -119,17 +121,24 @@ def main(argv: list[str] | None = None) -> int:
         simulation.run_experiment(out, predictors, gripper, sim_config, deadline)
     if timing_views:
         benchmark.time_methods(out, view_sets, predictors, timing_views)
+    command = "python -m model.evaluation " + " ".join(shlex.quote(a) for a in (argv if argv is not None else sys.argv[1:]))
+    if stages:
+        append_json_line(out / INVOCATIONS, {"started": started_at, "minutes": round((time.monotonic() - started) / 60, 1), "command": command})
     ablations = [name for name in ablation.VARIANTS if any(benchmark.load_precisions(out, "fast", f"ablation:{name}", s) for s in splits)]
+    # The budget and the views as the ablation folder holds them, whichever invocation trained them.
+    budgets = sorted({ablation.steps_done(out / "ablation" / name) for name in ablations})
+    scored = sorted({sum(len(benchmark.load_precisions(out, "fast", f"ablation:{name}", s)) for s in splits) for name in ablations})
     meta = {
         "title": "small (CI)" if args.small else "full",
-        "command": "python -m model.evaluation " + " ".join(shlex.quote(a) for a in (argv if argv is not None else sys.argv[1:])),
+        "commands": [f"{r['command']}  # started {r['started']}, {r['minutes']} min" + (f"; {r['note']}" if r.get("note") else "")
+                     for r in read_json_lines(out / INVOCATIONS)],
         "scorers": scorers,
         "facts": {
             "views": ", ".join(f"{v.split}: {len(v.paths)} views of {len({p.name.split('_view_')[0] for p in v.paths})} scenes" for v in view_sets),
             "machine": "2 CPU cores, no GPU",
-            "wall time of this run": f"{(time.monotonic() - started) / 60:.1f} min",
         },
-        "ablation_budget": f"Budget: every variant trained from scratch for {args.ablation_steps} steps (batch and points of `{base_config.name}`), on the same views; scored on {ablation_views} views (1 per scene).",
+        "ablation_budget": f"Budget: every variant trained from scratch for {'/'.join(map(str, budgets))} steps (batch and points of `{base_config.name}`), "
+                           f"on the same views; scored on {'/'.join(map(str, scored))} views (1 per scene).",
         "simulation": f"Novel-split objects, one oblique RGB-D view per attempt, at most {sim_config.max_attempts} attempts per scene; "
                       "success = lifted and still held after the wait; completion = objects removed / objects on the table after the drop "
                       "(objects placed). A dropped pile that never came to rest was redrawn from the next layout seed, the same for every method; "

@@ -7,6 +7,7 @@ flushed, so a killed run loses at most the row in flight; a torn last line is sk
 from __future__ import annotations
 
 import csv
+import json
 import os
 from pathlib import Path
 
@@ -45,3 +46,24 @@ def _cell(value) -> str:
     if any(character in text for character in ',"\n'):
         raise ValueError(f"CSV value {text!r} holds a separator")
     return text
+
+
+def append_json_line(path: str | Path, record: dict) -> None:
+    """One JSON object per line, appended with one write (for records whose values hold commas)."""
+    with open(path, "a") as stream:
+        stream.write(json.dumps(record, sort_keys=True) + "\n")
+        stream.flush()
+        os.fsync(stream.fileno())
+
+
+def read_json_lines(path: str | Path) -> list[dict]:
+    """The records of ``append_json_line``; a torn last line is skipped."""
+    if not Path(path).exists():
+        return []
+    records = []
+    for line in Path(path).read_text().splitlines():
+        try:
+            records.append(json.loads(line))
+        except json.JSONDecodeError:
+            continue
+    return records

@@ -105,7 +105,9 @@ def _fmt(value: float) -> str:
 
 def write_report(out: Path, methods: list[str], splits: list[str], ablations: list[str], meta: dict) -> Path:
     """``out/report.md`` with every table and plot; returns its path."""
-    lines = [f"# Evaluation report: {meta['title']}", "", f"Command: `{meta['command']}`", ""]
+    lines = [f"# Evaluation report: {meta['title']}", "", "Made by these commands, in this order, into one output folder "
+             "(each stage resumes from the folder's CSV files; `invocations.jsonl`):", "", "```bash"]
+    lines += meta["commands"] + ["```", ""]
     lines += [f"- {key}: {value}" for key, value in meta.get("facts", {}).items()]
     lines += ["", "## 1. AP (GraspNet-1Billion's definition) on the synthetic benchmark", ""]
     lines += ["The paper's numbers are on GraspNet-1Billion (real RealSense scenes); ours are on this project's "
