@@ -124,10 +124,11 @@ def main(argv: list[str] | None = None) -> int:
     command = "python -m model.evaluation " + " ".join(shlex.quote(a) for a in (argv if argv is not None else sys.argv[1:]))
     if stages:
         append_json_line(out / INVOCATIONS, {"started": started_at, "minutes": round((time.monotonic() - started) / 60, 1), "command": command})
-    ablations = [name for name in ablation.VARIANTS if any(benchmark.load_precisions(out, "fast", f"ablation:{name}", s) for s in splits)]
-    # The budget and the views as the ablation folder holds them, whichever invocation trained them.
+    # The variants, their budget and their views as the output folder holds them, whichever invocation made them.
+    scored_views = {name: sum(len(benchmark.precision_paths(out, "fast", f"ablation:{name}", s)) for s in splits) for name in ablation.VARIANTS}
+    ablations = [name for name, count in scored_views.items() if count]
     budgets = sorted({ablation.steps_done(out / "ablation" / name) for name in ablations})
-    scored = sorted({sum(len(benchmark.load_precisions(out, "fast", f"ablation:{name}", s)) for s in splits) for name in ablations})
+    scored = sorted({scored_views[name] for name in ablations})
     meta = {
         "title": "small (CI)" if args.small else "full",
         "commands": [f"{r['command']}  # started {r['started']}, {r['minutes']} min" + (f"; {r['note']}" if r.get("note") else "")

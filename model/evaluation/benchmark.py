@@ -141,5 +141,9 @@ def score(out: Path, view_sets: list[ViewSet], methods: list[str], scorer: str, 
                             AP=summary["AP"], **{"AP0.8": summary["AP0.8"], "AP0.4": summary["AP0.4"]})
 
 
+def precision_paths(out: Path, scorer: str, method: str, split: str) -> list[Path]:
+    return sorted((out / "precision" / scorer / method / split).glob("*.npy"))
+
+
 def load_precisions(out: Path, scorer: str, method: str, split: str) -> list[np.ndarray]:
-    return [np.load(p) for p in sorted((out / "precision" / scorer / method / split).glob("*.npy"))]
+    return [np.load(p) for p in precision_paths(out, scorer, method, split)]

@@ -41,8 +41,7 @@ def _median_seconds(out: Path) -> tuple[dict[tuple[str, str], float], str]:
     return {}, "nowhere"
 
 
-def ap_table(out: Path, scorer: str, methods: list[str], splits: list[str]) -> list[dict]:
-    seconds, _ = _median_seconds(out)
+def ap_table(out: Path, scorer: str, methods: list[str], splits: list[str], seconds: dict[tuple[str, str], float]) -> list[dict]:
     rows = []
     for method in methods:
         for split in splits:
@@ -109,6 +108,7 @@ def write_report(out: Path, methods: list[str], splits: list[str], ablations: li
              "(each stage resumes from the folder's CSV files; `invocations.jsonl`):", "", "```bash"]
     lines += meta["commands"] + ["```", ""]
     lines += [f"- {key}: {value}" for key, value in meta.get("facts", {}).items()]
+    median_seconds, seconds_source = _median_seconds(out)
     lines += ["", "## 1. AP (GraspNet-1Billion's definition) on the synthetic benchmark", ""]
     lines += ["The paper's numbers are on GraspNet-1Billion (real RealSense scenes); ours are on this project's "
               "synthetic views (`docs/DATA.md`). They are not the same benchmark.", ""]
@@ -116,7 +116,7 @@ def write_report(out: Path, methods: list[str], splits: list[str], ablations: li
         lines += [f"**Scorer: {scorer}** ({'graspnetAPI eval_grasp, dex-net force closure' if scorer == 'graspnet' else 'the fast own scorer'})", ""]
         lines += ["| method | " + " | ".join(f"{s} AP | {s} AP0.8 | {s} AP0.4" for s in splits) + " | views | s/view (median) |"]
         lines += ["|---" * (2 + 3 * len(splits) + 1) + "|"]
-        table = ap_table(out, scorer, methods, splits)
+        table = ap_table(out, scorer, methods, splits, median_seconds)
         for method in methods:
             mine = [r for r in table if r["method"] == method]
             cells = " | ".join(f"{_fmt(r['AP'])} | {_fmt(r['AP0.8'])} | {_fmt(r['AP0.4'])}" for r in mine)
@@ -126,7 +126,7 @@ def write_report(out: Path, methods: list[str], splits: list[str], ablations: li
         for name, values in PAPER_AP.items():
             cells = " | ".join(" | ".join(f"{v:.2f}" for v in values[s]) if s in values else "- | - | -" for s in splits)
             lines.append(f"| {name} | {cells} | GraspNet-1B | - |")
-        lines += ["", f"s/view: median wall time per view on this machine, from {_median_seconds(out)[1]}."]
+        lines += ["", f"s/view: median wall time per view on this machine, from {seconds_source}."]
         plot = f"precision_{scorer}.png"
         plot_precision(out, scorer, methods, splits, out / plot)
         lines += ["", f"![Precision@k]({plot})", ""]
@@ -138,7 +138,7 @@ def write_report(out: Path, methods: list[str], splits: list[str], ablations: li
     if ablations:
         lines += ["## 2. Ablations (Tables II and III)", "", meta.get("ablation_budget", ""), ""]
         lines += ["| variant | " + " | ".join(f"{s} AP" for s in splits) + " | paper seen AP (GraspNet-1B) |", "|---" * (len(splits) + 2) + "|"]
-        table = ap_table(out, "fast", [f"ablation:{a}" for a in ablations], splits)
+        table = ap_table(out, "fast", [f"ablation:{a}" for a in ablations], splits, median_seconds)
         for variant in ablations:
             mine = [r for r in table if r["method"] == f"ablation:{variant}"]
             lines.append(f"| {variant} | " + " | ".join(_fmt(r["AP"]) for r in mine) + f" | {PAPER_ABLATION_SEEN_AP[variant]:.2f} |")
