@@ -77,7 +77,7 @@ def main(argv: list[str] | None = None) -> int:
         output = run_network(network, [cloud], [features], planner.device)[0]
         started = time.perf_counter()
         labels = group_instances(output, options.bandwidth)
-        candidates, _ = select_grasps(cloud, output, labels, planner.gripper, options)
+        candidates, _, _ = select_grasps(cloud, output, labels, planner.gripper, options, planner.operating_point)
         pose_nms(candidates, options.nms_distance, options.nms_angle)
         ours.append(1000 * (time.perf_counter() - started))
         started = time.perf_counter()

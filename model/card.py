@@ -2,8 +2,10 @@
 
     python -m model.card --run runs/cpu [--val data/seen --val-views 80]
 
-Writes ``model/weights/sscl.safetensors``, ``model/weights/loss_curve.png`` and
-``model/weights/MODEL_CARD.md`` (figures measured by this command on held-out seen views).
+Writes ``model/weights/sscl.safetensors`` (with the operating point calibrated here in its
+metadata), ``model/weights/loss_curve.png`` and ``model/weights/MODEL_CARD.md``: figures measured
+by this command on held-out seen views at 20,000 and 4,096 points, each beside the trivial
+predictor's. ``model/weights/CARD_NOTES.md`` (hand-written) is appended.
 """
 
 from __future__ import annotations
@@ -11,7 +13,6 @@ from __future__ import annotations
 import argparse
 import csv
 import json
-import shutil
 from pathlib import Path
 
 import matplotlib
@@ -22,19 +23,28 @@ import numpy as np  # noqa: E402
 import torch  # noqa: E402
 from torch.utils.data import DataLoader  # noqa: E402
 
-from model.checkpoint import BUNDLED_WEIGHTS, load_network, read_metadata  # noqa: E402
+from model.checkpoint import BUNDLED_WEIGHTS, load_network, read_metadata, save_weights  # noqa: E402
 from model.data.views import view_paths  # noqa: E402
 from model.dataset import ViewDataset  # noqa: E402
 from model.network import parameter_count  # noqa: E402
 from model.train import validate  # noqa: E402
 
 TARGETS = {
-    "graspable_precision_at_recall_0.5": ">= 0.80",
-    "approach_error_median_deg": "<= 15",
-    "closing_error_median_deg": "<= 20",
-    "collision_accuracy": ">= 0.85",
-    "instance_ari": ">= 0.85",
+    "graspable_precision_at_recall_0.5": ">= 0.6",
+    "approach_error_nearest_median_deg": "<= 25, and 15 below the camera ray",
+    "closing_error_nearest_median_deg": "<= 25",
+    "collision_accuracy": ">= 0.8",
+    "instance_ari": ">= 0.95",
 }
+# Each network figure and the trivial predictor's figure on the same points (model.metrics).
+BASELINES = {
+    "approach_error_nearest_median_deg": "baseline_approach_error_nearest_median_deg",
+    "closing_error_nearest_median_deg": "baseline_closing_error_nearest_median_deg",
+    "approach_error_median_deg": "baseline_approach_error_median_deg",
+    "closing_error_median_deg": "baseline_closing_error_median_deg",
+    "width_error_mean_mm": "baseline_width_error_mean_mm",
+}
+DENSITIES = (20000, 4096)
 
 
 def plot_losses(losses_csv: Path, out: Path) -> None:
@@ -57,6 +67,27 @@ def plot_losses(losses_csv: Path, out: Path) -> None:
     figure.savefig(out, dpi=90)
 
 
+def figure_table(figures: dict[int, dict[str, float]]) -> list[str]:
+    """Markdown rows: each figure at every density, the trivial baseline beside it, the target."""
+    header = " | ".join(f"{density:,} points" for density in figures)
+    baseline_header = " | ".join(f"trivial, {density:,}" for density in figures)
+    lines = [f"| figure | {header} | {baseline_header} | target |", "|---|" + "---|" * (2 * len(figures) + 1)]
+    shown = [name for name in next(iter(figures.values())) if not name.startswith("baseline_")]
+    for name in shown:
+        values = " | ".join(f"{f[name]:.3f}" for f in figures.values())
+        baselines = " | ".join(f"{f[BASELINES[name]]:.3f}" if name in BASELINES else "" for f in figures.values())
+        lines.append(f"| {name} | {values} | {baselines} | {TARGETS.get(name, '')} |")
+    return lines
+
+
+def bundle(weights: Path, operating_point: dict) -> None:
+    """Copy ``weights`` into the package with the calibrated operating point in its metadata."""
+    network = load_network(weights)
+    metadata = read_metadata(weights)
+    metadata.pop("network_config")
+    save_weights(BUNDLED_WEIGHTS, network, {**metadata, "operating_point": operating_point})
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m model.card", description=__doc__.splitlines()[0])
     parser.add_argument("--run", type=Path, required=True)
@@ -66,49 +97,62 @@ def main(argv: list[str] | None = None) -> int:
     torch.set_num_threads(2)
     out = BUNDLED_WEIGHTS.parent
     out.mkdir(parents=True, exist_ok=True)
-    shutil.copy(args.run / "weights.safetensors", BUNDLED_WEIGHTS)
-    plot_losses(args.run / "losses.csv", out / "loss_curve.png")
-    metadata = read_metadata(BUNDLED_WEIGHTS)
-    network = load_network(BUNDLED_WEIGHTS)
+    weights = args.run / "weights.safetensors"
+    metadata = read_metadata(weights)
+    network = load_network(weights)
     paths = view_paths(args.val)[: args.val_views]
-    figures = validate(network, DataLoader(ViewDataset(paths, 20000), batch_size=1), torch.device("cpu"))
+    baseline_width = metadata.get("train_width_mean_m") or 0.05
+    figures = {
+        density: validate(network, DataLoader(ViewDataset(paths, density), batch_size=1), torch.device("cpu"), baseline_width)
+        for density in DENSITIES
+    }
+    # The operating point: the graspable threshold that keeps half of the graspable points (recall
+    # 0.5 at 20,000 points), and collision-free probability 0.5, the classifier's own boundary.
+    operating_point = {"graspable_threshold": round(figures[DENSITIES[0]]["graspable_threshold_at_recall_0.5"], 4), "collision_threshold": 0.5}
+    bundle(weights, operating_point)
+    plot_losses(args.run / "losses.csv", out / "loss_curve.png")
     history = list(csv.DictReader(open(args.run / "validation.csv"))) if (args.run / "validation.csv").exists() else []
     config = metadata.get("train_config", {})
     lines = [
         "# Model card: SSCL (sscl-grasp bundled weights)",
         "",
         f"- Architecture: the SSCL paper's Table I, {parameter_count(network):,} parameters, pure PyTorch.",
-        f"- Training data: `{', '.join(config.get('train', []))}` (for `data/train`: "
-        "`python -m model.data generate --split train --scenes 600 --views 4 --seed 0 --workers 2 --out data/train`; "
-        f"synthetic scenes of pybullet_data meshes, docs/DATA.md), seed {config.get('seed')}.",
-        f"- Config: `model/config/train_cpu.yaml` ({config.get('num_points')} points per view, batch {config.get('batch_size')}, "
-        f"Adam lr {config.get('lr')}, halved every {config.get('lr_step_epochs')} epochs).",
-        "- Command: `python -m model.train --config model/config/train_cpu.yaml"
-        + (f" --time-limit-minutes {config['time_limit_minutes']:g}" if config.get("time_limit_minutes") else "")
-        + f"`, then `python -m model.card --run {args.run}`.",
-        f"- Steps {metadata.get('steps')}, epochs completed {metadata.get('epochs_completed')}, "
+        f"- Training data: `{', '.join(config.get('train', []))}` (synthetic scenes of pybullet_data meshes, docs/DATA.md), seed {config.get('seed')}.",
+        f"- Recipe (docs/TRAINING.md): {config.get('num_points')} points per view, batch {config.get('batch_size')}, "
+        f"decoding {config.get('decode_points') or 'every'} points per view, labels `{config.get('loss', {}).get('labels', 'multi')}`, "
+        f"Adam lr {config.get('lr')} (warm-up {config.get('warmup_steps')} steps, flat, cosine from {config.get('decay_start')} of the plan to {config.get('min_lr')}).",
+        f"- Command: `python -m model.train --config model/config/train_cpu.yaml"
+        + (f" --budget-minutes {config['budget_minutes']:g}" if config.get("budget_minutes") else "")
+        + f"`, then `python -m model.card --run {args.run} --val {args.val} --val-views {args.val_views}`.",
+        f"- Steps {metadata.get('steps')} of {metadata.get('planned_steps')} planned, "
         f"wall time {metadata.get('wall_seconds', 0) / 60:.0f} min on 2 CPU cores.",
+        f"- Operating point (stored in the weights, used by the planner): graspable probability >= "
+        f"{operating_point['graspable_threshold']} (recall 0.5 on these views), collision-free probability >= 0.5.",
         "",
-        f"## Validation: {len(paths)} held-out views of the `seen` split (new scenes, training objects), 20,000 points",
+        f"## Validation: {len(paths)} held-out views of `{args.val}` (new scenes, training objects)",
         "",
-        "Measured by the `model.card` command above.",
+        "Measured by the `model.card` command above. Angles in degrees, lengths in mm. *Nearest*: against the",
+        "point's nearest candidate grasp (docs/DATA.md); otherwise against its primary grasp. The trivial",
+        "predictor: approach along the camera ray, closing along the camera x axis made orthogonal to it,",
+        f"width = the training mean ({baseline_width * 1000:.1f} mm).",
         "",
-        "| figure | value | target |",
-        "|---|---|---|",
+        *figure_table(figures),
     ]
-    lines += [f"| {name} | {value:.3f} | {TARGETS.get(name, '')} |" for name, value in figures.items()]
     if history:
-        lines += ["", "## Per-epoch validation during training (40 views)", "", "| epoch | step | precision | recall | v_A median | v_C median | collision acc. | ARI |", "|---|---|---|---|---|---|---|---|"]
+        lines += ["", "## Validation during training (40 views, 20,000 points)", "",
+                  "| step | precision at recall 0.5 | v_A nearest | v_C nearest | collision acc. | ARI |", "|---|---|---|---|---|---|"]
         for row in history:
             lines.append(
-                f"| {row['epoch']} | {row['step']} | {float(row['graspable_precision']):.3f} | {float(row['graspable_recall']):.3f} | "
-                f"{float(row['approach_error_median_deg']):.1f} | {float(row['closing_error_median_deg']):.1f} | "
-                f"{float(row['collision_accuracy']):.3f} | {float(row['instance_ari']):.3f} |"
+                f"| {row['step']} | {float(row['graspable_precision_at_recall_0.5']):.3f} | {float(row.get('approach_error_nearest_median_deg', 'nan')):.1f} | "
+                f"{float(row.get('closing_error_nearest_median_deg', 'nan')):.1f} | {float(row['collision_accuracy']):.3f} | {float(row['instance_ari']):.3f} |"
             )
-    lines += ["", "![loss curve](loss_curve.png)", "", "## What it is good and bad at", "", "NOTES_PLACEHOLDER", ""]
+    lines += ["", "![loss curve](loss_curve.png)", ""]
+    notes = out / "CARD_NOTES.md"
+    if notes.exists():
+        lines += [notes.read_text()]
     (out / "MODEL_CARD.md").write_text("\n".join(lines))
-    (out / "validation.json").write_text(json.dumps(figures, indent=1))
-    print(json.dumps(figures, indent=1))
+    (out / "validation.json").write_text(json.dumps({str(k): v for k, v in figures.items()}, indent=1))
+    print("\n".join(figure_table(figures)))
     return 0
 
 

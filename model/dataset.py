@@ -2,7 +2,13 @@
 
 Augmentation (training only): rotation about the table normal through the cloud centre, xyz
 jitter, point dropout (dropped points are replaced by copies of kept ones, so N stays fixed) and
-colour jitter. Rotations move the label vectors with the points, and v_C is re-canonicalized.
+colour jitter. Rotations move the label vectors (and the view's candidate table) with the points,
+and v_C is re-canonicalized.
+
+A sample holds every point's labels, its candidates gathered from the table as ``cand_*``
+((N, K[, 3]) with ``cand_valid``), and, when ``decode_points`` is set, ``rows``: the points at which
+training runs the decoders' last step and the losses (half drawn from object points, so that the
+grasp terms see enough of them).
 """
 
 from __future__ import annotations
@@ -14,11 +20,15 @@ import numpy as np
 import torch
 from torch.utils.data import Dataset
 
+from model.data.labels import CandidateTable
+from model.data.views import check_format
 from model.frames import canonicalize_closing, grasp_rotation
 from model.pointcloud import point_features, sample_indices
 from scipy.spatial.transform import Rotation
 
 LABEL_KEYS = ("semantic", "instance", "graspable", "collision", "approach", "closing", "width", "depth", "score")
+PER_POINT_KEYS = ("points", "colors", *LABEL_KEYS, "candidates")
+CANDIDATE_KEYS = ("approach", "closing", "width", "depth", "score")
 
 
 @dataclass(frozen=True)
@@ -31,10 +41,12 @@ class AugmentConfig:
 
 
 def load_training_arrays(path: str | Path) -> dict[str, np.ndarray]:
-    """Points, colours, labels and camera pose of one view file (the images are not read)."""
+    """Points, colours, labels, candidate table and camera pose of one view file (no images)."""
     with np.load(path, allow_pickle=False) as stored:
+        check_format(path, stored)
         arrays = {"points": stored["points"], "colors": stored["colors"], "camera_pose": stored["camera_pose"]}
-        arrays.update({key: stored[f"label_{key}"] for key in LABEL_KEYS})
+        arrays.update({key: stored[f"label_{key}"] for key in (*LABEL_KEYS, "candidates")})
+        arrays["table"] = CandidateTable.from_arrays(stored)
     return arrays
 
 
@@ -45,10 +57,14 @@ def rotate_about_table_normal(arrays: dict[str, np.ndarray], angle: float) -> No
     centre = arrays["points"].mean(axis=0)
     arrays["points"] = ((arrays["points"] - centre) @ rotation.T + centre).astype(np.float32)
     graspable = arrays["graspable"]
-    rotated = rotation @ grasp_rotation(arrays["approach"][graspable], arrays["closing"][graspable])
-    rotated = canonicalize_closing(rotated)
-    arrays["approach"][graspable] = rotated[:, :, 0]
-    arrays["closing"][graspable] = rotated[:, :, 1]
+    arrays["approach"][graspable], arrays["closing"][graspable] = _rotated(rotation, arrays["approach"][graspable], arrays["closing"][graspable])
+    table = arrays["table"]
+    table.approach, table.closing = _rotated(rotation, table.approach, table.closing)
+
+
+def _rotated(rotation: np.ndarray, approach: np.ndarray, closing: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    turned = canonicalize_closing(rotation @ grasp_rotation(approach, closing))
+    return turned[:, :, 0].astype(np.float32), turned[:, :, 1].astype(np.float32)
 
 
 def augment(arrays: dict[str, np.ndarray], config: AugmentConfig, rng: np.random.Generator) -> None:
@@ -63,7 +79,7 @@ def augment(arrays: dict[str, np.ndarray], config: AugmentConfig, rng: np.random
         dropped = rng.random(count) < rng.uniform(0, config.max_dropout)
         if dropped.any() and not dropped.all():
             source = rng.choice(np.flatnonzero(~dropped), dropped.sum())
-            for key in ("points", "colors", *LABEL_KEYS):
+            for key in PER_POINT_KEYS:
                 arrays[key][dropped] = arrays[key][source]
     if config.color_jitter > 0:
         gain = rng.uniform(1 - config.color_jitter, 1 + config.color_jitter, 3)
@@ -80,7 +96,25 @@ def to_sample(arrays: dict[str, np.ndarray]) -> dict[str, torch.Tensor]:
     for key in LABEL_KEYS:
         value = np.ascontiguousarray(arrays[key])
         sample[key] = torch.from_numpy(value.astype(np.int64) if key in ("semantic", "instance") else value)
+    rows = arrays["candidates"]
+    valid = rows >= 0
+    table = arrays["table"]
+    for key in CANDIDATE_KEYS:
+        values = getattr(table, key).astype(np.float32)
+        padded = np.concatenate([values, np.zeros((1, *values.shape[1:]), np.float32)])  # row -1: the zero pad
+        sample[f"cand_{key}"] = torch.from_numpy(np.ascontiguousarray(padded[rows]))
+    sample["cand_valid"] = torch.from_numpy(valid)
     return sample
+
+
+def decoding_rows(instance: np.ndarray, count: int, rng: np.random.Generator) -> np.ndarray:
+    """``count`` point indices: half uniform over the cloud, half over object points."""
+    objects = np.flatnonzero(instance > 0)
+    from_objects = count // 2 if len(objects) else 0
+    uniform = sample_indices(len(instance), count - from_objects, rng)
+    if from_objects == 0:
+        return uniform
+    return np.concatenate([uniform, objects[sample_indices(len(objects), from_objects, rng)]])
 
 
 class ViewDataset(Dataset):
@@ -92,6 +126,7 @@ class ViewDataset(Dataset):
         num_points: int = 20000,
         augmentation: AugmentConfig | None = None,
         seed: int = 0,
+        decode_points: int | None = None,
     ):
         if not paths:
             raise ValueError("no view files given")
@@ -99,6 +134,7 @@ class ViewDataset(Dataset):
         self.num_points = num_points
         self.augmentation = augmentation
         self.seed = seed
+        self.decode_points = decode_points
         self.epoch = 0
 
     def set_epoch(self, epoch: int) -> None:
@@ -112,8 +148,11 @@ class ViewDataset(Dataset):
         arrays = load_training_arrays(self.paths[index])
         rng = np.random.default_rng((self.seed, self.epoch if self.augmentation else 0, index))
         keep = sample_indices(len(arrays["points"]), self.num_points, rng)
-        for key in ("points", "colors", *LABEL_KEYS):
+        for key in PER_POINT_KEYS:
             arrays[key] = arrays[key][keep]
         if self.augmentation is not None:
             augment(arrays, self.augmentation, rng)
-        return to_sample(arrays)
+        sample = to_sample(arrays)
+        if self.decode_points:
+            sample["rows"] = torch.from_numpy(decoding_rows(arrays["instance"], self.decode_points, rng))
+        return sample

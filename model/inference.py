@@ -10,10 +10,18 @@ Stages (each a small function with arrays in and out, timed in ``result.timings`
    features exactly as in training (``model.pointcloud``);
 2. the network forward, for one observation or a batch;
 3. ``group_instances``: mean shift on the embeddings of predicted foreground points;
-4. ``select_grasps``: graspable points whose collision-free probability passes the threshold;
-5. ``pose_nms`` per instance (Algorithm 1), then top-k per instance and overall;
+4. ``select_grasps``: points whose graspable and collision-free probabilities pass the operating
+   point (calibrated on validation views and stored with the weights, or the request's own);
+   each grasp's ``score`` is graspable x collision-free probability, the rank of everything below;
+5. ``pose_nms`` per instance (Algorithm 1), then the best ``max_grasps`` overall (optionally capped
+   per instance);
 6. optionally ``points_in_gripper_local``: an exact re-check of the final grasps against the observed
    cloud with the gripper's geometry.
+
+Objects are visible but no grasp passes the thresholds and the re-check: the planner then ranks
+every point of a found instance the same way, so a client gets the best the network has (flagged
+``below_operating_point``) rather than nothing; it returns nothing only when no candidate at all
+passes the exact re-check.
 
 Bad input raises ``InvalidObservation`` naming the field; an observation that is valid but yields
 no grasp gives an empty result whose ``reason`` says why.
@@ -63,15 +71,28 @@ class Workspace:
 
 
 @dataclass(frozen=True)
+class OperatingPoint:
+    """Probability thresholds of grasp selection; the card calibrates them on validation views."""
+
+    graspable_threshold: float = 0.5
+    collision_threshold: float = 0.5  # minimum collision-free probability
+
+    @classmethod
+    def from_metadata(cls, metadata: dict) -> "OperatingPoint":
+        """The operating point stored with a weights file (``model.card``), else the defaults."""
+        return cls(**metadata.get("operating_point", {}))
+
+
+@dataclass(frozen=True)
 class PlannerOptions:
     num_points: int = DEFAULT_NUM_POINTS
     min_depth: float = 0.1
     max_depth: float = 2.0
     workspace: Workspace | None = None
-    graspable_threshold: float = 0.5
-    collision_threshold: float = 0.5  # minimum collision-free probability
-    min_score: float = 0.0
-    max_grasps_per_instance: int = 10
+    graspable_threshold: float | None = None  # None: the planner's calibrated operating point
+    collision_threshold: float | None = None
+    min_score: float = 0.0  # minimum predicted force-closure score
+    max_grasps_per_instance: int | None = None
     max_grasps: int = 50
     target_instance: int | None = None
     recheck: bool = True
@@ -145,14 +166,16 @@ class Instance:
 
 @dataclass
 class PlanResult:
-    grasps: GraspSet  # object_ids = instance ids
+    grasps: GraspSet  # object_ids = instance ids; scores = graspable x collision-free probability
     collision_free: np.ndarray  # (K,) predicted collision-free probability
+    graspable: np.ndarray  # (K,) predicted graspable probability
     instances: list[Instance]
     timings: dict[str, float]  # milliseconds per stage and in total
     cloud: Cloud  # the sampled network input
     point_instances: np.ndarray  # (N_p,) instance id per sampled point, 0 = background
     network_output: "NetworkOutput"  # kept so that target queries can re-select without a forward
     reason: str | None = None  # why there is no grasp, when there is none
+    below_operating_point: bool = False  # nothing passed the thresholds: these are the best below them
 
 
 @dataclass
@@ -252,12 +275,13 @@ def group_instances(output: NetworkOutput, bandwidth: float, seed: int = 0) -> n
 
 
 def select_grasps(
-    cloud: Cloud, output: NetworkOutput, instances: np.ndarray, gripper: GripperGeometry, options: PlannerOptions
-) -> tuple[GraspSet, np.ndarray]:
-    """Grasps at graspable, collision-free foreground points: G_C of Algorithm 1."""
+    cloud: Cloud, output: NetworkOutput, instances: np.ndarray, gripper: GripperGeometry, options: PlannerOptions, thresholds: OperatingPoint
+) -> tuple[GraspSet, np.ndarray, np.ndarray]:
+    """Grasps at the points of found instances that pass ``thresholds`` (G_C of Algorithm 1), with
+    their collision-free and graspable probabilities; scores = their product."""
     chosen = (
-        (output.graspable > options.graspable_threshold)
-        & (output.collision_free > options.collision_threshold)
+        (output.graspable >= thresholds.graspable_threshold)
+        & (output.collision_free >= thresholds.collision_threshold)
         & (instances > 0)
         & (output.score >= options.min_score)
     )
@@ -271,15 +295,18 @@ def select_grasps(
         widths=np.clip(output.width[index], 0.0, gripper.max_width),
         depths=np.clip(output.depth[index], gripper.min_depth, gripper.max_depth),
         heights=gripper.height,
-        scores=np.clip(output.score[index], 0.0, 1.0),
+        scores=output.graspable[index] * output.collision_free[index],
         object_ids=instances[index],
     )
-    return grasps, output.collision_free[index]
+    return grasps, output.collision_free[index], output.graspable[index]
 
 
-def top_k(grasps: GraspSet, per_instance: int, overall: int) -> np.ndarray:
-    """Indices of the best ``per_instance`` grasps of each instance, then the best ``overall``."""
+def top_k(grasps: GraspSet, per_instance: int | None, overall: int) -> np.ndarray:
+    """Indices of the best ``per_instance`` grasps of each instance (None: no cap), then the best
+    ``overall``."""
     order = np.argsort(-grasps.scores, kind="stable")
+    if per_instance is None:
+        return order[:overall]
     ids = grasps.object_ids[order]
     by_instance = np.argsort(ids, kind="stable")  # groups instances, keeps score order inside each
     sorted_ids = ids[by_instance]
@@ -302,7 +329,11 @@ def describe_instances(cloud: Cloud, labels: np.ndarray) -> list[Instance]:
 class GraspPlanner:
     """The planner: a loaded network and a gripper; ``plan`` maps an observation to grasps."""
 
-    def __init__(self, network: SSCLNet, gripper: GripperGeometry, device: str | torch.device = "cpu", fuse: bool = True):
+    def __init__(
+        self, network: SSCLNet, gripper: GripperGeometry, device: str | torch.device = "cpu", fuse: bool = True,
+        operating_point: OperatingPoint = OperatingPoint(),
+    ):
+        self.operating_point = operating_point
         # Batch norms folded into the linear layers before them: same outputs, a faster forward (a test compares).
         network = fuse_for_inference(copy.deepcopy(network)) if fuse else network.eval()
         self.network = network.to(device)
@@ -337,23 +368,15 @@ class GraspPlanner:
         clock = time.perf_counter()
         labels = group_instances(output, options.bandwidth, options.seed)
         timings["cluster"] = 1000 * (time.perf_counter() - clock)
-        clock = time.perf_counter()
-        candidates, collision_free = select_grasps(cloud, output, labels, self.gripper, options)
-        survivors = pose_nms(candidates, options.nms_distance, options.nms_angle)
-        grasps, collision_free = candidates[survivors], collision_free[survivors]
-        timings["nms"] = 1000 * (time.perf_counter() - clock)
-        clock = time.perf_counter()
-        if options.recheck and len(grasps):
-            # Re-check only the best few per instance (a few more than are returned), against the points
-            # near them: the exact test is (grasps x points), so both are kept small.
-            shortlist = top_k(grasps, options.max_grasps_per_instance + 5, options.max_grasps + 25)
-            grasps, collision_free = grasps[shortlist], collision_free[shortlist]
-            collides, inner = points_in_gripper_local(grasps, self.gripper, cloud.points, self._reach)
-            valid = ~collides & (inner >= options.min_inner_points)
-            grasps, collision_free = grasps[valid], collision_free[valid]
-        best = top_k(grasps, options.max_grasps_per_instance, options.max_grasps)
-        grasps, collision_free = grasps[best], collision_free[best]
-        timings["recheck"] = 1000 * (time.perf_counter() - clock)
+        thresholds = OperatingPoint(
+            self.operating_point.graspable_threshold if options.graspable_threshold is None else options.graspable_threshold,
+            self.operating_point.collision_threshold if options.collision_threshold is None else options.collision_threshold,
+        )
+        grasps, collision_free, graspable = self._select(cloud, output, labels, options, thresholds, timings)
+        below = False
+        if len(grasps) == 0 and (labels > 0).any():
+            grasps, collision_free, graspable = self._select(cloud, output, labels, options, OperatingPoint(0.0, 0.0), timings)
+            below = len(grasps) > 0
         instances = describe_instances(cloud, labels)
         timings["total"] = 1000 * (time.perf_counter() - started)
         reason = None
@@ -362,8 +385,29 @@ class GraspPlanner:
                 reason = "no object found in the cloud"
             elif options.target_instance is not None and options.target_instance not in {i.id for i in instances}:
                 reason = f"instance {options.target_instance} not found"
-            elif len(candidates) == 0:
-                reason = "no graspable, collision-free point"
             else:
-                reason = "every candidate grasp failed the gripper re-check"
-        return PlanResult(grasps, collision_free, instances, timings, cloud, labels, output, reason)
+                reason = "no candidate grasp passes the gripper re-check"
+        return PlanResult(grasps, collision_free, graspable, instances, timings, cloud, labels, output, reason, below)
+
+    def _select(
+        self, cloud: Cloud, output: NetworkOutput, labels: np.ndarray, options: PlannerOptions, thresholds: OperatingPoint, timings: dict
+    ) -> tuple[GraspSet, np.ndarray, np.ndarray]:
+        """Stages 4-6: the final grasps, their collision-free and graspable probabilities."""
+        clock = time.perf_counter()
+        candidates, collision_free, graspable = select_grasps(cloud, output, labels, self.gripper, options, thresholds)
+        survivors = pose_nms(candidates, options.nms_distance, options.nms_angle)
+        grasps, collision_free, graspable = candidates[survivors], collision_free[survivors], graspable[survivors]
+        timings["nms"] = 1000 * (time.perf_counter() - clock)
+        clock = time.perf_counter()
+        if options.recheck and len(grasps):
+            # Re-check only the best few (twice as many as are returned), against the points near
+            # them: the exact test is (grasps x points), so both are kept small.
+            per_instance = None if options.max_grasps_per_instance is None else 2 * options.max_grasps_per_instance
+            shortlist = top_k(grasps, per_instance, 2 * options.max_grasps)
+            grasps, collision_free, graspable = grasps[shortlist], collision_free[shortlist], graspable[shortlist]
+            collides, inner = points_in_gripper_local(grasps, self.gripper, cloud.points, self._reach)
+            valid = ~collides & (inner >= options.min_inner_points)
+            grasps, collision_free, graspable = grasps[valid], collision_free[valid], graspable[valid]
+        best = top_k(grasps, options.max_grasps_per_instance, options.max_grasps)
+        timings["recheck"] = 1000 * (time.perf_counter() - clock)
+        return grasps[best], collision_free[best], graspable[best]

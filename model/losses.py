@@ -13,6 +13,13 @@ minimal (0) exactly when the predicted vectors are orthogonal.
 
 Closing symmetry: labels carry the canonical v_C; L_cos uses |.| and L_off for v_C takes the
 smaller of ||g - g^|| and ||g + g^||, so the loss does not change when either side flips v_C.
+
+Multiple candidates (``labels: multi``, the default): a graspable point has up to K equally good
+grasps (``model.data.labels``). The rotation, width, depth and score terms are computed against
+each and each point keeps its cheapest candidate, as Contact-GraspNet's loss takes the nearest
+ground-truth grasp: the network may predict any of the good grasps instead of their average.
+``labels: single`` keeps the paper's loss on the primary grasp (candidate 0); with K = 1 the two
+are the same.
 """
 
 from __future__ import annotations
@@ -32,12 +39,15 @@ class LossConfig:
     beta: tuple[float, float, float] = (5.0, 1.0, 1.0)
     gamma: tuple[float, float, float] = (100.0, 1000.0, 10.0)
     rotation: str = "decomposed"  # or "quaternion": the paper's quaternion-angle ablation
+    labels: str = "multi"  # or "single": the paper's loss on one grasp per point
     segmentation: bool = True
     collision: bool = True
 
     def __post_init__(self) -> None:
         if self.rotation not in ("decomposed", "quaternion"):
             raise ValueError(f"loss.rotation must be 'decomposed' or 'quaternion', got {self.rotation!r}")
+        if self.labels not in ("multi", "single"):
+            raise ValueError(f"loss.labels must be 'multi' or 'single', got {self.labels!r}")
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -73,6 +83,21 @@ def closing_offset(target: torch.Tensor, predicted: torch.Tensor) -> torch.Tenso
     return torch.minimum(torch.linalg.norm(target - predicted, dim=-1), torch.linalg.norm(target + predicted, dim=-1))
 
 
+def decomposed_rotation_terms(
+    approach_target: torch.Tensor, closing_target: torch.Tensor, approach: torch.Tensor, closing: torch.Tensor
+) -> dict[str, torch.Tensor]:
+    """Per-grasp offset and cosine terms of the paper's L_rot (inputs broadcast: (..., 3))."""
+    approach_unit, closing_unit = F.normalize(approach, dim=-1), F.normalize(closing, dim=-1)
+    offset = torch.linalg.norm(approach_target - approach, dim=-1) + closing_offset(closing_target, closing)
+    cosine = -(approach_target * approach_unit).sum(-1).abs() - (closing_target * closing_unit).sum(-1).abs()
+    return {"off": offset, "cos": cosine}
+
+
+def orthogonality(approach: torch.Tensor, closing: torch.Tensor) -> torch.Tensor:
+    """mean |v_A . v_C| of the normalized predictions: 0 exactly when they are orthogonal."""
+    return (F.normalize(approach, dim=-1) * F.normalize(closing, dim=-1)).sum(-1).abs().mean()
+
+
 def decomposed_rotation_loss(
     approach_target: torch.Tensor,
     closing_target: torch.Tensor,
@@ -81,12 +106,10 @@ def decomposed_rotation_loss(
     beta: tuple[float, float, float],
 ) -> dict[str, torch.Tensor]:
     """The paper's L_rot for (G, 3) targets and raw predictions."""
-    approach_unit, closing_unit = F.normalize(approach, dim=-1), F.normalize(closing, dim=-1)
-    offset = torch.linalg.norm(approach_target - approach, dim=-1).mean() + closing_offset(closing_target, closing).mean()
-    cosine = -(approach_target * approach_unit).sum(-1).abs().mean() - (closing_target * closing_unit).sum(-1).abs().mean()
-    orthogonality = (approach_unit * closing_unit).sum(-1).abs().mean()
-    total = beta[0] * offset + beta[1] * cosine + beta[2] * orthogonality
-    return {"rot": total, "off": offset, "cos": cosine, "orth": orthogonality}
+    terms = {name: value.mean() for name, value in decomposed_rotation_terms(approach_target, closing_target, approach, closing).items()}
+    terms["orth"] = orthogonality(approach, closing)
+    terms["rot"] = beta[0] * terms["off"] + beta[1] * terms["cos"] + beta[2] * terms["orth"]
+    return {"rot": terms["rot"], "off": terms["off"], "cos": terms["cos"], "orth": terms["orth"]}
 
 
 def rotation_matrices(approach: torch.Tensor, closing: torch.Tensor) -> torch.Tensor:
@@ -102,15 +125,60 @@ def rotation_angle(target: torch.Tensor, predicted: torch.Tensor) -> torch.Tenso
     return torch.arccos(cosine.clamp(-1.0 + 1e-6, 1.0 - 1e-6))
 
 
+def quaternion_angle(
+    approach_target: torch.Tensor, closing_target: torch.Tensor, approach: torch.Tensor, closing: torch.Tensor
+) -> torch.Tensor:
+    """Per-grasp angle between the rotations, up to the jaw symmetry (inputs broadcast: (..., 3))."""
+    approach, closing = torch.broadcast_tensors(approach, closing)
+    approach_target, closing_target = torch.broadcast_tensors(approach_target, closing_target)
+    shape = torch.broadcast_shapes(approach.shape, approach_target.shape)[:-1]
+    predicted = rotation_matrices(approach.expand(*shape, 3).reshape(-1, 3), closing.expand(*shape, 3).reshape(-1, 3))
+    target = rotation_matrices(approach_target.expand(*shape, 3).reshape(-1, 3), closing_target.expand(*shape, 3).reshape(-1, 3))
+    flipped = target * torch.tensor([1.0, -1.0, -1.0], device=target.device)  # 180 deg about v_A
+    return torch.minimum(rotation_angle(target, predicted), rotation_angle(flipped, predicted)).reshape(shape)
+
+
 def quaternion_rotation_loss(
     approach_target: torch.Tensor, closing_target: torch.Tensor, approach: torch.Tensor, closing: torch.Tensor
 ) -> dict[str, torch.Tensor]:
     """The ablation's L_quat: mean angle between the rotations, up to the jaw symmetry."""
-    predicted = rotation_matrices(approach, closing)
-    target = rotation_matrices(approach_target, closing_target)
-    flipped = target * torch.tensor([1.0, -1.0, -1.0], device=target.device)  # 180 deg about v_A
-    angle = torch.minimum(rotation_angle(target, predicted), rotation_angle(flipped, predicted)).mean()
+    angle = quaternion_angle(approach_target, closing_target, approach, closing).mean()
     return {"rot": angle, "angle": angle}
+
+
+def candidate_targets(batch: dict[str, torch.Tensor], graspable: torch.Tensor, labels: str) -> dict[str, torch.Tensor]:
+    """(G, K[, 3]) targets of the graspable points and their (G, K) validity. Without candidate
+    arrays in the batch (or with ``labels == "single"``) K = 1: the primary grasp."""
+    if labels == "multi" and "cand_valid" in batch:
+        return {name: batch[f"cand_{name}"][graspable] for name in ("approach", "closing", "width", "depth", "score", "valid")}
+    targets = {name: batch[name][graspable].unsqueeze(1) for name in ("approach", "closing", "width", "depth", "score")}
+    targets["valid"] = torch.ones(targets["width"].shape, dtype=torch.bool, device=targets["width"].device)
+    return targets
+
+
+def grasp_pose_loss(
+    outputs: dict[str, torch.Tensor], targets: dict[str, torch.Tensor], graspable: torch.Tensor, config: LossConfig
+) -> dict[str, torch.Tensor]:
+    """Rotation, width, depth and score terms, each point against its cheapest candidate."""
+    predicted = {name: outputs[name][graspable].unsqueeze(1) for name in ("approach", "closing", "width", "depth", "score")}
+    if config.rotation == "decomposed":
+        per_candidate = decomposed_rotation_terms(targets["approach"], targets["closing"], predicted["approach"], predicted["closing"])
+        rotation_cost = config.beta[0] * per_candidate["off"] + config.beta[1] * per_candidate["cos"]
+    else:
+        per_candidate = {"angle": quaternion_angle(targets["approach"], targets["closing"], predicted["approach"], predicted["closing"])}
+        rotation_cost = per_candidate["angle"]
+    for name in ("width", "depth", "score"):
+        per_candidate[name] = (predicted[name] - targets[name]) ** 2
+    cost = rotation_cost + sum(weight * per_candidate[name] for name, weight in zip(("width", "depth", "score"), config.gamma))
+    chosen = torch.where(targets["valid"], cost, torch.inf).argmin(dim=1, keepdim=True)
+    terms = {name: value.gather(1, chosen).mean() for name, value in per_candidate.items()}
+    if config.rotation == "decomposed":
+        terms["orth"] = orthogonality(predicted["approach"], predicted["closing"])
+        terms["rot"] = config.beta[0] * terms["off"] + config.beta[1] * terms["cos"] + config.beta[2] * terms["orth"]
+        terms = {("rot_" + name if name in ("off", "cos", "orth") else name): value for name, value in terms.items()}
+    else:
+        terms["rot"] = terms["rot_angle"] = terms.pop("angle")
+    return terms
 
 
 def weighted_cross_entropy(logits: torch.Tensor, target: torch.Tensor, weights: tuple[float, float]) -> torch.Tensor:
@@ -130,17 +198,8 @@ def sscl_loss(outputs: dict[str, torch.Tensor], batch: dict[str, torch.Tensor], 
     total = terms["gp"]
 
     if graspable.any():
-        approach, closing = outputs["approach"][graspable], outputs["closing"][graspable]
-        approach_target, closing_target = batch["approach"][graspable], batch["closing"][graspable]
-        if config.rotation == "decomposed":
-            rotation = decomposed_rotation_loss(approach_target, closing_target, approach, closing, config.beta)
-        else:
-            rotation = quaternion_rotation_loss(approach_target, closing_target, approach, closing)
-        terms.update({f"rot_{k}" if k != "rot" else "rot": v for k, v in rotation.items()})
-        for name, weight in zip(("width", "depth", "score"), config.gamma):
-            terms[name] = F.mse_loss(outputs[name][graspable], batch[name][graspable])
-            total = total + weight * terms[name]
-        total = total + rotation["rot"]
+        terms.update(grasp_pose_loss(outputs, candidate_targets(batch, graspable, config.labels), graspable, config))
+        total = total + terms["rot"] + sum(weight * terms[name] for name, weight in zip(("width", "depth", "score"), config.gamma))
 
     if config.segmentation:
         terms["sem"] = F.cross_entropy(outputs["semantic_logits"].reshape(-1, 2), batch["semantic"].reshape(-1).long())

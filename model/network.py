@@ -110,16 +110,18 @@ class SSCLNet(nn.Module):
             self.collision_decoder = Decoder(channels)
             self.collision_head = head(2)
 
-    def encode(self, xyz: torch.Tensor, features: torch.Tensor) -> tuple[PointGeometry, list[torch.Tensor]]:
-        """xyz (B, N, 3) camera-frame metres, features (B, N, 6) -> geometry and per-level features."""
-        geometry = PointGeometry.build(xyz, list(self.config.levels))
+    def encode(self, xyz: torch.Tensor, features: torch.Tensor, scan_seed: int = 0) -> tuple[PointGeometry, list[torch.Tensor]]:
+        """xyz (B, N, 3) camera-frame metres, features (B, N, 6) -> geometry and per-level features.
+        ``scan_seed`` picks the neighbourhood sample (``PointGeometry.build``)."""
+        geometry = PointGeometry.build(xyz, list(self.config.levels), scan_seed)
         encoded = [features]
         for depth, layer in enumerate(self.encoder):
             encoded.append(layer(geometry, depth, encoded[-1]))
         return geometry, encoded
 
-    def segment(self, geometry: PointGeometry, encoded: list[torch.Tensor]) -> dict[str, torch.Tensor]:
-        features = self.segmentation_decoder(geometry, encoded)
+    def segment(self, geometry: PointGeometry, encoded: list[torch.Tensor], rows: torch.Tensor | None = None) -> dict[str, torch.Tensor]:
+        """Segmentation outputs at every point, or only at flat ``rows`` into B * N."""
+        features = self.segmentation_decoder(geometry, encoded, rows)
         return {"semantic_logits": self.semantic_head(features), "embedding": self.embedding_head(features)}
 
     def grasp_at(self, geometry: PointGeometry, encoded: list[torch.Tensor], rows: torch.Tensor | None = None) -> dict[str, torch.Tensor]:
@@ -139,12 +141,17 @@ class SSCLNet(nn.Module):
             outputs["collision_free_logits"] = self.collision_head(self.collision_decoder(geometry, encoded, rows))
         return outputs
 
-    def forward(self, xyz: torch.Tensor, features: torch.Tensor) -> dict[str, torch.Tensor]:
-        """Every output at every point, (B, N, k)."""
+    def forward(self, xyz: torch.Tensor, features: torch.Tensor, rows: torch.Tensor | None = None) -> dict[str, torch.Tensor]:
+        """Every output at every point, (B, N, k); or, given ``rows`` (B, R) point indices, at those
+        points only, (B, R, k). The encoder and the coarse decoder levels see the whole cloud either
+        way; training decodes a sample of points, since the last level is most of the cost."""
         geometry, encoded = self.encode(xyz, features)
-        outputs = self.grasp_at(geometry, encoded)
+        flat = None if rows is None else (rows + torch.arange(len(rows), device=rows.device)[:, None] * xyz.shape[1]).reshape(-1)
+        outputs = self.grasp_at(geometry, encoded, flat)
         if self.config.segmentation:
-            outputs.update(self.segment(geometry, encoded))
+            outputs.update(self.segment(geometry, encoded, flat))
+        if rows is not None:
+            outputs = {name: value.reshape(*rows.shape, *value.shape[1:]) for name, value in outputs.items()}
         return outputs
 
 

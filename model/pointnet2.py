@@ -6,8 +6,11 @@ and every decoder reuses them. The learned layers (``SetAbstraction``, ``Feature
 gather and transform features.
 
 Ball query keeps the first ``k`` points inside the radius in index order, as the reference CUDA op
-does; the clouds here are randomly ordered, so that is a uniform sample of the ball. Rows with
-fewer than ``k`` points repeat their first (the centroid itself is always inside).
+does. Clouds from a depth image come in raster order, where "the first k" would be the top rows
+of each ball, so ``PointGeometry.build`` scans the input in a fixed pseudo-random order: the
+neighbourhoods are then a uniform sample of each ball whatever order the caller's points are in
+(and the farthest-point sampling starts at a random point). Rows with fewer than ``k`` points
+repeat their first (the centroid itself is always inside).
 """
 
 from __future__ import annotations
@@ -142,17 +145,25 @@ class PointGeometry:
 
     @classmethod
     @torch.no_grad()
-    def build(cls, xyz: torch.Tensor, levels: list[LevelSpec]) -> "PointGeometry":
+    def build(cls, xyz: torch.Tensor, levels: list[LevelSpec], seed: int = 0) -> "PointGeometry":
+        """Geometry of ``xyz`` (B, N, 3); ``seed`` fixes the scan order of the input points, so
+        the same cloud always gives the same geometry."""
+        generator = torch.Generator().manual_seed(seed)
+        scan = torch.stack([torch.randperm(xyz.shape[1], generator=generator) for _ in range(xyz.shape[0])]).to(xyz.device)
         positions, groups = [xyz], []
-        for level in levels:
+        for depth, level in enumerate(levels):
             previous = positions[-1]
             if level.centroids is None:
                 positions.append(previous.mean(dim=1, keepdim=True))
                 groups.append(None)
                 continue
-            centre_index = farthest_point_sample(previous, level.centroids)
-            centres = previous.gather(1, centre_index.unsqueeze(-1).expand(-1, -1, 3))
-            groups.append(ball_query(previous, centres, level.radius, level.neighbours))
+            # The input level is scanned in the shuffled order; indices are mapped back to the caller's.
+            order = scan if depth == 0 else None
+            scanned = previous if order is None else previous.gather(1, order.unsqueeze(-1).expand(-1, -1, 3))
+            centre_index = farthest_point_sample(scanned, level.centroids)
+            centres = scanned.gather(1, centre_index.unsqueeze(-1).expand(-1, -1, 3))
+            group = ball_query(scanned, centres, level.radius, level.neighbours)
+            groups.append(group if order is None else order.gather(1, group.reshape(len(group), -1)).reshape(group.shape))
             positions.append(centres)
         interpolation = []
         for dense, sparse in zip(positions[:-1], positions[1:]):

@@ -1,10 +1,13 @@
 """Training: ``python -m model.train --config model/config/train_cpu.yaml``.
 
-* Adam, step learning-rate schedule in epochs (the paper: lr 0.05 halved every 10 epochs).
+* Adam with a step-based schedule (``model.schedule``: warm-up, flat, cosine) over ``steps``
+  planned steps; ``--budget-minutes`` plans them from the step time measured in the first steps.
+* The decoders' last level and the losses run at ``decode_points`` points per view (None: all).
 * Progress bar with ETA; every step's loss terms appended to ``<out>/losses.csv``; validation
-  figures after each epoch in ``<out>/validation.csv``.
-* Resumable: ``<out>/last.pt`` holds model, optimizer, scheduler and position; a rerun with the
-  same config continues from it. ``--max-steps`` / ``time_limit_minutes`` end a chunk cleanly.
+  figures every ``val_every`` steps in ``<out>/validation.csv``.
+* Resumable: ``<out>/last.pt`` holds model, optimizer, the planned steps and position; a rerun with
+  the same config continues the same schedule. ``--max-steps`` / ``time_limit_minutes`` end a
+  chunk cleanly.
 * Distributed: under ``torchrun --nproc_per_node=K`` it runs DistributedDataParallel (gloo on the
   CPU, nccl on CUDA); at the end every rank reports a checksum of its weights, and rank 0 records
   them in ``summary.json`` so that replica drift would show.
@@ -31,6 +34,7 @@ from torch.utils.data import DataLoader, DistributedSampler
 from tqdm import tqdm
 
 from model.checkpoint import load_training_state, save_training_state, save_weights
+from model.schedule import StepSchedule, steps_for_budget
 from model.data.views import view_paths
 from model.dataset import AugmentConfig, ViewDataset
 from model.losses import LossConfig, sscl_loss
@@ -47,11 +51,15 @@ class TrainConfig:
     num_points: int = 20000
     val_num_points: int = 20000
     val_views: int = 64
+    val_every: int = 500
     batch_size: int = 64
-    epochs: int = 80
-    lr: float = 0.05
-    lr_step_epochs: int = 10
-    lr_gamma: float = 0.5
+    steps: int | None = 10000  # planned optimizer steps; None: plan them from budget_minutes
+    budget_minutes: float | None = None
+    lr: float = 0.001
+    warmup_steps: int = 100
+    decay_start: float = 0.7
+    min_lr: float = 1e-5
+    decode_points: int | None = None
     weight_decay: float = 0.0
     workers: int = 2
     threads: int | None = None
@@ -80,10 +88,12 @@ class TrainConfig:
         return LossConfig(segmentation=network.segmentation, collision=network.collision, **self.loss)
 
 
-def _collect(directories: list[str]) -> list[Path]:
-    paths = [path for directory in directories for path in view_paths(directory)]
-    if directories and not paths:
-        raise FileNotFoundError(f"no view files (scene_*_view_*.npz) under {directories}")
+def _collect(sources: list[str]) -> list[Path]:
+    """View files of folders (every scene_*_view_*.npz in each) and of single files, in order; a
+    file listed twice is two samples (the overfit check's batch of subsamples of one view)."""
+    paths = [path for source in sources for path in ([Path(source)] if Path(source).is_file() else view_paths(source))]
+    if sources and not paths:
+        raise FileNotFoundError(f"no view files (scene_*_view_*.npz) under {sources}")
     return paths
 
 
@@ -109,14 +119,21 @@ def weights_checksum(network: torch.nn.Module) -> str:
 
 
 @torch.no_grad()
-def validate(network: torch.nn.Module, loader: DataLoader, device: torch.device) -> dict[str, float]:
+def validate(network: torch.nn.Module, loader: DataLoader, device: torch.device, baseline_width: float = 0.05) -> dict[str, float]:
+    """Validation figures; ``baseline_width`` is the trivial width predictor's (the training mean)."""
     network.eval()
-    metrics = ValidationMetrics()
+    metrics = ValidationMetrics(baseline_width=baseline_width)
     for batch in loader:
         batch = {k: v.to(device) for k, v in batch.items()}
         metrics.add(network(batch["xyz"], batch["features"]), batch)
     network.train()
     return metrics.summary()
+
+
+def at_rows(values: torch.Tensor, rows: torch.Tensor) -> torch.Tensor:
+    """Per-point values (B, N, ...) at point indices ``rows`` (B, R) -> (B, R, ...)."""
+    index = rows.view(*rows.shape, *([1] * (values.dim() - 2))).expand(-1, -1, *values.shape[2:])
+    return values.gather(1, index)
 
 
 def _append_csv(path: Path, row: dict) -> None:
@@ -128,6 +145,9 @@ def _append_csv(path: Path, row: dict) -> None:
         writer.writerow(row)
 
 
+TIMING_STEPS = 12  # steps timed to plan a --budget-minutes run (the first 2 are warm-up, not counted)
+
+
 def train(config: TrainConfig) -> dict:
     rank, world, device = _distributed()
     if config.threads:
@@ -136,7 +156,9 @@ def train(config: TrainConfig) -> dict:
     out = Path(config.out)
     out.mkdir(parents=True, exist_ok=True)
 
-    train_set = ViewDataset(_collect(config.train), config.num_points, AugmentConfig(**config.augment), config.seed)
+    train_set = ViewDataset(
+        _collect(config.train), config.num_points, AugmentConfig(**config.augment), config.seed, config.decode_points
+    )
     sampler = DistributedSampler(train_set, world, rank, shuffle=True, seed=config.seed) if world > 1 else None
     generator = torch.Generator().manual_seed(config.seed)
     loader = DataLoader(
@@ -150,41 +172,50 @@ def train(config: TrainConfig) -> dict:
 
     network = SSCLNet(config.network_config()).to(device)
     optimizer = torch.optim.Adam(network.parameters(), lr=config.lr, weight_decay=config.weight_decay)
-    scheduler = torch.optim.lr_scheduler.StepLR(optimizer, step_size=config.lr_step_epochs, gamma=config.lr_gamma)
-    start_epoch, step, elapsed_before = 0, 0, 0.0
+    if config.steps is None and config.budget_minutes is None:
+        raise ValueError("set either steps or budget_minutes")
+    planned_steps = config.steps
+    epoch, step, elapsed_before = 0, 0, 0.0
+    width_sum, width_count = 0.0, 0
     resume = out / "last.pt"
     if resume.exists():
         state = load_training_state(resume)
         network.load_state_dict(state["model"])
         optimizer.load_state_dict(state["optimizer"])
-        scheduler.load_state_dict(state["scheduler"])
-        start_epoch, step, elapsed_before = int(state["epoch"]), int(state["step"]), float(state["elapsed"])
+        epoch, step, elapsed_before = int(state["epoch"]), int(state["step"]), float(state["elapsed"])
+        planned_steps = int(state["planned_steps"]) if state.get("planned_steps") else planned_steps
+        width_sum, width_count = float(state.get("width_sum", 0.0)), int(state.get("width_count", 0))
         if rank == 0:
-            print(f"resuming from {resume}: epoch {start_epoch}, step {step}")
+            print(f"resuming from {resume}: step {step} of {planned_steps or 'a budget-planned number'}")
     model = DistributedDataParallel(network) if world > 1 else network
     loss_config = config.loss_config()
-    steps_per_epoch = len(loader)
-    total_steps = config.epochs * steps_per_epoch
-    if config.max_steps is not None:
-        total_steps = min(total_steps, step + config.max_steps)
+    stop_at = step + config.max_steps if config.max_steps is not None else math.inf
     deadline = time.monotonic() + 60 * config.time_limit_minutes if config.time_limit_minutes else math.inf
     started = time.monotonic()
+    step_seconds: list[float] = []
 
-    def save(epoch: int) -> None:
+    def schedule() -> StepSchedule:
+        # Until a budget run has timed its first steps, only the warm-up part of the curve is used.
+        return StepSchedule(config.lr, planned_steps or 10**9, config.warmup_steps, config.decay_start, config.min_lr)
+
+    def save() -> None:
         if rank == 0:
             save_training_state(resume, {
-                "model": network.state_dict(), "optimizer": optimizer.state_dict(), "scheduler": scheduler.state_dict(),
+                "model": network.state_dict(), "optimizer": optimizer.state_dict(), "planned_steps": planned_steps or 0,
                 "epoch": epoch, "step": step, "elapsed": elapsed_before + time.monotonic() - started,
+                "width_sum": width_sum, "width_count": width_count,
             })
 
     if rank == 0:
-        print(f"{parameter_count(network):,} parameters, {len(train_set)} training views, {steps_per_epoch} steps/epoch, "
-              f"world size {world}, device {device}")
-    progress = tqdm(total=total_steps, initial=step, unit="step", disable=rank != 0, dynamic_ncols=True)
-    epoch = start_epoch
-    stopped = False
+        print(f"{parameter_count(network):,} parameters, {len(train_set)} training views, {len(loader)} steps/epoch, "
+              f"world size {world}, device {device}, planned steps {planned_steps or f'from a {config.budget_minutes} min budget'}")
+    progress = tqdm(total=planned_steps, initial=step, unit="step", disable=rank != 0, dynamic_ncols=True)
+
+    def finished() -> bool:
+        return (planned_steps is not None and step >= planned_steps) or step >= stop_at or time.monotonic() > deadline
+
     # Resuming mid-epoch restarts that epoch's data order: the skipped part is re-drawn, not lost.
-    while epoch < config.epochs and step < total_steps and not stopped:
+    while not finished():
         train_set.set_epoch(epoch)
         if sampler is not None:
             sampler.set_epoch(epoch)
@@ -192,39 +223,52 @@ def train(config: TrainConfig) -> dict:
         for batch in loader:
             step_started = time.perf_counter()
             batch = {k: v.to(device, non_blocking=True) for k, v in batch.items()}
-            terms = sscl_loss(model(batch["xyz"], batch["features"]), batch, loss_config)
+            rows = batch.pop("rows", None)
+            if rows is not None:  # labels at the decoded points only
+                batch = {k: v if k in ("xyz", "features") else at_rows(v, rows) for k, v in batch.items()}
+            rate = schedule().rate(step)
+            for group in optimizer.param_groups:
+                group["lr"] = rate
+            terms = sscl_loss(model(batch["xyz"], batch["features"], rows), batch, loss_config)
             optimizer.zero_grad(set_to_none=True)
             terms["total"].backward()
             optimizer.step()
+            graspable = batch["graspable"].bool()
+            width_sum += float(batch["width"][graspable].sum())
+            width_count += int(graspable.sum())
             step += 1
+            step_seconds.append(time.perf_counter() - step_started)
+            if planned_steps is None and len(step_seconds) == TIMING_STEPS:
+                planned_steps = steps_for_budget(config.budget_minutes, float(np.median(step_seconds[2:])))
+                progress.total = planned_steps
+                progress.refresh()
             progress.update(1)
             progress.set_postfix(loss=f"{terms['total'].item():.3f}", epoch=epoch)
             if rank == 0:
                 _append_csv(out / "losses.csv", {
-                    "step": step, "epoch": epoch, "lr": optimizer.param_groups[0]["lr"],
-                    "seconds": round(time.perf_counter() - step_started, 4),
+                    "step": step, "epoch": epoch, "lr": rate,
+                    "seconds": round(step_seconds[-1], 4),
                     **{name: round(value.item(), 6) for name, value in terms.items()},
                 })
             if step % config.checkpoint_every == 0:
-                save(epoch)
-            if step >= total_steps or time.monotonic() > deadline:
-                stopped = True
+                save()
+            if val_loader is not None and (step % config.val_every == 0 or (planned_steps is not None and step == planned_steps)):
+                figures = validate(network, val_loader, device, width_sum / max(width_count, 1))
+                _append_csv(out / "validation.csv", {"step": step, **{k: round(v, 5) for k, v in figures.items()}})
+                progress.write(f"step {step}: " + ", ".join(f"{k} {v:.3f}" for k, v in figures.items()))
+            if finished():
                 break
-        if not stopped:
+        else:
             epoch += 1
-            scheduler.step()
-            if val_loader is not None:
-                figures = validate(network, val_loader, device)
-                _append_csv(out / "validation.csv", {"epoch": epoch, "step": step, **{k: round(v, 5) for k, v in figures.items()}})
-                progress.write(f"epoch {epoch}: " + ", ".join(f"{k} {v:.3f}" for k, v in figures.items()))
-        save(epoch)
+    save()
     progress.close()
 
     checksums = [weights_checksum(network)] * world
     if world > 1:
         dist.all_gather_object(checksums, weights_checksum(network))
     summary = {
-        "steps": step, "epochs_completed": epoch, "world_size": world,
+        "steps": step, "planned_steps": planned_steps, "epochs_completed": epoch, "world_size": world,
+        "train_width_mean_m": width_sum / width_count if width_count else None,
         "wall_seconds": elapsed_before + time.monotonic() - started,
         "parameters": parameter_count(network),
         "replica_checksums": checksums,
@@ -238,16 +282,39 @@ def train(config: TrainConfig) -> dict:
     return summary
 
 
+def apply_override(config: TrainConfig, item: str) -> None:
+    """Apply one ``KEY=YAML`` override; KEY may be ``section.name`` for network / loss / augment."""
+    key, separator, text = item.partition("=")
+    if not separator:
+        raise ValueError(f"--set {item!r}: expected KEY=VALUE")
+    value = yaml.safe_load(text)
+    section, _, name = key.rpartition(".")
+    if section:
+        if section not in ("network", "loss", "augment"):
+            raise ValueError(f"--set {item!r}: unknown section {section!r}")
+        getattr(config, section)[name] = value
+    elif key in {f.name for f in fields(config)}:
+        setattr(config, key, value)
+    else:
+        raise ValueError(f"--set {item!r}: unknown training option {key!r}")
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m model.train", description="Train the SSCL network.")
     parser.add_argument("--config", required=True, type=Path)
     parser.add_argument("--out", help="override the config's output folder")
     parser.add_argument("--max-steps", type=int, help="stop after this many more steps (resumable)")
-    parser.add_argument("--time-limit-minutes", type=float)
+    parser.add_argument("--time-limit-minutes", type=float, help="end this chunk after so many minutes (resumable)")
+    parser.add_argument("--budget-minutes", type=float, help="plan the schedule's steps to fill this much training time")
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=YAML",
+                        help="override a config entry, e.g. --set loss.labels=single --set lr=0.002")
     args = parser.parse_args(argv)
-    config = TrainConfig.from_yaml(
-        args.config, {"out": args.out, "max_steps": args.max_steps, "time_limit_minutes": args.time_limit_minutes}
-    )
+    overrides = {"out": args.out, "max_steps": args.max_steps, "time_limit_minutes": args.time_limit_minutes}
+    if args.budget_minutes is not None:
+        overrides.update(budget_minutes=args.budget_minutes, steps=None)
+    config = TrainConfig.from_yaml(args.config, overrides)
+    for item in args.set:
+        apply_override(config, item)
     np.random.seed(config.seed)
     train(config)
     return 0

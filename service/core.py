@@ -26,7 +26,7 @@ from scipy.spatial.transform import Rotation
 from model.camera import Intrinsics
 from model.checkpoint import BUNDLED_WEIGHTS, load_network, read_metadata
 from model.gripper import load_gripper
-from model.inference import GraspPlanner, InvalidObservation, Observation, PlanResult, PlannerOptions, Workspace
+from model.inference import GraspPlanner, InvalidObservation, Observation, OperatingPoint, PlanResult, PlannerOptions, Workspace
 from model.network import parameter_count
 from service.decoding import decode_base64, decode_color, decode_depth, decode_points
 from service.schemas import (
@@ -120,7 +120,8 @@ def _to_options(request: GraspRequest) -> PlannerOptions:
         frame = np.asarray(request.camera_pose) if request.workspace.frame == "base" else None
         workspace = Workspace(tuple(request.workspace.lower), tuple(request.workspace.upper), frame)
     return PlannerOptions(
-        num_points=options.num_points, workspace=workspace, collision_threshold=options.collision_threshold,
+        num_points=options.num_points, workspace=workspace, graspable_threshold=options.graspable_threshold,
+        collision_threshold=options.collision_threshold,
         min_score=options.min_score, max_grasps_per_instance=options.max_grasps_per_instance,
         max_grasps=options.max_grasps, recheck=options.recheck,
     )
@@ -150,12 +151,12 @@ class GraspService:
         self.gripper = load_gripper()
         network = load_network(settings.weights, settings.device)
         self.metadata = read_metadata(settings.weights)
-        self.planner = GraspPlanner(network, self.gripper, settings.device)
+        self.planner = GraspPlanner(network, self.gripper, settings.device, operating_point=OperatingPoint.from_metadata(self.metadata))
         self.model_info = ModelInfo(
             name="sscl", version=str(self.metadata.get("version", "0.1.0")),
             architecture="SSCL: PointNet++ encoder + segmentation/grasp/collision decoders (Li et al. 2021, Table I)",
             parameters=parameter_count(network), gripper=self.gripper.as_dict(),
-            data_card={k: v for k, v in self.metadata.items() if k in ("steps", "epochs_completed", "wall_seconds", "train_config")},
+            data_card={k: v for k, v in self.metadata.items() if k in ("steps", "epochs_completed", "wall_seconds", "train_config", "operating_point")},
         )
         self.executor = ThreadPoolExecutor(max_workers=settings.workers, thread_name_prefix="planner")
         self._slots = threading.BoundedSemaphore(settings.workers + settings.queue_size)
@@ -281,7 +282,8 @@ class GraspService:
             rotation, translation = grasps.rotations[index], grasps.translations[index]
             entry = dict(
                 instance_id=int(grasps.object_ids[index]), score=float(grasps.scores[index]),
-                collision_free_probability=float(result.collision_free[index]), width=float(grasps.widths[index]),
+                collision_free_probability=float(result.collision_free[index]),
+                graspable_probability=float(result.graspable[index]), width=float(grasps.widths[index]),
                 depth=float(grasps.depths[index]), height=float(grasps.heights[index]), translation=tuple(translation.tolist()),
                 rotation=tuple(map(tuple, rotation.tolist())), quaternion=tuple(quaternions[index].tolist()),
                 approach=tuple(rotation[:, 0].tolist()), closing=tuple(rotation[:, 1].tolist()),
@@ -303,7 +305,7 @@ class GraspService:
             ))
         return GraspResponse(
             scene_id=scene_id, model=self.model_info, base_frame_included=base is not None, instances=instances,
-            grasps=out, reason=result.reason, timings_ms={k: round(v, 2) for k, v in result.timings.items()},
+            grasps=out, reason=result.reason, below_operating_point=result.below_operating_point, timings_ms={k: round(v, 2) for k, v in result.timings.items()},
         )
 
     def graspnet_array(self, scene_id: str) -> np.ndarray:

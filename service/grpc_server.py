@@ -57,6 +57,7 @@ def response_to_proto(response: GraspResponse) -> grasp_pb2.GraspResponse:
         model_name=response.model.name,
         model_version=response.model.version,
         reason=response.reason or "",
+        below_operating_point=response.below_operating_point,
         timings_ms=response.timings_ms,
         instances=[
             grasp_pb2.Instance(id=i.id, point_count=i.point_count, centroid=i.centroid, bbox_lower=i.bbox.lower, bbox_upper=i.bbox.upper)
@@ -65,6 +66,7 @@ def response_to_proto(response: GraspResponse) -> grasp_pb2.GraspResponse:
         grasps=[
             grasp_pb2.Grasp(
                 instance_id=g.instance_id, score=g.score, collision_free_probability=g.collision_free_probability,
+                graspable_probability=g.graspable_probability,
                 width=g.width, depth=g.depth, height=g.height, translation=g.translation,
                 rotation=[value for row in g.rotation for value in row], quaternion=g.quaternion,
                 translation_base=g.translation_base or [],

@@ -46,9 +46,12 @@ class WorkspaceBox(Strict):
 
 class GraspOptions(Strict):
     max_grasps: int = Field(50, ge=1, le=1000)
-    max_grasps_per_instance: int = Field(10, ge=1, le=1000)
-    min_score: float = Field(0.0, ge=0.0, le=1.0)
-    collision_threshold: float = Field(0.5, ge=0.0, le=1.0, description="minimum predicted collision-free probability")
+    max_grasps_per_instance: int | None = Field(None, ge=1, le=1000, description="cap per instance after the overall ranking; none by default")
+    min_score: float = Field(0.0, ge=0.0, le=1.0, description="minimum predicted force-closure score")
+    graspable_threshold: float | None = Field(
+        None, ge=0.0, le=1.0, description="minimum predicted graspable probability; default: the model's calibrated operating point (GET /v1/model)")
+    collision_threshold: float | None = Field(
+        None, ge=0.0, le=1.0, description="minimum predicted collision-free probability; default: the model's calibrated operating point")
     num_points: int = Field(20000, ge=1024, le=MAX_POINTS_OPTION)
     recheck: bool = Field(True, description="exact point-in-gripper re-check of the final grasps")
 
@@ -115,6 +118,7 @@ class GraspOut(Strict):
     instance_id: int
     score: float
     collision_free_probability: float
+    graspable_probability: float = Field(description="score = graspable_probability x collision_free_probability, the rank")
     width: float
     depth: float
     height: float
@@ -144,6 +148,8 @@ class GraspResponse(Strict):
     instances: list[InstanceOut]
     grasps: list[GraspOut]
     reason: str | None = Field(None, description="why there is no grasp, when there is none")
+    below_operating_point: bool = Field(
+        False, description="no grasp passed the model's thresholds; these are the best below them (each passed the gripper re-check)")
     timings_ms: dict[str, float]
 
 

@@ -2,7 +2,9 @@
 train: [tests/data/sample]
 num_points: 2048
 batch_size: 3
-epochs: 1000
+steps: 1000
+warmup_steps: 1
+val_every: 1000000
 lr: 0.002
 workers: 0
 threads: 2

@@ -12,7 +12,7 @@ from model.checkpoint import BUNDLED_WEIGHTS, load_network, read_metadata
 from model.clustering import mean_shift
 from model.data.views import load_view
 from model.dataset import ViewDataset
-from model.inference import GraspPlanner, Observation, PlannerOptions, prepare_cloud, run_network
+from model.inference import GraspPlanner, Observation, OperatingPoint, PlannerOptions, prepare_cloud, run_network
 from model.metrics import ValidationMetrics
 
 
@@ -73,3 +73,40 @@ def test_fast_mean_shift_agrees_with_scikit_learn_on_real_embeddings(network, vi
     ours, _ = mean_shift(embedding[sample], bandwidth=1.0)
     reference = MeanShift(bandwidth=1.0, bin_seeding=True).fit_predict(embedding[sample])
     assert adjusted_rand_score(reference, ours) >= 0.95
+
+
+def test_planner_returns_the_50_best_grasps_and_never_nothing(network, gripper, views):
+    planner = GraspPlanner(network, gripper, operating_point=OperatingPoint.from_metadata(read_metadata(BUNDLED_WEIGHTS)))
+    observation = Observation.from_rgbd(views[0].depth_metres, views[0].color_image, views[0].intrinsics)
+    result = planner.plan(observation)
+    assert len(result.grasps) == 50 and not result.below_operating_point
+    assert np.all(np.diff(result.grasps.scores) <= 1e-12)  # ranked by graspable x collision-free
+    np.testing.assert_allclose(result.grasps.scores, result.graspable * result.collision_free, rtol=1e-6)
+    # thresholds nothing can pass: the best grasps below them, flagged, rather than an empty answer
+    strict = planner.plan(observation, PlannerOptions(graspable_threshold=1.0, collision_threshold=1.0))
+    assert len(strict.grasps) > 0 and strict.below_operating_point and strict.reason is None
+    capped = planner.plan(observation, PlannerOptions(max_grasps_per_instance=2))
+    assert np.bincount(capped.grasps.object_ids).max() <= 2
+
+
+def test_outputs_do_not_depend_on_the_order_of_the_points(network, sample_paths):
+    """Permuting the cloud (at random, or into raster order) changes the outputs no more than
+    drawing another neighbourhood sample of the same cloud does."""
+    sample = ViewDataset(sample_paths[:1], 4096)[0]
+    xyz, features = sample["xyz"][None], sample["features"][None]
+
+    def graspable(order: torch.Tensor, seed: int) -> torch.Tensor:
+        with torch.no_grad():
+            geometry, encoded = network.encode(xyz[:, order], features[:, order], seed)
+            probability = torch.softmax(network.grasp_at(geometry, encoded)["graspable_logits"][0], -1)[:, 1]
+        restored = torch.empty_like(probability)
+        restored[order] = probability
+        return restored
+
+    identity = torch.arange(xyz.shape[1])
+    reference = graspable(identity, 0)
+    noise = (graspable(identity, 1) - reference).abs().mean().item()
+    assert noise > 0  # the neighbourhoods are a sample, not the first points in index order
+    raster = torch.from_numpy(np.lexsort((xyz[0, :, 0].numpy(), np.round(xyz[0, :, 1].numpy(), 3))))
+    for order in (torch.randperm(xyz.shape[1], generator=torch.Generator().manual_seed(5)), raster):
+        assert (graspable(order, 0) - reference).abs().mean().item() < 2 * noise

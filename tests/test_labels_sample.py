@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from model.data.labels import GRASPABLE_SCORE, MAPPING_RADIUS
+from model.data.labels import GRASPABLE_SCORE, LabelConfig
 from model.data.views import load_view
 from model.frames import grasp_rotation, is_proper_rotation, transform_points
 
@@ -18,7 +18,7 @@ def test_every_graspable_point_has_its_grasp_within_5mm(views):
         labels = view.labels
         assert labels.graspable.sum() > 100
         distance = np.linalg.norm(labels.grasp_point[labels.graspable] - view.points[labels.graspable], axis=1)
-        assert distance.max() <= MAPPING_RADIUS + 1e-6
+        assert distance.max() <= LabelConfig().mapping_radius + 1e-6
         assert np.all(np.isnan(labels.grasp_point[~labels.graspable]))
 
 

@@ -10,8 +10,10 @@ import torch.nn.functional as F
 from model.frames import random_rotations
 from model.losses import (
     LossConfig,
+    candidate_targets,
     decomposed_rotation_loss,
     discriminative_loss,
+    grasp_pose_loss,
     quaternion_rotation_loss,
     rotation_angle,
     rotation_matrices,
@@ -143,3 +145,65 @@ def test_total_combines_the_terms_with_the_paper_weights():
     assert "sem" not in pose_only and "coll" not in pose_only
     with pytest.raises(ValueError, match="rotation"):
         LossConfig(rotation="euler")
+
+
+def _candidate_batch(count=6, candidates=4, seed=3):
+    """Graspable points with ``candidates`` distinct valid grasps each (the last one padding)."""
+    generator = torch.Generator().manual_seed(seed)
+    approach, closing = _targets(count * candidates)
+    shape = (1, count, candidates)
+    batch = {
+        "graspable": torch.ones(1, count, dtype=torch.bool),
+        "cand_approach": approach.reshape(*shape, 3), "cand_closing": closing.reshape(*shape, 3),
+        "cand_width": 0.02 + 0.06 * torch.rand(shape, generator=generator),
+        "cand_depth": torch.full(shape, 0.02), "cand_score": torch.full(shape, 0.8),
+        "cand_valid": torch.ones(shape, dtype=torch.bool),
+    }
+    batch["cand_valid"][..., -1] = False
+    for name in ("approach", "closing", "width", "depth", "score"):  # the primary = candidate 0
+        batch[name] = batch[f"cand_{name}"][:, :, 0].clone()
+    return batch
+
+
+def _predict(batch, index):
+    return {name: batch[f"cand_{name}"][:, :, index].clone() for name in ("approach", "closing", "width", "depth", "score")}
+
+
+def test_min_over_candidates_is_minimal_at_every_valid_candidate_and_ignores_padding():
+    batch = _candidate_batch()
+    mask = batch["graspable"]
+    targets = candidate_targets(batch, mask, "multi")
+    for index in range(3):  # any valid candidate is a perfect answer
+        terms = grasp_pose_loss(_predict(batch, index), targets, mask, LossConfig())
+        assert terms["rot"].item() == pytest.approx(-2.0, abs=1e-5)
+        assert terms["width"].item() == pytest.approx(0.0, abs=1e-10)
+    padded = grasp_pose_loss(_predict(batch, 3), targets, mask, LossConfig())  # the padding is not a target
+    assert padded["rot"].item() > -1.9
+    single = grasp_pose_loss(_predict(batch, 1), candidate_targets(batch, mask, "single"), mask, LossConfig())
+    assert single["rot"].item() > -1.9  # the paper's loss only accepts the primary
+
+
+def test_min_over_candidates_does_not_change_with_the_jaw_flip():
+    batch = _candidate_batch()
+    mask = batch["graspable"]
+    prediction = _predict(batch, 1)
+    prediction["approach"] = prediction["approach"] + 0.1
+    for rotation in ("decomposed", "quaternion"):
+        config = LossConfig(rotation=rotation)
+        base = grasp_pose_loss(prediction, candidate_targets(batch, mask, "multi"), mask, config)["rot"].item()
+        flipped = dict(prediction, closing=-prediction["closing"])
+        assert grasp_pose_loss(flipped, candidate_targets(batch, mask, "multi"), mask, config)["rot"].item() == pytest.approx(base, abs=1e-5)
+
+
+def test_with_one_candidate_multi_equals_the_single_label_loss():
+    outputs, fake = _fake_batch_and_outputs()
+    points = fake["graspable"].shape[1]
+    batch = _candidate_batch(count=points, candidates=1)
+    batch["cand_valid"][:] = True
+    merged = {**fake, **batch}
+    multi = sscl_loss(outputs, merged, LossConfig(labels="multi"))
+    single = sscl_loss(outputs, merged, LossConfig(labels="single"))
+    for name in ("rot", "width", "depth", "score", "total"):
+        assert multi[name].item() == pytest.approx(single[name].item(), rel=1e-6)
+    with pytest.raises(ValueError, match="labels"):
+        LossConfig(labels="many")

@@ -1,17 +1,21 @@
-# What this 2-core machine can train. 4,096 points per view: the ball query samples the first 32
-# points of each (randomly ordered) ball, so the grouped neighbourhoods have the same distribution
-# at 4,096 as at the 20,000 used at inference, at a fifth of the decoder cost. Batch 4, Adam 1e-3.
+# What this 2-core machine can train (issue #15's recipe; docs/TRAINING.md says how it was chosen).
+# 4,096 points per view (the ball query samples each ball uniformly at any density, see
+# model/pointnet2.py), batch 4, Adam 1e-3 held flat, then cosine; the decoders' last level and the
+# losses run at 1,024 points per view (half of them object points).
 train: [data/train]
 val: [data/seen]
 val_views: 40
+val_every: 500
 out: runs/cpu
 num_points: 4096
 val_num_points: 20000
 batch_size: 4
-epochs: 40
+steps: 3000
 lr: 0.001
-lr_step_epochs: 2
-lr_gamma: 0.5
+warmup_steps: 100
+decay_start: 0.7
+min_lr: 0.00001
+decode_points: 1024
 workers: 1
 threads: 2
-checkpoint_every: 50
+checkpoint_every: 100

@@ -5,6 +5,8 @@
     python -m model.data annotate --split train --workers 2
     python -m model.data bench
     python -m model.data sample --out tests/data/sample
+    python -m model.data relabel --dir data/train --workers 2     # upgrade views to this format
+    python -m model.data label-quality --dir tests/data/sample [--radius 0.005 0.01 --margin 0.1]
 """
 
 from __future__ import annotations
@@ -26,7 +28,9 @@ from tqdm import tqdm
 from model.data.annotate import AnnotationCache, annotate_object
 from model.data.generate import RESOLUTIONS, GenerationConfig, SceneGenerator, shard_indices
 from model.data.objects import SPLITS, get_object, usable_objects
-from model.data.views import view_paths
+from model.data.label_quality import label_quality
+from model.data.labels import LabelConfig
+from model.data.views import load_view, view_paths
 from model.gripper import load_gripper
 
 DEFAULT_CACHE = Path("cache/annotations")
@@ -96,6 +100,38 @@ def relabel(args: argparse.Namespace) -> int:
         for _ in tqdm(pool.imap_unordered(generator.relabel, paths), total=len(paths), unit="view"):
             pass
     print(f"relabelled {len(paths)} views in {args.dir}")
+    return 0
+
+
+def label_quality_table(args: argparse.Namespace) -> int:
+    """Label-quality figures of stored views, or of their labels recomputed under other settings."""
+    paths = view_paths(args.dir)[: args.views]
+    if not paths:
+        raise SystemExit(f"no view files under {args.dir}")
+    if args.radius or args.margin or args.candidates:
+        defaults = LabelConfig()
+        settings = [
+            LabelConfig(radius, margin, candidates)
+            for radius in (args.radius or [defaults.mapping_radius])
+            for margin in (args.margin or [defaults.score_margin])
+            for candidates in (args.candidates or [defaults.max_candidates])
+        ]
+    else:
+        settings = [None]
+    rows = []
+    for setting in settings:
+        generator = SceneGenerator(GenerationConfig(split="train", scenes=0, labels=setting or LabelConfig()), args.dir, args.cache)
+        views = [generator.relabelled(path) if setting else load_view(path) for path in paths]
+        figures = [label_quality(view.points, view.labels) for view in views]
+        row = {"setting": "stored" if setting is None else f"radius {setting.mapping_radius * 1000:g} mm, margin {setting.score_margin:g}, K {setting.max_candidates}"}
+        row.update({name: float(np.nanmedian([f[name] for f in figures])) for name in figures[0]})
+        rows.append(row)
+    names = list(rows[0])
+    print(f"label quality, median over {len(paths)} views of {args.dir}")
+    print("| " + " | ".join(names) + " |")
+    print("|" + "---|" * len(names))
+    for row in rows:
+        print("| " + " | ".join(row[n] if n == "setting" else f"{row[n]:.3g}" for n in names) + " |")
     return 0
 
 
@@ -169,6 +205,15 @@ def main(argv: list[str] | None = None) -> int:
     rel.add_argument("--workers", type=int, default=1)
     rel.add_argument("--cache", type=Path, default=DEFAULT_CACHE)
     rel.set_defaults(run=relabel)
+
+    qual = commands.add_parser("label-quality", help="how smooth and coherent the labels of some views are")
+    qual.add_argument("--dir", type=Path, required=True)
+    qual.add_argument("--views", type=int, default=16)
+    qual.add_argument("--cache", type=Path, default=DEFAULT_CACHE)
+    qual.add_argument("--radius", type=float, nargs="*", help="recompute the labels at these mapping radii (m)")
+    qual.add_argument("--margin", type=float, nargs="*", help="... and these score margins")
+    qual.add_argument("--candidates", type=int, nargs="*", help="... and these K")
+    qual.set_defaults(run=label_quality_table)
 
     ben = commands.add_parser("bench", help="seconds per object annotation and per view")
     ben.add_argument("--objects", type=int, default=10)

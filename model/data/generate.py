@@ -18,12 +18,12 @@ import numpy as np
 from model.camera import sample_d435_intrinsics
 from model.collision import CollisionMesh
 from model.data.annotate import AnnotationCache, AnnotationConfig
-from model.data.labels import label_points, scene_grasps_in_camera
+from model.data.labels import LabelConfig, label_points, scene_grasps_in_camera
 from model.data.objects import ObjectSpec, get_object, scaled_mesh, usable_objects
 from model.data.render import random_albedos, render, sample_viewpoint
 from model.data.scenes import PhysicsExploded, build_scene
 from model.storage import atomic_save_json
-from model.data.views import View, load_view, save_view
+from model.data.views import View, load_view_geometry, save_view
 from model.frames import transform_points
 from model.gripper import GripperGeometry, load_gripper
 from model.pointcloud import DEFAULT_NUM_POINTS, box_mask, cloud_from_rgbd, sample_indices
@@ -47,6 +47,7 @@ class GenerationConfig:
     max_objects: int = 10
     resolution: str = "mixed"
     annotation: AnnotationConfig = field(default_factory=AnnotationConfig)
+    labels: LabelConfig = field(default_factory=LabelConfig)
 
 
 def scene_seed(split: str, seed: int, index: int) -> int:
@@ -112,16 +113,21 @@ class SceneGenerator:
             for i, mesh in enumerate(world_meshes, start=1)
         ]
         grasps = scene_grasps_in_camera(annotations, poses, camera_pose)
-        return label_points(points, instance, grasps, self.gripper, collision_meshes, camera_pose)
+        return label_points(points, instance, grasps, self.gripper, collision_meshes, camera_pose, self.config.labels)
 
-    def relabel(self, path: Path) -> None:
-        """Recompute the labels of an existing view file in place (same result as regenerating it)."""
-        view = load_view(path)
+    def relabelled(self, path: Path) -> View:
+        """An existing view file (of any format) with its labels recomputed by this configuration:
+        the same result as regenerating it, without the physics and the rendering."""
+        view = load_view_geometry(path)
         specs = [get_object(str(name)) for name in view.object_names]
         annotations = [self.annotations.get(spec) for spec in specs]
         world_meshes = [scaled_mesh(spec).transform(pose) for spec, pose in zip(specs, view.object_poses)]
         view.labels = self.label(view.points, view.labels.instance, annotations, world_meshes, view.object_poses, view.camera_pose)
-        save_view(path, view)
+        return view
+
+    def relabel(self, path: Path) -> None:
+        """Rewrite a view file in place with recomputed labels in this code's format."""
+        save_view(path, self.relabelled(path))
 
     def _pick_objects(self, rng: np.random.Generator, manifest: dict) -> list[tuple[ObjectSpec, object]]:
         count = int(rng.integers(self.config.min_objects, self.config.max_objects + 1))

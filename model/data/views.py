@@ -13,10 +13,15 @@ from pathlib import Path
 import numpy as np
 
 from model.camera import Intrinsics
-from model.data.labels import PointLabels
+from model.data.labels import PointLabels, empty_labels
 from model.storage import atomic_save_npz
 
-FORMAT_VERSION = 1
+# 2: per-point candidate grasps (``label_candidates``) into a per-view table (``candidate_*``).
+FORMAT_VERSION = 2
+
+
+class ViewFormatError(ValueError):
+    """A view file written by another version of the data engine."""
 
 
 @dataclass
@@ -45,18 +50,39 @@ class View:
 
 def save_view(path: str | Path, view: View) -> None:
     arrays = {f.name: getattr(view, f.name) for f in fields(View) if f.name not in ("labels", "intrinsics")}
-    arrays.update({f"label_{name}": value for name, value in view.labels.as_arrays().items()})
+    arrays.update(view.labels.as_arrays())
     arrays["intrinsics"] = view.intrinsics.to_array()
     arrays["format_version"] = np.int64(FORMAT_VERSION)
     atomic_save_npz(path, **{name: np.asarray(value) for name, value in arrays.items()})
 
 
 def load_view(path: str | Path) -> View:
+    """A view file of this code's format, labels included."""
+    return _read_view(path, with_labels=True)
+
+
+def load_view_geometry(path: str | Path) -> View:
+    """A view file of any format with empty labels (instances only): what ``relabel`` rebuilds from."""
+    return _read_view(path, with_labels=False)
+
+
+def check_format(path: str | Path, stored) -> None:
+    """Raise ``ViewFormatError`` unless the open npz ``stored`` is of this code's format."""
+    version = int(stored["format_version"])
+    if version != FORMAT_VERSION:
+        raise ViewFormatError(
+            f"{path}: view format {version}, this code reads format {FORMAT_VERSION}; "
+            f"upgrade it in place with `python -m model.data relabel --dir {Path(path).parent}`"
+        )
+
+
+def _read_view(path: str | Path, with_labels: bool) -> View:
     with np.load(path, allow_pickle=False) as stored:
-        version = int(stored["format_version"])
-        if version != FORMAT_VERSION:
-            raise ValueError(f"{path}: view format {version}, this code reads {FORMAT_VERSION}")
-        labels = PointLabels(**{f.name: stored[f"label_{f.name}"] for f in fields(PointLabels)})
+        if with_labels:
+            check_format(path, stored)
+            labels = PointLabels.from_arrays(stored)
+        else:
+            labels = empty_labels(stored["label_instance"])
         values = {f.name: stored[f.name] for f in fields(View) if f.name not in ("labels", "intrinsics")}
         intrinsics = Intrinsics.from_array(stored["intrinsics"])
     values["split"] = str(values["split"])

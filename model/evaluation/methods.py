@@ -14,12 +14,12 @@ from pathlib import Path
 import numpy as np
 
 from model.camera import Intrinsics
-from model.checkpoint import BUNDLED_WEIGHTS, load_network
+from model.checkpoint import BUNDLED_WEIGHTS, load_network, read_metadata
 from model.data.views import View
 from model.evaluation.geometric import antipodal_grasps
 from model.grasp import GraspSet
 from model.gripper import GripperGeometry
-from model.inference import GraspPlanner, Observation, PlannerOptions
+from model.inference import GraspPlanner, Observation, OperatingPoint, PlannerOptions
 
 METHODS = ("sscl", "geometric", "contact_graspnet")
 
@@ -44,10 +44,10 @@ Method = Callable[[Frame], GraspSet]
 
 def make_method(name: str, gripper: GripperGeometry, weights: Path = BUNDLED_WEIGHTS, seed: int = 0) -> Method:
     if name == "sscl":
-        planner = GraspPlanner(load_network(weights), gripper)
+        planner = GraspPlanner(load_network(weights), gripper, operating_point=OperatingPoint.from_metadata(read_metadata(weights)))
         # More grasps than the service's default, so that the evaluation's own NMS and top-k do the
-        # cut, and thresholds of 0.3 (AP 7.0 vs 4.1 at 0.5 on six training-split views, fast scorer).
-        options = PlannerOptions(graspable_threshold=0.3, collision_threshold=0.3, max_grasps_per_instance=20, max_grasps=100, seed=seed)
+        # cut; the weights' calibrated operating point.
+        options = PlannerOptions(max_grasps=100, seed=seed)
         return lambda frame: planner.plan(frame.observation(), options).grasps
     if name == "geometric":
         rng = np.random.default_rng(seed)
