@@ -309,10 +309,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--set", action="append", default=[], metavar="KEY=YAML",
                         help="override a config entry, e.g. --set loss.labels=single --set lr=0.002")
     args = parser.parse_args(argv)
-    overrides = {"out": args.out, "max_steps": args.max_steps, "time_limit_minutes": args.time_limit_minutes}
-    if args.budget_minutes is not None:
-        overrides.update(budget_minutes=args.budget_minutes, steps=None)
+    overrides = {"out": args.out, "max_steps": args.max_steps, "time_limit_minutes": args.time_limit_minutes,
+                 "budget_minutes": args.budget_minutes}
     config = TrainConfig.from_yaml(args.config, overrides)
+    if args.budget_minutes is not None:  # the budget replaces the config's planned steps
+        config.steps = None
     for item in args.set:
         apply_override(config, item)
     np.random.seed(config.seed)

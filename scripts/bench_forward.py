@@ -1,15 +1,37 @@
-"""Forward-pass timing of the SSCL network at N points on this machine (median of several runs).
+"""Forward and training-step timing of the SSCL network on this machine (medians of several runs).
 
-    python scripts/bench_forward.py [--points 20000] [--runs 7] [--weights model/weights/sscl.safetensors]
+    python scripts/bench_forward.py [--points 20000] [--runs 7] [--decode-points 1024] [--profile]
+
+The training step (forward, the real losses, backward, Adam) is timed on the committed sample at
+batch B x N points, with every point decoded and with ``--decode-points`` decoded per view,
+alternating in the same run so that both see the same machine state. ``--profile`` prints the
+torch.profiler table of one step of each.
 """
 
 import argparse
 import statistics
 import time
+from pathlib import Path
 
 import torch
+from torch.utils.data import default_collate
 
+from model.data.views import view_paths
+from model.dataset import ViewDataset
+from model.losses import LossConfig, sscl_loss
 from model.network import SSCLNet, parameter_count
+from model.train import at_rows
+
+SAMPLE = Path(__file__).resolve().parents[1] / "tests" / "data" / "sample"
+
+
+def training_step(network: SSCLNet, optimizer: torch.optim.Optimizer, batch: dict, decode: bool) -> None:
+    rows = batch["rows"] if decode else None
+    labels = {k: v if k in ("xyz", "features") or rows is None else at_rows(v, rows) for k, v in batch.items() if k != "rows"}
+    terms = sscl_loss(network(batch["xyz"], batch["features"], rows), labels, LossConfig())
+    optimizer.zero_grad(set_to_none=True)
+    terms["total"].backward()
+    optimizer.step()
 
 
 def main() -> None:
@@ -19,6 +41,8 @@ def main() -> None:
     parser.add_argument("--threads", type=int, default=2)
     parser.add_argument("--train-batch", type=int, default=4)
     parser.add_argument("--train-points", type=int, default=4096)
+    parser.add_argument("--decode-points", type=int, default=1024)
+    parser.add_argument("--profile", action="store_true")
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
     network = SSCLNet().eval()
@@ -34,17 +58,33 @@ def main() -> None:
             times.append(time.perf_counter() - started)
     print(f"parameters {parameter_count(network):,}; forward at {args.points} points: median {1000 * statistics.median(times):.0f} ms "
           f"(min {1000 * min(times):.0f}, max {1000 * max(times):.0f}) over {args.runs} runs, {args.threads} threads")
+
     network.train()
-    xyz = xyz[:, : args.train_points].expand(args.train_batch, -1, -1).contiguous()
-    features = features[:, : args.train_points].expand(args.train_batch, -1, -1).contiguous()
-    steps = []
-    for _ in range(3):
-        started = time.perf_counter()
-        outputs = network(xyz, features)
-        sum(value.float().mean() for value in outputs.values()).backward()
-        steps.append(time.perf_counter() - started)
-    print(f"training step (forward + backward), batch {args.train_batch} x {args.train_points} points: "
-          f"median {statistics.median(steps):.2f} s")
+    optimizer = torch.optim.Adam(network.parameters(), lr=1e-4)
+    paths = view_paths(SAMPLE)
+    dataset = ViewDataset([paths[i % len(paths)] for i in range(args.train_batch)], args.train_points, decode_points=args.decode_points)
+    batch = default_collate([dataset[i] for i in range(args.train_batch)])
+    steps: dict[bool, list[float]] = {False: [], True: []}
+    for _ in range(2):  # warm-up
+        for decode in steps:
+            training_step(network, optimizer, batch, decode)
+    for _ in range(args.runs):
+        for decode in steps:
+            started = time.perf_counter()
+            training_step(network, optimizer, batch, decode)
+            steps[decode].append(time.perf_counter() - started)
+    full, partial = statistics.median(steps[False]), statistics.median(steps[True])
+    print(f"training step (forward, losses, backward, Adam), batch {args.train_batch} x {args.train_points} points, "
+          f"median of {args.runs}: every point decoded {full:.3f} s; {args.decode_points} decoded per view {partial:.3f} s "
+          f"({full / partial:.2f}x the views per second)")
+    if args.profile:
+        from torch.profiler import ProfilerActivity, profile
+
+        for decode in steps:
+            with profile(activities=[ProfilerActivity.CPU]) as profiler:
+                training_step(network, optimizer, batch, decode)
+            print(f"\nprofile of one step, {'partial' if decode else 'full'} decoding")
+            print(profiler.key_averages().table(sort_by="self_cpu_time_total", row_limit=12))
 
 
 if __name__ == "__main__":
