@@ -24,7 +24,7 @@ from starlette.datastructures import UploadFile
 
 from model.inference import InvalidObservation
 from service.core import GraspService, NotFound, ServiceBusy, Settings
-from service.decoding import decode_points
+from service.decoding import TooLarge, decode_points
 from service.schemas import ErrorResponse, GraspRequest, GraspResponse, ModelInfo, TargetRequest
 
 log = logging.getLogger("service")
@@ -147,19 +147,22 @@ def create_app(settings: Settings | None = None, service: GraspService | None = 
 
     @app.exception_handler(InvalidObservation)
     async def invalid(_request: Request, error: InvalidObservation):
-        return _error(422, error.field, error.problem)
+        return _error(413 if isinstance(error, TooLarge) else 422, error.field, error.problem)
 
+    # Validation errors list loc and msg, not the offending input: an input such as NaN cannot be
+    # written back as JSON, and echoing a multi-megabyte image helps nobody.
     @app.exception_handler(ValidationError)
     async def invalid_schema(_request: Request, error: ValidationError):
-        return JSONResponse({"detail": json.loads(error.json(include_url=False))}, status_code=422)
+        return JSONResponse({"detail": json.loads(error.json(include_url=False, include_input=False, include_context=False))}, status_code=422)
 
     @app.exception_handler(RequestValidationError)
     async def invalid_request(_request: Request, error: RequestValidationError):
-        return JSONResponse({"detail": json.loads(json.dumps(error.errors(), default=str))}, status_code=422)
+        errors = [{key: value for key, value in item.items() if key in ("type", "loc", "msg")} for item in error.errors()]
+        return JSONResponse({"detail": json.loads(json.dumps(errors, default=str))}, status_code=422)
 
     @app.exception_handler(NotFound)
     async def not_found(_request: Request, error: NotFound):
-        return _error(404, "scene_id" if "scene" in str(error) else "instance", str(error))
+        return _error(404, error.field, error.problem)
 
     @app.exception_handler(ServiceBusy)
     async def busy(_request: Request, error: ServiceBusy):

@@ -28,7 +28,7 @@ from model.checkpoint import BUNDLED_WEIGHTS, load_network, read_metadata
 from model.gripper import load_gripper
 from model.inference import GraspPlanner, InvalidObservation, Observation, OperatingPoint, PlanResult, PlannerOptions, Workspace
 from model.network import parameter_count
-from service.decoding import decode_base64, decode_color, decode_depth, decode_points
+from service.decoding import DEFAULT_MAX_PIXELS, check_pixels, decode_base64, decode_color, decode_depth, decode_points
 from service.schemas import (
     Box2D,
     Box3D,
@@ -52,7 +52,12 @@ class ServiceBusy(RuntimeError):
 
 
 class NotFound(LookupError):
-    """An unknown scene or instance; the message says which."""
+    """An unknown scene or instance; ``field`` says which was not found."""
+
+    def __init__(self, field_name: str, problem: str):
+        super().__init__(problem)
+        self.field = field_name
+        self.problem = problem
 
 
 @dataclass(frozen=True)
@@ -66,6 +71,7 @@ class Settings:
     cache_size: int = 32
     torch_threads: int = 2
     max_body_bytes: int = 32 * 1024 * 1024
+    max_pixels: int = DEFAULT_MAX_PIXELS
     request_timeout_s: float = 30.0
     log_level: str = "INFO"
     host: str = "127.0.0.1"
@@ -76,7 +82,7 @@ class Settings:
     def from_env(cls, environ: dict | None = None) -> "Settings":
         environ = os.environ if environ is None else environ
         kinds = {"weights": Path, "device": str, "workers": int, "queue_size": int, "cache_size": int, "torch_threads": int,
-                 "max_body_bytes": int, "request_timeout_s": float, "log_level": str, "host": str, "port": int, "grpc_port": int}
+                 "max_body_bytes": int, "max_pixels": int, "request_timeout_s": float, "log_level": str, "host": str, "port": int, "grpc_port": int}
         values = {}
         for name, kind in kinds.items():
             key = f"SSCL_{name.upper()}"
@@ -127,16 +133,17 @@ def _to_options(request: GraspRequest) -> PlannerOptions:
     )
 
 
-def decode_observation(request: GraspRequest) -> tuple[Observation, np.ndarray | None]:
+def decode_observation(request: GraspRequest, max_pixels: int = DEFAULT_MAX_PIXELS) -> tuple[Observation, np.ndarray | None]:
     """The request's observation and its colour image (None for point clouds)."""
     if request.points is not None:
         points, colors = decode_points(decode_base64("points", request.points))
         return Observation.from_points(points, colors), None
     k = request.intrinsics
     intrinsics = Intrinsics(k.fx, k.fy, k.cx, k.cy, k.width, k.height)
-    depth = decode_depth(decode_base64("depth", request.depth), k.depth_scale)
+    check_pixels("intrinsics", k.width, k.height, max_pixels)
+    depth = decode_depth(decode_base64("depth", request.depth), k.depth_scale, max_pixels=max_pixels)
     if request.color is not None:
-        color = decode_color(decode_base64("color", request.color))
+        color = decode_color(decode_base64("color", request.color), max_pixels=max_pixels)
     else:
         color = np.full(depth.shape + (3,), 128, dtype=np.uint8)
     if request.camera_pose is not None and not np.all(np.isfinite(request.camera_pose)):
@@ -208,11 +215,11 @@ class GraspService:
             if scene is not None:
                 self._cache.move_to_end(scene_id)
         if scene is None:
-            raise NotFound(f"scene {scene_id} is not in the cache (it may have been evicted); send the observation again")
+            raise NotFound("scene_id", f"scene {scene_id} is not in the cache (it may have been evicted); send the observation again")
         return scene
 
     def _plan(self, request: GraspRequest, scene_id: str) -> CachedScene:
-        observation, color = decode_observation(request)
+        observation, color = decode_observation(request, self.settings.max_pixels)
         options = _to_options(request)
         result = self.planner.plan(observation, options)
         for stage, value in result.timings.items():
@@ -259,17 +266,17 @@ class GraspService:
             nearest = int(np.argmin(distance))
             instance = int(result.point_instances[nearest]) if distance[nearest] <= 10 else 0
             if instance == 0:
-                raise NotFound(f"no object instance at pixel ({u}, {v})")
+                raise NotFound("pixel", f"no object instance at pixel ({u}, {v})")
         elif target.point is not None:
             distance = np.linalg.norm(result.cloud.points - np.asarray(target.point), axis=1)
             nearest = int(np.argmin(distance))
             instance = int(result.point_instances[nearest]) if distance[nearest] <= 0.02 else 0
             if instance == 0:
-                raise NotFound(f"no object instance within 2 cm of point {tuple(target.point)}")
+                raise NotFound("point", f"no object instance within 2 cm of point {tuple(target.point)}")
         if instance is None:
             raise InvalidObservation("instance", "name the instance by id (path), pixel or point")
         if instance not in known:
-            raise NotFound(f"instance {instance} is not in scene (known: {sorted(known)})")
+            raise NotFound("instance", f"instance {instance} is not in scene (known: {sorted(known)})")
         return instance
 
     # -- responses ----------------------------------------------------------------------------
@@ -316,7 +323,7 @@ class GraspService:
 
         scene = self.cached(scene_id)
         if scene.color is None or scene.intrinsics is None:
-            raise NotFound(f"scene {scene_id} was sent as a point cloud: there is no image to draw on")
+            raise NotFound("scene_id", f"scene {scene_id} was sent as a point cloud: there is no image to draw on")
         return draw_grasps(scene.color, scene.intrinsics, scene.result.grasps, self.gripper)
 
     def model_card(self) -> dict:

@@ -15,6 +15,12 @@ from PIL import Image, UnidentifiedImageError
 from model.inference import InvalidObservation
 
 MAX_INPUT_POINTS = 2_000_000
+# 3840 x 2160: a 4K colour stream (the largest of the common RGB-D cameras; 1280 x 720 fits 9 times).
+DEFAULT_MAX_PIXELS = 3840 * 2160
+
+
+class TooLarge(InvalidObservation):
+    """The input is well formed but over a size budget (HTTP 413, gRPC RESOURCE_EXHAUSTED)."""
 
 
 def decode_base64(field: str, text: str) -> bytes:
@@ -31,18 +37,40 @@ def _npy(field: str, data: bytes) -> np.ndarray:
         raise InvalidObservation(field, "is not a readable .npy array (object arrays are refused)") from None
 
 
-def decode_depth(data: bytes, depth_scale: float, field: str = "depth") -> np.ndarray:
+def check_pixels(field: str, width: int, height: int, max_pixels: int) -> None:
+    if width * height > max_pixels:
+        raise TooLarge(field, f"is {width}x{height} = {width * height} pixels; at most {max_pixels} are accepted (SSCL_MAX_PIXELS)")
+
+
+def _open_image(data: bytes, field: str, kinds: str, max_pixels: int) -> Image.Image:
+    """Decode an image whose header declares at most ``max_pixels``: the size is checked before
+    any pixel is decoded, so a small body cannot buy a huge decode."""
+    unreadable = InvalidObservation(field, f"is not a readable {kinds} file (truncated or corrupt?)")
+    try:
+        image = Image.open(io.BytesIO(data))  # reads the header only
+    except Image.DecompressionBombError:  # Pillow's own limit, far above ours
+        raise TooLarge(field, f"declares more than {max_pixels} pixels (SSCL_MAX_PIXELS)") from None
+    except (UnidentifiedImageError, OSError, ValueError, SyntaxError):
+        raise unreadable from None
+    check_pixels(field, *image.size, max_pixels)
+    try:
+        image.load()
+    except (OSError, ValueError, SyntaxError):
+        raise unreadable from None
+    return image
+
+
+def decode_depth(data: bytes, depth_scale: float, field: str = "depth", max_pixels: int = DEFAULT_MAX_PIXELS) -> np.ndarray:
     """A 16-bit PNG in ``depth_scale`` units per metre, or a float .npy in metres -> float32 metres."""
     if data[:6] == b"\x93NUMPY":
         array = _npy(field, data)
         if array.dtype not in (np.float32, np.float64):
             raise InvalidObservation(field, f".npy depth must be float32 or float64 metres, got {array.dtype}")
+        if array.ndim != 2:
+            raise InvalidObservation(field, f".npy depth must be a 2-D image, got shape {array.shape}")
+        check_pixels(field, array.shape[1], array.shape[0], max_pixels)
         return array.astype(np.float32)
-    try:
-        image = Image.open(io.BytesIO(data))
-        image.load()
-    except (UnidentifiedImageError, OSError, ValueError):
-        raise InvalidObservation(field, "is not a readable PNG or .npy file") from None
+    image = _open_image(data, field, "PNG or .npy", max_pixels)
     if image.format != "PNG" or image.mode not in ("I;16", "I;16B", "I"):
         raise InvalidObservation(field, f"must be a 16-bit single-channel PNG, got {image.format} mode {image.mode}")
     array = np.asarray(image)
@@ -51,12 +79,8 @@ def decode_depth(data: bytes, depth_scale: float, field: str = "depth") -> np.nd
     return (array.astype(np.float32) / depth_scale).astype(np.float32)
 
 
-def decode_color(data: bytes, field: str = "color") -> np.ndarray:
-    try:
-        image = Image.open(io.BytesIO(data))
-        image.load()
-    except (UnidentifiedImageError, OSError, ValueError):
-        raise InvalidObservation(field, "is not a readable PNG or JPEG image") from None
+def decode_color(data: bytes, field: str = "color", max_pixels: int = DEFAULT_MAX_PIXELS) -> np.ndarray:
+    image = _open_image(data, field, "PNG or JPEG", max_pixels)
     if image.format not in ("PNG", "JPEG"):
         raise InvalidObservation(field, f"must be PNG or JPEG, got {image.format}")
     if image.mode not in ("RGB", "RGBA", "L"):

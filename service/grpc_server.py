@@ -21,6 +21,7 @@ from pydantic import ValidationError
 
 from model.inference import InvalidObservation
 from service.core import GraspService, NotFound, ServiceBusy, Settings
+from service.decoding import TooLarge
 from service.grpc_gen import grasp_pb2, grasp_pb2_grpc
 from service.schemas import GraspRequest, GraspResponse, TargetRequest
 
@@ -85,11 +86,12 @@ class GraspServicer(grasp_pb2_grpc.GraspsServicer):
         try:
             return await call()
         except InvalidObservation as error:
-            await context.abort(grpc.StatusCode.INVALID_ARGUMENT, json.dumps({"field": error.field, "problem": error.problem}))
+            status = grpc.StatusCode.RESOURCE_EXHAUSTED if isinstance(error, TooLarge) else grpc.StatusCode.INVALID_ARGUMENT
+            await context.abort(status, json.dumps({"field": error.field, "problem": error.problem}))
         except ValidationError as error:
-            await context.abort(grpc.StatusCode.INVALID_ARGUMENT, error.json(include_url=False))
+            await context.abort(grpc.StatusCode.INVALID_ARGUMENT, error.json(include_url=False, include_input=False, include_context=False))
         except NotFound as error:
-            await context.abort(grpc.StatusCode.NOT_FOUND, str(error))
+            await context.abort(grpc.StatusCode.NOT_FOUND, json.dumps({"field": error.field, "problem": error.problem}))
         except ServiceBusy as error:
             await context.abort(grpc.StatusCode.RESOURCE_EXHAUSTED, f"{error}; retry after {error.retry_after} s")
         except TimeoutError:

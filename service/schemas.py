@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from typing import Literal
 
+import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 Vector3 = tuple[float, float, float]
@@ -16,10 +17,27 @@ Matrix3 = tuple[Vector3, Vector3, Vector3]
 Matrix4 = tuple[tuple[float, float, float, float], tuple[float, float, float, float], tuple[float, float, float, float], tuple[float, float, float, float]]
 
 MAX_POINTS_OPTION = 50000
+RIGID_TOLERANCE = 1e-3  # camera_pose: max |R^T R - I| entry, and |last row - (0, 0, 0, 1)|
 
 
 class Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    # NaN and infinity are refused in every float field (Python's json writes both).
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+
+
+def rigid_transform_problem(matrix) -> str | None:
+    """Why a 4x4 matrix is not a rigid transform (rotation orthonormal with det +1 and last row
+    0 0 0 1, within ``RIGID_TOLERANCE``), or None when it is one."""
+    matrix = np.asarray(matrix, dtype=np.float64)
+    rotation = matrix[:3, :3]
+    if np.abs(matrix[3] - [0.0, 0.0, 0.0, 1.0]).max() > RIGID_TOLERANCE:
+        return f"last row must be 0 0 0 1, got {matrix[3].tolist()}"
+    deviation = np.abs(rotation.T @ rotation - np.eye(3)).max()
+    if deviation > RIGID_TOLERANCE:
+        return f"rotation part is not orthonormal (|R^T R - I| reaches {deviation:.3g}, tolerance {RIGID_TOLERANCE}): a scale or shear"
+    if np.linalg.det(rotation) < 0:
+        return "rotation part has determinant -1 (a reflection)"
+    return None
 
 
 class CameraIntrinsics(Strict):
@@ -30,6 +48,12 @@ class CameraIntrinsics(Strict):
     width: int = Field(gt=0, le=8192)
     height: int = Field(gt=0, le=8192)
     depth_scale: float = Field(1000.0, gt=0, description="depth PNG units per metre (1000: millimetres); ignored for float .npy depth in metres")
+
+    @model_validator(mode="after")
+    def _principal_point_inside(self) -> "CameraIntrinsics":
+        if not (0 <= self.cx <= self.width and 0 <= self.cy <= self.height):
+            raise ValueError(f"principal point ({self.cx}, {self.cy}) lies outside the {self.width}x{self.height} image")
+        return self
 
 
 class WorkspaceBox(Strict):
@@ -77,6 +101,13 @@ class GraspRequest(Strict):
             raise ValueError("workspace.frame 'base' needs camera_pose")
         return self
 
+    @field_validator("camera_pose")
+    @classmethod
+    def _rigid(cls, value):
+        if value is not None and (problem := rigid_transform_problem(value)):
+            raise ValueError(problem)
+        return value
+
 
 class TargetRequest(Strict):
     """Name the instance of ``POST /grasps/{instance}`` by id (path), pixel or 3-D point."""
@@ -118,7 +149,8 @@ class GraspOut(Strict):
     instance_id: int
     score: float
     collision_free_probability: float
-    graspable_probability: float = Field(description="score = graspable_probability x collision_free_probability, the rank")
+    graspable_probability: float | None = Field(
+        None, description="predicted graspable probability; score = graspable_probability x collision_free_probability, the rank")
     width: float
     depth: float
     height: float

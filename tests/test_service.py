@@ -92,7 +92,7 @@ def test_graspnet_format_returns_a_17_column_npy(client, view):
 
 def _bad_bodies(view):
     good = rgbd_body(view)
-    small = dict(good["intrinsics"], width=320, height=240)
+    small = dict(good["intrinsics"], width=320, height=240, cx=160.0, cy=120.0)
     depth_float = view.depth_metres.copy()
     nan_depth = depth_float.copy()
     nan_depth[100, 100] = np.nan

@@ -3,12 +3,17 @@
 A ``Frame`` is what a robot's camera gives: RGB-D, intrinsics and the camera pose in a z-up table
 frame (Contact-GraspNet needs the pose; the others ignore it). ``make_method`` builds each by name,
 so the AP benchmark and the simulated robot call exactly the same thing.
+
+``sscl_camera_ray`` is the trivial baseline of the grasp head: the SSCL pipeline (same points,
+instances, graspable and collision probabilities, NMS and re-check) with every rotation and width
+replaced by the trivial predictor of ``model.metrics`` (approach along the camera ray, closing
+along camera x, the training-mean width). SSCL beats it only where its grasp head has learned.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -19,9 +24,10 @@ from model.data.views import View
 from model.evaluation.geometric import antipodal_grasps
 from model.grasp import GraspSet
 from model.gripper import GripperGeometry
-from model.inference import GraspPlanner, Observation, OperatingPoint, PlannerOptions
+from model.inference import GraspPlanner, Observation, OperatingPoint, PlannerOptions, prepare_cloud, run_network
+from model.metrics import trivial_grasp_axes
 
-METHODS = ("sscl", "geometric", "contact_graspnet")
+METHODS = ("sscl", "sscl_camera_ray", "geometric", "contact_graspnet")
 
 
 @dataclass
@@ -49,6 +55,20 @@ def make_method(name: str, gripper: GripperGeometry, weights: Path = BUNDLED_WEI
         # cut; the weights' calibrated operating point.
         options = PlannerOptions(max_grasps=100, seed=seed)
         return lambda frame: planner.plan(frame.observation(), options).grasps
+    if name == "sscl_camera_ray":
+        metadata = read_metadata(weights)
+        planner = GraspPlanner(load_network(weights), gripper, operating_point=OperatingPoint.from_metadata(metadata))
+        options = PlannerOptions(max_grasps=100, seed=seed)
+        width = metadata.get("train_width_mean_m") or 0.05
+
+        def camera_ray(frame: Frame) -> GraspSet:
+            cloud, features = prepare_cloud(frame.observation(), options, np.random.default_rng(options.seed))
+            output = run_network(planner.network, [cloud], [features], planner.device)[0]
+            approach, closing = trivial_grasp_axes(cloud.points)
+            output = replace(output, approach=approach, closing=closing, width=np.full_like(output.width, width))
+            return planner.finish(cloud, output, options).grasps
+
+        return camera_ray
     if name == "geometric":
         rng = np.random.default_rng(seed)
         return lambda frame: antipodal_grasps(frame.observation().points, gripper, rng)

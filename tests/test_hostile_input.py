@@ -1,0 +1,183 @@
+"""The findings of issue #11, each a case against a real uvicorn on loopback (and through gRPC):
+a 4xx whose JSON body names the field and the problem, and a healthy server afterwards."""
+
+from __future__ import annotations
+
+import io
+import json
+import math
+import zlib
+
+import grpc
+import httpx
+import numpy as np
+import pytest
+import torch
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from PIL import Image
+
+from model.checkpoint import save_weights
+from model.data.views import load_view
+from model.network import SSCLNet
+from service.app import create_app
+from service.core import GraspService, Settings
+from service.grpc_gen import grasp_pb2, grasp_pb2_grpc
+from service.grpc_server import start_grpc_server
+from tests.service_helpers import ServerThread, b64, png_bytes, rgbd_body
+
+NON_FINITE = [math.nan, math.inf, -math.inf]
+
+
+@pytest.fixture(scope="module")
+def weights(tmp_path_factory):
+    torch.manual_seed(0)
+    path = tmp_path_factory.mktemp("weights") / "random.safetensors"
+    save_weights(path, SSCLNet().eval(), {"version": "test"})
+    return path
+
+
+@pytest.fixture(scope="module")
+def view(sample_paths):
+    return load_view(sample_paths[0])
+
+
+@pytest.fixture(scope="module")
+def server(weights):
+    with ServerThread(create_app(Settings(weights=weights, max_pixels=1280 * 720))) as url:
+        with httpx.Client(base_url=url, timeout=60) as client:
+            yield client
+
+
+def _post_raw(client: httpx.Client, body: dict, path: str = "/grasps") -> httpx.Response:
+    # Python's json writes NaN and Infinity, as a careless client would.
+    return client.post(path, content=json.dumps(body, allow_nan=True), headers={"content-type": "application/json"})
+
+
+def _assert_named_4xx(response: httpx.Response, status: int, field: str, client: httpx.Client) -> None:
+    assert response.status_code == status, response.text
+    detail = response.json()["detail"]  # the body is valid JSON
+    text = json.dumps(detail)
+    assert field in text, text
+    assert client.get("/healthz").status_code == 200 and client.get("/readyz").status_code == 200
+
+
+def _png_header_only(width: int, height: int) -> bytes:
+    """A tiny PNG that declares width x height (a decompression bomb's header, truncated data)."""
+    small = io.BytesIO()
+    Image.new("I;16", (1, 1)).save(small, format="PNG")
+    data = bytearray(small.getvalue())
+    data[16:24] = width.to_bytes(4, "big") + height.to_bytes(4, "big")  # IHDR width, height
+    data[29:33] = zlib.crc32(bytes(data[12:29])).to_bytes(4, "big")  # the IHDR chunk's CRC
+    return bytes(data)
+
+
+@pytest.mark.parametrize("name", ["fx", "fy", "cx", "cy", "depth_scale"])
+@pytest.mark.parametrize("value", NON_FINITE)
+def test_non_finite_intrinsics_are_a_named_422(server, view, name, value):
+    body = rgbd_body(view)
+    body["intrinsics"][name] = value
+    _assert_named_4xx(_post_raw(server, body), 422, name, server)
+
+
+@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(place=st.sampled_from(["workspace.lower", "workspace.upper", "camera_pose", "options.min_score", "options.collision_threshold", "point"]),
+       value=st.sampled_from(NON_FINITE))
+def test_non_finite_values_anywhere_are_a_named_422(server, view, place, value):
+    body = rgbd_body(view)
+    path = "/grasps"
+    if place.startswith("workspace"):
+        body["workspace"] = {"lower": [-1, -1, 0], "upper": [1, 1, 2]}
+        body["workspace"][place.split(".")[1]][1] = value
+    elif place == "camera_pose":
+        body["camera_pose"] = np.eye(4).tolist()
+        body["camera_pose"][0][3] = value
+    elif place.startswith("options"):
+        body["options"][place.split(".")[1]] = value
+    else:
+        body, path = {"scene": body, "point": [0.0, value, 0.5]}, "/grasps/0"
+    _assert_named_4xx(_post_raw(server, body, path), 422, place.split(".")[-1], server)
+
+
+@pytest.mark.parametrize("pose, problem", [
+    (np.diag([2.0, 2.0, 2.0, 1.0]), "orthonormal"),
+    (np.array([[1, 0.3, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]), "orthonormal"),
+    (np.diag([1.0, 1.0, -1.0, 1.0]), "reflection"),
+    (np.array([[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 1, 1]]), "last row"),
+])
+def test_a_camera_pose_that_is_not_rigid_is_refused(server, view, pose, problem):
+    response = server.post("/grasps", json=rgbd_body(view, camera_pose=pose.tolist()))
+    _assert_named_4xx(response, 422, "camera_pose", server)
+    assert problem in json.dumps(response.json())
+
+
+def test_a_principal_point_outside_the_image_is_refused(server, view):
+    body = rgbd_body(view)
+    body["intrinsics"]["cx"] = -1e9
+    _assert_named_4xx(server.post("/grasps", json=body), 422, "principal point", server)
+
+
+@pytest.mark.parametrize("field", ["depth", "color"])
+def test_decompression_bombs_and_images_past_the_pixel_budget_get_413(server, view, field):
+    body = rgbd_body(view)
+    body[field] = b64(_png_header_only(20000, 20000))
+    _assert_named_4xx(server.post("/grasps", json=body), 413, field, server)
+
+
+def test_a_large_constant_image_with_matching_intrinsics_is_refused_before_decoding(server, view):
+    depth = np.full((2000, 2000), 700, dtype=np.uint16)
+    body = rgbd_body(view)
+    body["depth"] = b64(png_bytes(depth))
+    body.pop("color")
+    body["intrinsics"].update(width=2000, height=2000, cx=1000.0, cy=1000.0)
+    _assert_named_4xx(server.post("/grasps", json=body), 413, "intrinsics", server)
+
+
+def test_truncated_and_wrong_format_images_are_a_named_422(server, view):
+    body = rgbd_body(view)
+    body["depth"] = b64(png_bytes(view.depth_image)[:500])
+    _assert_named_4xx(server.post("/grasps", json=body), 422, "depth", server)
+    body = rgbd_body(view)
+    body["color"] = b64(b"GIF89a" + bytes(100))
+    _assert_named_4xx(server.post("/grasps", json=body), 422, "color", server)
+
+
+def test_unknown_instance_and_unknown_scene_name_their_own_field(server, view):
+    scene = server.post("/grasps", json=rgbd_body(view)).json()
+    instance = server.post("/grasps/999", json={"scene_id": scene["scene_id"]})
+    _assert_named_4xx(instance, 404, "instance", server)
+    assert instance.json()["detail"]["field"] == "instance"
+    missing = server.post("/grasps/1", json={"scene_id": "0123456789abcdef01234567"})
+    assert missing.status_code == 404 and missing.json()["detail"]["field"] == "scene_id"
+
+
+def test_the_same_cases_through_grpc(weights, view):
+    async def run():
+        service = GraspService(Settings(weights=weights, max_pixels=1280 * 720))
+        service.warm_up()
+        server, port = await start_grpc_server(service, "127.0.0.1", 0)
+        k = rgbd_body(view)["intrinsics"]
+        try:
+            async with grpc.aio.insecure_channel(f"127.0.0.1:{port}") as channel:
+                stub = grasp_pb2_grpc.GraspsStub(channel)
+                cases = [
+                    (dict(depth=png_bytes(view.depth_image), intrinsics=grasp_pb2.Intrinsics(**{**k, "fx": math.nan})), grpc.StatusCode.INVALID_ARGUMENT, "fx"),
+                    (dict(depth=_png_header_only(20000, 20000), intrinsics=grasp_pb2.Intrinsics(**k)), grpc.StatusCode.RESOURCE_EXHAUSTED, "depth"),
+                    (dict(depth=png_bytes(view.depth_image), intrinsics=grasp_pb2.Intrinsics(**k), camera_pose=np.diag([2.0, 2, 2, 1]).ravel().tolist()),
+                     grpc.StatusCode.INVALID_ARGUMENT, "camera_pose"),
+                ]
+                for fields, code, named in cases:
+                    with pytest.raises(grpc.aio.AioRpcError) as caught:
+                        await stub.DetectGrasps(grasp_pb2.GraspRequest(**fields))
+                    assert caught.value.code() == code and named in caught.value.details()
+                    json.loads(caught.value.details())
+                scene = await stub.DetectGrasps(grasp_pb2.GraspRequest(depth=png_bytes(view.depth_image), intrinsics=grasp_pb2.Intrinsics(**k)))
+                with pytest.raises(grpc.aio.AioRpcError) as caught:
+                    await stub.TargetGrasps(grasp_pb2.TargetRequest(scene_id=scene.scene_id, instance=999))
+                assert caught.value.code() == grpc.StatusCode.NOT_FOUND and json.loads(caught.value.details())["field"] == "instance"
+        finally:
+            await server.stop(grace=0)
+            service.close()
+
+    import asyncio
+    asyncio.run(run())
