@@ -73,7 +73,7 @@ def main(argv: list[str] | None = None) -> int:
             grasp_counts.append(len(result.grasps))
     # The paper's way on the same outputs: scikit-learn MeanShift + the loop NMS, against ours.
     for observation in observations:
-        cloud, features = prepare_cloud(observation, options, np.random.default_rng(0))
+        cloud, features = prepare_cloud(observation, options, np.random.default_rng(0), network.config.normals)
         output = run_network(network, [cloud], [features], planner.device)[0]
         started = time.perf_counter()
         labels = group_instances(output, options.bandwidth)

@@ -103,7 +103,7 @@ def main(argv: list[str] | None = None) -> int:
     paths = view_paths(args.val)[: args.val_views]
     baseline_width = metadata.get("train_width_mean_m") or 0.05
     figures = {
-        density: validate(network, DataLoader(ViewDataset(paths, density), batch_size=1), torch.device("cpu"), baseline_width)
+        density: validate(network, DataLoader(ViewDataset(paths, density, normals=network.config.normals), batch_size=1), torch.device("cpu"), baseline_width)
         for density in DENSITIES
     }
     # The operating point: the graspable threshold that keeps half of the graspable points (recall

@@ -87,11 +87,11 @@ def augment(arrays: dict[str, np.ndarray], config: AugmentConfig, rng: np.random
         arrays["colors"] = np.clip(arrays["colors"] * gain + offset, 0, 255).astype(np.uint8)
 
 
-def to_sample(arrays: dict[str, np.ndarray]) -> dict[str, torch.Tensor]:
-    """Tensors for the network and the losses."""
+def to_sample(arrays: dict[str, np.ndarray], normals: bool = False) -> dict[str, torch.Tensor]:
+    """Tensors for the network (``normals``: with normal features) and the losses."""
     sample = {
         "xyz": torch.from_numpy(np.ascontiguousarray(arrays["points"], dtype=np.float32)),
-        "features": torch.from_numpy(point_features(arrays["points"], arrays["colors"])),
+        "features": torch.from_numpy(point_features(arrays["points"], arrays["colors"], normals)),
     }
     for key in LABEL_KEYS:
         value = np.ascontiguousarray(arrays[key])
@@ -127,6 +127,7 @@ class ViewDataset(Dataset):
         augmentation: AugmentConfig | None = None,
         seed: int = 0,
         decode_points: int | None = None,
+        normals: bool = False,
     ):
         if not paths:
             raise ValueError("no view files given")
@@ -135,6 +136,7 @@ class ViewDataset(Dataset):
         self.augmentation = augmentation
         self.seed = seed
         self.decode_points = decode_points
+        self.normals = normals
         self.epoch = 0
 
     def set_epoch(self, epoch: int) -> None:
@@ -152,7 +154,7 @@ class ViewDataset(Dataset):
             arrays[key] = arrays[key][keep]
         if self.augmentation is not None:
             augment(arrays, self.augmentation, rng)
-        sample = to_sample(arrays)
+        sample = to_sample(arrays, self.normals)
         if self.decode_points:
             sample["rows"] = torch.from_numpy(decoding_rows(arrays["instance"], self.decode_points, rng))
         return sample

@@ -194,8 +194,11 @@ class NetworkOutput:
     # Grasp fields are computed at foreground points only; elsewhere they are 0.
 
 
-def prepare_cloud(observation: Observation, options: PlannerOptions, rng: np.random.Generator) -> tuple[Cloud, np.ndarray]:
-    """Workspace crop and sampling to N_p; returns the sampled cloud and its network features."""
+def prepare_cloud(
+    observation: Observation, options: PlannerOptions, rng: np.random.Generator, normals: bool = False
+) -> tuple[Cloud, np.ndarray]:
+    """Workspace crop and sampling to N_p; returns the sampled cloud and its network features
+    (with normal features when the network takes them)."""
     keep = np.ones(len(observation.points), dtype=bool)
     if options.workspace is not None:
         keep = box_mask(observation.points, options.workspace.lower, options.workspace.upper, options.workspace.frame_from_camera)
@@ -204,7 +207,7 @@ def prepare_cloud(observation: Observation, options: PlannerOptions, rng: np.ran
     kept = np.flatnonzero(keep)
     chosen = kept[sample_indices(len(kept), options.num_points, rng)]
     cloud = Cloud(observation.points[chosen].astype(np.float32), observation.colors[chosen], observation.pixels[chosen])
-    return cloud, point_features(cloud.points, cloud.colors)
+    return cloud, point_features(cloud.points, cloud.colors, normals)
 
 
 def _positive_probability(logits: torch.Tensor) -> np.ndarray:
@@ -349,7 +352,7 @@ class GraspPlanner:
         """Plan several observations with one batched forward pass."""
         started = time.perf_counter()
         rng = np.random.default_rng(options.seed)
-        prepared = [prepare_cloud(observation, options, rng) for observation in observations]
+        prepared = [prepare_cloud(observation, options, rng, self.network.config.normals) for observation in observations]
         prepare_ms = 1000 * (time.perf_counter() - started) / len(observations)
         forward_started = time.perf_counter()
         outputs = run_network(self.network, [c for c, _ in prepared], [f for _, f in prepared], self.device)

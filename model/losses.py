@@ -220,3 +220,15 @@ def sscl_loss(outputs: dict[str, torch.Tensor], batch: dict[str, torch.Tensor], 
 
     terms["total"] = total
     return terms
+
+
+def head_losses(terms: dict[str, torch.Tensor], config: LossConfig) -> dict[str, torch.Tensor]:
+    """The weighted share of ``terms["total"]`` that each decoder's outputs carry."""
+    heads = {"grasp": terms["gp"]}
+    if "rot" in terms:
+        heads["grasp"] = heads["grasp"] + terms["rot"] + sum(w * terms[n] for n, w in zip(("width", "depth", "score"), config.gamma))
+    if "sem" in terms:
+        heads["segmentation"] = terms["sem"] + terms["ins"]
+    if "coll" in terms:
+        heads["collision"] = terms["coll"]
+    return heads

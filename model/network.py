@@ -26,7 +26,7 @@ from torch import nn
 
 from model.pointnet2 import FeaturePropagation, LevelSpec, PointGeometry, PointMLP, SetAbstraction
 
-FEATURE_CHANNELS = 6  # RGB + normalized xyz
+FEATURE_CHANNELS = 6  # RGB + normalized xyz (+ 3 with NetworkConfig.normals)
 EMBEDDING_DIM = 16
 
 ENCODER_LEVELS = (
@@ -42,6 +42,7 @@ DECODER_WIDTHS = ((256, 256), (256, 256), (256, 128), (128, 128, 128))
 class NetworkConfig:
     segmentation: bool = True
     collision: bool = True
+    normals: bool = False  # estimated surface normals as three more input features
     levels: tuple[LevelSpec, ...] = field(default=ENCODER_LEVELS)
 
     def as_dict(self) -> dict:
@@ -95,7 +96,7 @@ class SSCLNet(nn.Module):
     def __init__(self, config: NetworkConfig = NetworkConfig()):
         super().__init__()
         self.config = config
-        channels = [FEATURE_CHANNELS]
+        channels = [FEATURE_CHANNELS + 3 * config.normals]
         encoder = []
         for level in config.levels:
             encoder.append(SetAbstraction(level, channels[-1]))

@@ -2,7 +2,9 @@
 
 RGB-D is back-projected in the camera frame, invalid and out-of-range depth is removed, an
 optional workspace box crops it, and the cloud is sampled to N_p points. Features are RGB in [0, 1]
-plus coordinates normalized to the cloud's bounding box (C = 6), as the SSCL paper builds them.
+plus coordinates normalized to the cloud's bounding box (C = 6), as the SSCL paper builds them;
+optionally (``NetworkConfig.normals``) also surface normals estimated from the sampled cloud and
+turned toward the camera (C = 9).
 """
 
 from __future__ import annotations
@@ -10,11 +12,14 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import open3d as o3d
 
 from model.camera import Intrinsics, backproject
 from model.frames import transform_points
 
 DEFAULT_NUM_POINTS = 20000
+NORMAL_RADIUS = 0.015  # metres; at most NORMAL_NEIGHBOURS points of the ball fit each plane
+NORMAL_NEIGHBOURS = 24
 
 
 @dataclass
@@ -59,6 +64,22 @@ def normalized_coordinates(points: np.ndarray) -> np.ndarray:
     return ((points - (lower + upper) / 2) / half).astype(np.float32)
 
 
-def point_features(points: np.ndarray, colors: np.ndarray) -> np.ndarray:
-    """(N, 6) per-point features: RGB in [0, 1] then normalized coordinates."""
-    return np.concatenate([colors.astype(np.float32) / 255.0, normalized_coordinates(points)], axis=1)
+def estimate_normals(points: np.ndarray) -> np.ndarray:
+    """(N, 3) unit surface normals by local plane fits (Open3D), each turned toward the camera at
+    the origin; points without enough neighbours get the direction to the camera."""
+    cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points.astype(np.float64)))
+    cloud.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(radius=NORMAL_RADIUS, max_nn=NORMAL_NEIGHBOURS))
+    normals = np.asarray(cloud.normals)
+    towards_camera = -points / np.maximum(np.linalg.norm(points, axis=1, keepdims=True), 1e-9)
+    normals = np.where(np.isfinite(normals).all(axis=1, keepdims=True) & (np.linalg.norm(normals, axis=1, keepdims=True) > 0.5), normals, towards_camera)
+    flip = np.sum(normals * towards_camera, axis=1) < 0
+    normals[flip] *= -1
+    return normals.astype(np.float32)
+
+
+def point_features(points: np.ndarray, colors: np.ndarray, normals: bool = False) -> np.ndarray:
+    """(N, 6) per-point features: RGB in [0, 1] then normalized coordinates; (N, 9) with normals."""
+    parts = [colors.astype(np.float32) / 255.0, normalized_coordinates(points)]
+    if normals:
+        parts.append(estimate_normals(points))
+    return np.concatenate(parts, axis=1)

@@ -37,7 +37,7 @@ from model.checkpoint import load_training_state, save_training_state, save_weig
 from model.schedule import StepSchedule, steps_for_budget
 from model.data.views import view_paths
 from model.dataset import AugmentConfig, ViewDataset
-from model.losses import LossConfig, sscl_loss
+from model.losses import LossConfig, head_losses, sscl_loss
 from model.metrics import ValidationMetrics
 from model.network import NetworkConfig, SSCLNet, parameter_count
 from model.storage import atomic_save_json
@@ -67,6 +67,7 @@ class TrainConfig:
     max_steps: int | None = None
     time_limit_minutes: float | None = None
     checkpoint_every: int = 200
+    grad_norm_every: int = 100  # log each head's gradient norm at the last shared layer (0: never)
     network: dict = field(default_factory=dict)
     loss: dict = field(default_factory=dict)
     augment: dict = field(default_factory=dict)
@@ -130,6 +131,17 @@ def validate(network: torch.nn.Module, loader: DataLoader, device: torch.device,
     return metrics.summary()
 
 
+def head_gradient_norms(network: SSCLNet, terms: dict[str, torch.Tensor], config: LossConfig) -> dict[str, float]:
+    """L2 norm of each head's loss gradient with respect to the last shared layer (the encoder's
+    last level): which decoder drives the shared features, and whether one drowns the others."""
+    shared = [parameter for parameter in network.encoder[-1].parameters() if parameter.requires_grad]
+    norms = {}
+    for name, loss in head_losses(terms, config).items():
+        gradients = torch.autograd.grad(loss, shared, retain_graph=True, allow_unused=True)
+        norms[name] = round(float(torch.sqrt(sum((g.detach() ** 2).sum() for g in gradients if g is not None))), 6)
+    return norms
+
+
 def at_rows(values: torch.Tensor, rows: torch.Tensor) -> torch.Tensor:
     """Per-point values (B, N, ...) at point indices ``rows`` (B, R) -> (B, R, ...)."""
     index = rows.view(*rows.shape, *([1] * (values.dim() - 2))).expand(-1, -1, *values.shape[2:])
@@ -157,7 +169,8 @@ def train(config: TrainConfig) -> dict:
     out.mkdir(parents=True, exist_ok=True)
 
     train_set = ViewDataset(
-        _collect(config.train), config.num_points, AugmentConfig(**config.augment), config.seed, config.decode_points
+        _collect(config.train), config.num_points, AugmentConfig(**config.augment), config.seed, config.decode_points,
+        config.network_config().normals,
     )
     sampler = DistributedSampler(train_set, world, rank, shuffle=True, seed=config.seed) if world > 1 else None
     generator = torch.Generator().manual_seed(config.seed)
@@ -168,7 +181,8 @@ def train(config: TrainConfig) -> dict:
     val_loader = None
     if config.val and rank == 0:
         val_paths = _collect(config.val)[: config.val_views]
-        val_loader = DataLoader(ViewDataset(val_paths, config.val_num_points), batch_size=1, num_workers=config.workers)
+        val_loader = DataLoader(ViewDataset(val_paths, config.val_num_points, normals=config.network_config().normals),
+                                batch_size=1, num_workers=config.workers)
 
     network = SSCLNet(config.network_config()).to(device)
     optimizer = torch.optim.Adam(network.parameters(), lr=config.lr, weight_decay=config.weight_decay)
@@ -230,6 +244,8 @@ def train(config: TrainConfig) -> dict:
             for group in optimizer.param_groups:
                 group["lr"] = rate
             terms = sscl_loss(model(batch["xyz"], batch["features"], rows), batch, loss_config)
+            if world == 1 and config.grad_norm_every and step % config.grad_norm_every == 0:
+                _append_csv(out / "grad_norms.csv", {"step": step, **head_gradient_norms(network, terms, loss_config)})
             optimizer.zero_grad(set_to_none=True)
             terms["total"].backward()
             optimizer.step()

@@ -33,9 +33,9 @@ def main() -> None:
     args = parser.parse_args()
     torch.set_num_threads(2)
     view = load_view(view_paths("tests/data/sample")[0])
-    cloud, features = prepare_cloud(Observation.from_points(view.points, view.colors), PlannerOptions(), np.random.default_rng(0))
-    xyz, feats = torch.from_numpy(cloud.points[None]), torch.from_numpy(features[None])
     eager = fuse_for_inference(load_network(args.weights))
+    cloud, features = prepare_cloud(Observation.from_points(view.points, view.colors), PlannerOptions(), np.random.default_rng(0), eager.config.normals)
+    xyz, feats = torch.from_numpy(cloud.points[None]), torch.from_numpy(features[None])
     with torch.inference_mode():
         reference = eager(xyz, feats)
         eager_ms = median_ms(lambda: eager(xyz, feats), args.runs)

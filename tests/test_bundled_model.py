@@ -34,7 +34,7 @@ def test_bundled_weights_carry_their_provenance():
 
 
 def test_graspable_precision_on_the_sample_is_well_above_chance(network, sample_paths):
-    dataset = ViewDataset(sample_paths, 20000)
+    dataset = ViewDataset(sample_paths, 20000, normals=network.config.normals)
     metrics = ValidationMetrics()
     base_rate = []
     with torch.no_grad():
@@ -66,7 +66,7 @@ def test_pipeline_grasps_lie_on_objects(network, gripper, views):
 
 def test_fast_mean_shift_agrees_with_scikit_learn_on_real_embeddings(network, views):
     view = views[0]
-    cloud, features = prepare_cloud(Observation.from_points(view.points, view.colors), PlannerOptions(), np.random.default_rng(0))
+    cloud, features = prepare_cloud(Observation.from_points(view.points, view.colors), PlannerOptions(), np.random.default_rng(0), network.config.normals)
     output = run_network(network, [cloud], [features], torch.device("cpu"))[0]
     embedding = output.embedding[output.foreground]
     sample = np.random.default_rng(0).choice(len(embedding), min(3000, len(embedding)), replace=False)
@@ -92,7 +92,7 @@ def test_planner_returns_the_50_best_grasps_and_never_nothing(network, gripper, 
 def test_outputs_do_not_depend_on_the_order_of_the_points(network, sample_paths):
     """Permuting the cloud (at random, or into raster order) changes the outputs no more than
     drawing another neighbourhood sample of the same cloud does."""
-    sample = ViewDataset(sample_paths[:1], 4096)[0]
+    sample = ViewDataset(sample_paths[:1], 4096, normals=network.config.normals)[0]
     xyz, features = sample["xyz"][None], sample["features"][None]
 
     def graspable(order: torch.Tensor, seed: int) -> torch.Tensor:
