@@ -98,9 +98,14 @@ class _Requests:
         return f"/grasps/{instance or 0}", body
 
 
+def _auth(token: str | None) -> dict[str, str]:
+    """The bearer header for a service started with SSCL_API_TOKEN."""
+    return {"Authorization": f"Bearer {token}"} if token else {}
+
+
 class GraspClient:
-    def __init__(self, base_url: str, timeout: float = 30.0, retry: RetryPolicy = RetryPolicy(), transport=None):
-        self.http = httpx.Client(base_url=base_url, timeout=timeout, transport=transport)
+    def __init__(self, base_url: str, timeout: float = 30.0, retry: RetryPolicy = RetryPolicy(), transport=None, token: str | None = None):
+        self.http = httpx.Client(base_url=base_url, timeout=timeout, transport=transport, headers=_auth(token))
         self.retry = retry
 
     def __enter__(self) -> "GraspClient":
@@ -145,8 +150,8 @@ class GraspClient:
 
 
 class AsyncGraspClient:
-    def __init__(self, base_url: str, timeout: float = 30.0, retry: RetryPolicy = RetryPolicy(), transport=None):
-        self.http = httpx.AsyncClient(base_url=base_url, timeout=timeout, transport=transport)
+    def __init__(self, base_url: str, timeout: float = 30.0, retry: RetryPolicy = RetryPolicy(), transport=None, token: str | None = None):
+        self.http = httpx.AsyncClient(base_url=base_url, timeout=timeout, transport=transport, headers=_auth(token))
         self.retry = retry
 
     async def __aenter__(self) -> "AsyncGraspClient":

@@ -136,7 +136,10 @@ def create_app(settings: Settings | None = None, service: GraspService | None = 
     async def limits_and_metrics(request: Request, call_next):
         length = request.headers.get("content-length")
         route = request.scope.get("path", "")
-        if length is not None and length.isdigit() and int(length) > settings.max_body_bytes:
+        if route != "/healthz" and not settings.authorized(request.headers.get("authorization")):
+            response = _error(401, "authorization", "send 'Authorization: Bearer <token>' with the service's SSCL_API_TOKEN",
+                              {"WWW-Authenticate": "Bearer"})
+        elif length is not None and length.isdigit() and int(length) > settings.max_body_bytes:
             response = _error(413, "body", f"{length} bytes exceeds the {settings.max_body_bytes}-byte limit")
         else:
             response = await call_next(request)
@@ -204,6 +207,8 @@ def create_app(settings: Settings | None = None, service: GraspService | None = 
         service = getattr(request.app.state, "service", None)
         if service is None or not service.ready:
             return _error(503, "model", "not loaded yet")
+        if service.draining:
+            return _error(503, "service", "shutting down", {"Retry-After": "5"})
         return {"status": "ready"}
 
     @app.get("/metrics", summary="Prometheus metrics", response_class=Response)

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import asyncio
 import hashlib
+import hmac
 import json
 import logging
 import os
@@ -44,10 +45,11 @@ log = logging.getLogger("service")
 
 
 class ServiceBusy(RuntimeError):
-    """Every worker and queue slot is taken; the client should retry after ``retry_after`` s."""
+    """Every worker and queue slot is taken (or the service is draining); the client should retry
+    after ``retry_after`` s."""
 
-    def __init__(self, retry_after: int):
-        super().__init__("the grasp service is at capacity")
+    def __init__(self, retry_after: int, reason: str = "the grasp service is at capacity"):
+        super().__init__(reason)
         self.retry_after = retry_after
 
 
@@ -77,12 +79,19 @@ class Settings:
     host: str = "127.0.0.1"
     port: int = 8000
     grpc_port: int = 0  # 0: no gRPC server in this process
+    api_token: str = ""  # when set, every route but /healthz needs "Authorization: Bearer <token>"
+
+    def authorized(self, authorization: str | None) -> bool:
+        """Whether an Authorization header (or gRPC metadata) value passes; constant-time."""
+        if not self.api_token:
+            return True
+        return hmac.compare_digest((authorization or "").encode(), f"Bearer {self.api_token}".encode())
 
     @classmethod
     def from_env(cls, environ: dict | None = None) -> "Settings":
         environ = os.environ if environ is None else environ
         kinds = {"weights": Path, "device": str, "workers": int, "queue_size": int, "cache_size": int, "torch_threads": int,
-                 "max_body_bytes": int, "max_pixels": int, "request_timeout_s": float, "log_level": str, "host": str, "port": int, "grpc_port": int}
+                 "max_body_bytes": int, "max_pixels": int, "request_timeout_s": float, "log_level": str, "host": str, "port": int, "grpc_port": int, "api_token": str}
         values = {}
         for name, kind in kinds.items():
             key = f"SSCL_{name.upper()}"
@@ -172,6 +181,7 @@ class GraspService:
         self._cache: OrderedDict[str, CachedScene] = OrderedDict()
         self.metrics = Metrics()
         self.ready = False
+        self.draining = False  # set on SIGTERM: new work gets 503, /readyz says not ready
 
     def warm_up(self) -> None:
         """One small plan, so the first real request does not pay for lazy initialization."""
@@ -183,8 +193,16 @@ class GraspService:
     def close(self) -> None:
         self.executor.shutdown(wait=False, cancel_futures=True)
 
+    @property
+    def in_flight(self) -> int:
+        with self._lock:
+            return self._in_flight
+
     async def _run(self, function, *args):
-        """Run blocking work on the bounded pool; ServiceBusy at once when the queue is full."""
+        """Run blocking work on the bounded pool; ServiceBusy at once when the queue is full or
+        the service is shutting down."""
+        if self.draining:
+            raise ServiceBusy(retry_after=5, reason="shutting down; send it to another replica or retry")
         if not self._slots.acquire(blocking=False):
             raise ServiceBusy(retry_after=max(1, int(np.ceil(self.settings.queue_size * 0.5))))
         with self._lock:

@@ -120,9 +120,27 @@ class GraspServicer(grasp_pb2_grpc.GraspsServicer):
         return await self._guard(context, call)
 
 
+class TokenInterceptor(grpc.aio.ServerInterceptor):
+    """Refuses calls without the service's bearer token in the ``authorization`` metadata."""
+
+    def __init__(self, settings: Settings):
+        self.settings = settings
+
+    async def intercept_service(self, continuation, details):
+        metadata = dict(details.invocation_metadata or ())
+        if self.settings.authorized(metadata.get("authorization")):
+            return await continuation(details)
+        return grpc.unary_unary_rpc_method_handler(self._refuse)
+
+    @staticmethod
+    async def _refuse(_request, context):
+        problem = {"field": "authorization", "problem": "send metadata 'authorization: Bearer <token>' with the service's SSCL_API_TOKEN"}
+        await context.abort(grpc.StatusCode.UNAUTHENTICATED, json.dumps(problem))
+
+
 async def start_grpc_server(service: GraspService, host: str, port: int) -> tuple[grpc.aio.Server, int]:
     """Start serving; returns the server and the port it bound (``port`` 0 picks a free one)."""
-    server = grpc.aio.server(options=[
+    server = grpc.aio.server(interceptors=[TokenInterceptor(service.settings)], options=[
         ("grpc.max_receive_message_length", service.settings.max_body_bytes),
         ("grpc.max_send_message_length", service.settings.max_body_bytes),
     ])

@@ -7,6 +7,7 @@ import io
 import json
 import math
 import zlib
+from pathlib import Path
 
 import grpc
 import httpx
@@ -181,3 +182,102 @@ def test_the_same_cases_through_grpc(weights, view):
 
     import asyncio
     asyncio.run(run())
+
+
+def test_with_a_token_every_route_but_healthz_needs_it(weights, view):
+    with ServerThread(create_app(Settings(weights=weights, api_token="s3cret"))) as url:
+        with httpx.Client(base_url=url, timeout=60) as client:
+            assert client.get("/healthz").status_code == 200
+            for response in (client.get("/readyz"), client.get("/v1/model"), client.post("/grasps", json=rgbd_body(view)),
+                             client.get("/metrics"), client.get("/readyz", headers={"Authorization": "Bearer wrong"})):
+                assert response.status_code == 401 and response.json()["detail"]["field"] == "authorization"
+                assert response.headers["www-authenticate"] == "Bearer"
+            from clients.http import GraspClient
+            with GraspClient(url, token="s3cret") as authorized:
+                assert authorized.http.get("/readyz").status_code == 200
+
+
+def test_grpc_refuses_calls_without_the_token(weights, view):
+    async def run():
+        service = GraspService(Settings(weights=weights, api_token="s3cret"))
+        service.warm_up()
+        server, port = await start_grpc_server(service, "127.0.0.1", 0)
+        k = rgbd_body(view)["intrinsics"]
+        request = grasp_pb2.GraspRequest(depth=png_bytes(view.depth_image), intrinsics=grasp_pb2.Intrinsics(**k))
+        try:
+            async with grpc.aio.insecure_channel(f"127.0.0.1:{port}") as channel:
+                stub = grasp_pb2_grpc.GraspsStub(channel)
+                with pytest.raises(grpc.aio.AioRpcError) as caught:
+                    await stub.DetectGrasps(request)
+                assert caught.value.code() == grpc.StatusCode.UNAUTHENTICATED
+                assert json.loads(caught.value.details())["field"] == "authorization"
+                answer = await stub.DetectGrasps(request, metadata=(("authorization", "Bearer s3cret"),))
+                assert answer.scene_id
+        finally:
+            await server.stop(grace=0)
+            service.close()
+
+    import asyncio
+    asyncio.run(run())
+
+
+@pytest.mark.parametrize("content", [None, b"not a safetensors file"])
+def test_missing_or_corrupt_weights_end_the_process_with_one_line(tmp_path, content):
+    import subprocess
+    import sys
+
+    weights = tmp_path / "weights.safetensors"
+    if content is not None:
+        weights.write_bytes(content)
+    environment = {"SSCL_WEIGHTS": str(weights), "SSCL_PORT": "0", "PATH": "/usr/bin:/bin"}
+    result = subprocess.run([sys.executable, "-m", "service"], env=environment, capture_output=True, text=True, timeout=120,
+                            cwd=Path(__file__).resolve().parents[1])
+    assert result.returncode == 2
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("sscl-grasp: cannot start:") and "Traceback" not in result.stderr, result.stderr
+
+
+@pytest.mark.slow
+def test_sigterm_drains_in_flight_work_then_exits_zero(weights, view):
+    import signal
+    import subprocess
+    import sys
+    import threading
+    import time
+
+    from tests.service_helpers import free_port
+
+    port = free_port()
+    environment = {"SSCL_WEIGHTS": str(weights), "SSCL_PORT": str(port), "SSCL_REQUEST_TIMEOUT_S": "60", "PATH": "/usr/bin:/bin"}
+    process = subprocess.Popen([sys.executable, "-m", "service"], env=environment, cwd=Path(__file__).resolve().parents[1],
+                               stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    url = f"http://127.0.0.1:{port}"
+    try:
+        with httpx.Client(base_url=url, timeout=120) as client:
+            deadline = time.monotonic() + 120
+            while True:
+                try:
+                    if client.get("/readyz").status_code == 200:
+                        break
+                except httpx.TransportError:
+                    pass
+                assert time.monotonic() < deadline and process.poll() is None, process.stderr.read() if process.poll() is not None else "timeout"
+                time.sleep(0.2)
+            slow: dict = {}
+            body = rgbd_body(view, num_points=50000)
+            worker = threading.Thread(target=lambda: slow.update(response=client.post("/grasps", json=body)))
+            worker.start()
+            while "sscl_queue_depth 1.0" not in client.get("/metrics").text:
+                assert worker.is_alive(), "the slow request ended before SIGTERM"
+                time.sleep(0.01)
+            process.send_signal(signal.SIGTERM)
+            time.sleep(0.3)
+            assert client.get("/readyz").status_code == 503
+            refused = client.post("/grasps", json=rgbd_body(view, num_points=2048))
+            assert refused.status_code == 503 and "retry-after" in refused.headers
+            worker.join(timeout=120)
+            assert slow["response"].status_code == 200  # the in-flight request finished
+        assert process.wait(timeout=30) == 0
+    finally:
+        if process.poll() is None:
+            process.kill()

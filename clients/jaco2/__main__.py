@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from pathlib import Path
 
@@ -40,6 +41,7 @@ def read_tool_pose(path: Path | None) -> np.ndarray | None:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m clients.jaco2", description=__doc__.splitlines()[0])
     parser.add_argument("--server", required=True)
+    parser.add_argument("--token", default=os.environ.get("SSCL_API_TOKEN"), help="the service's bearer token (default: $SSCL_API_TOKEN)")
     parser.add_argument("--color", type=Path, required=True)
     parser.add_argument("--depth", type=Path, required=True)
     parser.add_argument("--intrinsics", type=Path, required=True)
@@ -60,7 +62,7 @@ def main(argv: list[str] | None = None) -> int:
     base_from_camera = calibration.base_from_camera(read_tool_pose(args.tool_pose))
     intrinsics = Intrinsics(**json.loads(args.intrinsics.read_text()))
     depth, color = read_rgbd_files(args.color, args.depth)
-    with GraspClient(args.server) as client:
+    with GraspClient(args.server, token=args.token) as client:
         try:
             result = client.grasps_rgbd(depth, color, intrinsics, GraspOptions(num_points=args.num_points), camera_pose=base_from_camera)
             if args.instance is not None or args.pixel is not None:
