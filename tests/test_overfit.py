@@ -17,7 +17,7 @@ CONFIG = "model/config/overfit.yaml"
 @pytest.mark.slow
 def test_a_few_dozen_steps_on_one_view_move_the_grasp_figures(tmp_path, sample_paths):
     view = str(sample_paths[0])
-    overrides = {"out": str(tmp_path), "train": [view] * 4, "val": [view] * 4, "steps": 60, "val_every": 60, "warmup_steps": 10}
+    overrides = {"out": str(tmp_path), "train": [view] * 4, "val": [view] * 4, "steps": 100, "val_every": 100}
     config = TrainConfig.from_yaml(CONFIG, overrides)
     torch.manual_seed(config.seed)
     untrained = SSCLNet(config.network_config())
