@@ -121,7 +121,7 @@ def main(argv: list[str] | None = None) -> int:
         f"- Recipe (docs/TRAINING.md): {config.get('num_points')} points per view, batch {config.get('batch_size')}, "
         f"decoding {config.get('decode_points') or 'every'} points per view, labels `{config.get('loss', {}).get('labels', 'multi')}`, "
         f"Adam lr {config.get('lr')} (warm-up {config.get('warmup_steps')} steps, flat, cosine from {config.get('decay_start')} of the plan to {config.get('min_lr')}).",
-        f"- Command: `python -m model.train --config model/config/train_cpu.yaml"
+        "- Command: `python -m model.train --config model/config/train_cpu.yaml"
         + (f" --budget-minutes {config['budget_minutes']:g}" if config.get("budget_minutes") else "")
         + f"`, then `python -m model.card --run {args.run} --val {args.val} --val-views {args.val_views}`.",
         f"- Steps {metadata.get('steps')} of {metadata.get('planned_steps')} planned, "

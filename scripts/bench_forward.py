@@ -1,11 +1,12 @@
 """Forward and training-step timing of the SSCL network on this machine (medians of several runs).
 
-    python scripts/bench_forward.py [--points 20000] [--runs 7] [--decode-points 1024] [--profile]
+    python scripts/bench_forward.py [--points 20000] [--runs 7] [--decode-points 1024] [--profile] [--flops]
 
 The training step (forward, the real losses, backward, Adam) is timed on the committed sample at
 batch B x N points, with every point decoded and with ``--decode-points`` decoded per view,
 alternating in the same run so that both see the same machine state. ``--profile`` prints the
-torch.profiler table of one step of each.
+torch.profiler table of one step of each; ``--flops`` the forward FLOPs per module at the training
+size, with every point and with ``--decode-points`` decoded.
 """
 
 import argparse
@@ -34,6 +35,22 @@ def training_step(network: SSCLNet, optimizer: torch.optim.Optimizer, batch: dic
     optimizer.step()
 
 
+def print_flops(network: SSCLNet, batch: dict, decode_points: int) -> None:
+    """Forward GFLOP per top-level module of one view, every point decoded and ``decode_points``."""
+    from torch.utils.flop_counter import FlopCounterMode
+
+    xyz, features = batch["xyz"][:1], batch["features"][:1]
+    for rows in (None, batch["rows"][:1]):
+        with FlopCounterMode(display=False, depth=2) as counter:
+            network(xyz, features, rows)
+        counts = counter.get_flop_counts()
+        modules = {name.split(".", 1)[1]: sum(c.values()) / 1e9 for name, c in counts.items() if name.count(".") == 1}
+        total = sum(counts["Global"].values()) / 1e9
+        label = "every point" if rows is None else f"{rows.shape[1]} points"
+        parts = ", ".join(f"{name} {value:.2f}" for name, value in modules.items())
+        print(f"forward GFLOP per view, {label} decoded: total {total:.2f}; encoder {total - sum(modules.values()):.2f}; {parts}")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--points", type=int, default=20000)
@@ -43,6 +60,7 @@ def main() -> None:
     parser.add_argument("--train-points", type=int, default=4096)
     parser.add_argument("--decode-points", type=int, default=1024)
     parser.add_argument("--profile", action="store_true")
+    parser.add_argument("--flops", action="store_true")
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
     network = SSCLNet().eval()
@@ -77,6 +95,8 @@ def main() -> None:
     print(f"training step (forward, losses, backward, Adam), batch {args.train_batch} x {args.train_points} points, "
           f"median of {args.runs}: every point decoded {full:.3f} s; {args.decode_points} decoded per view {partial:.3f} s "
           f"({full / partial:.2f}x the views per second)")
+    if args.flops:
+        print_flops(network, batch, args.decode_points)
     if args.profile:
         from torch.profiler import ProfilerActivity, profile
 

@@ -21,6 +21,28 @@ def sample_paths():
     return paths
 
 
+@pytest.fixture(scope="session")
+def view(sample_paths):
+    """The first committed sample view."""
+    from model.data.views import load_view
+
+    return load_view(sample_paths[0])
+
+
+@pytest.fixture(scope="session")
+def weights(tmp_path_factory):
+    """A weights file of an untrained network (seed 0): what the service tests serve."""
+    import torch
+
+    from model.checkpoint import save_weights
+    from model.network import SSCLNet
+
+    torch.manual_seed(0)
+    path = tmp_path_factory.mktemp("weights") / "random.safetensors"
+    save_weights(path, SSCLNet().eval(), {"version": "test"})
+    return path
+
+
 def box_mesh(size, centre=(0.0, 0.0, 0.0)) -> o3d.geometry.TriangleMesh:
     """A closed box with the given full size, centred at ``centre``."""
     size = np.broadcast_to(np.asarray(size, float), (3,))

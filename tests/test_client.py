@@ -5,12 +5,8 @@ import asyncio
 import httpx
 import numpy as np
 import pytest
-import torch
 
 from clients.http import AsyncGraspClient, GraspClient, GraspServiceError, GraspServiceTimeout, RetryPolicy
-from model.checkpoint import save_weights
-from model.data.views import load_view
-from model.network import SSCLNet
 from service.app import create_app
 from service.core import Settings
 from service.schemas import GraspOptions, GraspResponse
@@ -20,17 +16,9 @@ OPTIONS = GraspOptions(num_points=2048, collision_threshold=0.0)
 
 
 @pytest.fixture(scope="module")
-def server(tmp_path_factory):
-    torch.manual_seed(0)
-    weights = tmp_path_factory.mktemp("client") / "random.safetensors"
-    save_weights(weights, SSCLNet().eval(), {"version": "test"})
+def server(weights):
     with ServerThread(create_app(Settings(weights=weights))) as url:
         yield url
-
-
-@pytest.fixture(scope="module")
-def view(sample_paths):
-    return load_view(sample_paths[0])
 
 
 def test_sync_client_rgbd_cloud_and_target(server, view):

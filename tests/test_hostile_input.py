@@ -13,14 +13,10 @@ import grpc
 import httpx
 import numpy as np
 import pytest
-import torch
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from PIL import Image
 
-from model.checkpoint import save_weights
-from model.data.views import load_view
-from model.network import SSCLNet
 from service.app import create_app
 from service.core import GraspService, Settings
 from service.grpc_gen import grasp_pb2, grasp_pb2_grpc
@@ -28,19 +24,6 @@ from service.grpc_server import start_grpc_server
 from tests.service_helpers import ServerThread, b64, png_bytes, rgbd_body
 
 NON_FINITE = [math.nan, math.inf, -math.inf]
-
-
-@pytest.fixture(scope="module")
-def weights(tmp_path_factory):
-    torch.manual_seed(0)
-    path = tmp_path_factory.mktemp("weights") / "random.safetensors"
-    save_weights(path, SSCLNet().eval(), {"version": "test"})
-    return path
-
-
-@pytest.fixture(scope="module")
-def view(sample_paths):
-    return load_view(sample_paths[0])
 
 
 @pytest.fixture(scope="module")

@@ -13,32 +13,15 @@ import httpx
 import numpy as np
 import open3d as o3d
 import pytest
-import torch
 from fastapi.testclient import TestClient
 from hypothesis import HealthCheck, given, settings
 
-from model.checkpoint import save_weights
-from model.data.views import load_view
-from model.network import SSCLNet
 from service.app import create_app
 from service.core import GraspService, Settings
 from service.grpc_gen import grasp_pb2, grasp_pb2_grpc
 from service.grpc_server import start_grpc_server
 from service.openapi import SPEC_PATH, render_spec
 from tests.service_helpers import ServerThread, b64, intrinsics_json, jpeg_bytes, npy_bytes, png_bytes, rgbd_body
-
-
-@pytest.fixture(scope="module")
-def weights(tmp_path_factory):
-    torch.manual_seed(0)
-    path = tmp_path_factory.mktemp("weights") / "random.safetensors"
-    save_weights(path, SSCLNet().eval(), {"version": "test"})
-    return path
-
-
-@pytest.fixture(scope="module")
-def view(sample_paths):
-    return load_view(sample_paths[0])
 
 
 @pytest.fixture(scope="module")
