@@ -16,7 +16,7 @@ import os
 import threading
 from collections import OrderedDict
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field, fields, is_dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -71,6 +71,7 @@ class Settings:
     workers: int = 1
     queue_size: int = 4
     cache_size: int = 32
+    cache_bytes: int = 512 * 1024 * 1024  # the scene cache's arrays, at most
     torch_threads: int = 2
     max_body_bytes: int = 32 * 1024 * 1024
     max_pixels: int = DEFAULT_MAX_PIXELS
@@ -90,7 +91,7 @@ class Settings:
     @classmethod
     def from_env(cls, environ: dict | None = None) -> "Settings":
         environ = os.environ if environ is None else environ
-        kinds = {"weights": Path, "device": str, "workers": int, "queue_size": int, "cache_size": int, "torch_threads": int,
+        kinds = {"weights": Path, "device": str, "workers": int, "queue_size": int, "cache_size": int, "cache_bytes": int, "torch_threads": int,
                  "max_body_bytes": int, "max_pixels": int, "request_timeout_s": float, "log_level": str, "host": str, "port": int, "grpc_port": int, "api_token": str}
         values = {}
         for name, kind in kinds.items():
@@ -111,6 +112,21 @@ class CachedScene:
     intrinsics: Intrinsics | None
     camera_pose: np.ndarray | None
 
+    @property
+    def nbytes(self) -> int:
+        """Bytes of every array the scene holds (cloud, network outputs, grasps, colour image)."""
+        return _array_bytes(self)
+
+
+def _array_bytes(value) -> int:
+    if isinstance(value, np.ndarray):
+        return value.nbytes
+    if is_dataclass(value) and not isinstance(value, type):
+        return sum(_array_bytes(getattr(value, f.name)) for f in fields(value))
+    if isinstance(value, (list, tuple)):
+        return sum(_array_bytes(item) for item in value)
+    return 0
+
 
 @dataclass
 class Metrics:
@@ -121,6 +137,7 @@ class Metrics:
         self.latency = Histogram("sscl_stage_seconds", "Latency per pipeline stage", ["stage"], registry=self.registry,
                                  buckets=(0.005, 0.01, 0.025, 0.05, 0.1, 0.2, 0.3, 0.5, 1.0, 2.0, 5.0, 10.0))
         self.queue_depth = Gauge("sscl_queue_depth", "Requests running or waiting for a worker", registry=self.registry)
+        self.cache_bytes = Gauge("sscl_scene_cache_bytes", "Bytes of arrays held by the scene cache", registry=self.registry)
         ProcessCollector(registry=self.registry)  # process_resident_memory_bytes and friends
 
 
@@ -179,6 +196,7 @@ class GraspService:
         self._in_flight = 0
         self._lock = threading.Lock()
         self._cache: OrderedDict[str, CachedScene] = OrderedDict()
+        self._cache_bytes = 0
         self.metrics = Metrics()
         self.ready = False
         self.draining = False  # set on SIGTERM: new work gets 503, /readyz says not ready
@@ -221,11 +239,16 @@ class GraspService:
 
     # -- scenes -------------------------------------------------------------------------------
     def _remember(self, scene_id: str, scene: CachedScene) -> None:
+        """Cache a scene; the least recently used ones go when there are more than cache_size
+        entries or their arrays hold more than cache_bytes (a scene over that is not kept)."""
         with self._lock:
+            if scene_id in self._cache:
+                self._cache_bytes -= self._cache.pop(scene_id).nbytes
             self._cache[scene_id] = scene
-            self._cache.move_to_end(scene_id)
-            while len(self._cache) > self.settings.cache_size:
-                self._cache.popitem(last=False)
+            self._cache_bytes += scene.nbytes
+            while self._cache and (len(self._cache) > self.settings.cache_size or self._cache_bytes > self.settings.cache_bytes):
+                self._cache_bytes -= self._cache.popitem(last=False)[1].nbytes
+            self.metrics.cache_bytes.set(self._cache_bytes)
 
     def cached(self, scene_id: str) -> CachedScene:
         with self._lock:

@@ -264,3 +264,27 @@ def test_sigterm_drains_in_flight_work_then_exits_zero(weights, view):
     finally:
         if process.poll() is None:
             process.kill()
+
+
+def test_the_scene_cache_is_bounded_in_bytes_as_well_as_entries(weights, view):
+    import asyncio
+
+    from service.schemas import GraspRequest
+
+    requests = [GraspRequest.model_validate({**rgbd_body(view), "options": {"num_points": 2048 + i}}) for i in range(4)]
+
+    async def cache_after_all(cache_bytes: int) -> tuple[list[str], list[str], int, int]:
+        service = GraspService(Settings(weights=weights, cache_size=32, cache_bytes=cache_bytes))
+        try:
+            ids = [(await service.detect(request)).scene_id for request in requests]
+            last = service._cache.get(ids[-1])
+            return ids, [i for i in ids if i in service._cache], service._cache_bytes, last.nbytes if last else 0
+        finally:
+            service.close()
+
+    ids, kept, total, scene_bytes = asyncio.run(cache_after_all(2**30))
+    assert kept == ids and total > 4 * 0.9 * scene_bytes > 0
+    ids, kept, total, _ = asyncio.run(cache_after_all(int(2.5 * scene_bytes)))
+    assert kept == ids[-2:] and total <= 2.5 * scene_bytes  # the two most recent
+    ids, kept, total, _ = asyncio.run(cache_after_all(1))
+    assert kept == [] and total == 0  # a scene over the whole budget is not kept
