@@ -93,6 +93,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--run", type=Path, required=True)
     parser.add_argument("--val", type=Path, default=Path("data/seen"))
     parser.add_argument("--val-views", type=int, default=80)
+    parser.add_argument("--train-command", default="python -m model.train --config model/config/train_cpu.yaml",
+                        help="the training command of the run, for the card")
     args = parser.parse_args(argv)
     torch.set_num_threads(2)
     out = BUNDLED_WEIGHTS.parent
@@ -121,9 +123,8 @@ def main(argv: list[str] | None = None) -> int:
         f"- Recipe (docs/TRAINING.md): {config.get('num_points')} points per view, batch {config.get('batch_size')}, "
         f"decoding {config.get('decode_points') or 'every'} points per view, labels `{config.get('loss', {}).get('labels', 'multi')}`, "
         f"Adam lr {config.get('lr')} (warm-up {config.get('warmup_steps')} steps, flat, cosine from {config.get('decay_start')} of the plan to {config.get('min_lr')}).",
-        "- Command: `python -m model.train --config model/config/train_cpu.yaml"
-        + (f" --budget-minutes {config['budget_minutes']:g}" if config.get("budget_minutes") else "")
-        + f"`, then `python -m model.card --run {args.run} --val {args.val} --val-views {args.val_views}`.",
+        f"- Command: `{args.train_command}`, then `python -m model.card --run {args.run} --val {args.val} --val-views {args.val_views}`"
+        + (f" (started from `{config['init_weights']}` as it was then)" if config.get("init_weights") else "") + ".",
         f"- Steps {metadata.get('steps')} of {metadata.get('planned_steps')} planned, "
         f"wall time {metadata.get('wall_seconds', 0) / 60:.0f} min on 2 CPU cores.",
         f"- Operating point (stored in the weights, used by the planner): graspable probability >= "

@@ -33,7 +33,7 @@ from torch.nn.parallel import DistributedDataParallel
 from torch.utils.data import DataLoader, DistributedSampler
 from tqdm import tqdm
 
-from model.checkpoint import load_training_state, save_training_state, save_weights
+from model.checkpoint import load_network, load_training_state, save_training_state, save_weights
 from model.schedule import StepSchedule, steps_for_budget
 from model.data.views import view_paths
 from model.dataset import AugmentConfig, ViewDataset
@@ -60,6 +60,7 @@ class TrainConfig:
     decay_start: float = 0.7
     min_lr: float = 1e-5
     decode_points: int | None = None
+    init_weights: str | None = None  # start from these weights (same network config) instead of from scratch
     weight_decay: float = 0.0
     workers: int = 2
     threads: int | None = None
@@ -192,6 +193,11 @@ def train(config: TrainConfig) -> dict:
     epoch, step, elapsed_before = 0, 0, 0.0
     width_sum, width_count = 0.0, 0
     resume = out / "last.pt"
+    if config.init_weights and not resume.exists():
+        initial = load_network(config.init_weights)
+        if initial.config != network.config:
+            raise ValueError(f"init_weights {config.init_weights}: network config {initial.config} differs from this run's {network.config}")
+        network.load_state_dict(initial.state_dict())
     if resume.exists():
         state = load_training_state(resume)
         network.load_state_dict(state["model"])

@@ -1,0 +1,23 @@
+# Continue training the bundled weights with the current recipe (labels, loss, schedule, sparse
+# decoding of train_cpu.yaml; the bundled network's inputs, so no normal features):
+#   python -m model.train --config model/config/finetune_cpu.yaml --out runs/finetune --budget-minutes 22
+#   python -m model.card --run runs/finetune --val data/seen --val-views 78
+# The weights bundled now came from this, started from those bundled at commit 40c3529.
+train: [data/train]
+val: [data/seen]
+val_views: 40
+val_every: 1000000
+out: runs/finetune
+num_points: 4096
+val_num_points: 20000
+batch_size: 4
+steps: 2500
+lr: 0.001
+warmup_steps: 50
+decay_start: 0.7
+min_lr: 0.00001
+decode_points: 1024
+init_weights: model/weights/sscl.safetensors
+workers: 1
+threads: 2
+checkpoint_every: 100
