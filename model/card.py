@@ -45,6 +45,7 @@ BASELINES = {
     "width_error_mean_mm": "baseline_width_error_mean_mm",
 }
 DENSITIES = (20000, 4096)
+OPERATING_RECALL = 0.9  # of the planner's graspable threshold, on the validation views
 
 
 def plot_losses(losses_csv: Path, out: Path) -> None:
@@ -108,9 +109,11 @@ def main(argv: list[str] | None = None) -> int:
         density: validate(network, DataLoader(ViewDataset(paths, density, normals=network.config.normals), batch_size=1), torch.device("cpu"), baseline_width)
         for density in DENSITIES
     }
-    # The operating point: the graspable threshold that keeps half of the graspable points (recall
-    # 0.5 at 20,000 points), and collision-free probability 0.5, the classifier's own boundary.
-    operating_point = {"graspable_threshold": round(figures[DENSITIES[0]]["graspable_threshold_at_recall_0.5"], 4), "collision_threshold": 0.5}
+    # The operating point: the graspable threshold that keeps 90 % of the graspable points (at
+    # 20,000 points), and collision-free probability 0.5, the classifier's own boundary. Recall 0.5
+    # (where the card's precision target is set) left 1-18 grasps a view, too few for the AP's top 50.
+    operating_point = {"graspable_threshold": round(figures[DENSITIES[0]][f"graspable_threshold_at_recall_{OPERATING_RECALL}"], 4),
+                       "collision_threshold": 0.5}
     bundle(weights, operating_point)
     plot_losses(args.run / "losses.csv", out / "loss_curve.png")
     history = list(csv.DictReader(open(args.run / "validation.csv"))) if (args.run / "validation.csv").exists() else []
@@ -128,7 +131,7 @@ def main(argv: list[str] | None = None) -> int:
         f"- Steps {metadata.get('steps')} of {metadata.get('planned_steps')} planned, "
         f"wall time {metadata.get('wall_seconds', 0) / 60:.0f} min on 2 CPU cores.",
         f"- Operating point (stored in the weights, used by the planner): graspable probability >= "
-        f"{operating_point['graspable_threshold']} (recall 0.5 on these views), collision-free probability >= 0.5.",
+        f"{operating_point['graspable_threshold']} (recall {OPERATING_RECALL} on these views), collision-free probability >= 0.5.",
         "",
         f"## Validation: {len(paths)} held-out views of `{args.val}` (new scenes, training objects)",
         "",

@@ -70,6 +70,9 @@ class Workspace:
             raise InvalidObservation("workspace", f"lower {tuple(self.lower)} must be below upper {tuple(self.upper)} on every axis")
 
 
+MAX_RECHECKED = 1000  # candidates the exact gripper re-check tries at most, best first
+
+
 @dataclass(frozen=True)
 class OperatingPoint:
     """Probability thresholds of grasp selection; the card calibrates them on validation views."""
@@ -403,13 +406,18 @@ class GraspPlanner:
         timings["nms"] = 1000 * (time.perf_counter() - clock)
         clock = time.perf_counter()
         if options.recheck and len(grasps):
-            # Re-check only the best few (twice as many as are returned), against the points near
-            # them: the exact test is (grasps x points), so both are kept small.
-            per_instance = None if options.max_grasps_per_instance is None else 2 * options.max_grasps_per_instance
-            shortlist = top_k(grasps, per_instance, 2 * options.max_grasps)
-            grasps, collision_free, graspable = grasps[shortlist], collision_free[shortlist], graspable[shortlist]
-            collides, inner = points_in_gripper_local(grasps, self.gripper, cloud.points, self._reach)
-            valid = ~collides & (inner >= options.min_inner_points)
+            # The exact test is (grasps x points), so it runs on the ranked candidates in chunks of
+            # twice the grasps asked for, each against the points near it, until enough pass or
+            # MAX_RECHECKED have been tried.
+            ranked = top_k(grasps, None, MAX_RECHECKED)
+            passed: list[np.ndarray] = []
+            for start in range(0, len(ranked), 2 * options.max_grasps):
+                chunk = ranked[start:start + 2 * options.max_grasps]
+                collides, inner = points_in_gripper_local(grasps[chunk], self.gripper, cloud.points, self._reach)
+                passed.append(chunk[~collides & (inner >= options.min_inner_points)])
+                if sum(map(len, passed)) >= options.max_grasps and options.max_grasps_per_instance is None:
+                    break
+            valid = np.concatenate(passed)
             grasps, collision_free, graspable = grasps[valid], collision_free[valid], graspable[valid]
         best = top_k(grasps, options.max_grasps_per_instance, options.max_grasps)
         timings["recheck"] = 1000 * (time.perf_counter() - clock)

@@ -147,6 +147,8 @@ class ValidationMetrics:
             "graspable_recall": self.true_positive / actual if actual else float("nan"),
             "graspable_precision_at_recall_0.5": self.precision_at_recall(0.5),
             "graspable_threshold_at_recall_0.5": self.threshold_at_recall(0.5),
+            "graspable_precision_at_recall_0.9": self.precision_at_recall(0.9),
+            "graspable_threshold_at_recall_0.9": self.threshold_at_recall(0.9),
             "approach_error_median_deg": median(self.approach_errors),
             "approach_error_mean_deg": mean(self.approach_errors),
             "closing_error_median_deg": median(self.closing_errors),

@@ -121,6 +121,19 @@ def test_smoke_training_on_the_sample_lowers_the_loss_and_resumes(tmp_path):
     assert load_network(tmp_path / "weights.safetensors") is not None
 
 
+def test_training_can_start_from_a_weights_file_and_refuses_another_network(tmp_path, weights):
+    config = TrainConfig.from_yaml(ROOT / "tests" / "smoke_train.yaml", {"out": str(tmp_path / "run"), "max_steps": 1, "lr": 1e-12})
+    config.train = [str(ROOT / "tests" / "data" / "sample")]
+    config.init_weights = str(weights)
+    train(config)
+    started, trained = load_network(weights).state_dict(), load_network(tmp_path / "run" / "weights.safetensors").state_dict()
+    for name in ("encoder.0.mlp.0.weight", "grasp_decoder.layers.3.mlp.0.weight", "rotation_head.6.weight"):
+        assert torch.allclose(started[name], trained[name], atol=1e-6), name  # one step at lr 1e-12 barely moves them
+    config.out, config.network = str(tmp_path / "other"), {"normals": True}
+    with pytest.raises(ValueError, match="init_weights"):
+        train(config)
+
+
 @pytest.mark.slow
 def test_distributed_training_keeps_replicas_identical(tmp_path):
     environment = {**os.environ, "PYTHONPATH": str(ROOT), "OMP_NUM_THREADS": "1"}
