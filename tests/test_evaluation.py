@@ -280,11 +280,12 @@ def test_small_evaluation_writes_the_report(tmp_path):
     assert "expected runtime" in result.stdout
     report = (tmp_path / "report.md").read_text()
     assert f"python -m model.evaluation --small --out {tmp_path}  # started" in report
-    for section in ("| sscl |", "| geometric |", "| contact_graspnet |", "Ablations", "| quaternion |", "Simulated robot"):
+    for section in ("| sscl |", "| sscl_camera_ray |", "| geometric |", "| contact_graspnet |", "Ablations", "| quaternion |", "Simulated robot"):
         assert section in report
     assert (tmp_path / "precision_graspnet.png").stat().st_size > 1000
     rows = CsvLog(tmp_path / "attempts.csv", ATTEMPT_COLUMNS).rows()
-    assert {r["method"] for r in rows} == {"sscl", "geometric", "contact_graspnet"}
+    methods = {"sscl", "sscl_camera_ray", "geometric", "contact_graspnet"}
+    assert {r["method"] for r in rows} == methods
     timings = CsvLog(tmp_path / "timing.csv", ["method", "split", "view", "seconds"]).rows()
-    assert {r["method"] for r in timings} == {"sscl", "geometric", "contact_graspnet"}
+    assert {r["method"] for r in timings} == methods
     assert "from the timing stage" in report
