@@ -3,9 +3,15 @@ a 4xx whose JSON body names the field and the problem, and a healthy server afte
 
 from __future__ import annotations
 
+import asyncio
 import io
 import json
 import math
+import signal
+import subprocess
+import sys
+import threading
+import time
 import zlib
 from pathlib import Path
 
@@ -21,7 +27,8 @@ from service.app import create_app
 from service.core import GraspService, Settings
 from service.grpc_gen import grasp_pb2, grasp_pb2_grpc
 from service.grpc_server import start_grpc_server
-from tests.service_helpers import ServerThread, b64, png_bytes, rgbd_body
+from service.schemas import GraspRequest
+from tests.service_helpers import ServerThread, b64, free_port, png_bytes, rgbd_body
 
 NON_FINITE = [math.nan, math.inf, -math.inf]
 
@@ -163,7 +170,6 @@ def test_the_same_cases_through_grpc(weights, view):
             await server.stop(grace=0)
             service.close()
 
-    import asyncio
     asyncio.run(run())
 
 
@@ -200,14 +206,11 @@ def test_grpc_refuses_calls_without_the_token(weights, view):
             await server.stop(grace=0)
             service.close()
 
-    import asyncio
     asyncio.run(run())
 
 
 @pytest.mark.parametrize("content", [None, b"not a safetensors file"])
 def test_missing_or_corrupt_weights_end_the_process_with_one_line(tmp_path, content):
-    import subprocess
-    import sys
 
     weights = tmp_path / "weights.safetensors"
     if content is not None:
@@ -222,13 +225,6 @@ def test_missing_or_corrupt_weights_end_the_process_with_one_line(tmp_path, cont
 
 @pytest.mark.slow
 def test_sigterm_drains_in_flight_work_then_exits_zero(weights, view):
-    import signal
-    import subprocess
-    import sys
-    import threading
-    import time
-
-    from tests.service_helpers import free_port
 
     port = free_port()
     environment = {"SSCL_WEIGHTS": str(weights), "SSCL_PORT": str(port), "SSCL_REQUEST_TIMEOUT_S": "60", "PATH": "/usr/bin:/bin"}
@@ -267,9 +263,6 @@ def test_sigterm_drains_in_flight_work_then_exits_zero(weights, view):
 
 
 def test_the_scene_cache_is_bounded_in_bytes_as_well_as_entries(weights, view):
-    import asyncio
-
-    from service.schemas import GraspRequest
 
     requests = [GraspRequest.model_validate({**rgbd_body(view), "options": {"num_points": 2048 + i}}) for i in range(4)]
 
