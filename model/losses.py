@@ -20,14 +20,25 @@ each and each point keeps its cheapest candidate, as Contact-GraspNet's loss tak
 ground-truth grasp: the network may predict any of the good grasps instead of their average.
 ``labels: single`` keeps the paper's loss on the primary grasp (candidate 0); with K = 1 the two
 are the same.
+
+Approach bins (``NetworkConfig.approach_bins``): v_A is a choice among fixed directions. A bin is
+positive for a point when it lies within ``approach_bin_radius_deg`` of any of its valid
+candidates' approaches (and each candidate's nearest bin always is); the term is
+-log(sum of the softmax over the positive bins), so any good approach satisfies it, as the minimum
+over candidates does for regression. v_C, width, depth and score are then learnt against the
+candidate whose approach is nearest the chosen bin, the one the planner will build its grasp on.
 """
 
 from __future__ import annotations
 
+import functools
+import math
 from dataclasses import asdict, dataclass
 
 import torch
 import torch.nn.functional as F
+
+from model.frames import fibonacci_sphere
 
 
 @dataclass(frozen=True)
@@ -40,6 +51,8 @@ class LossConfig:
     gamma: tuple[float, float, float] = (100.0, 1000.0, 10.0)
     rotation: str = "decomposed"  # or "quaternion": the paper's quaternion-angle ablation
     labels: str = "multi"  # or "single": the paper's loss on one grasp per point
+    approach_bin_radius_deg: float = 15.0  # with approach bins: positives around each candidate
+    approach_bin_weight: float = 1.0
     segmentation: bool = True
     collision: bool = True
 
@@ -156,10 +169,49 @@ def candidate_targets(batch: dict[str, torch.Tensor], graspable: torch.Tensor, l
     return targets
 
 
+@functools.lru_cache(maxsize=4)
+def _bin_directions(count: int) -> torch.Tensor:
+    return torch.from_numpy(fibonacci_sphere(count)).float()
+
+
+def approach_bin_loss(logits: torch.Tensor, approach: torch.Tensor, valid: torch.Tensor, radius_deg: float) -> torch.Tensor:
+    """-log P(a positive bin) per point: logits (G, V), candidate approaches (G, K, 3), valid (G, K)."""
+    directions = _bin_directions(logits.shape[-1]).to(logits.device)
+    cosine = approach @ directions.T  # (G, K, V)
+    nearest = cosine >= cosine.max(dim=-1, keepdim=True).values
+    positive = ((cosine >= math.cos(math.radians(radius_deg))) | nearest) & valid[..., None]
+    positive = positive.any(dim=1)
+    return torch.logsumexp(logits, -1) - torch.logsumexp(logits.masked_fill(~positive, -torch.inf), -1)
+
+
+def binned_rotation_loss(
+    outputs: dict[str, torch.Tensor], targets: dict[str, torch.Tensor], graspable: torch.Tensor, config: LossConfig
+) -> dict[str, torch.Tensor]:
+    """Approach-bin, closing, width, depth and score terms of a network that classifies v_A."""
+    approach, closing = outputs["approach"][graspable].unsqueeze(1), outputs["closing"][graspable].unsqueeze(1)
+    nearness = torch.where(targets["valid"], (targets["approach"] * approach).sum(-1), -torch.inf)
+    chosen = nearness.argmax(dim=1, keepdim=True)
+    closing_target = targets["closing"].gather(1, chosen[..., None].expand(-1, -1, 3))
+    terms = {
+        "rot_off": closing_offset(closing_target, closing).mean(),
+        "rot_cos": -(closing_target * F.normalize(closing, dim=-1)).sum(-1).abs().mean(),
+        "rot_orth": orthogonality(approach, closing),
+        "rot_bins": approach_bin_loss(outputs["approach_logits"][graspable], targets["approach"], targets["valid"],
+                                      config.approach_bin_radius_deg).mean(),
+    }
+    for name in ("width", "depth", "score"):
+        terms[name] = ((outputs[name][graspable] - targets[name].gather(1, chosen)[:, 0]) ** 2).mean()
+    terms["rot"] = (config.beta[0] * terms["rot_off"] + config.beta[1] * terms["rot_cos"] + config.beta[2] * terms["rot_orth"]
+                    + config.approach_bin_weight * terms["rot_bins"])
+    return terms
+
+
 def grasp_pose_loss(
     outputs: dict[str, torch.Tensor], targets: dict[str, torch.Tensor], graspable: torch.Tensor, config: LossConfig
 ) -> dict[str, torch.Tensor]:
     """Rotation, width, depth and score terms, each point against its cheapest candidate."""
+    if "approach_logits" in outputs:
+        return binned_rotation_loss(outputs, targets, graspable, config)
     predicted = {name: outputs[name][graspable].unsqueeze(1) for name in ("approach", "closing", "width", "depth", "score")}
     if config.rotation == "decomposed":
         per_candidate = decomposed_rotation_terms(targets["approach"], targets["closing"], predicted["approach"], predicted["closing"])

@@ -6,7 +6,10 @@ FP[128,128,128], then its heads:
 
 * segmentation: MLP(128,128,2) semantic logits, MLP(128,128,16) instance embedding;
 * grasp: MLP(128,128,2) graspable logits, MLP(128,128,6) v_A and v_C, MLP(128,128,3) width,
-  depth, score;
+  depth, score; or, with ``NetworkConfig.approach_bins`` = V > 0, MLP(128,128,V) logits over V
+  fixed approach directions (a Fibonacci sphere) and MLP(131,128,3) v_C given the chosen
+  approach (its direction appended to the features). A regressed v_A averages the several good
+  approaches of a point; a classification picks one of them (graspnet-baseline scores 300 views);
 * collision: MLP(128,128,2) logits, class 1 = collision-free.
 
 Neighbours per ball: 32 at every level (PointNet++'s segmentation setting). At 20,000 points a
@@ -24,6 +27,7 @@ from dataclasses import asdict, dataclass, field
 import torch
 from torch import nn
 
+from model.frames import fibonacci_sphere
 from model.pointnet2 import FeaturePropagation, LevelSpec, PointGeometry, PointMLP, SetAbstraction
 
 FEATURE_CHANNELS = 6  # RGB + normalized xyz (+ 3 with NetworkConfig.normals)
@@ -43,6 +47,7 @@ class NetworkConfig:
     segmentation: bool = True
     collision: bool = True
     normals: bool = False  # estimated surface normals as three more input features
+    approach_bins: int = 0  # > 0: classify v_A over this many directions instead of regressing it
     levels: tuple[LevelSpec, ...] = field(default=ENCODER_LEVELS)
 
     def as_dict(self) -> dict:
@@ -103,7 +108,14 @@ class SSCLNet(nn.Module):
             channels.append(level.widths[-1])
         self.encoder = nn.ModuleList(encoder)
         self.grasp_decoder = Decoder(channels)
-        self.graspable_head, self.rotation_head, self.grasp_values_head = head(2), head(6), head(3)
+        self.graspable_head, self.grasp_values_head = head(2), head(3)
+        if config.approach_bins:
+            self.approach_head = head(config.approach_bins)
+            self.closing_head = PointMLP([128 + 3, 128, 128, 3], final_activation=False)
+            directions = torch.from_numpy(fibonacci_sphere(config.approach_bins)).float()
+            self.register_buffer("approach_directions", directions, persistent=False)
+        else:
+            self.rotation_head = head(6)
         if config.segmentation:
             self.segmentation_decoder = Decoder(channels)
             self.semantic_head, self.embedding_head = head(2), head(EMBEDDING_DIM)
@@ -128,12 +140,10 @@ class SSCLNet(nn.Module):
     def grasp_at(self, geometry: PointGeometry, encoded: list[torch.Tensor], rows: torch.Tensor | None = None) -> dict[str, torch.Tensor]:
         """Grasp (and collision) outputs at every point, or only at flat ``rows`` into B * N."""
         grasp = self.grasp_decoder(geometry, encoded, rows)
-        rotation = self.rotation_head(grasp)
         values = self.grasp_values_head(grasp)
         outputs = {
             "graspable_logits": self.graspable_head(grasp),
-            "approach": rotation[..., :3],
-            "closing": rotation[..., 3:],
+            **self._rotation(grasp),
             "width": values[..., 0],
             "depth": values[..., 1],
             "score": values[..., 2],
@@ -141,6 +151,17 @@ class SSCLNet(nn.Module):
         if self.config.collision:
             outputs["collision_free_logits"] = self.collision_head(self.collision_decoder(geometry, encoded, rows))
         return outputs
+
+    def _rotation(self, grasp: torch.Tensor) -> dict[str, torch.Tensor]:
+        """v_A and v_C from the grasp features: regressed, or v_A the best of the approach bins and
+        v_C predicted given it (the same at training and inference: no teacher forcing)."""
+        if not self.config.approach_bins:
+            rotation = self.rotation_head(grasp)
+            return {"approach": rotation[..., :3], "closing": rotation[..., 3:]}
+        logits = self.approach_head(grasp)
+        approach = self.approach_directions[logits.detach().argmax(-1)]
+        closing = self.closing_head(torch.cat([grasp, approach], dim=-1))
+        return {"approach_logits": logits, "approach": approach, "closing": closing}
 
     def forward(self, xyz: torch.Tensor, features: torch.Tensor, rows: torch.Tensor | None = None) -> dict[str, torch.Tensor]:
         """Every output at every point, (B, N, k); or, given ``rows`` (B, R) point indices, at those

@@ -121,6 +121,17 @@ def weights_checksum(network: torch.nn.Module) -> str:
 
 
 @torch.no_grad()
+def initialize_from(network: torch.nn.Module, initial: dict[str, torch.Tensor], source: str) -> list[str]:
+    """Copy the tensors of ``initial`` into ``network`` by name; returns the names left as they
+    were (e.g. a new head). A shared name with another shape is a different network: an error."""
+    own = network.state_dict()
+    mismatched = [name for name, tensor in initial.items() if name in own and own[name].shape != tensor.shape]
+    if mismatched:
+        raise ValueError(f"init_weights {source}: {len(mismatched)} tensors differ in shape from this run's network, e.g. {mismatched[0]}")
+    network.load_state_dict({name: tensor for name, tensor in initial.items() if name in own}, strict=False)
+    return [name for name in own if name not in initial]
+
+
 def validate(network: torch.nn.Module, loader: DataLoader, device: torch.device, baseline_width: float = 0.05) -> dict[str, float]:
     """Validation figures; ``baseline_width`` is the trivial width predictor's (the training mean)."""
     network.eval()
@@ -194,10 +205,9 @@ def train(config: TrainConfig) -> dict:
     width_sum, width_count = 0.0, 0
     resume = out / "last.pt"
     if config.init_weights and not resume.exists():
-        initial = load_network(config.init_weights)
-        if initial.config != network.config:
-            raise ValueError(f"init_weights {config.init_weights}: network config {initial.config} differs from this run's {network.config}")
-        network.load_state_dict(initial.state_dict())
+        fresh = initialize_from(network, load_network(config.init_weights).state_dict(), config.init_weights)
+        if fresh and rank == 0:
+            print(f"init_weights: {len(fresh)} tensors not in {config.init_weights} start fresh ({', '.join(sorted({n.split('.')[0] for n in fresh}))})")
     if resume.exists():
         state = load_training_state(resume)
         network.load_state_dict(state["model"])

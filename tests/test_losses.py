@@ -7,9 +7,10 @@ import pytest
 import torch
 import torch.nn.functional as F
 
-from model.frames import random_rotations
+from model.frames import fibonacci_sphere, random_rotations
 from model.losses import (
     LossConfig,
+    approach_bin_loss,
     candidate_targets,
     decomposed_rotation_loss,
     discriminative_loss,
@@ -207,3 +208,49 @@ def test_with_one_candidate_multi_equals_the_single_label_loss():
         assert multi[name].item() == pytest.approx(single[name].item(), rel=1e-6)
     with pytest.raises(ValueError, match="labels"):
         LossConfig(labels="many")
+
+
+def _binned_prediction(batch, bins, logits, index):
+    """Outputs of an approach-bin network that chose bin ``argmax(logits)`` and, given it, the
+    closing, width, ... of candidate ``index``."""
+    directions = torch.from_numpy(fibonacci_sphere(bins)).float()
+    prediction = _predict(batch, index)
+    prediction["approach_logits"] = logits
+    prediction["approach"] = directions[logits.argmax(-1)]
+    return prediction
+
+
+def test_approach_bin_loss_accepts_any_candidate_and_ignores_padding():
+    bins = 300
+    batch = _candidate_batch()
+    mask = batch["graspable"]
+    targets = candidate_targets(batch, mask, "multi")
+    directions = torch.from_numpy(fibonacci_sphere(bins)).float()
+    nearest_bin = (targets["approach"] @ directions.T).argmax(-1)  # (G, K)
+    confident = torch.full((len(nearest_bin), bins), -20.0)
+    for index in range(3):  # all the mass on the nearest bin of any valid candidate: ~zero loss
+        logits = confident.scatter(1, nearest_bin[:, index : index + 1], 20.0)
+        assert approach_bin_loss(logits, targets["approach"], targets["valid"], 15.0).max().item() < 1e-6
+    padding_only = confident.scatter(1, nearest_bin[:, 3:4], 20.0)
+    far = (targets["approach"][:, :3] @ directions[nearest_bin[:, 3]].unsqueeze(-1)).squeeze(-1).max(1).values < np.cos(np.radians(15))
+    assert (approach_bin_loss(padding_only, targets["approach"], targets["valid"], 15.0)[far] > 10).all()
+    uniform = approach_bin_loss(torch.zeros(len(nearest_bin), bins), targets["approach"], targets["valid"], 15.0)
+    assert ((uniform > 0) & (uniform < math.log(bins))).all()  # some bins are positive, not all
+
+
+def test_binned_rotation_loss_learns_closing_of_the_candidate_nearest_the_chosen_bin():
+    bins = 300
+    batch = _candidate_batch()
+    mask = batch["graspable"]
+    targets = candidate_targets(batch, mask, "multi")
+    directions = torch.from_numpy(fibonacci_sphere(bins)).float()
+    nearest_bin = (targets["approach"] @ directions.T).argmax(-1)
+    logits = torch.full((1, len(nearest_bin), bins), -20.0)
+    logits[0] = logits[0].scatter(1, nearest_bin[:, 1:2], 20.0)  # the network picks candidate 1
+    right = grasp_pose_loss(_binned_prediction(batch, bins, logits, 1), targets, mask, LossConfig())
+    wrong = grasp_pose_loss(_binned_prediction(batch, bins, logits, 2), targets, mask, LossConfig())
+    assert right["rot_cos"].item() == pytest.approx(-1.0, abs=1e-5) and right["width"].item() < 1e-10
+    assert wrong["rot_cos"].item() > -0.99 and wrong["rot"].item() > right["rot"].item()
+    flipped = _binned_prediction(batch, bins, logits, 1)
+    flipped["closing"] = -flipped["closing"]  # the jaw symmetry
+    assert grasp_pose_loss(flipped, targets, mask, LossConfig())["rot"].item() == pytest.approx(right["rot"].item(), abs=1e-5)

@@ -129,9 +129,27 @@ def test_training_can_start_from_a_weights_file_and_refuses_another_network(tmp_
     started, trained = load_network(weights).state_dict(), load_network(tmp_path / "run" / "weights.safetensors").state_dict()
     for name in ("encoder.0.mlp.0.weight", "grasp_decoder.layers.3.mlp.0.weight", "rotation_head.6.weight"):
         assert torch.allclose(started[name], trained[name], atol=1e-6), name  # one step at lr 1e-12 barely moves them
+    config.out, config.network = str(tmp_path / "bins"), {"approach_bins": 60}
+    train(config)  # a new rotation head starts fresh; the encoder and decoders come from the weights
+    binned = load_network(tmp_path / "bins" / "weights.safetensors").state_dict()
+    assert torch.allclose(started["encoder.0.mlp.0.weight"], binned["encoder.0.mlp.0.weight"], atol=1e-6)
+    assert "approach_head.6.weight" in binned and "rotation_head.6.weight" not in binned
     config.out, config.network = str(tmp_path / "other"), {"normals": True}
     with pytest.raises(ValueError, match="init_weights"):
         train(config)
+
+
+def test_approach_bins_choose_one_of_the_fixed_directions_and_condition_the_closing():
+    torch.manual_seed(0)
+    network = SSCLNet(NetworkConfig(approach_bins=50)).eval()
+    xyz = torch.rand(1, 512, 3) * 0.3 + torch.tensor([0.0, 0.0, 0.6])
+    outputs = network(xyz, torch.rand(1, 512, 6))
+    assert outputs["approach_logits"].shape == (1, 512, 50)
+    chosen = network.approach_directions[outputs["approach_logits"].argmax(-1)]
+    assert torch.equal(outputs["approach"], chosen)
+    features = network.grasp_decoder(*network.encode(xyz, torch.rand(1, 512, 6))[:2])
+    other = torch.roll(network.approach_directions, 1, 0)[outputs["approach_logits"].argmax(-1)]
+    assert not torch.allclose(network.closing_head(torch.cat([features, chosen], -1)), network.closing_head(torch.cat([features, other], -1)))
 
 
 @pytest.mark.slow
