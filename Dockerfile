@@ -1,5 +1,6 @@
 # sscl-grasp service image: CPU torch, Open3D's system libraries, the bundled weights baked in.
-# Installs from requirements.lock, the same file `make` uses, so the two cannot drift.
+# Installs requirements/serve.lock, the serving pins `make` installs too, so the two cannot drift;
+# nothing for training, evaluation or tests.
 #   docker build --build-arg TORCH_INDEX_URL=<PyTorch CPU wheel index> -t sscl-grasp .
 #   docker run -p 8000:8000 sscl-grasp
 FROM python:3.11-slim
@@ -13,10 +14,10 @@ WORKDIR /app
 COPY scripts/install-system-deps.sh scripts/
 RUN scripts/install-system-deps.sh && rm -rf /var/lib/apt/lists/*
 
-COPY requirements.lock .
+COPY requirements/serve.lock requirements/
 RUN test -n "$TORCH_INDEX_URL" || (echo "pass --build-arg TORCH_INDEX_URL=<PyTorch CPU wheel index>" >&2; exit 1) \
  && pip install --index-url "$TORCH_INDEX_URL" torch==2.13.0 \
- && pip install -r requirements.lock
+ && pip install -r requirements/serve.lock
 
 COPY pyproject.toml README.md ./
 COPY model model

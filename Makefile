@@ -3,25 +3,35 @@ PYTHON ?= python3
 VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
-EXTRAS ?= train,eval,dev
+LOCKS := requirements/serve.lock requirements/train.lock requirements/eval.lock requirements/dev.lock
 
-.PHONY: install test serve openapi grpc-stubs bench-data sample evaluate evaluate-small clean-venv
+.PHONY: install test lint format serve openapi grpc-stubs bench-data sample evaluate evaluate-small clean-venv
 
-$(STAMP): requirements.lock requirements-eval.lock requirements-nodeps.txt pyproject.toml scripts/install-system-deps.sh
+# The host venv has every group (serving, training, evaluation, development); the service image
+# installs requirements/serve.lock alone. The locks pin every package (torch==2.13.0, the CPU
+# build); the project itself adds none.
+$(STAMP): $(LOCKS) requirements/eval-nodeps.txt pyproject.toml scripts/install-system-deps.sh
 	scripts/install-system-deps.sh
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	# requirements.lock pins every package (torch==2.13.0, the CPU build); the project itself adds none.
-	$(PY) -m pip install --quiet -r requirements.lock
-	$(PY) -m pip install --quiet -r requirements-eval.lock
-	$(PY) -m pip install --quiet --no-deps -r requirements-nodeps.txt
+	$(PY) -m pip install --quiet $(addprefix -r ,$(LOCKS))
+	$(PY) -m pip install --quiet --no-deps -r requirements/eval-nodeps.txt
 	$(PY) -m pip install --quiet --no-deps -e .
 	touch $@
 
 install: $(STAMP)
 
 test: $(STAMP)
+	$(VENV)/bin/ruff check .
 	$(PY) -m pytest -q
+
+lint: $(STAMP)
+	$(VENV)/bin/ruff check .
+	$(VENV)/bin/ruff format --check .
+
+format: $(STAMP)
+	$(VENV)/bin/ruff format .
+	$(VENV)/bin/ruff check --fix .
 
 # Serves the bundled model on 127.0.0.1:8000 (override with SSCL_HOST / SSCL_PORT, see README).
 serve: $(STAMP)

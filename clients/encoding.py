@@ -4,12 +4,23 @@ from __future__ import annotations
 
 import base64
 import io
+from typing import Protocol
 
 import numpy as np
 from PIL import Image
 
-from model.camera import Intrinsics
-from service.schemas import CameraIntrinsics, GraspOptions, GraspRequest, WorkspaceBox
+from clients.schemas import CameraIntrinsics, GraspOptions, GraspRequest, WorkspaceBox
+
+
+class PinholeIntrinsics(Protocol):
+    """Anything with a pinhole camera's fields (the schema, a camera driver's info, ...)."""
+
+    fx: float
+    fy: float
+    cx: float
+    cy: float
+    width: int
+    height: int
 
 
 def png_bytes(array: np.ndarray) -> bytes:
@@ -35,7 +46,10 @@ def b64(data: bytes) -> str:
     return base64.b64encode(data).decode()
 
 
-def intrinsics_schema(intrinsics: Intrinsics, depth_scale: float = 1000.0) -> CameraIntrinsics:
+def intrinsics_schema(intrinsics: PinholeIntrinsics, depth_scale: float | None = None) -> CameraIntrinsics:
+    """The request's intrinsics; a ``CameraIntrinsics`` keeps its own depth scale unless one is given."""
+    if depth_scale is None:
+        depth_scale = getattr(intrinsics, "depth_scale", 1000.0)
     return CameraIntrinsics(fx=intrinsics.fx, fy=intrinsics.fy, cx=intrinsics.cx, cy=intrinsics.cy,
                             width=intrinsics.width, height=intrinsics.height, depth_scale=depth_scale)
 
@@ -43,7 +57,7 @@ def intrinsics_schema(intrinsics: Intrinsics, depth_scale: float = 1000.0) -> Ca
 def rgbd_request(
     depth: np.ndarray,
     color: np.ndarray | None,
-    intrinsics: Intrinsics,
+    intrinsics: PinholeIntrinsics,
     options: GraspOptions | None = None,
     camera_pose: np.ndarray | None = None,
     workspace: WorkspaceBox | None = None,

@@ -1,7 +1,7 @@
 """HTTP client of the grasp service (httpx), sync and async.
 
     client = GraspClient("http://127.0.0.1:8000")
-    result = client.grasps_rgbd(depth_mm, color, intrinsics)     # -> service.schemas.GraspResponse
+    result = client.grasps_rgbd(depth_mm, color, intrinsics)     # -> clients.schemas.GraspResponse
     target = client.target(instance=result.instances[0].id, scene_id=result.scene_id)
 
 Results are the service's own pydantic models. 503 answers are retried after their Retry-After
@@ -20,9 +20,8 @@ import httpx
 import numpy as np
 from PIL import Image
 
-from clients.encoding import cloud_request, rgbd_request
-from model.camera import Intrinsics
-from service.schemas import GraspOptions, GraspRequest, GraspResponse, ModelInfo, TargetRequest, WorkspaceBox
+from clients.encoding import PinholeIntrinsics, cloud_request, rgbd_request
+from clients.schemas import GraspOptions, GraspRequest, GraspResponse, ModelInfo, TargetRequest, WorkspaceBox
 
 
 class GraspServiceError(RuntimeError):
@@ -85,7 +84,7 @@ class _Requests:
     """Request building shared by the sync and async clients."""
 
     @staticmethod
-    def rgbd(depth, color, intrinsics: Intrinsics, options=None, camera_pose=None, workspace=None) -> dict:
+    def rgbd(depth, color, intrinsics: PinholeIntrinsics, options=None, camera_pose=None, workspace=None) -> dict:
         return rgbd_request(depth, color, intrinsics, options, camera_pose, workspace).model_dump(exclude_none=True)
 
     @staticmethod
@@ -127,11 +126,11 @@ class GraspClient:
             time.sleep(wait)
             attempt += 1
 
-    def grasps_rgbd(self, depth: np.ndarray, color: np.ndarray | None, intrinsics: Intrinsics, options: GraspOptions | None = None,
+    def grasps_rgbd(self, depth: np.ndarray, color: np.ndarray | None, intrinsics: PinholeIntrinsics, options: GraspOptions | None = None,
                     camera_pose: np.ndarray | None = None, workspace: WorkspaceBox | None = None) -> GraspResponse:
         return self._post("/grasps", _Requests.rgbd(depth, color, intrinsics, options, camera_pose, workspace))
 
-    def grasps_files(self, color_path, depth_path, intrinsics: Intrinsics, **kwargs) -> GraspResponse:
+    def grasps_files(self, color_path, depth_path, intrinsics: PinholeIntrinsics, **kwargs) -> GraspResponse:
         depth, color = read_rgbd_files(color_path, depth_path)
         return self.grasps_rgbd(depth, color, intrinsics, **kwargs)
 
@@ -173,7 +172,7 @@ class AsyncGraspClient:
             await asyncio.sleep(wait)
             attempt += 1
 
-    async def grasps_rgbd(self, depth, color, intrinsics: Intrinsics, options=None, camera_pose=None, workspace=None) -> GraspResponse:
+    async def grasps_rgbd(self, depth, color, intrinsics: PinholeIntrinsics, options=None, camera_pose=None, workspace=None) -> GraspResponse:
         return await self._post("/grasps", _Requests.rgbd(depth, color, intrinsics, options, camera_pose, workspace))
 
     async def grasps_cloud(self, points, colors=None, options=None, **fields) -> GraspResponse:

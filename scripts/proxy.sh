@@ -7,7 +7,7 @@ set -euo pipefail
 name=$1 minutes=$2 threads=$3
 shift 3
 out=runs/proxy_$name
-.venv/bin/python -m model.train --config model/config/train_cpu.yaml --out "$out" --budget-minutes "$minutes" \
+.venv/bin/python -m model.training.train --config model/config/train_cpu.yaml --out "$out" --budget-minutes "$minutes" \
   --set threads="$threads" --set val_every=1000000 --set val_views=40 "$@"
 .venv/bin/python scripts/experiment_row.py --run "$out" --name "$name" --budget-minutes "$minutes" \
   --command "scripts/proxy.sh $name $minutes $threads $*"

@@ -17,7 +17,7 @@ import torch
 from model.evaluation import benchmark
 from model.evaluation.ap import summarize
 from model.evaluation.methods import make_method
-from model.gripper import load_gripper
+from model.geometry.gripper import load_gripper
 
 
 def main() -> int:

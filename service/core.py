@@ -24,13 +24,14 @@ import torch
 from prometheus_client import CollectorRegistry, Counter, Gauge, Histogram, ProcessCollector
 from scipy.spatial.transform import Rotation
 
-from model.camera import Intrinsics
-from model.checkpoint import BUNDLED_WEIGHTS, load_network, read_metadata
-from model.gripper import load_gripper
-from model.inference import GraspPlanner, InvalidObservation, Observation, OperatingPoint, PlanResult, PlannerOptions, Workspace
-from model.network import parameter_count
+from model.geometry.camera import Intrinsics
+from model.net.checkpoint import BUNDLED_WEIGHTS, load_network, read_metadata
+from model.geometry.gripper import load_gripper
+from model.pipeline.observation import InvalidObservation, Observation, Workspace
+from model.pipeline.planner import GraspPlanner, OperatingPoint, PlanResult, PlannerOptions
+from model.net.network import parameter_count
 from service.decoding import DEFAULT_MAX_PIXELS, check_pixels, decode_base64, decode_color, decode_depth, decode_points
-from service.schemas import (
+from clients.schemas import (
     Box2D,
     Box3D,
     GraspOut,

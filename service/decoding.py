@@ -12,7 +12,7 @@ import numpy as np
 import open3d as o3d
 from PIL import Image, UnidentifiedImageError
 
-from model.inference import InvalidObservation
+from model.pipeline.observation import InvalidObservation
 
 MAX_INPUT_POINTS = 2_000_000
 # 3840 x 2160: a 4K colour stream (the largest of the common RGB-D cameras; 1280 x 720 fits 9 times).

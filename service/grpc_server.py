@@ -4,7 +4,7 @@ Started by the HTTP process when ``SSCL_GRPC_PORT`` is set, or on its own:
 
     python -m service.grpc_server --port 50051
 
-Messages are translated into the HTTP schemas (``service.schemas``), so both transports validate
+Messages are translated into the HTTP schemas (``clients.schemas``), so both transports validate
 identically; errors map to INVALID_ARGUMENT, NOT_FOUND, RESOURCE_EXHAUSTED and DEADLINE_EXCEEDED.
 """
 
@@ -19,11 +19,11 @@ import logging
 import grpc
 from pydantic import ValidationError
 
-from model.inference import InvalidObservation
+from model.pipeline.observation import InvalidObservation
 from service.core import GraspService, NotFound, ServiceBusy, Settings
 from service.decoding import TooLarge
 from service.grpc_gen import grasp_pb2, grasp_pb2_grpc
-from service.schemas import GraspRequest, GraspResponse, TargetRequest
+from clients.schemas import GraspRequest, GraspResponse, TargetRequest
 
 log = logging.getLogger("service.grpc")
 

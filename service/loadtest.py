@@ -20,7 +20,7 @@ import numpy as np
 
 from clients.encoding import rgbd_request
 from model.data.views import load_view, view_paths
-from service.schemas import GraspOptions
+from clients.schemas import GraspOptions
 
 SAMPLE = Path(__file__).resolve().parents[1] / "tests" / "data" / "sample"
 

@@ -8,10 +8,10 @@ import io
 import numpy as np
 from PIL import Image, ImageDraw
 
-from model.camera import Intrinsics, project
-from model.collision import box_corners
-from model.grasp import GraspSet
-from model.gripper import GripperGeometry
+from model.geometry.camera import Intrinsics, project
+from model.geometry.boxes import box_corners
+from model.geometry.grasp import GraspSet
+from model.geometry.gripper import GripperGeometry
 
 # Box edges as pairs of corner indices; corners are ordered by the (x, y, z) sign bits.
 EDGES = [(a, b) for a in range(8) for b in range(a + 1, 8) if bin(a ^ b).count("1") == 1]

@@ -4,7 +4,7 @@ import numpy as np
 import open3d as o3d
 import pytest
 
-from model.gripper import load_gripper
+from model.geometry.gripper import load_gripper
 
 SAMPLE_DIR = Path(__file__).parent / "data" / "sample"
 
@@ -34,8 +34,8 @@ def weights(tmp_path_factory):
     """A weights file of an untrained network (seed 0): what the service tests serve."""
     import torch
 
-    from model.checkpoint import save_weights
-    from model.network import SSCLNet
+    from model.net.checkpoint import save_weights
+    from model.net.network import SSCLNet
 
     torch.manual_seed(0)
     path = tmp_path_factory.mktemp("weights") / "random.safetensors"

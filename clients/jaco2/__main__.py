@@ -12,6 +12,7 @@ fx, fy, cx, cy, width, height; ``pose.json`` the tool pose at capture time as {"
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import os
 import sys
@@ -20,10 +21,9 @@ from pathlib import Path
 import numpy as np
 
 from clients.http import GraspClient, GraspServiceError, read_rgbd_files
-from clients.jaco2.adapter import AdapterConfig, Calibration, Jaco2Adapter
+from clients.jaco2.adapter import AdapterConfig, Calibration, HandConfig, Jaco2Adapter
 from clients.jaco2.kinematics import rotation_from_kinova_euler
-from model.camera import Intrinsics
-from service.schemas import GraspOptions
+from clients.schemas import CameraIntrinsics, GraspOptions
 
 
 def read_tool_pose(path: Path | None) -> np.ndarray | None:
@@ -47,7 +47,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--intrinsics", type=Path, required=True)
     parser.add_argument("--calib", type=Path, required=True)
     parser.add_argument("--tool-pose", type=Path)
-    parser.add_argument("--config", type=Path, help="adapter YAML (robot type, offsets, workspace, table)")
+    parser.add_argument("--config", type=Path, help="adapter YAML (robot type, hand, workspace, table)")
+    parser.add_argument("--robot-name", help="kinova-ros's robot_name launch argument (default: the robot type)")
+    parser.add_argument("--hand", help="a named hand (kg3) or a hand YAML; overrides the config's")
     target = parser.add_mutually_exclusive_group()
     target.add_argument("--instance", type=int)
     target.add_argument("--pixel", type=lambda text: tuple(int(v) for v in text.split(",")))
@@ -58,9 +60,13 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
 
     config = AdapterConfig.from_yaml(args.config)
+    overrides = {"robot_name": args.robot_name} if args.robot_name else {}
+    if args.hand:
+        overrides["hand"] = HandConfig.load(args.hand)
+    config = dataclasses.replace(config, **overrides)
     calibration = Calibration.from_yaml(args.calib)
     base_from_camera = calibration.base_from_camera(read_tool_pose(args.tool_pose))
-    intrinsics = Intrinsics(**json.loads(args.intrinsics.read_text()))
+    intrinsics = CameraIntrinsics.model_validate_json(args.intrinsics.read_text())
     depth, color = read_rgbd_files(args.color, args.depth)
     with GraspClient(args.server, token=args.token) as client:
         try:

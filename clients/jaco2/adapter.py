@@ -22,10 +22,39 @@ import numpy as np
 import yaml
 from scipy.spatial.transform import Rotation
 
+from clients.conventions import z_approach_from_graspnet
 from clients.jaco2.kinematics import HOME_JOINTS, inverse_kinematics, kinova_euler
-from service.schemas import GraspOut
+from clients.schemas import GraspOut
 
 ROBOTS = {"j2n6s300": 3, "j2n6s200": 2, "j2s7s300": 3}  # robot type -> finger count
+HANDS = {"kg3": Path(__file__).with_name("kg3.yaml")}
+
+
+@dataclass(frozen=True)
+class HandConfig:
+    """The hand's geometry as the adapter needs it (e.g. ``kg3.yaml``)."""
+
+    name: str
+    stroke: float  # m, widest opening
+    tool_offset: float  # m, tool frame -> the point between the fingertips, along the approach
+    closed_turns: float  # Kinova finger position when closed (0 = open)
+
+    def __post_init__(self) -> None:
+        for name in ("stroke", "tool_offset", "closed_turns"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"hand {name} must be positive, got {getattr(self, name)}")
+
+    @classmethod
+    def load(cls, name_or_path: str | Path = "kg3") -> "HandConfig":
+        """A named hand (``HANDS``) or a YAML file with the same fields."""
+        path = HANDS.get(str(name_or_path), Path(name_or_path))
+        if not path.is_file():
+            raise ValueError(f"hand {name_or_path!r} is neither one of {sorted(HANDS)} nor a YAML file")
+        values = yaml.safe_load(path.read_text()) or {}
+        unknown = set(values) - set(cls.__dataclass_fields__)
+        if unknown:
+            raise ValueError(f"{path}: unknown hand fields {sorted(unknown)}")
+        return cls(**values)
 
 
 @dataclass(frozen=True)
@@ -75,11 +104,10 @@ def _matrix(values, name: str) -> np.ndarray:
 @dataclass(frozen=True)
 class AdapterConfig:
     robot: str = "j2n6s300"
-    tool_offset: float = 0.05  # m, end-effector frame -> point between the fingertips (KG-3 default)
+    robot_name: str | None = None  # kinova-ros's robot_name launch argument; None: the robot type
+    hand: HandConfig = field(default_factory=HandConfig.load)
     pregrasp_distance: float = 0.10
     lift_height: float = 0.10
-    max_opening: float = 0.17  # m, the gripper's stroke
-    closed_turns: float = 6800.0
     open_margin: float = 0.02  # extra opening before the approach, m
     workspace_lower: tuple[float, float, float] = (-0.8, -0.8, -0.1)
     workspace_upper: tuple[float, float, float] = (0.8, 0.8, 0.9)
@@ -96,22 +124,23 @@ class AdapterConfig:
         if path is None:
             return cls()
         values = yaml.safe_load(Path(path).read_text()) or {}
+        if "hand" in values:
+            values["hand"] = HandConfig.load(values["hand"])
         return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in values.items()})
 
     @property
+    def name(self) -> str:
+        """The prefix of the driver's actions and frames: robot_name, by default the robot type."""
+        return self.robot_name or self.robot
+
+    @property
     def base_frame(self) -> str:
-        return f"{self.robot}_link_base"
+        return f"{self.name}_link_base"
 
     def turns_for_width(self, width: float) -> float:
         """Finger goal in Kinova turns (0 open .. closed_turns closed) for an opening in metres."""
-        opening = np.clip(width / self.max_opening, 0.0, 1.0)
-        return float(self.closed_turns * (1.0 - opening))
-
-
-def tool_rotation(grasp_rotation_base: np.ndarray) -> np.ndarray:
-    """Grasp frame (x approach, y closing) -> Jaco2 tool frame (z approach, x closing)."""
-    approach, closing = grasp_rotation_base[:, 0], grasp_rotation_base[:, 1]
-    return np.stack([closing, np.cross(approach, closing), approach], axis=1)
+        opening = np.clip(width / self.hand.stroke, 0.0, 1.0)
+        return float(self.hand.closed_turns * (1.0 - opening))
 
 
 @dataclass
@@ -153,7 +182,7 @@ class Jaco2Adapter:
                          "orientation": dict(zip("xyzw", map(float, quaternion)))},
             },
         }
-        return Step("arm", name, goal, f"/{self.config.robot}_driver/pose_action/tool_pose", "kinova_msgs/ArmPoseAction",
+        return Step("arm", name, goal, f"/{self.config.name}_driver/pose_action/tool_pose", "kinova_msgs/ArmPoseAction",
                     self._finger_goal(finger_turns), list(map(float, kinova_euler(pose[:3, :3]))))
 
     def _finger_step(self, name: str, turns: float) -> Step:
@@ -162,15 +191,15 @@ class Jaco2Adapter:
 
     @property
     def finger_action(self) -> str:
-        return f"/{self.config.robot}_driver/fingers_action/finger_positions"
+        return f"/{self.config.name}_driver/fingers_action/finger_positions"
 
     def tool_poses(self, grasp: GraspOut, base_from_camera: np.ndarray) -> dict[str, np.ndarray]:
         """Base-frame tool poses of the plan's arm steps for one camera-frame grasp."""
         rotation = base_from_camera[:3, :3] @ np.asarray(grasp.rotation)
         fingertip = base_from_camera[:3, :3] @ np.asarray(grasp.translation) + base_from_camera[:3, 3] + grasp.depth * rotation[:, 0]
-        tool = tool_rotation(rotation)
+        tool = z_approach_from_graspnet(rotation)
         approach = rotation[:, 0]
-        at_grasp = fingertip - self.config.tool_offset * approach
+        at_grasp = fingertip - self.config.hand.tool_offset * approach
         poses = {
             "pregrasp": _pose(tool, at_grasp - self.config.pregrasp_distance * approach),
             "grasp": _pose(tool, at_grasp),
@@ -183,13 +212,13 @@ class Jaco2Adapter:
         """None if the grasp passes every safety check, else the reason; and the IK solutions."""
         config = self.config
         rotation = base_from_camera[:3, :3] @ np.asarray(grasp.rotation)
-        if grasp.width > config.max_opening:
-            return f"too wide: {grasp.width:.3f} m exceeds the gripper stroke {config.max_opening:.3f} m", {}
+        if grasp.width > config.hand.stroke:
+            return f"too wide: {grasp.width:.3f} m exceeds the {config.hand.name} stroke {config.hand.stroke:.3f} m", {}
         if rotation[2, 0] > config.max_upward_approach:
             return f"approach from below the table (approach z component {rotation[2, 0]:.2f})", {}
         poses = self.tool_poses(grasp, base_from_camera)
         lower, upper = np.asarray(config.workspace_lower), np.asarray(config.workspace_upper)
-        fingertip = poses["grasp"][:3, 3] + config.tool_offset * rotation[:, 0]
+        fingertip = poses["grasp"][:3, 3] + config.hand.tool_offset * rotation[:, 0]
         for name, point in [("grasp point", fingertip)] + [(n, p[:3, 3]) for n, p in poses.items()]:
             if np.any(point < lower) or np.any(point > upper):
                 return f"outside the workspace: {name} at {np.round(point, 3).tolist()}", {}
@@ -216,7 +245,7 @@ class Jaco2Adapter:
                 continue
             poses = self.tool_poses(grasp, base_from_camera)
             opened = self.config.turns_for_width(grasp.width + self.config.open_margin)
-            closed = self.config.closed_turns
+            closed = self.config.hand.closed_turns
             steps = [
                 self._finger_step("open", opened),
                 self._arm_step("pregrasp", poses["pregrasp"], opened),

@@ -3,8 +3,8 @@
 # encoder and decoders; the new rotation heads start fresh), as the regression run of
 # finetune_cpu.yaml did, so that the two compare at equal steps:
 #   git show 40c3529:model/weights/sscl.safetensors > runs/init_40c3529.safetensors
-#   python -m model.train --config model/config/finetune_bins_cpu.yaml --budget-minutes 80
-#   python -m model.card --run runs/finetune_bins --val data/seen --val-views 78
+#   python -m model.training.train --config model/config/finetune_bins_cpu.yaml --budget-minutes 80
+#   python -m model.training.card --run runs/finetune_bins --val data/seen --val-views 78
 train: [data/train]
 val: [data/seen]
 val_views: 40

@@ -1,7 +1,7 @@
 # Continue training the bundled weights with the current recipe (labels, loss, schedule, sparse
 # decoding of train_cpu.yaml; the bundled network's inputs, so no normal features):
-#   python -m model.train --config model/config/finetune_cpu.yaml --out runs/finetune --budget-minutes 22
-#   python -m model.card --run runs/finetune --val data/seen --val-views 78
+#   python -m model.training.train --config model/config/finetune_cpu.yaml --out runs/finetune --budget-minutes 22
+#   python -m model.training.card --run runs/finetune --val data/seen --val-views 78
 # The weights bundled now came from this, started from those bundled at commit 40c3529.
 train: [data/train]
 val: [data/seen]

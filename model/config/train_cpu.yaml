@@ -1,6 +1,6 @@
 # What this 2-core machine can train (issue #15's recipe; docs/TRAINING.md says how it was chosen).
 # 4,096 points per view (the ball query samples each ball uniformly at any density, see
-# model/pointnet2.py), batch 4, Adam 1e-3 held flat, then cosine; the decoders' last level and the
+# model/net/pointnet2.py), batch 4, Adam 1e-3 held flat, then cosine; the decoders' last level and the
 # losses run at 1,024 points per view (half of them object points); multi-candidate labels (the
 # loss default); estimated normals as three more input features (the proxy's best fast-scorer AP).
 train: [data/train]

@@ -31,7 +31,7 @@ from model.data.objects import SPLITS, get_object, usable_objects
 from model.data.label_quality import label_quality
 from model.data.labels import LabelConfig
 from model.data.views import load_view, view_paths
-from model.gripper import load_gripper
+from model.geometry.gripper import load_gripper
 
 DEFAULT_CACHE = Path("cache/annotations")
 log = logging.getLogger("model.data")

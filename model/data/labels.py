@@ -22,10 +22,12 @@ from dataclasses import dataclass, fields
 import numpy as np
 from scipy.spatial import cKDTree
 
-from model.collision import CollisionMesh, below_plane, collides_with_meshes
-from model.frames import canonicalize_closing, invert_transform
-from model.grasp import GraspSet
-from model.gripper import GripperGeometry
+from model.data.collision import CollisionMesh, collides_with_meshes
+
+from model.geometry.boxes import below_plane
+from model.geometry.frames import canonicalize_closing, invert_transform
+from model.geometry.grasp import GraspSet
+from model.geometry.gripper import GripperGeometry
 
 GRASPABLE_SCORE = 0.5
 RAY_BIN_DEGREES = 10.0  # approach-to-camera-ray angles closer than this count as equal

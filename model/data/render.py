@@ -1,6 +1,6 @@
 """Stage 4 of the data engine: RGB-D and instance masks by ray casting (Open3D RaycastingScene).
 
-Rays go through pixel coordinates exactly as ``model.camera.backproject`` reads them, so a noiseless
+Rays go through pixel coordinates exactly as ``model.geometry.camera.backproject`` reads them, so a noiseless
 render back-projects onto the true surface. Depth noise follows a structured-light camera: Gaussian
 noise growing with z squared, dropout at depth edges and at grazing angles, and random missing
 pixels. Colour is Lambertian shading of a per-object albedo under a random light, plus sensor noise.
@@ -14,9 +14,9 @@ from dataclasses import dataclass
 import numpy as np
 import open3d as o3d
 
-from model.camera import Intrinsics, pixel_grid
+from model.geometry.camera import Intrinsics, pixel_grid
 from model.data.scenes import TABLE_HALF_SIZE
-from model.frames import look_at, normalize
+from model.geometry.frames import look_at, normalize
 
 BACKGROUND = 0  # instance id of the table and of empty space
 

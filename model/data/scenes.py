@@ -14,7 +14,7 @@ import numpy as np
 import pybullet
 
 from model.data.objects import ObjectSpec, load_mesh
-from model.frames import make_transform, random_rotations
+from model.geometry.frames import make_transform, random_rotations
 from scipy.spatial.transform import Rotation
 
 log = logging.getLogger(__name__)

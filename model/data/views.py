@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from model.camera import Intrinsics
+from model.geometry.camera import Intrinsics
 from model.data.labels import PointLabels, empty_labels
 from model.storage import atomic_save_npz
 

@@ -19,12 +19,12 @@ from model.evaluation import ablation, benchmark, simulation
 from model.evaluation.methods import METHODS, make_method
 from model.evaluation.records import append_json_line, read_json_lines
 from model.evaluation.report import write_report
-from model.gripper import load_gripper
+from model.geometry.gripper import load_gripper
 
 log = logging.getLogger("model.evaluation")
 REPO = Path(__file__).resolve().parents[2]
 SAMPLE = REPO / "tests" / "data" / "sample"
-SMOKE_CONFIG = REPO / "tests" / "smoke_train.yaml"
+SMOKE_CONFIG = REPO / "tests" / "training" / "smoke_train.yaml"
 # Seconds per view or attempt on this 2-core machine (measured; used only for the estimate).
 PREDICT_SECONDS = {"sscl": 0.6, "sscl_camera_ray": 0.6, "geometric": 2.5, "contact_graspnet": 6.0}
 SCORE_SECONDS = {"graspnet": 6.0, "fast": 0.3}

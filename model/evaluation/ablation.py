@@ -10,8 +10,8 @@ from __future__ import annotations
 import copy
 from pathlib import Path
 
-from model.checkpoint import load_training_state
-from model.train import TrainConfig, train
+from model.net.checkpoint import load_training_state
+from model.training.train import TrainConfig, train
 
 BASE_CONFIG = Path(__file__).resolve().parents[1] / "config" / "train_cpu.yaml"
 NO_SEGMENTATION = {"segmentation": False}

@@ -30,7 +30,7 @@ from model.evaluation.methods import Frame, Method
 from model.evaluation.records import CsvLog
 from model.evaluation.scene_model import SceneModel
 from model.evaluation.scorer import label_grasps, select_for_evaluation
-from model.grasp import GraspSet
+from model.geometry.grasp import GraspSet
 from model.storage import atomic_target
 
 log = logging.getLogger(__name__)

@@ -17,7 +17,7 @@ The package's network was trained on mean-centred clouds in a z-up table frame (
 scenes are), and in the camera frame it saturates; ``predict`` therefore takes the camera pose,
 runs the network in the table frame and brings the grasps back. Its grasps have approach = z and
 closing = x with the origin at the gripper base; they are converted to the GraspNet frame through
-``model.frames.rotation_from_z_approach``. Its width head predicts the object's thickness at the
+``clients.conventions.graspnet_from_z_approach``. Its width head predicts the object's thickness at the
 contact (1-3 cm here), not an opening: as Contact-GraspNet's own robot code does, the Panda opens
 fully (8 cm) to execute, and that is the width the grasps are scored with.
 """
@@ -31,10 +31,11 @@ from importlib.resources import files
 import numpy as np
 import torch
 
-from model.frames import invert_transform, rotation_from_z_approach, transform_points
-from model.grasp import GraspSet
-from model.gripper import GripperGeometry
-from model.pointnet2 import farthest_point_sample
+from clients.conventions import graspnet_from_z_approach
+from model.geometry.frames import invert_transform, transform_points
+from model.geometry.grasp import GraspSet
+from model.geometry.gripper import GripperGeometry
+from model.net.pointnet2 import farthest_point_sample
 
 PANDA_DEPTH = 0.1034  # gripper base to fingertips, metres
 PANDA_OPENING = 0.08
@@ -142,7 +143,7 @@ class ContactGraspNet:
         confidence = torch.sigmoid(logits).reshape(-1).numpy().astype(np.float64)
         keep = confidence > threshold
         poses, confidence = poses[keep], confidence[keep]
-        rotations = rotation_from_z_approach(poses[:, :3, :3])
+        rotations = graspnet_from_z_approach(poses[:, :3, :3])
         fingertip_centres = poses[:, :3, 3] + mean + PANDA_DEPTH * rotations[:, :, 0]
         table_grasps = GraspSet(
             translations=fingertip_centres - GRASP_DEPTH * rotations[:, :, 0],

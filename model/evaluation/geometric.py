@@ -21,10 +21,10 @@ from dataclasses import dataclass
 import numpy as np
 import open3d as o3d
 
-from model.frames import grasp_rotation, normalize
-from model.grasp import GraspSet
-from model.gripper import GripperGeometry
-from model.pointcloud import box_mask
+from model.geometry.frames import grasp_rotation, normalize
+from model.geometry.grasp import GraspSet
+from model.geometry.gripper import GripperGeometry
+from model.geometry.pointcloud import box_mask
 
 
 @dataclass(frozen=True)

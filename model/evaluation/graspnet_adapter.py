@@ -1,7 +1,7 @@
 """graspnetAPI's own evaluation (``graspnetAPI.utils.eval_utils.eval_grasp``), run unmodified.
 
 graspnetAPI 1.2.11 is installed with ``--no-deps`` (its pins, numpy==1.20.3 among them, do not
-install on Python 3.11), plus the modules it really imports (see ``requirements.lock``). Two things
+install on Python 3.11), plus the modules it really imports (see ``requirements/eval.lock``). Two things
 are restored here at import time instead of editing its code:
 
 * numpy aliases removed in numpy 1.24 (``np.int``, ``np.float``, ...), which dex-net's meshpy uses;
@@ -21,7 +21,7 @@ from functools import lru_cache
 import numpy as np
 
 from model.evaluation.scene_model import SceneModel, export_dexnet_model
-from model.grasp import GraspSet
+from model.geometry.grasp import GraspSet
 
 REMOVED_NUMPY_ALIASES = {"int": int, "float": float, "bool": bool, "object": object, "str": str, "complex": complex}
 

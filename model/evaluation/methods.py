@@ -6,7 +6,7 @@ so the AP benchmark and the simulated robot call exactly the same thing.
 
 ``sscl_camera_ray`` is the trivial baseline of the grasp head: the SSCL pipeline (same points,
 instances, graspable and collision probabilities, NMS and re-check) with every rotation and width
-replaced by the trivial predictor of ``model.metrics`` (approach along the camera ray, closing
+replaced by the trivial predictor of ``model.training.metrics`` (approach along the camera ray, closing
 along camera x, the training-mean width). SSCL beats it only where its grasp head has learned.
 """
 
@@ -18,14 +18,15 @@ from pathlib import Path
 
 import numpy as np
 
-from model.camera import Intrinsics
-from model.checkpoint import BUNDLED_WEIGHTS, load_network, read_metadata
+from model.geometry.camera import Intrinsics
+from model.net.checkpoint import BUNDLED_WEIGHTS, load_network, read_metadata
 from model.data.views import View
 from model.evaluation.geometric import antipodal_grasps
-from model.grasp import GraspSet
-from model.gripper import GripperGeometry
-from model.inference import GraspPlanner, Observation, OperatingPoint, PlannerOptions, prepare_cloud, run_network
-from model.metrics import trivial_grasp_axes
+from model.geometry.grasp import GraspSet
+from model.geometry.gripper import GripperGeometry
+from model.pipeline.observation import Observation
+from model.pipeline.planner import GraspPlanner, OperatingPoint, PlannerOptions, prepare_cloud, run_network
+from model.training.metrics import trivial_grasp_axes
 
 METHODS = ("sscl", "sscl_camera_ray", "geometric", "contact_graspnet")
 

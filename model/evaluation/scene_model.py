@@ -18,7 +18,7 @@ import open3d as o3d
 from model.data.objects import get_object, scaled_mesh
 from model.data.scenes import TABLE_HALF_SIZE
 from model.data.views import View
-from model.frames import invert_transform, transform_points
+from model.geometry.frames import invert_transform, transform_points
 from model.storage import atomic_save_npz, atomic_target
 
 MODEL_VOXEL = 0.008  # GraspNet's voxel size for the object model points

@@ -9,7 +9,7 @@ it: its line search for each jaw's contact with the quadratic zero-crossing fit
 (``sdf_jaw_contact``), its plane-fit normals (``surface_normals``) and its friction-cone test, all
 vectorized over the grasps. Ray-cast contacts on the mesh with these normals agreed on 93.6% of
 the labels; the line search moves contacts near edges and thin parts, where the grid and the mesh
-differ, and brings that up. ``tests/test_evaluation.py``
+differ, and brings that up. ``tests/evaluation/test_evaluation.py``
 checks the agreement with graspnetAPI on the committed sample; the report gives it on every
 graspnetAPI-scored view.
 """
@@ -23,15 +23,15 @@ import numpy as np
 from scipy.ndimage import map_coordinates
 from scipy.spatial import cKDTree
 
-from model.collision import points_in_gripper
+from model.geometry.boxes import points_in_gripper
 from model.evaluation.ap import FRICTIONS, TOP_K
 from model.evaluation.scene_model import SceneModel, object_sdf
-from model.frames import invert_transform, transform_directions, transform_points
-from model.grasp import GraspSet
-from model.gripper import GripperGeometry, load_gripper
-from model.nms import pose_nms
-from model.pointcloud import box_mask
-from model.quality import minimum_friction
+from model.geometry.frames import invert_transform, transform_directions, transform_points
+from model.geometry.grasp import GraspSet
+from model.geometry.gripper import GripperGeometry, load_gripper
+from model.pipeline.nms import pose_nms
+from model.geometry.pointcloud import box_mask
+from model.data.quality import minimum_friction
 
 PER_OBJECT = 10
 CROP_MARGIN = 0.05

@@ -1,0 +1,7 @@
+# Kinova KG-3 (three fingers) on the Jaco2, as the adapter uses it. Metres.
+name: kinova-kg3
+stroke: 0.17          # widest opening between the fingers (fully open)
+tool_offset: 0.05     # the driver's tool frame -> the point between the fingertips, along tool +z
+closed_turns: 6800.0  # finger position (Kinova turns) when fully closed; 0 is fully open
+# Tool frame: +z out of the hand toward the fingertips (the approach), fingers close along tool x
+# (finger 1 on +x, fingers 2 and 3 on -x): clients.conventions.z_approach_from_graspnet.

@@ -1,0 +1,86 @@
+"""Parallel-jaw gripper geometry: one value, loaded from YAML, imported by everything.
+
+In the grasp frame (x = approach, y = closing, origin at the grasp point t) the gripper is three
+boxes, as in graspnetAPI's collision model:
+
+* two fingers spanning x in [-base_depth, depth], y in +-[width/2, width/2 + finger_width];
+* a palm spanning x in [-base_depth - finger_width, -base_depth], y in +-(width/2 + finger_width);
+
+all of them ``height`` tall along z. The volume between the fingers is the closing region.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+DEFAULT_GRIPPER_PATH = Path(__file__).resolve().parents[1] / "config" / "gripper_graspnet.yaml"
+
+
+@dataclass(frozen=True)
+class GripperGeometry:
+    name: str
+    max_width: float
+    finger_width: float
+    height: float
+    base_depth: float
+    min_depth: float
+    max_depth: float
+
+    def __post_init__(self) -> None:
+        for field in ("max_width", "finger_width", "height", "base_depth", "min_depth", "max_depth"):
+            if not getattr(self, field) > 0:
+                raise ValueError(f"gripper {field} must be positive, got {getattr(self, field)}")
+        if self.min_depth > self.max_depth:
+            raise ValueError(f"gripper min_depth {self.min_depth} exceeds max_depth {self.max_depth}")
+
+    @classmethod
+    def from_yaml(cls, path: str | Path = DEFAULT_GRIPPER_PATH) -> "GripperGeometry":
+        with open(path) as stream:
+            values = yaml.safe_load(stream)
+        unknown = set(values) - set(cls.__dataclass_fields__)
+        if unknown:
+            raise ValueError(f"{path}: unknown gripper fields {sorted(unknown)}")
+        return cls(**values)
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+    def box_frames(self, widths: np.ndarray, depths: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Boxes of N grasps in their grasp frames: centres (N, 3, 3) and full sizes (N, 3, 3).
+
+        Axis 1 orders the boxes as (left finger at -y, right finger at +y, palm).
+        """
+        widths = np.asarray(widths, dtype=np.float64)
+        depths = np.asarray(depths, dtype=np.float64)
+        count = widths.shape[0]
+        finger_length = depths + self.base_depth
+        finger_x = (depths - self.base_depth) / 2
+        finger_y = widths / 2 + self.finger_width / 2
+        centres = np.zeros((count, 3, 3))
+        centres[:, 0, 0] = finger_x
+        centres[:, 0, 1] = -finger_y
+        centres[:, 1, 0] = finger_x
+        centres[:, 1, 1] = finger_y
+        centres[:, 2, 0] = -self.base_depth - self.finger_width / 2
+        sizes = np.empty((count, 3, 3))
+        sizes[:, :2, 0] = finger_length[:, None]
+        sizes[:, :2, 1] = self.finger_width
+        sizes[:, 2, 0] = self.finger_width
+        sizes[:, 2, 1] = widths + 2 * self.finger_width
+        sizes[:, :, 2] = self.height
+        return centres, sizes
+
+    def bounding_radius(self, widths: np.ndarray, depths: np.ndarray) -> np.ndarray:
+        """Radius around the grasp point t that contains the whole gripper, per grasp."""
+        half_y = np.asarray(widths) / 2 + self.finger_width
+        reach_x = np.maximum(np.asarray(depths), self.base_depth + self.finger_width)
+        return np.sqrt(half_y**2 + reach_x**2 + (self.height / 2) ** 2)
+
+
+def load_gripper(path: str | Path | None = None) -> GripperGeometry:
+    """The configured gripper; the GraspNet evaluation gripper by default."""
+    return GripperGeometry.from_yaml(path or DEFAULT_GRIPPER_PATH)

@@ -1,0 +1,85 @@
+"""Observation -> network input, identical for training data and inference.
+
+RGB-D is back-projected in the camera frame, invalid and out-of-range depth is removed, an
+optional workspace box crops it, and the cloud is sampled to N_p points. Features are RGB in [0, 1]
+plus coordinates normalized to the cloud's bounding box (C = 6), as the SSCL paper builds them;
+optionally (``NetworkConfig.normals``) also surface normals estimated from the sampled cloud and
+turned toward the camera (C = 9).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import open3d as o3d
+
+from model.geometry.camera import Intrinsics, backproject
+from model.geometry.frames import transform_points
+
+DEFAULT_NUM_POINTS = 20000
+NORMAL_RADIUS = 0.015  # metres; at most NORMAL_NEIGHBOURS points of the ball fit each plane
+NORMAL_NEIGHBOURS = 24
+
+
+@dataclass
+class Cloud:
+    points: np.ndarray  # (N, 3) float32, camera frame, metres
+    colors: np.ndarray  # (N, 3) uint8
+    pixels: np.ndarray  # (N,) int64 flat pixel index (row * width + col), -1 for non-image input
+
+
+def cloud_from_rgbd(
+    depth: np.ndarray, color: np.ndarray, intrinsics: Intrinsics, min_depth: float = 0.1, max_depth: float = 2.0
+) -> Cloud:
+    """Back-project valid depth (metres) with its colour; depth outside [min, max] is dropped."""
+    if color.shape[:2] != depth.shape:
+        raise ValueError(f"color is {color.shape[1]}x{color.shape[0]} but depth is {depth.shape[1]}x{depth.shape[0]}")
+    points = backproject(depth, intrinsics).reshape(-1, 3)
+    flat_depth = depth.reshape(-1)
+    valid = np.isfinite(flat_depth) & (flat_depth >= min_depth) & (flat_depth <= max_depth)
+    pixels = np.flatnonzero(valid)
+    return Cloud(points[pixels].astype(np.float32), color.reshape(-1, 3)[pixels], pixels)
+
+
+def box_mask(points: np.ndarray, lower: np.ndarray, upper: np.ndarray, transform: np.ndarray | None = None) -> np.ndarray:
+    """Points inside the axis-aligned box [lower, upper], the box given in the frame ``transform`` maps into."""
+    framed = points if transform is None else transform_points(transform, points)
+    return np.all((framed >= np.asarray(lower)) & (framed <= np.asarray(upper)), axis=1)
+
+
+def sample_indices(count: int, num_points: int, rng: np.random.Generator) -> np.ndarray:
+    """``num_points`` indices into ``count`` points: without replacement when possible, else with."""
+    if count == 0:
+        raise ValueError("cannot sample from an empty cloud")
+    if count >= num_points:
+        return np.sort(rng.choice(count, num_points, replace=False))
+    return np.concatenate([np.arange(count), rng.choice(count, num_points - count, replace=True)])
+
+
+def normalized_coordinates(points: np.ndarray) -> np.ndarray:
+    """Coordinates centred on the bounding-box centre and scaled by its largest half-extent: [-1, 1]."""
+    lower, upper = points.min(axis=0), points.max(axis=0)
+    half = max(float(np.max(upper - lower)) / 2, 1e-6)
+    return ((points - (lower + upper) / 2) / half).astype(np.float32)
+
+
+def estimate_normals(points: np.ndarray) -> np.ndarray:
+    """(N, 3) unit surface normals by local plane fits (Open3D), each turned toward the camera at
+    the origin; points without enough neighbours get the direction to the camera."""
+    cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points.astype(np.float64)))
+    cloud.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(radius=NORMAL_RADIUS, max_nn=NORMAL_NEIGHBOURS))
+    normals = np.asarray(cloud.normals)
+    towards_camera = -points / np.maximum(np.linalg.norm(points, axis=1, keepdims=True), 1e-9)
+    normals = np.where(np.isfinite(normals).all(axis=1, keepdims=True) & (np.linalg.norm(normals, axis=1, keepdims=True) > 0.5), normals, towards_camera)
+    flip = np.sum(normals * towards_camera, axis=1) < 0
+    normals[flip] *= -1
+    return normals.astype(np.float32)
+
+
+def point_features(points: np.ndarray, colors: np.ndarray, normals: bool = False) -> np.ndarray:
+    """(N, 6) per-point features: RGB in [0, 1] then normalized coordinates; (N, 9) with normals."""
+    parts = [colors.astype(np.float32) / 255.0, normalized_coordinates(points)]
+    if normals:
+        parts.append(estimate_normals(points))
+    return np.concatenate(parts, axis=1)

@@ -1,0 +1,1 @@
+"""The network: PointNet++ layers, the SSCL network, weights files."""

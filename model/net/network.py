@@ -1,0 +1,207 @@
+"""The SSCL network (paper Table I): a PointNet++ encoder and three separate decoders.
+
+Encoder: SA(1024, 0.1, [32,32,64]) -> SA(256, 0.2, [64,64,128]) -> SA(64, 0.4, [128,128,256])
+-> SA(None, None, [256,256,512]). Each decoder: FP[256,256] -> FP[256,256] -> FP[256,128] ->
+FP[128,128,128], then its heads:
+
+* segmentation: MLP(128,128,2) semantic logits, MLP(128,128,16) instance embedding;
+* grasp: MLP(128,128,2) graspable logits, MLP(128,128,6) v_A and v_C, MLP(128,128,3) width,
+  depth, score; or, with ``NetworkConfig.approach_bins`` = V > 0, MLP(128,128,V) logits over V
+  fixed approach directions (a Fibonacci sphere) and MLP(131,128,3) v_C given the chosen
+  approach (its direction appended to the features). A regressed v_A averages the several good
+  approaches of a point; a classification picks one of them (graspnet-baseline scores 300 views);
+* collision: MLP(128,128,2) logits, class 1 = collision-free.
+
+Neighbours per ball: 32 at every level (PointNet++'s segmentation setting). At 20,000 points a
+0.1 m ball holds hundreds of points, so 32 is a sample of it; more costs time in the first level
+(the largest tensor of the encoder) without changing the receptive field.
+
+The ablations of the paper's Table II drop the segmentation and/or collision decoders
+(``NetworkConfig.segmentation`` / ``.collision``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+
+import torch
+from torch import nn
+
+from model.geometry.frames import fibonacci_sphere
+from model.net.pointnet2 import FeaturePropagation, LevelSpec, PointGeometry, PointMLP, SetAbstraction
+
+FEATURE_CHANNELS = 6  # RGB + normalized xyz (+ 3 with NetworkConfig.normals)
+EMBEDDING_DIM = 16
+
+ENCODER_LEVELS = (
+    LevelSpec(1024, 0.1, 32, (32, 32, 64)),
+    LevelSpec(256, 0.2, 32, (64, 64, 128)),
+    LevelSpec(64, 0.4, 32, (128, 128, 256)),
+    LevelSpec(None, None, None, (256, 256, 512)),
+)
+DECODER_WIDTHS = ((256, 256), (256, 256), (256, 128), (128, 128, 128))
+
+
+@dataclass(frozen=True)
+class NetworkConfig:
+    segmentation: bool = True
+    collision: bool = True
+    normals: bool = False  # estimated surface normals as three more input features
+    approach_bins: int = 0  # > 0: classify v_A over this many directions instead of regressing it
+    levels: tuple[LevelSpec, ...] = field(default=ENCODER_LEVELS)
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, values: dict) -> "NetworkConfig":
+        values = dict(values)
+        if "levels" in values:
+            values["levels"] = tuple(
+                LevelSpec(level["centroids"], level["radius"], level["neighbours"], tuple(level["widths"]))
+                for level in values["levels"]
+            )
+        return cls(**values)
+
+
+class Decoder(nn.Module):
+    """Four feature-propagation steps from the global feature back to every input point."""
+
+    def __init__(self, encoder_widths: list[int]):
+        super().__init__()
+        # encoder_widths: channels at levels 0 (input features) .. 4 (global)
+        layers, sparse = [], encoder_widths[-1]
+        for step, widths in enumerate(DECODER_WIDTHS):
+            skip = encoder_widths[len(encoder_widths) - 2 - step]
+            layers.append(FeaturePropagation(sparse + skip, widths))
+            sparse = widths[-1]
+        self.layers = nn.ModuleList(layers)
+
+    def forward(self, geometry: PointGeometry, encoded: list[torch.Tensor], rows: torch.Tensor | None = None) -> torch.Tensor:
+        """(B, N, 128) features of every input point, or (R, 128) of the flat ``rows`` only: the
+        coarse levels are cheap, the last step is where the per-point cost is."""
+        features = encoded[-1]
+        last = len(self.layers) - 1
+        for step, layer in enumerate(self.layers):
+            dense_level = len(encoded) - 2 - step
+            features = layer(geometry.interpolation[dense_level], features, encoded[dense_level], rows if step == last else None)
+            if step < last or rows is None:
+                features = features.reshape(*encoded[dense_level].shape[:2], features.shape[-1])
+        return features
+
+
+def head(outputs: int) -> PointMLP:
+    """MLP(128, 128, outputs) on per-point 128-d decoder features."""
+    return PointMLP([128, 128, 128, outputs], final_activation=False)
+
+
+class SSCLNet(nn.Module):
+    """Outputs are channels last: (B, N, k) per point; or (R, k) for ``rows`` in ``grasp_at``."""
+
+    def __init__(self, config: NetworkConfig = NetworkConfig()):
+        super().__init__()
+        self.config = config
+        channels = [FEATURE_CHANNELS + 3 * config.normals]
+        encoder = []
+        for level in config.levels:
+            encoder.append(SetAbstraction(level, channels[-1]))
+            channels.append(level.widths[-1])
+        self.encoder = nn.ModuleList(encoder)
+        self.grasp_decoder = Decoder(channels)
+        self.graspable_head, self.grasp_values_head = head(2), head(3)
+        if config.approach_bins:
+            self.approach_head = head(config.approach_bins)
+            self.closing_head = PointMLP([128 + 3, 128, 128, 3], final_activation=False)
+            directions = torch.from_numpy(fibonacci_sphere(config.approach_bins)).float()
+            self.register_buffer("approach_directions", directions, persistent=False)
+        else:
+            self.rotation_head = head(6)
+        if config.segmentation:
+            self.segmentation_decoder = Decoder(channels)
+            self.semantic_head, self.embedding_head = head(2), head(EMBEDDING_DIM)
+        if config.collision:
+            self.collision_decoder = Decoder(channels)
+            self.collision_head = head(2)
+
+    def encode(self, xyz: torch.Tensor, features: torch.Tensor, scan_seed: int = 0) -> tuple[PointGeometry, list[torch.Tensor]]:
+        """xyz (B, N, 3) camera-frame metres, features (B, N, 6) -> geometry and per-level features.
+        ``scan_seed`` picks the neighbourhood sample (``PointGeometry.build``)."""
+        geometry = PointGeometry.build(xyz, list(self.config.levels), scan_seed)
+        encoded = [features]
+        for depth, layer in enumerate(self.encoder):
+            encoded.append(layer(geometry, depth, encoded[-1]))
+        return geometry, encoded
+
+    def segment(self, geometry: PointGeometry, encoded: list[torch.Tensor], rows: torch.Tensor | None = None) -> dict[str, torch.Tensor]:
+        """Segmentation outputs at every point, or only at flat ``rows`` into B * N."""
+        features = self.segmentation_decoder(geometry, encoded, rows)
+        return {"semantic_logits": self.semantic_head(features), "embedding": self.embedding_head(features)}
+
+    def grasp_at(self, geometry: PointGeometry, encoded: list[torch.Tensor], rows: torch.Tensor | None = None) -> dict[str, torch.Tensor]:
+        """Grasp (and collision) outputs at every point, or only at flat ``rows`` into B * N."""
+        grasp = self.grasp_decoder(geometry, encoded, rows)
+        values = self.grasp_values_head(grasp)
+        outputs = {
+            "graspable_logits": self.graspable_head(grasp),
+            **self._rotation(grasp),
+            "width": values[..., 0],
+            "depth": values[..., 1],
+            "score": values[..., 2],
+        }
+        if self.config.collision:
+            outputs["collision_free_logits"] = self.collision_head(self.collision_decoder(geometry, encoded, rows))
+        return outputs
+
+    def _rotation(self, grasp: torch.Tensor) -> dict[str, torch.Tensor]:
+        """v_A and v_C from the grasp features: regressed, or v_A the best of the approach bins and
+        v_C predicted given it (the same at training and inference: no teacher forcing)."""
+        if not self.config.approach_bins:
+            rotation = self.rotation_head(grasp)
+            return {"approach": rotation[..., :3], "closing": rotation[..., 3:]}
+        logits = self.approach_head(grasp)
+        approach = self.approach_directions[logits.detach().argmax(-1)]
+        closing = self.closing_head(torch.cat([grasp, approach], dim=-1))
+        return {"approach_logits": logits, "approach": approach, "closing": closing}
+
+    def forward(self, xyz: torch.Tensor, features: torch.Tensor, rows: torch.Tensor | None = None) -> dict[str, torch.Tensor]:
+        """Every output at every point, (B, N, k); or, given ``rows`` (B, R) point indices, at those
+        points only, (B, R, k). The encoder and the coarse decoder levels see the whole cloud either
+        way; training decodes a sample of points, since the last level is most of the cost."""
+        geometry, encoded = self.encode(xyz, features)
+        flat = None if rows is None else (rows + torch.arange(len(rows), device=rows.device)[:, None] * xyz.shape[1]).reshape(-1)
+        outputs = self.grasp_at(geometry, encoded, flat)
+        if self.config.segmentation:
+            outputs.update(self.segment(geometry, encoded, flat))
+        if rows is not None:
+            outputs = {name: value.reshape(*rows.shape, *value.shape[1:]) for name, value in outputs.items()}
+        return outputs
+
+
+def parameter_count(network: nn.Module) -> int:
+    return sum(parameter.numel() for parameter in network.parameters())
+
+
+def fuse_for_inference(network: SSCLNet) -> SSCLNet:
+    """Fold every batch norm into the linear layer before it (eval mode; same outputs up to float
+    rounding, one pass over each activation fewer). Returns the network, modified."""
+    from torch.nn.utils.fusion import fuse_linear_bn_eval
+
+    network.eval()
+    for module in list(network.modules()):
+        if not isinstance(module, PointMLP):
+            continue
+        layers, fused, index = list(module), [], 0
+        while index < len(layers):
+            layer = layers[index]
+            following = layers[index + 1] if index + 1 < len(layers) else None
+            if isinstance(layer, nn.Linear) and isinstance(following, nn.BatchNorm1d):
+                fused.append(fuse_linear_bn_eval(layer, following))
+                index += 2
+            else:
+                fused.append(layer)
+                index += 1
+        for name in list(module._modules):
+            del module._modules[name]
+        for position, layer in enumerate(fused):
+            module.add_module(str(position), layer)
+    return network

@@ -1,0 +1,1 @@
+"""Observation -> grasps: the observation type, the planner, clustering, NMS and its benchmark."""

@@ -1,0 +1,350 @@
+"""Observation -> instance-level, collision-free grasps: the one function everything calls.
+
+    planner = GraspPlanner(load_network(), load_gripper())
+    result = planner.plan(Observation.from_rgbd(depth_m, color, intrinsics), PlannerOptions())
+    result.grasps, result.collision_free, result.instances, result.timings
+
+Stages (each a small function with arrays in and out, timed in ``result.timings``, ms):
+
+1. ``prepare_cloud``: back-projection, depth range, optional workspace box, sampling to N_p,
+   features exactly as in training (``model.geometry.pointcloud``);
+2. the network forward, for one observation or a batch;
+3. ``group_instances``: mean shift on the embeddings of predicted foreground points;
+4. ``select_grasps``: points whose graspable and collision-free probabilities pass the operating
+   point (calibrated on validation views and stored with the weights, or the request's own);
+   each grasp's ``score`` is graspable x collision-free probability, the rank of everything below;
+5. ``pose_nms`` per instance (Algorithm 1), then the best ``max_grasps`` overall (optionally capped
+   per instance);
+6. optionally ``points_in_gripper_local``: an exact re-check of the final grasps against the observed
+   cloud with the gripper's geometry.
+
+Objects are visible but no grasp passes the thresholds and the re-check: the planner then ranks
+every point of a found instance the same way, so a client gets the best the network has (flagged
+``below_operating_point``) rather than nothing; it returns nothing only when no candidate at all
+passes the exact re-check.
+
+Bad input raises ``InvalidObservation`` naming the field; an observation that is valid but yields
+no grasp gives an empty result whose ``reason`` says why.
+"""
+
+from __future__ import annotations
+
+import copy
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+from model.pipeline.clustering import mean_shift
+from model.geometry.boxes import points_in_gripper_local
+from model.geometry.frames import canonicalize_closing, grasp_rotation
+from model.geometry.grasp import GraspSet
+from model.geometry.gripper import GripperGeometry
+from model.net.network import SSCLNet, fuse_for_inference
+from model.pipeline.nms import pose_nms
+from model.pipeline.observation import InvalidObservation, Observation, Workspace
+from model.geometry.pointcloud import DEFAULT_NUM_POINTS, Cloud, box_mask, point_features, sample_indices
+
+
+MAX_RECHECKED = 1000  # candidates the exact gripper re-check tries at most, best first
+
+
+@dataclass(frozen=True)
+class OperatingPoint:
+    """Probability thresholds of grasp selection; the card calibrates them on validation views."""
+
+    graspable_threshold: float = 0.5
+    collision_threshold: float = 0.5  # minimum collision-free probability
+
+    @classmethod
+    def from_metadata(cls, metadata: dict) -> "OperatingPoint":
+        """The operating point stored with a weights file (``model.training.card``), else the defaults."""
+        return cls(**metadata.get("operating_point", {}))
+
+
+@dataclass(frozen=True)
+class PlannerOptions:
+    num_points: int = DEFAULT_NUM_POINTS
+    min_depth: float = 0.1
+    max_depth: float = 2.0
+    workspace: Workspace | None = None
+    graspable_threshold: float | None = None  # None: the planner's calibrated operating point
+    collision_threshold: float | None = None
+    min_score: float = 0.0  # minimum predicted force-closure score
+    max_grasps_per_instance: int | None = None
+    max_grasps: int = 50
+    target_instance: int | None = None
+    recheck: bool = True
+    min_inner_points: int = 5  # a re-checked grasp must hold at least this many observed points
+    nms_distance: float = 0.01
+    nms_angle: float = float(np.radians(30.0))
+    bandwidth: float = 1.0
+    seed: int = 0
+
+
+@dataclass
+class Instance:
+    id: int
+    point_count: int
+    centroid: np.ndarray
+    lower: np.ndarray  # axis-aligned bounding box, camera frame
+    upper: np.ndarray
+    pixels: np.ndarray  # flat pixel indices of its points (-1 without an image)
+
+
+@dataclass
+class PlanResult:
+    grasps: GraspSet  # object_ids = instance ids; scores = graspable x collision-free probability
+    collision_free: np.ndarray  # (K,) predicted collision-free probability
+    graspable: np.ndarray  # (K,) predicted graspable probability
+    instances: list[Instance]
+    timings: dict[str, float]  # milliseconds per stage and in total
+    cloud: Cloud  # the sampled network input
+    point_instances: np.ndarray  # (N_p,) instance id per sampled point, 0 = background
+    network_output: "NetworkOutput"  # kept so that target queries can re-select without a forward
+    reason: str | None = None  # why there is no grasp, when there is none
+    below_operating_point: bool = False  # nothing passed the thresholds: these are the best below them
+
+
+@dataclass
+class NetworkOutput:
+    """One observation's per-point predictions, channels last, as numpy arrays."""
+
+    foreground: np.ndarray  # (N,) bool
+    embedding: np.ndarray | None  # (N, 16)
+    graspable: np.ndarray  # (N,) probability
+    approach: np.ndarray  # (N, 3)
+    closing: np.ndarray  # (N, 3)
+    width: np.ndarray
+    depth: np.ndarray
+    score: np.ndarray
+    collision_free: np.ndarray  # (N,) probability (1 without a collision head)
+    # Grasp fields are computed at foreground points only; elsewhere they are 0.
+
+
+def prepare_cloud(
+    observation: Observation, options: PlannerOptions, rng: np.random.Generator, normals: bool = False
+) -> tuple[Cloud, np.ndarray]:
+    """Workspace crop and sampling to N_p; returns the sampled cloud and its network features
+    (with normal features when the network takes them)."""
+    keep = np.ones(len(observation.points), dtype=bool)
+    if options.workspace is not None:
+        keep = box_mask(observation.points, options.workspace.lower, options.workspace.upper, options.workspace.frame_from_camera)
+    if not keep.any():
+        raise InvalidObservation("workspace", "no point of the observation lies inside the workspace box")
+    kept = np.flatnonzero(keep)
+    chosen = kept[sample_indices(len(kept), options.num_points, rng)]
+    cloud = Cloud(observation.points[chosen].astype(np.float32), observation.colors[chosen], observation.pixels[chosen])
+    return cloud, point_features(cloud.points, cloud.colors, normals)
+
+
+def _positive_probability(logits: torch.Tensor) -> np.ndarray:
+    return torch.softmax(logits.float(), dim=-1)[..., 1].cpu().numpy()
+
+
+@torch.no_grad()
+def run_network(network: SSCLNet, clouds: list[Cloud], features: list[np.ndarray], device: torch.device) -> list[NetworkOutput]:
+    """One batched forward pass over observations sampled to the same N_p.
+
+    The grasp and collision decoders' last, per-point step runs only at predicted foreground
+    points: its outputs elsewhere are never used, and per-point layers do not mix points, so the
+    values computed are exactly those of the full forward (a test checks).
+    """
+    xyz = torch.from_numpy(np.stack([cloud.points for cloud in clouds])).to(device)
+    feats = torch.from_numpy(np.stack(features)).to(device)
+    batch, count = xyz.shape[:2]
+    geometry, encoded = network.encode(xyz, feats)
+    if network.config.segmentation:
+        segmentation = network.segment(geometry, encoded)
+        foreground = _positive_probability(segmentation["semantic_logits"]).reshape(-1) > 0.5
+        embedding = segmentation["embedding"].float().cpu().numpy()
+    else:
+        foreground, embedding = np.ones(batch * count, dtype=bool), None
+    rows = np.flatnonzero(foreground)
+    partial = network.grasp_at(geometry, encoded, torch.from_numpy(rows).to(device))
+
+    def scatter(values: np.ndarray, fill: float = 0.0) -> np.ndarray:
+        full = np.full((batch * count, *values.shape[1:]), fill, dtype=np.float32)
+        full[rows] = values
+        return full.reshape(batch, count, *values.shape[1:])
+
+    graspable = scatter(_positive_probability(partial["graspable_logits"]))
+    collision_free = (
+        scatter(_positive_probability(partial["collision_free_logits"])) if "collision_free_logits" in partial
+        else np.ones((batch, count), dtype=np.float32)
+    )
+    fields = {name: scatter(partial[name].float().cpu().numpy()) for name in ("approach", "closing", "width", "depth", "score")}
+    foreground = foreground.reshape(batch, count)
+    return [
+        NetworkOutput(
+            foreground=foreground[index],
+            embedding=None if embedding is None else embedding[index],
+            graspable=graspable[index],
+            collision_free=collision_free[index],
+            **{name: value[index] for name, value in fields.items()},
+        )
+        for index in range(batch)
+    ]
+
+
+def group_instances(output: NetworkOutput, bandwidth: float, seed: int = 0) -> np.ndarray:
+    """(N,) instance ids, 1..K by decreasing size, 0 for background. Without embeddings every
+    foreground point is one instance."""
+    labels = np.zeros(len(output.foreground), dtype=np.int64)
+    foreground = np.flatnonzero(output.foreground)
+    if len(foreground) == 0:
+        return labels
+    if output.embedding is None:
+        labels[foreground] = 1
+        return labels
+    clusters, _ = mean_shift(output.embedding[foreground], bandwidth, seed=seed)
+    sizes = np.bincount(clusters)
+    rank = np.empty_like(sizes)
+    rank[np.argsort(-sizes, kind="stable")] = np.arange(1, len(sizes) + 1)
+    labels[foreground] = rank[clusters]
+    return labels
+
+
+def select_grasps(
+    cloud: Cloud, output: NetworkOutput, instances: np.ndarray, gripper: GripperGeometry, options: PlannerOptions, thresholds: OperatingPoint
+) -> tuple[GraspSet, np.ndarray, np.ndarray]:
+    """Grasps at the points of found instances that pass ``thresholds`` (G_C of Algorithm 1), with
+    their collision-free and graspable probabilities; scores = their product."""
+    chosen = (
+        (output.graspable >= thresholds.graspable_threshold)
+        & (output.collision_free >= thresholds.collision_threshold)
+        & (instances > 0)
+        & (output.score >= options.min_score)
+    )
+    if options.target_instance is not None:
+        chosen &= instances == options.target_instance
+    index = np.flatnonzero(chosen)
+    rotations = canonicalize_closing(grasp_rotation(output.approach[index], output.closing[index]))
+    grasps = GraspSet(
+        translations=cloud.points[index],
+        rotations=rotations,
+        widths=np.clip(output.width[index], 0.0, gripper.max_width),
+        depths=np.clip(output.depth[index], gripper.min_depth, gripper.max_depth),
+        heights=gripper.height,
+        scores=output.graspable[index] * output.collision_free[index],
+        object_ids=instances[index],
+    )
+    return grasps, output.collision_free[index], output.graspable[index]
+
+
+def top_k(grasps: GraspSet, per_instance: int | None, overall: int) -> np.ndarray:
+    """Indices of the best ``per_instance`` grasps of each instance (None: no cap), then the best
+    ``overall``."""
+    order = np.argsort(-grasps.scores, kind="stable")
+    if per_instance is None:
+        return order[:overall]
+    ids = grasps.object_ids[order]
+    by_instance = np.argsort(ids, kind="stable")  # groups instances, keeps score order inside each
+    sorted_ids = ids[by_instance]
+    ranks = np.empty(len(order), dtype=np.int64)
+    ranks[by_instance] = np.arange(len(order)) - np.searchsorted(sorted_ids, sorted_ids, side="left")
+    return order[ranks < per_instance][:overall]
+
+
+def describe_instances(cloud: Cloud, labels: np.ndarray) -> list[Instance]:
+    instances = []
+    for instance in range(1, int(labels.max(initial=0)) + 1):  # one entry per instance, a handful
+        members = labels == instance
+        if not members.any():
+            continue
+        points = cloud.points[members]
+        instances.append(Instance(instance, int(members.sum()), points.mean(axis=0), points.min(axis=0), points.max(axis=0), np.unique(cloud.pixels[members])))
+    return instances
+
+
+class GraspPlanner:
+    """The planner: a loaded network and a gripper; ``plan`` maps an observation to grasps."""
+
+    def __init__(
+        self, network: SSCLNet, gripper: GripperGeometry, device: str | torch.device = "cpu", fuse: bool = True,
+        operating_point: OperatingPoint = OperatingPoint(),
+    ):
+        self.operating_point = operating_point
+        # Batch norms folded into the linear layers before them: same outputs, a faster forward (a test compares).
+        network = fuse_for_inference(copy.deepcopy(network)) if fuse else network.eval()
+        self.network = network.to(device)
+        self.gripper = gripper
+        self.device = torch.device(device)
+        # The farthest any part of the gripper gets from its grasp point: crops the re-check cloud.
+        self._reach = float(gripper.bounding_radius(np.array([gripper.max_width]), np.array([gripper.max_depth]))[0])
+
+    def plan(self, observation: Observation, options: PlannerOptions = PlannerOptions()) -> PlanResult:
+        return self.plan_batch([observation], options)[0]
+
+    def plan_batch(self, observations: list[Observation], options: PlannerOptions = PlannerOptions()) -> list[PlanResult]:
+        """Plan several observations with one batched forward pass."""
+        started = time.perf_counter()
+        rng = np.random.default_rng(options.seed)
+        prepared = [prepare_cloud(observation, options, rng, self.network.config.normals) for observation in observations]
+        prepare_ms = 1000 * (time.perf_counter() - started) / len(observations)
+        forward_started = time.perf_counter()
+        outputs = run_network(self.network, [c for c, _ in prepared], [f for _, f in prepared], self.device)
+        forward_ms = 1000 * (time.perf_counter() - forward_started) / len(observations)
+        return [
+            self.finish(cloud, output, options, {"prepare": prepare_ms, "forward": forward_ms}, started)
+            for (cloud, _), output in zip(prepared, outputs)
+        ]
+
+    def finish(
+        self, cloud: Cloud, output: NetworkOutput, options: PlannerOptions, timings: dict | None = None, started: float | None = None
+    ) -> PlanResult:
+        """Stages 3-6 on a network output: also how a target query re-selects on a cached scene."""
+        timings = dict(timings or {})
+        started = time.perf_counter() if started is None else started
+        clock = time.perf_counter()
+        labels = group_instances(output, options.bandwidth, options.seed)
+        timings["cluster"] = 1000 * (time.perf_counter() - clock)
+        thresholds = OperatingPoint(
+            self.operating_point.graspable_threshold if options.graspable_threshold is None else options.graspable_threshold,
+            self.operating_point.collision_threshold if options.collision_threshold is None else options.collision_threshold,
+        )
+        grasps, collision_free, graspable = self._select(cloud, output, labels, options, thresholds, timings)
+        below = False
+        if len(grasps) == 0 and (labels > 0).any():
+            grasps, collision_free, graspable = self._select(cloud, output, labels, options, OperatingPoint(0.0, 0.0), timings)
+            below = len(grasps) > 0
+        instances = describe_instances(cloud, labels)
+        timings["total"] = 1000 * (time.perf_counter() - started)
+        reason = None
+        if len(grasps) == 0:
+            if not output.foreground.any():
+                reason = "no object found in the cloud"
+            elif options.target_instance is not None and options.target_instance not in {i.id for i in instances}:
+                reason = f"instance {options.target_instance} not found"
+            else:
+                reason = "no candidate grasp passes the gripper re-check"
+        return PlanResult(grasps, collision_free, graspable, instances, timings, cloud, labels, output, reason, below)
+
+    def _select(
+        self, cloud: Cloud, output: NetworkOutput, labels: np.ndarray, options: PlannerOptions, thresholds: OperatingPoint, timings: dict
+    ) -> tuple[GraspSet, np.ndarray, np.ndarray]:
+        """Stages 4-6: the final grasps, their collision-free and graspable probabilities."""
+        clock = time.perf_counter()
+        candidates, collision_free, graspable = select_grasps(cloud, output, labels, self.gripper, options, thresholds)
+        survivors = pose_nms(candidates, options.nms_distance, options.nms_angle)
+        grasps, collision_free, graspable = candidates[survivors], collision_free[survivors], graspable[survivors]
+        timings["nms"] = 1000 * (time.perf_counter() - clock)
+        clock = time.perf_counter()
+        if options.recheck and len(grasps):
+            # The exact test is (grasps x points), so it runs on the ranked candidates in chunks of
+            # twice the grasps asked for, each against the points near it, until enough pass or
+            # MAX_RECHECKED have been tried.
+            ranked = top_k(grasps, None, MAX_RECHECKED)
+            passed: list[np.ndarray] = []
+            for start in range(0, len(ranked), 2 * options.max_grasps):
+                chunk = ranked[start:start + 2 * options.max_grasps]
+                collides, inner = points_in_gripper_local(grasps[chunk], self.gripper, cloud.points, self._reach)
+                passed.append(chunk[~collides & (inner >= options.min_inner_points)])
+                if sum(map(len, passed)) >= options.max_grasps and options.max_grasps_per_instance is None:
+                    break
+            valid = np.concatenate(passed)
+            grasps, collision_free, graspable = grasps[valid], collision_free[valid], graspable[valid]
+        best = top_k(grasps, options.max_grasps_per_instance, options.max_grasps)
+        timings["recheck"] = 1000 * (time.perf_counter() - clock)
+        return grasps[best], collision_free[best], graspable[best]

@@ -1,0 +1,164 @@
+"""Bundle a training run: copy its weights into the package and write the model card.
+
+    python -m model.training.card --run runs/cpu [--val data/seen --val-views 80]
+
+Writes ``model/weights/sscl.safetensors`` (with the operating point calibrated here in its
+metadata), ``model/weights/loss_curve.png`` and ``model/weights/MODEL_CARD.md``: figures measured
+by this command on held-out seen views at 20,000 and 4,096 points, each beside the trivial
+predictor's. ``model/weights/CARD_NOTES.md`` (hand-written) is appended.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import torch  # noqa: E402
+from torch.utils.data import DataLoader  # noqa: E402
+
+from model.net.checkpoint import BUNDLED_WEIGHTS, load_network, read_metadata, save_weights  # noqa: E402
+from model.data.views import view_paths  # noqa: E402
+from model.training.dataset import ViewDataset  # noqa: E402
+from model.net.network import parameter_count  # noqa: E402
+from model.training.train import validate  # noqa: E402
+
+TARGETS = {
+    "graspable_precision_at_recall_0.5": ">= 0.6",
+    "approach_error_nearest_median_deg": "<= 25, and 15 below the camera ray",
+    "closing_error_nearest_median_deg": "<= 25",
+    "collision_accuracy": ">= 0.8",
+    "instance_ari": ">= 0.95",
+}
+# Each network figure and the trivial predictor's figure on the same points (model.training.metrics).
+BASELINES = {
+    "approach_error_nearest_median_deg": "baseline_approach_error_nearest_median_deg",
+    "closing_error_nearest_median_deg": "baseline_closing_error_nearest_median_deg",
+    "approach_error_median_deg": "baseline_approach_error_median_deg",
+    "closing_error_median_deg": "baseline_closing_error_median_deg",
+    "width_error_mean_mm": "baseline_width_error_mean_mm",
+}
+DENSITIES = (20000, 4096)
+OPERATING_RECALL = 0.9  # of the planner's graspable threshold, on the validation views
+
+
+def plot_losses(losses_csv: Path, out: Path) -> None:
+    rows = list(csv.DictReader(open(losses_csv)))
+    steps = np.array([int(r["step"]) for r in rows])
+    figure, axes = plt.subplots(1, 2, figsize=(11, 4))
+    window = max(1, len(rows) // 100)
+    for name in ("total", "gp", "rot", "sem", "ins", "coll"):
+        if name not in rows[0]:
+            continue
+        values = np.array([float(r[name]) if r[name] else np.nan for r in rows])
+        smooth = np.convolve(np.nan_to_num(values), np.ones(window) / window, mode="valid")
+        (axes[0] if name == "total" else axes[1]).plot(steps[window - 1:], smooth, label=name)
+    axes[0].set_yscale("log")
+    for axis, title in zip(axes, ("total loss", "terms")):
+        axis.set_xlabel("step")
+        axis.set_title(f"{title} (moving mean over {window} steps)")
+        axis.legend()
+    figure.tight_layout()
+    figure.savefig(out, dpi=90)
+
+
+def figure_table(figures: dict[int, dict[str, float]]) -> list[str]:
+    """Markdown rows: each figure at every density, the trivial baseline beside it, the target."""
+    header = " | ".join(f"{density:,} points" for density in figures)
+    baseline_header = " | ".join(f"trivial, {density:,}" for density in figures)
+    lines = [f"| figure | {header} | {baseline_header} | target |", "|---|" + "---|" * (2 * len(figures) + 1)]
+    shown = [name for name in next(iter(figures.values())) if not name.startswith("baseline_")]
+    for name in shown:
+        values = " | ".join(f"{f[name]:.3f}" for f in figures.values())
+        baselines = " | ".join(f"{f[BASELINES[name]]:.3f}" if name in BASELINES else "" for f in figures.values())
+        lines.append(f"| {name} | {values} | {baselines} | {TARGETS.get(name, '')} |")
+    return lines
+
+
+def bundle(weights: Path, operating_point: dict) -> None:
+    """Copy ``weights`` into the package with the calibrated operating point in its metadata."""
+    network = load_network(weights)
+    metadata = read_metadata(weights)
+    metadata.pop("network_config")
+    save_weights(BUNDLED_WEIGHTS, network, {**metadata, "operating_point": operating_point})
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m model.training.card", description=__doc__.splitlines()[0])
+    parser.add_argument("--run", type=Path, required=True)
+    parser.add_argument("--val", type=Path, default=Path("data/seen"))
+    parser.add_argument("--val-views", type=int, default=80)
+    parser.add_argument("--train-command", default="python -m model.training.train --config model/config/train_cpu.yaml",
+                        help="the training command of the run, for the card")
+    args = parser.parse_args(argv)
+    torch.set_num_threads(2)
+    out = BUNDLED_WEIGHTS.parent
+    out.mkdir(parents=True, exist_ok=True)
+    weights = args.run / "weights.safetensors"
+    metadata = read_metadata(weights)
+    network = load_network(weights)
+    paths = view_paths(args.val)[: args.val_views]
+    baseline_width = metadata.get("train_width_mean_m") or 0.05
+    figures = {
+        density: validate(network, DataLoader(ViewDataset(paths, density, normals=network.config.normals), batch_size=1), torch.device("cpu"), baseline_width)
+        for density in DENSITIES
+    }
+    # The operating point: the graspable threshold that keeps 90 % of the graspable points (at
+    # 20,000 points), and collision-free probability 0.5, the classifier's own boundary. Recall 0.5
+    # (where the card's precision target is set) left 1-18 grasps a view, too few for the AP's top 50.
+    operating_point = {"graspable_threshold": round(figures[DENSITIES[0]][f"graspable_threshold_at_recall_{OPERATING_RECALL}"], 4),
+                       "collision_threshold": 0.5}
+    bundle(weights, operating_point)
+    plot_losses(args.run / "losses.csv", out / "loss_curve.png")
+    history = list(csv.DictReader(open(args.run / "validation.csv"))) if (args.run / "validation.csv").exists() else []
+    config = metadata.get("train_config", {})
+    lines = [
+        "# Model card: SSCL (sscl-grasp bundled weights)",
+        "",
+        f"- Architecture: the SSCL paper's Table I, {parameter_count(network):,} parameters, pure PyTorch.",
+        f"- Training data: `{', '.join(config.get('train', []))}` (synthetic scenes of pybullet_data meshes, docs/DATA.md), seed {config.get('seed')}.",
+        f"- Recipe (docs/TRAINING.md): {config.get('num_points')} points per view, batch {config.get('batch_size')}, "
+        f"decoding {config.get('decode_points') or 'every'} points per view, labels `{config.get('loss', {}).get('labels', 'multi')}`, "
+        f"Adam lr {config.get('lr')} (warm-up {config.get('warmup_steps')} steps, flat, cosine from {config.get('decay_start')} of the plan to {config.get('min_lr')}).",
+        f"- Command: `{args.train_command}`, then `python -m model.training.card --run {args.run} --val {args.val} --val-views {args.val_views}`"
+        + (f" (started from `{config['init_weights']}` as it was then)" if config.get("init_weights") else "") + ".",
+        f"- Steps {metadata.get('steps')} of {metadata.get('planned_steps')} planned, "
+        f"wall time {metadata.get('wall_seconds', 0) / 60:.0f} min on 2 CPU cores.",
+        f"- Operating point (stored in the weights, used by the planner): graspable probability >= "
+        f"{operating_point['graspable_threshold']} (recall {OPERATING_RECALL} on these views), collision-free probability >= 0.5.",
+        "",
+        f"## Validation: {len(paths)} held-out views of `{args.val}` (new scenes, training objects)",
+        "",
+        "Measured by the `model.training.card` command above. Angles in degrees, lengths in mm. *Nearest*: against the",
+        "point's nearest candidate grasp (docs/DATA.md); otherwise against its primary grasp. The trivial",
+        "predictor: approach along the camera ray, closing along the camera x axis made orthogonal to it,",
+        f"width = the training mean ({baseline_width * 1000:.1f} mm).",
+        "",
+        *figure_table(figures),
+    ]
+    if history:
+        lines += ["", "## Validation during training (40 views, 20,000 points)", "",
+                  "| step | precision at recall 0.5 | v_A nearest | v_C nearest | collision acc. | ARI |", "|---|---|---|---|---|---|"]
+        for row in history:
+            lines.append(
+                f"| {row['step']} | {float(row['graspable_precision_at_recall_0.5']):.3f} | {float(row.get('approach_error_nearest_median_deg', 'nan')):.1f} | "
+                f"{float(row.get('closing_error_nearest_median_deg', 'nan')):.1f} | {float(row['collision_accuracy']):.3f} | {float(row['instance_ari']):.3f} |"
+            )
+    lines += ["", "![loss curve](loss_curve.png)", ""]
+    notes = out / "CARD_NOTES.md"
+    if notes.exists():
+        lines += [notes.read_text()]
+    (out / "MODEL_CARD.md").write_text("\n".join(lines))
+    (out / "validation.json").write_text(json.dumps({str(k): v for k, v in figures.items()}, indent=1))
+    print("\n".join(figure_table(figures)))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

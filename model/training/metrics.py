@@ -1,0 +1,162 @@
+"""Per-point validation figures of the network, against view labels.
+
+Angles are in degrees, lengths in millimetres. v_C errors use |cos|, since a closing direction and
+its negation are the same jaw line.
+
+Each grasp figure comes three ways: against the primary label (the paper's single grasp), against
+the nearest candidate (the one of the point's candidates whose approach + closing error is
+smallest: the network may predict any good grasp), and, beside them, what trivial predictors get
+on the same points: approach along the camera ray through the point, closing along the camera x
+axis made orthogonal to that approach, width = the training mean.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+from sklearn.metrics import adjusted_rand_score, precision_recall_curve
+
+from model.pipeline.clustering import mean_shift
+
+
+def _angle_degrees(target: np.ndarray, predicted: np.ndarray, symmetric: bool) -> np.ndarray:
+    unit = predicted / np.maximum(np.linalg.norm(predicted, axis=-1, keepdims=True), 1e-9)
+    cosine = np.sum(target * unit, axis=-1)
+    if symmetric:
+        cosine = np.abs(cosine)
+    return np.degrees(np.arccos(np.clip(cosine, -1.0, 1.0)))
+
+
+def trivial_grasp_axes(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The trivial predictor: approach along the camera ray, closing along camera x made orthogonal."""
+    approach = points / np.maximum(np.linalg.norm(points, axis=1, keepdims=True), 1e-9)
+    closing = np.array([1.0, 0.0, 0.0]) - approach[:, :1] * approach
+    return approach, closing / np.maximum(np.linalg.norm(closing, axis=1, keepdims=True), 1e-9)
+
+
+def nearest_candidate_errors(
+    candidates_approach: np.ndarray, candidates_closing: np.ndarray, valid: np.ndarray, approach: np.ndarray, closing: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Approach and closing errors (degrees) against each point's nearest valid candidate:
+    candidates (G, K, 3) with validity (G, K), predictions (G, 3)."""
+    approach_error = _angle_degrees(candidates_approach, approach[:, None], False)
+    closing_error = _angle_degrees(candidates_closing, closing[:, None], True)
+    nearest = np.where(valid, approach_error + closing_error, np.inf).argmin(axis=1)[:, None]
+    return np.take_along_axis(approach_error, nearest, 1)[:, 0], np.take_along_axis(closing_error, nearest, 1)[:, 0]
+
+
+class ValidationMetrics:
+    """Accumulates per-view predictions; ``summary()`` gives the figures of the model card."""
+
+    def __init__(self, bandwidth: float = 1.0, baseline_width: float = 0.05):
+        self.bandwidth = bandwidth
+        self.baseline_width = baseline_width
+        self.errors: dict[str, list[np.ndarray]] = {}
+        self.true_positive = self.false_positive = self.false_negative = 0
+        self.approach_errors: list[np.ndarray] = []
+        self.closing_errors: list[np.ndarray] = []
+        self.width_errors: list[np.ndarray] = []
+        self.depth_errors: list[np.ndarray] = []
+        self.collision_correct: list[np.ndarray] = []
+        self.semantic_correct: list[np.ndarray] = []
+        self.rand_indices: list[float] = []
+        self.graspable_probabilities: list[np.ndarray] = []
+        self.graspable_labels: list[np.ndarray] = []
+
+    @torch.no_grad()
+    def add(self, outputs: dict[str, torch.Tensor], batch: dict[str, torch.Tensor]) -> None:
+        for index in range(batch["xyz"].shape[0]):
+            self._add_view({k: v[index].cpu().numpy() for k, v in outputs.items()}, {k: v[index].cpu().numpy() for k, v in batch.items()})
+
+    def _add_view(self, out: dict[str, np.ndarray], labels: dict[str, np.ndarray]) -> None:
+        graspable = labels["graspable"].astype(bool)
+        predicted = out["graspable_logits"][:, 1] > out["graspable_logits"][:, 0]
+        logits = out["graspable_logits"]
+        self.graspable_probabilities.append(1.0 / (1.0 + np.exp(logits[:, 0] - logits[:, 1])))
+        self.graspable_labels.append(graspable)
+        self.true_positive += int(np.sum(predicted & graspable))
+        self.false_positive += int(np.sum(predicted & ~graspable))
+        self.false_negative += int(np.sum(~predicted & graspable))
+        if graspable.any():
+            self.approach_errors.append(_angle_degrees(labels["approach"][graspable], out["approach"][graspable], False))
+            self.closing_errors.append(_angle_degrees(labels["closing"][graspable], out["closing"][graspable], True))
+            self.width_errors.append(1000 * np.abs(out["width"][graspable] - labels["width"][graspable]))
+            self._add_candidate_errors(out, labels, graspable)
+            self.depth_errors.append(1000 * np.abs(out["depth"][graspable] - labels["depth"][graspable]))
+            if "collision_free_logits" in out:
+                free = out["collision_free_logits"][:, 1] > out["collision_free_logits"][:, 0]
+                self.collision_correct.append(free[graspable] == ~labels["collision"][graspable].astype(bool))
+        if "embedding" in out:
+            self.semantic_correct.append((out["semantic_logits"][:, 1] > out["semantic_logits"][:, 0]) == (labels["semantic"] > 0))
+            foreground = labels["instance"] > 0
+            if foreground.sum() > 1:
+                clusters, _ = mean_shift(out["embedding"][foreground], self.bandwidth)
+                self.rand_indices.append(float(adjusted_rand_score(labels["instance"][foreground], clusters)))
+
+    def _record(self, name: str, values: np.ndarray) -> None:
+        self.errors.setdefault(name, []).append(values)
+
+    def _add_candidate_errors(self, out: dict[str, np.ndarray], labels: dict[str, np.ndarray], graspable: np.ndarray) -> None:
+        """Nearest-candidate errors of the network and of the trivial predictor, primary-label
+        errors of the trivial predictor, and the width baseline."""
+        ray_approach, rule_closing = trivial_grasp_axes(labels["xyz"][graspable])
+        self._record("baseline_approach_error_median_deg", _angle_degrees(labels["approach"][graspable], ray_approach, False))
+        self._record("baseline_closing_error_median_deg", _angle_degrees(labels["closing"][graspable], rule_closing, True))
+        self._record("baseline_width_error_mean_mm", 1000 * np.abs(self.baseline_width - labels["width"][graspable]))
+        if "cand_valid" not in labels:
+            return
+        candidates = labels["cand_approach"][graspable], labels["cand_closing"][graspable], labels["cand_valid"][graspable]
+        approach, closing = nearest_candidate_errors(*candidates, out["approach"][graspable], out["closing"][graspable])
+        self._record("approach_error_nearest_median_deg", approach)
+        self._record("closing_error_nearest_median_deg", closing)
+        approach, closing = nearest_candidate_errors(*candidates, ray_approach, rule_closing)
+        self._record("baseline_approach_error_nearest_median_deg", approach)
+        self._record("baseline_closing_error_nearest_median_deg", closing)
+
+    def precision_at_recall(self, recall: float) -> float:
+        """Best precision among the probability thresholds that still reach ``recall``."""
+        return self._operating_point(recall)[0]
+
+    def threshold_at_recall(self, recall: float) -> float:
+        """The graspable-probability threshold of ``precision_at_recall``: the planner's operating point."""
+        return self._operating_point(recall)[1]
+
+    def _operating_point(self, recall: float) -> tuple[float, float]:
+        if not self.graspable_labels:
+            return float("nan"), float("nan")
+        labels = np.concatenate(self.graspable_labels)
+        if not labels.any():
+            return float("nan"), float("nan")
+        precision, achieved, thresholds = precision_recall_curve(labels, np.concatenate(self.graspable_probabilities))
+        # precision[i] and achieved[i] belong to thresholds[i]; the last pair (recall 0) has none.
+        reaching = np.flatnonzero(achieved[:-1] >= recall)
+        best = reaching[np.argmax(precision[reaching])]
+        return float(precision[best]), float(thresholds[best])
+
+    def summary(self) -> dict[str, float]:
+        def median(chunks):
+            return float(np.median(np.concatenate(chunks))) if chunks else float("nan")
+
+        def mean(chunks):
+            return float(np.mean(np.concatenate(chunks))) if chunks else float("nan")
+
+        predicted = self.true_positive + self.false_positive
+        actual = self.true_positive + self.false_negative
+        return {
+            "graspable_precision": self.true_positive / predicted if predicted else float("nan"),
+            "graspable_recall": self.true_positive / actual if actual else float("nan"),
+            "graspable_precision_at_recall_0.5": self.precision_at_recall(0.5),
+            "graspable_threshold_at_recall_0.5": self.threshold_at_recall(0.5),
+            "graspable_precision_at_recall_0.9": self.precision_at_recall(0.9),
+            "graspable_threshold_at_recall_0.9": self.threshold_at_recall(0.9),
+            "approach_error_median_deg": median(self.approach_errors),
+            "approach_error_mean_deg": mean(self.approach_errors),
+            "closing_error_median_deg": median(self.closing_errors),
+            "closing_error_mean_deg": mean(self.closing_errors),
+            "width_error_mean_mm": mean(self.width_errors),
+            "depth_error_mean_mm": mean(self.depth_errors),
+            "collision_accuracy": mean(self.collision_correct),
+            "semantic_accuracy": mean(self.semantic_correct),
+            "instance_ari": float(np.mean(self.rand_indices)) if self.rand_indices else float("nan"),
+            **{name: (mean if name.endswith("_mean_mm") else median)(chunks) for name, chunks in sorted(self.errors.items())},
+        }

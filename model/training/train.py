@@ -1,0 +1,357 @@
+"""Training: ``python -m model.training.train --config model/config/train_cpu.yaml``.
+
+* Adam with a step-based schedule (``model.training.schedule``: warm-up, flat, cosine) over ``steps``
+  planned steps; ``--budget-minutes`` plans them from the step time measured in the first steps.
+* The decoders' last level and the losses run at ``decode_points`` points per view (None: all).
+* Progress bar with ETA; every step's loss terms appended to ``<out>/losses.csv``; validation
+  figures every ``val_every`` steps in ``<out>/validation.csv``.
+* Resumable: ``<out>/last.pt`` holds model, optimizer, the planned steps and position; a rerun with
+  the same config continues the same schedule. ``--max-steps`` / ``time_limit_minutes`` end a
+  chunk cleanly.
+* Distributed: under ``torchrun --nproc_per_node=K`` it runs DistributedDataParallel (gloo on the
+  CPU, nccl on CUDA); at the end every rank reports a checksum of its weights, and rank 0 records
+  them in ``summary.json`` so that replica drift would show.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import hashlib
+import json
+import math
+import os
+import time
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+
+import numpy as np
+import torch
+import torch.distributed as dist
+import yaml
+from torch.nn.parallel import DistributedDataParallel
+from torch.utils.data import DataLoader, DistributedSampler
+from tqdm import tqdm
+
+from model.net.checkpoint import load_network, load_training_state, save_training_state, save_weights
+from model.training.schedule import StepSchedule, steps_for_budget
+from model.data.views import view_paths
+from model.training.dataset import AugmentConfig, ViewDataset
+from model.training.losses import LossConfig, head_losses, sscl_loss
+from model.training.metrics import ValidationMetrics
+from model.net.network import NetworkConfig, SSCLNet, parameter_count
+from model.storage import atomic_save_json
+
+
+@dataclass
+class TrainConfig:
+    train: list[str]
+    val: list[str] = field(default_factory=list)
+    out: str = "runs/default"
+    num_points: int = 20000
+    val_num_points: int = 20000
+    val_views: int = 64
+    val_every: int = 500
+    batch_size: int = 64
+    steps: int | None = 10000  # planned optimizer steps; None: plan them from budget_minutes
+    budget_minutes: float | None = None
+    lr: float = 0.001
+    warmup_steps: int = 100
+    decay_start: float = 0.7
+    min_lr: float = 1e-5
+    decode_points: int | None = None
+    init_weights: str | None = None  # start from these weights (same network config) instead of from scratch
+    weight_decay: float = 0.0
+    workers: int = 2
+    threads: int | None = None
+    seed: int = 0
+    max_steps: int | None = None
+    time_limit_minutes: float | None = None
+    checkpoint_every: int = 200
+    grad_norm_every: int = 100  # log each head's gradient norm at the last shared layer (0: never)
+    network: dict = field(default_factory=dict)
+    loss: dict = field(default_factory=dict)
+    augment: dict = field(default_factory=dict)
+
+    @classmethod
+    def from_yaml(cls, path: str | Path, overrides: dict | None = None) -> "TrainConfig":
+        values = yaml.safe_load(Path(path).read_text()) or {}
+        values.update({k: v for k, v in (overrides or {}).items() if v is not None})
+        unknown = set(values) - {f.name for f in fields(cls)}
+        if unknown:
+            raise ValueError(f"{path}: unknown training options {sorted(unknown)}")
+        return cls(**values)
+
+    def network_config(self) -> NetworkConfig:
+        return NetworkConfig.from_dict(self.network)
+
+    def loss_config(self) -> LossConfig:
+        network = self.network_config()
+        return LossConfig(segmentation=network.segmentation, collision=network.collision, **self.loss)
+
+
+def _collect(sources: list[str]) -> list[Path]:
+    """View files of folders (every scene_*_view_*.npz in each) and of single files, in order; a
+    file listed twice is two samples (the overfit check's batch of subsamples of one view)."""
+    paths = [path for source in sources for path in ([Path(source)] if Path(source).is_file() else view_paths(source))]
+    if sources and not paths:
+        raise FileNotFoundError(f"no view files (scene_*_view_*.npz) under {sources}")
+    return paths
+
+
+def _distributed() -> tuple[int, int, torch.device]:
+    """(rank, world size, device); initializes the process group under torchrun."""
+    world = int(os.environ.get("WORLD_SIZE", "1"))
+    local_rank = int(os.environ.get("LOCAL_RANK", "0"))
+    device = torch.device(f"cuda:{local_rank}" if torch.cuda.is_available() else "cpu")
+    if world > 1 and not dist.is_initialized():
+        dist.init_process_group("nccl" if device.type == "cuda" else "gloo")
+    if device.type == "cuda":
+        torch.cuda.set_device(device)
+    return (dist.get_rank() if world > 1 else 0), world, device
+
+
+def weights_checksum(network: torch.nn.Module) -> str:
+    """SHA-256 of every learned parameter's bytes. Batch-norm running statistics are rank-local
+    buffers (DDP re-broadcasts rank 0's before each forward), so they are left out."""
+    digest = hashlib.sha256()
+    for parameter in network.parameters():
+        digest.update(parameter.detach().cpu().numpy().tobytes())
+    return digest.hexdigest()
+
+
+@torch.no_grad()
+def initialize_from(network: torch.nn.Module, initial: dict[str, torch.Tensor], source: str) -> list[str]:
+    """Copy the tensors of ``initial`` into ``network`` by name; returns the names left as they
+    were (e.g. a new head). A shared name with another shape is a different network: an error."""
+    own = network.state_dict()
+    mismatched = [name for name, tensor in initial.items() if name in own and own[name].shape != tensor.shape]
+    if mismatched:
+        raise ValueError(f"init_weights {source}: {len(mismatched)} tensors differ in shape from this run's network, e.g. {mismatched[0]}")
+    network.load_state_dict({name: tensor for name, tensor in initial.items() if name in own}, strict=False)
+    return [name for name in own if name not in initial]
+
+
+def validate(network: torch.nn.Module, loader: DataLoader, device: torch.device, baseline_width: float = 0.05) -> dict[str, float]:
+    """Validation figures; ``baseline_width`` is the trivial width predictor's (the training mean)."""
+    network.eval()
+    metrics = ValidationMetrics(baseline_width=baseline_width)
+    for batch in loader:
+        batch = {k: v.to(device) for k, v in batch.items()}
+        metrics.add(network(batch["xyz"], batch["features"]), batch)
+    network.train()
+    return metrics.summary()
+
+
+def head_gradient_norms(network: SSCLNet, terms: dict[str, torch.Tensor], config: LossConfig) -> dict[str, float]:
+    """L2 norm of each head's loss gradient with respect to the last shared layer (the encoder's
+    last level): which decoder drives the shared features, and whether one drowns the others."""
+    shared = [parameter for parameter in network.encoder[-1].parameters() if parameter.requires_grad]
+    norms = {}
+    for name, loss in head_losses(terms, config).items():
+        gradients = torch.autograd.grad(loss, shared, retain_graph=True, allow_unused=True)
+        norms[name] = round(float(torch.sqrt(sum((g.detach() ** 2).sum() for g in gradients if g is not None))), 6)
+    return norms
+
+
+def at_rows(values: torch.Tensor, rows: torch.Tensor) -> torch.Tensor:
+    """Per-point values (B, N, ...) at point indices ``rows`` (B, R) -> (B, R, ...)."""
+    index = rows.view(*rows.shape, *([1] * (values.dim() - 2))).expand(-1, -1, *values.shape[2:])
+    return values.gather(1, index)
+
+
+def _append_csv(path: Path, row: dict) -> None:
+    new = not path.exists()
+    with open(path, "a", newline="") as stream:
+        writer = csv.DictWriter(stream, fieldnames=list(row))
+        if new:
+            writer.writeheader()
+        writer.writerow(row)
+
+
+TIMING_STEPS = 12  # steps timed to plan a --budget-minutes run (the first 2 are warm-up, not counted)
+
+
+def train(config: TrainConfig) -> dict:
+    rank, world, device = _distributed()
+    if config.threads:
+        torch.set_num_threads(config.threads)
+    torch.manual_seed(config.seed)
+    out = Path(config.out)
+    out.mkdir(parents=True, exist_ok=True)
+
+    train_set = ViewDataset(
+        _collect(config.train), config.num_points, AugmentConfig(**config.augment), config.seed, config.decode_points,
+        config.network_config().normals,
+    )
+    sampler = DistributedSampler(train_set, world, rank, shuffle=True, seed=config.seed) if world > 1 else None
+    generator = torch.Generator().manual_seed(config.seed)
+    loader = DataLoader(
+        train_set, batch_size=config.batch_size, shuffle=sampler is None, sampler=sampler, drop_last=len(train_set) >= config.batch_size * world,
+        num_workers=config.workers, generator=generator, persistent_workers=False,
+    )
+    val_loader = None
+    if config.val and rank == 0:
+        val_paths = _collect(config.val)[: config.val_views]
+        val_loader = DataLoader(ViewDataset(val_paths, config.val_num_points, normals=config.network_config().normals),
+                                batch_size=1, num_workers=config.workers)
+
+    network = SSCLNet(config.network_config()).to(device)
+    optimizer = torch.optim.Adam(network.parameters(), lr=config.lr, weight_decay=config.weight_decay)
+    if config.steps is None and config.budget_minutes is None:
+        raise ValueError("set either steps or budget_minutes")
+    planned_steps = config.steps
+    epoch, step, elapsed_before = 0, 0, 0.0
+    width_sum, width_count = 0.0, 0
+    resume = out / "last.pt"
+    if config.init_weights and not resume.exists():
+        fresh = initialize_from(network, load_network(config.init_weights).state_dict(), config.init_weights)
+        if fresh and rank == 0:
+            print(f"init_weights: {len(fresh)} tensors not in {config.init_weights} start fresh ({', '.join(sorted({n.split('.')[0] for n in fresh}))})")
+    if resume.exists():
+        state = load_training_state(resume)
+        network.load_state_dict(state["model"])
+        optimizer.load_state_dict(state["optimizer"])
+        epoch, step, elapsed_before = int(state["epoch"]), int(state["step"]), float(state["elapsed"])
+        planned_steps = int(state["planned_steps"]) if state.get("planned_steps") else planned_steps
+        width_sum, width_count = float(state.get("width_sum", 0.0)), int(state.get("width_count", 0))
+        if rank == 0:
+            print(f"resuming from {resume}: step {step} of {planned_steps or 'a budget-planned number'}")
+    model = DistributedDataParallel(network) if world > 1 else network
+    loss_config = config.loss_config()
+    stop_at = step + config.max_steps if config.max_steps is not None else math.inf
+    deadline = time.monotonic() + 60 * config.time_limit_minutes if config.time_limit_minutes else math.inf
+    started = time.monotonic()
+    step_seconds: list[float] = []
+
+    def schedule() -> StepSchedule:
+        # Until a budget run has timed its first steps, only the warm-up part of the curve is used.
+        return StepSchedule(config.lr, planned_steps or 10**9, config.warmup_steps, config.decay_start, config.min_lr)
+
+    def save() -> None:
+        if rank == 0:
+            save_training_state(resume, {
+                "model": network.state_dict(), "optimizer": optimizer.state_dict(), "planned_steps": planned_steps or 0,
+                "epoch": epoch, "step": step, "elapsed": elapsed_before + time.monotonic() - started,
+                "width_sum": width_sum, "width_count": width_count,
+            })
+
+    if rank == 0:
+        print(f"{parameter_count(network):,} parameters, {len(train_set)} training views, {len(loader)} steps/epoch, "
+              f"world size {world}, device {device}, planned steps {planned_steps or f'from a {config.budget_minutes} min budget'}")
+    progress = tqdm(total=planned_steps, initial=step, unit="step", disable=rank != 0, dynamic_ncols=True)
+
+    def finished() -> bool:
+        return (planned_steps is not None and step >= planned_steps) or step >= stop_at or time.monotonic() > deadline
+
+    # Resuming mid-epoch restarts that epoch's data order: the skipped part is re-drawn, not lost.
+    while not finished():
+        train_set.set_epoch(epoch)
+        if sampler is not None:
+            sampler.set_epoch(epoch)
+        model.train()
+        for batch in loader:
+            step_started = time.perf_counter()
+            batch = {k: v.to(device, non_blocking=True) for k, v in batch.items()}
+            rows = batch.pop("rows", None)
+            if rows is not None:  # labels at the decoded points only
+                batch = {k: v if k in ("xyz", "features") else at_rows(v, rows) for k, v in batch.items()}
+            rate = schedule().rate(step)
+            for group in optimizer.param_groups:
+                group["lr"] = rate
+            terms = sscl_loss(model(batch["xyz"], batch["features"], rows), batch, loss_config)
+            if world == 1 and config.grad_norm_every and step % config.grad_norm_every == 0:
+                _append_csv(out / "grad_norms.csv", {"step": step, **head_gradient_norms(network, terms, loss_config)})
+            optimizer.zero_grad(set_to_none=True)
+            terms["total"].backward()
+            optimizer.step()
+            graspable = batch["graspable"].bool()
+            width_sum += float(batch["width"][graspable].sum())
+            width_count += int(graspable.sum())
+            step += 1
+            step_seconds.append(time.perf_counter() - step_started)
+            if planned_steps is None and len(step_seconds) == TIMING_STEPS:
+                planned_steps = steps_for_budget(config.budget_minutes, float(np.median(step_seconds[2:])))
+                progress.total = planned_steps
+                progress.refresh()
+            progress.update(1)
+            progress.set_postfix(loss=f"{terms['total'].item():.3f}", epoch=epoch)
+            if rank == 0:
+                _append_csv(out / "losses.csv", {
+                    "step": step, "epoch": epoch, "lr": rate,
+                    "seconds": round(step_seconds[-1], 4),
+                    **{name: round(value.item(), 6) for name, value in terms.items()},
+                })
+            if step % config.checkpoint_every == 0:
+                save()
+            if val_loader is not None and (step % config.val_every == 0 or (planned_steps is not None and step == planned_steps)):
+                figures = validate(network, val_loader, device, width_sum / max(width_count, 1))
+                _append_csv(out / "validation.csv", {"step": step, **{k: round(v, 5) for k, v in figures.items()}})
+                progress.write(f"step {step}: " + ", ".join(f"{k} {v:.3f}" for k, v in figures.items()))
+            if finished():
+                break
+        else:
+            epoch += 1
+    save()
+    progress.close()
+
+    checksums = [weights_checksum(network)] * world
+    if world > 1:
+        dist.all_gather_object(checksums, weights_checksum(network))
+    summary = {
+        "steps": step, "planned_steps": planned_steps, "epochs_completed": epoch, "world_size": world,
+        "train_width_mean_m": width_sum / width_count if width_count else None,
+        "wall_seconds": elapsed_before + time.monotonic() - started,
+        "parameters": parameter_count(network),
+        "replica_checksums": checksums,
+    }
+    if rank == 0:
+        save_weights(out / "weights.safetensors", network, {"train_config": json.loads(json.dumps(config.__dict__)), **summary})
+        atomic_save_json(out / "summary.json", summary)
+    if world > 1:
+        dist.barrier()
+        dist.destroy_process_group()
+    return summary
+
+
+def apply_override(config: TrainConfig, item: str) -> None:
+    """Apply one ``KEY=YAML`` override; KEY may be ``section.name`` for network / loss / augment."""
+    key, separator, text = item.partition("=")
+    if not separator:
+        raise ValueError(f"--set {item!r}: expected KEY=VALUE")
+    value = yaml.safe_load(text)
+    section, _, name = key.rpartition(".")
+    if section:
+        if section not in ("network", "loss", "augment"):
+            raise ValueError(f"--set {item!r}: unknown section {section!r}")
+        getattr(config, section)[name] = value
+    elif key in {f.name for f in fields(config)}:
+        setattr(config, key, value)
+    else:
+        raise ValueError(f"--set {item!r}: unknown training option {key!r}")
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m model.training.train", description="Train the SSCL network.")
+    parser.add_argument("--config", required=True, type=Path)
+    parser.add_argument("--out", help="override the config's output folder")
+    parser.add_argument("--max-steps", type=int, help="stop after this many more steps (resumable)")
+    parser.add_argument("--time-limit-minutes", type=float, help="end this chunk after so many minutes (resumable)")
+    parser.add_argument("--budget-minutes", type=float, help="plan the schedule's steps to fill this much training time")
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=YAML",
+                        help="override a config entry, e.g. --set loss.labels=single --set lr=0.002")
+    args = parser.parse_args(argv)
+    overrides = {"out": args.out, "max_steps": args.max_steps, "time_limit_minutes": args.time_limit_minutes,
+                 "budget_minutes": args.budget_minutes}
+    config = TrainConfig.from_yaml(args.config, overrides)
+    if args.budget_minutes is not None:  # the budget replaces the config's planned steps
+        config.steps = None
+    for item in args.set:
+        apply_override(config, item)
+    np.random.seed(config.seed)
+    train(config)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,167 @@
+import csv
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from model.net.checkpoint import load_network, save_weights
+from model.net.network import NetworkConfig, SSCLNet, parameter_count
+from model.net.pointnet2 import ball_query, farthest_point_sample, interpolate, three_nn
+from model.training.train import TrainConfig, train
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _cloud(points=3000, seed=0):
+    generator = torch.Generator().manual_seed(seed)
+    return torch.rand(2, points, 3, generator=generator) * torch.tensor([0.5, 0.4, 0.2]) + torch.tensor([0, 0, 0.6])
+
+
+def _reference_fps(xyz, count):
+    chosen, nearest, current = [], torch.full((xyz.shape[0],), float("inf")), 0
+    for _ in range(count):
+        chosen.append(current)
+        nearest = torch.minimum(nearest, ((xyz - xyz[current]) ** 2).sum(-1))
+        current = int(nearest.argmax())
+    return torch.tensor(chosen)
+
+
+def test_farthest_point_sampling_matches_the_reference_loop():
+    xyz = _cloud()
+    sampled = farthest_point_sample(xyz, 128)
+    for batch in range(2):
+        # the same samples (Open3D returns them in index order, the loop in selection order)
+        np.testing.assert_array_equal(np.sort(sampled[batch].numpy()), np.sort(_reference_fps(xyz[batch], 128).numpy()))
+
+
+def test_ball_query_returns_the_first_k_points_inside_the_radius():
+    xyz = _cloud()
+    centres = xyz[:, :200]
+    groups = ball_query(xyz, centres, 0.05, 16, chunk=256)
+    inside = torch.cdist(centres, xyz) < 0.05
+    for batch in range(2):
+        for centre in range(0, 200, 13):
+            expected = torch.nonzero(inside[batch, centre]).flatten()[:16]
+            got = groups[batch, centre]
+            assert torch.equal(got[: len(expected)], expected)
+            assert torch.all(got[len(expected):] == expected[0])  # padded with the first
+
+
+def test_interpolation_as_a_sparse_product_matches_a_gather():
+    generator = torch.Generator().manual_seed(3)
+    sparse = torch.randn(50, 8, generator=generator, requires_grad=True)
+    index = torch.randint(0, 50, (200, 3), generator=generator)
+    weight = torch.rand(200, 3, generator=generator)
+    expected = (sparse[index] * weight[..., None]).sum(1)
+    torch.testing.assert_close(interpolate(sparse, index, weight), expected)
+    interpolate(sparse, index, weight).sum().backward()
+    assert sparse.grad is not None and torch.isfinite(sparse.grad).all()
+
+
+def test_three_nn_weights_interpolate_exactly_at_sparse_points():
+    xyz = _cloud()
+    sparse = xyz[:, :100]
+    index, weight = three_nn(xyz, sparse)
+    distance = torch.cdist(xyz, sparse)
+    np.testing.assert_allclose(index.numpy(), distance.topk(3, largest=False).indices.numpy())
+    np.testing.assert_allclose(weight.sum(-1).numpy(), 1.0, atol=1e-5)
+    assert torch.all(index[:, :100, 0] == torch.arange(100)) and torch.all(weight[:, :100, 0] > 0.999)
+
+
+def test_network_outputs_and_ablation_variants():
+    xyz = _cloud(2048)
+    features = torch.rand(2, 2048, 6)
+    full = SSCLNet().eval()
+    with torch.no_grad():
+        outputs = full(xyz, features)
+    assert outputs["graspable_logits"].shape == (2, 2048, 2)
+    assert outputs["embedding"].shape == (2, 2048, 16)
+    assert outputs["approach"].shape == outputs["closing"].shape == (2, 2048, 3)
+    assert outputs["collision_free_logits"].shape == (2, 2048, 2)
+    # grasp outputs at chosen points only equal the full forward at those points
+    with torch.no_grad():
+        geometry, encoded = full.encode(xyz, features)
+        rows = torch.tensor([0, 17, 2048 + 5, 4095])
+        partial = full.grasp_at(geometry, encoded, rows)
+    for name, value in partial.items():
+        torch.testing.assert_close(value, outputs[name].reshape(4096, *outputs[name].shape[2:])[rows])
+    assert all(torch.isfinite(v).all() for v in outputs.values())
+    pose_only = SSCLNet(NetworkConfig(segmentation=False, collision=False)).eval()
+    with torch.no_grad():
+        assert "embedding" not in pose_only(xyz, features) and "collision_free_logits" not in pose_only(xyz, features)
+    assert parameter_count(pose_only) < parameter_count(full)
+
+
+def test_weights_round_trip_through_safetensors(tmp_path):
+    network = SSCLNet(NetworkConfig(collision=False)).eval()
+    save_weights(tmp_path / "w.safetensors", network, {"note": "test"})
+    loaded = load_network(tmp_path / "w.safetensors")
+    assert loaded.config == network.config
+    for (name, a), b in zip(network.state_dict().items(), loaded.state_dict().values()):
+        assert torch.equal(a, b), name
+    with pytest.raises(FileNotFoundError):
+        load_network(tmp_path / "missing.safetensors")
+
+
+def test_smoke_training_on_the_sample_lowers_the_loss_and_resumes(tmp_path):
+    config = TrainConfig.from_yaml(ROOT / "tests" / "training" / "smoke_train.yaml", {"out": str(tmp_path), "max_steps": 12})
+    config.train = [str(ROOT / "tests" / "data" / "sample")]
+    summary = train(config)
+    assert summary["steps"] == 12
+    losses = [float(row["total"]) for row in csv.DictReader(open(tmp_path / "losses.csv"))]
+    assert np.mean(losses[-3:]) < 0.5 * np.mean(losses[:3])
+    # a second chunk continues from last.pt rather than starting again
+    config.max_steps = 2
+    assert train(config)["steps"] == 14
+    assert load_network(tmp_path / "weights.safetensors") is not None
+
+
+def test_training_can_start_from_a_weights_file_and_refuses_another_network(tmp_path, weights):
+    config = TrainConfig.from_yaml(ROOT / "tests" / "training" / "smoke_train.yaml", {"out": str(tmp_path / "run"), "max_steps": 1, "lr": 1e-12})
+    config.train = [str(ROOT / "tests" / "data" / "sample")]
+    config.init_weights = str(weights)
+    train(config)
+    started, trained = load_network(weights).state_dict(), load_network(tmp_path / "run" / "weights.safetensors").state_dict()
+    for name in ("encoder.0.mlp.0.weight", "grasp_decoder.layers.3.mlp.0.weight", "rotation_head.6.weight"):
+        assert torch.allclose(started[name], trained[name], atol=1e-6), name  # one step at lr 1e-12 barely moves them
+    config.out, config.network = str(tmp_path / "bins"), {"approach_bins": 60}
+    train(config)  # a new rotation head starts fresh; the encoder and decoders come from the weights
+    binned = load_network(tmp_path / "bins" / "weights.safetensors").state_dict()
+    assert torch.allclose(started["encoder.0.mlp.0.weight"], binned["encoder.0.mlp.0.weight"], atol=1e-6)
+    assert "approach_head.6.weight" in binned and "rotation_head.6.weight" not in binned
+    config.out, config.network = str(tmp_path / "other"), {"normals": True}
+    with pytest.raises(ValueError, match="init_weights"):
+        train(config)
+
+
+def test_approach_bins_choose_one_of_the_fixed_directions_and_condition_the_closing():
+    torch.manual_seed(0)
+    network = SSCLNet(NetworkConfig(approach_bins=50)).eval()
+    xyz = torch.rand(1, 512, 3) * 0.3 + torch.tensor([0.0, 0.0, 0.6])
+    outputs = network(xyz, torch.rand(1, 512, 6))
+    assert outputs["approach_logits"].shape == (1, 512, 50)
+    chosen = network.approach_directions[outputs["approach_logits"].argmax(-1)]
+    assert torch.equal(outputs["approach"], chosen)
+    features = network.grasp_decoder(*network.encode(xyz, torch.rand(1, 512, 6))[:2])
+    other = torch.roll(network.approach_directions, 1, 0)[outputs["approach_logits"].argmax(-1)]
+    assert not torch.allclose(network.closing_head(torch.cat([features, chosen], -1)), network.closing_head(torch.cat([features, other], -1)))
+
+
+@pytest.mark.slow
+def test_distributed_training_keeps_replicas_identical(tmp_path):
+    environment = {**os.environ, "PYTHONPATH": str(ROOT), "OMP_NUM_THREADS": "1"}
+    command = [
+        sys.executable, "-m", "torch.distributed.run", "--nproc_per_node=2", "--master_port=29533",
+        "-m", "model.training.train", "--config", str(ROOT / "tests" / "training" / "smoke_train.yaml"), "--out", str(tmp_path), "--max-steps", "3",
+    ]
+    result = subprocess.run(command, cwd=ROOT, env=environment, capture_output=True, text=True, timeout=600)
+    assert result.returncode == 0, result.stderr[-3000:]
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["world_size"] == 2 and summary["steps"] == 3
+    first, second = summary["replica_checksums"]
+    assert first == second

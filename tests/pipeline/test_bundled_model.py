@@ -1,0 +1,116 @@
+"""The bundled checkpoint: it loads, predicts well above chance on the committed sample, and the
+pipeline's grasps lie on objects."""
+
+import numpy as np
+import pytest
+import torch
+from scipy.spatial import cKDTree
+from sklearn.cluster import MeanShift
+from sklearn.metrics import adjusted_rand_score
+
+from model.net.checkpoint import BUNDLED_WEIGHTS, load_network, read_metadata
+from model.pipeline.clustering import mean_shift
+from model.data.views import load_view
+from model.training.dataset import ViewDataset
+from model.pipeline.observation import Observation
+from model.pipeline.planner import MAX_RECHECKED, GraspPlanner, OperatingPoint, PlannerOptions, prepare_cloud, run_network
+from model.training.metrics import ValidationMetrics
+
+
+@pytest.fixture(scope="module")
+def network():
+    torch.set_num_threads(2)
+    return load_network(BUNDLED_WEIGHTS)
+
+
+@pytest.fixture(scope="module")
+def views(sample_paths):
+    return [load_view(path) for path in sample_paths]
+
+
+def test_bundled_weights_carry_their_provenance():
+    metadata = read_metadata(BUNDLED_WEIGHTS)
+    assert metadata["steps"] > 0 and metadata["network_config"]["segmentation"] and metadata["network_config"]["collision"]
+    assert BUNDLED_WEIGHTS.stat().st_size < 30 * 2**20
+
+
+def test_graspable_precision_on_the_sample_is_well_above_chance(network, sample_paths):
+    dataset = ViewDataset(sample_paths, 20000, normals=network.config.normals)
+    metrics = ValidationMetrics()
+    base_rate = []
+    with torch.no_grad():
+        for index in range(len(dataset)):
+            batch = {k: v[None] for k, v in dataset[index].items()}
+            metrics.add(network(batch["xyz"], batch["features"]), batch)
+            base_rate.append(batch["graspable"].float().mean().item())
+    figures = metrics.summary()
+    chance = float(np.mean(base_rate))
+    # chance = the fraction of graspable points (about 0.08 here); an untrained network sits near it
+    assert figures["graspable_precision"] > 3 * chance, (figures, chance)
+    assert figures["graspable_recall"] > 0.2
+    assert figures["semantic_accuracy"] > 0.85
+
+
+def test_pipeline_grasps_lie_on_objects(network, gripper, views):
+    planner = GraspPlanner(network, gripper)
+    total = 0
+    for view in views:
+        result = planner.plan(Observation.from_rgbd(view.depth_metres, view.color_image, view.intrinsics))
+        if len(result.grasps) == 0:
+            continue
+        total += len(result.grasps)
+        object_points = view.points[view.labels.instance > 0]
+        distance, _ = cKDTree(object_points).query(result.grasps.translations)
+        # on an object: nearly all within 1 cm of one, none off by more than 2 cm (edge points)
+        assert np.mean(distance < 0.01) >= 0.95 and distance.max() < 0.02, distance
+    assert total > 0, "no grasp on any sample view"
+
+
+def test_fast_mean_shift_agrees_with_scikit_learn_on_real_embeddings(network, views):
+    view = views[0]
+    cloud, features = prepare_cloud(Observation.from_points(view.points, view.colors), PlannerOptions(), np.random.default_rng(0), network.config.normals)
+    output = run_network(network, [cloud], [features], torch.device("cpu"))[0]
+    embedding = output.embedding[output.foreground]
+    sample = np.random.default_rng(0).choice(len(embedding), min(3000, len(embedding)), replace=False)
+    ours, _ = mean_shift(embedding[sample], bandwidth=1.0)
+    reference = MeanShift(bandwidth=1.0, bin_seeding=True).fit_predict(embedding[sample])
+    assert adjusted_rand_score(reference, ours) >= 0.95
+
+
+def test_planner_returns_the_50_best_grasps_and_never_nothing(network, gripper, views):
+    planner = GraspPlanner(network, gripper, operating_point=OperatingPoint.from_metadata(read_metadata(BUNDLED_WEIGHTS)))
+    observation = Observation.from_rgbd(views[0].depth_metres, views[0].color_image, views[0].intrinsics)
+    result = planner.plan(observation)
+    every = planner.plan(observation, PlannerOptions(max_grasps=MAX_RECHECKED))  # all that pass, up to the re-check's cap
+    assert len(result.grasps) == min(50, len(every.grasps)) > 0 and not result.below_operating_point
+    np.testing.assert_allclose(result.grasps.scores, every.grasps.scores[:len(result.grasps)])  # the best of them
+    assert np.all(np.diff(result.grasps.scores) <= 1e-12)  # ranked by graspable x collision-free
+    np.testing.assert_allclose(result.grasps.scores, result.graspable * result.collision_free, rtol=1e-6)
+    # thresholds nothing can pass: the best grasps below them, flagged, rather than an empty answer
+    strict = planner.plan(observation, PlannerOptions(graspable_threshold=1.0, collision_threshold=1.0))
+    assert len(strict.grasps) > 0 and strict.below_operating_point and strict.reason is None
+    capped = planner.plan(observation, PlannerOptions(max_grasps_per_instance=2))
+    assert np.bincount(capped.grasps.object_ids).max() <= 2
+
+
+def test_outputs_do_not_depend_on_the_order_of_the_points(network, sample_paths):
+    """Permuting the cloud (at random, or into raster order) changes the outputs no more than
+    drawing another neighbourhood sample of the same cloud does."""
+    sample = ViewDataset(sample_paths[:1], 4096, normals=network.config.normals)[0]
+    xyz, features = sample["xyz"][None], sample["features"][None]
+
+    def graspable(order: torch.Tensor, seed: int) -> torch.Tensor:
+        with torch.no_grad():
+            geometry, encoded = network.encode(xyz[:, order], features[:, order], seed)
+            probability = torch.softmax(network.grasp_at(geometry, encoded)["graspable_logits"][0], -1)[:, 1]
+        restored = torch.empty_like(probability)
+        restored[order] = probability
+        return restored
+
+    identity = torch.arange(xyz.shape[1])
+    reference = graspable(identity, 0)
+    noise = (graspable(identity, 1) - reference).abs().mean().item()
+    assert noise > 0  # the neighbourhoods are a sample, not the first points in index order
+    raster = torch.from_numpy(np.lexsort((xyz[0, :, 0].numpy(), np.round(xyz[0, :, 1].numpy(), 3))))
+    for order in (torch.randperm(xyz.shape[1], generator=torch.Generator().manual_seed(5)), raster):
+        assert (graspable(order, 0) - reference).abs().mean().item() < 2 * noise

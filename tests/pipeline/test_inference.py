@@ -1,0 +1,175 @@
+"""Inference stages with real geometry, and the pipeline's handling of bad input."""
+
+import numpy as np
+import pytest
+import torch
+from sklearn.cluster import MeanShift
+from sklearn.metrics import adjusted_rand_score
+
+from model.geometry.camera import Intrinsics
+from model.pipeline.clustering import mean_shift
+from model.geometry.boxes import points_in_gripper
+from model.data.views import load_view
+from model.geometry.frames import random_rotations
+from model.geometry.grasp import GraspSet
+from model.pipeline.observation import InvalidObservation, Observation, Workspace
+from model.pipeline.planner import GraspPlanner, PlannerOptions, top_k
+from model.net.network import SSCLNet
+from model.pipeline.nms import pose_nms, pose_nms_reference
+
+TOP_DOWN = np.stack([[0, 0, -1.0], [1.0, 0, 0], [0, -1.0, 0]], axis=1)  # approach -z, closing +x
+
+
+def _about_approach(rotation, angle):
+    """``rotation`` turned by ``angle`` about its own approach (x) axis."""
+    turn = np.array([[1, 0, 0], [0, np.cos(angle), -np.sin(angle)], [0, np.sin(angle), np.cos(angle)]])
+    return rotation @ turn
+
+
+def test_nms_hand_worked_case():
+    rotations = [
+        TOP_DOWN,  # A: best
+        TOP_DOWN,  # B: 5 mm from A, same rotation -> suppressed by A
+        _about_approach(TOP_DOWN, np.radians(45)),  # C: 5 mm from A but 45 deg apart -> kept
+        _about_approach(TOP_DOWN, np.pi),  # D: A's closing-flipped twin 3 mm away -> suppressed
+        TOP_DOWN,  # E: 2 cm from A -> kept
+        TOP_DOWN,  # F: at A, but another instance -> kept
+        _about_approach(TOP_DOWN, np.radians(50)),  # G: 4 mm from C, 5 deg from it -> suppressed by C
+    ]
+    translations = [[0, 0, 0], [0.005, 0, 0], [0, 0.005, 0], [0.003, 0, 0], [0.02, 0, 0], [0, 0, 0], [0, 0.009, 0]]
+    grasps = GraspSet(translations, rotations, 0.05, 0.02, 0.02, [0.9, 0.8, 0.7, 0.6, 0.5, 0.4, 0.3], [1, 1, 1, 1, 1, 2, 1])
+    expected = [0, 2, 4, 5]
+    assert pose_nms(grasps).tolist() == expected
+    assert pose_nms_reference(grasps).tolist() == expected
+
+
+def test_nms_matches_the_reference_loop_on_random_grasps():
+    rng = np.random.default_rng(0)
+    count = 300
+    grasps = GraspSet(
+        rng.uniform(-0.02, 0.02, (count, 3)), random_rotations(rng, count), 0.05, 0.02, 0.02,
+        rng.uniform(0, 1, count), rng.integers(1, 4, count),
+    )
+    np.testing.assert_array_equal(pose_nms(grasps, 0.01, np.radians(60)), pose_nms_reference(grasps, 0.01, np.radians(60)))
+
+
+def test_top_k_per_instance_and_overall():
+    grasps = GraspSet(np.zeros((6, 3)), np.broadcast_to(np.eye(3), (6, 3, 3)), 0.05, 0.02, 0.02,
+                      [0.9, 0.8, 0.7, 0.6, 0.5, 0.4], [1, 1, 1, 2, 2, 3])
+    assert top_k(grasps, 2, 10).tolist() == [0, 1, 3, 4, 5]
+    assert top_k(grasps, 2, 3).tolist() == [0, 1, 3]
+
+
+def test_fast_mean_shift_agrees_with_scikit_learn_on_synthetic_clusters():
+    rng = np.random.default_rng(1)
+    centres = rng.normal(0, 3, (6, 16))
+    truth = rng.integers(0, 6, 2000)
+    embeddings = centres[truth] + rng.normal(0, 0.25, (2000, 16))
+    ours, modes = mean_shift(embeddings, bandwidth=1.0)
+    reference = MeanShift(bandwidth=1.0, bin_seeding=True).fit_predict(embeddings)
+    assert adjusted_rand_score(reference, ours) >= 0.95
+    assert adjusted_rand_score(truth, ours) >= 0.95
+    assert len(modes) == 6
+
+
+def test_points_in_gripper(gripper):
+    grasp = GraspSet([[0, 0, 0.0]], [TOP_DOWN], 0.06, 0.02, 0.02, 1.0, 1)
+    between = np.column_stack([np.linspace(-0.02, 0.02, 20), np.zeros(20), np.linspace(-0.015, 0.0, 20)])
+    collides, inner = points_in_gripper(grasp, gripper, between)
+    assert not collides[0] and inner[0] == 20
+    in_finger = np.array([[0.035, 0.0, -0.01]])  # closing +x: the +x finger spans x 0.03-0.04
+    assert points_in_gripper(grasp, gripper, in_finger)[0][0]
+    in_palm = np.array([[0.0, 0.0, 0.025]])  # palm 2-3 cm above t
+    assert points_in_gripper(grasp, gripper, in_palm)[0][0]
+
+
+@pytest.fixture(scope="module")
+def sample_view(sample_paths):
+    return load_view(sample_paths[0])
+
+
+@pytest.fixture(scope="module")
+def random_planner(gripper):
+    torch.manual_seed(0)
+    return GraspPlanner(SSCLNet(), gripper)
+
+
+def test_pipeline_runs_on_rgbd_and_is_deterministic(random_planner, sample_view):
+    observation = Observation.from_rgbd(sample_view.depth_metres, sample_view.color_image, sample_view.intrinsics)
+    options = PlannerOptions(num_points=4096, graspable_threshold=0.0, collision_threshold=0.0, recheck=False)
+    first = random_planner.plan(observation, options)
+    second = random_planner.plan(observation, options)
+    assert set(first.timings) == {"prepare", "forward", "cluster", "nms", "recheck", "total"}
+    np.testing.assert_array_equal(first.grasps.to_graspnet_array(), second.grasps.to_graspnet_array())
+    assert first.grasps.to_graspnet_array().shape[1] == 17
+    assert len(first.cloud.points) == 4096
+
+
+def test_pipeline_accepts_point_clouds_with_fewer_points_than_requested(random_planner, sample_view):
+    observation = Observation.from_points(sample_view.points[:500], sample_view.colors[:500])
+    result = random_planner.plan(observation, PlannerOptions(num_points=2048))
+    assert len(result.cloud.points) == 2048  # sampled with replacement
+    assert result.reason is None or isinstance(result.reason, str)
+
+
+def test_workspace_box_crops_the_input(random_planner, sample_view):
+    observation = Observation.from_points(sample_view.points, sample_view.colors)
+    lower = np.median(sample_view.points, axis=0) - 0.05
+    upper = lower + 0.1
+    result = random_planner.plan(observation, PlannerOptions(num_points=1024, workspace=Workspace(tuple(lower), tuple(upper))))
+    assert np.all((result.cloud.points >= lower - 1e-6) & (result.cloud.points <= upper + 1e-6))
+
+
+@pytest.mark.parametrize(
+    "change, field",
+    [
+        (lambda d, c, k: (np.full_like(d, np.nan), c, k), "depth"),
+        (lambda d, c, k: (np.where(d > 0, np.inf, 0).astype(np.float32), c, k), "depth"),
+        (lambda d, c, k: (np.zeros_like(d), c, k), "depth"),
+        (lambda d, c, k: (d[:100], c[:100], k), "depth"),
+        (lambda d, c, k: (d, c[:, :100], k), "color"),
+        (lambda d, c, k: ((d * 1000).astype(np.uint16), c, k), "depth"),
+    ],
+)
+def test_bad_rgbd_raises_with_the_field_named(sample_view, change, field):
+    depth, color, intrinsics = change(sample_view.depth_metres, sample_view.color_image, sample_view.intrinsics)
+    with pytest.raises(InvalidObservation) as error:
+        Observation.from_rgbd(depth, color, intrinsics)
+    assert error.value.field == field and field in str(error.value)
+
+
+def test_empty_workspace_and_bad_points_raise(random_planner, sample_view):
+    observation = Observation.from_points(sample_view.points, sample_view.colors)
+    with pytest.raises(InvalidObservation, match="workspace"):
+        random_planner.plan(observation, PlannerOptions(workspace=Workspace((5, 5, 5), (6, 6, 6))))
+    with pytest.raises(InvalidObservation, match="workspace"):
+        Workspace((0, 0, 0), (0, 1, 1))
+    with pytest.raises(InvalidObservation, match="points"):
+        Observation.from_points(np.array([[0, 0, np.nan]]))
+    with pytest.raises(InvalidObservation, match="points"):
+        Observation.from_points(np.zeros((0, 3)))
+    with pytest.raises(ValueError, match="fx"):
+        Intrinsics(-1.0, 600, 320, 240, 640, 480)
+
+
+def test_no_graspable_point_gives_an_empty_result_with_a_reason(random_planner, sample_view):
+    observation = Observation.from_points(sample_view.points, sample_view.colors)
+    result = random_planner.plan(observation, PlannerOptions(num_points=1024, graspable_threshold=1.0))
+    assert len(result.grasps) == 0 and result.reason
+
+
+def test_fused_network_matches_eager(gripper, sample_view):
+    torch.manual_seed(1)
+    network = SSCLNet()
+    network.train()
+    xyz = torch.from_numpy(sample_view.points[None, :4096].copy())
+    features = torch.rand(1, 4096, 6)
+    with torch.no_grad():
+        network(xyz, features)  # non-trivial batch-norm statistics
+    network.eval()
+    fused = GraspPlanner(network, gripper).network
+    assert not any(isinstance(m, (torch.nn.BatchNorm1d, torch.nn.BatchNorm2d)) for m in fused.modules())
+    with torch.inference_mode():
+        eager, fast = network(xyz, features), fused(xyz, features)
+    for name in eager:
+        torch.testing.assert_close(fast[name], eager[name], rtol=1e-4, atol=1e-5)

@@ -1,0 +1,236 @@
+"""The grasp service: routes, validation (a named 4xx for every bad input), limits, gRPC, OpenAPI."""
+
+from __future__ import annotations
+
+import asyncio
+import concurrent.futures
+import io
+import json
+
+import grpc
+import schemathesis
+import httpx
+import numpy as np
+import open3d as o3d
+import pytest
+from fastapi.testclient import TestClient
+from hypothesis import HealthCheck, given, settings
+
+from service.app import create_app
+from service.core import GraspService, Settings
+from service.grpc_gen import grasp_pb2, grasp_pb2_grpc
+from service.grpc_server import start_grpc_server
+from service.openapi import SPEC_PATH, render_spec
+from tests.service.service_helpers import ServerThread, b64, intrinsics_json, jpeg_bytes, npy_bytes, png_bytes, rgbd_body
+
+
+@pytest.fixture(scope="module")
+def client(weights):
+    with TestClient(create_app(Settings(weights=weights))) as test_client:
+        yield test_client
+
+
+def _detail(response) -> str:
+    return json.dumps(response.json()["detail"])
+
+
+def test_openapi_spec_is_checked_in_and_current():
+    assert SPEC_PATH.read_text() == render_spec(), "openapi/openapi.json is stale: run `make openapi`"
+
+
+def test_json_and_multipart_give_the_same_scene(client, view):
+    body = rgbd_body(view)
+    first = client.post("/grasps", json=body)
+    assert first.status_code == 200, first.text
+    result = first.json()
+    assert result["frame"] == "camera" and result["model"]["name"] == "sscl"
+    assert set(result["timings_ms"]) >= {"forward", "cluster", "nms", "total"}
+    files = {"depth": ("depth.png", png_bytes(view.depth_image), "image/png"),
+             "color": ("color.png", png_bytes(view.color_image), "image/png")}
+    form = {"intrinsics": json.dumps(body["intrinsics"]), "options": json.dumps(body["options"])}
+    second = client.post("/grasps", files=files, data=form)
+    assert second.status_code == 200, second.text
+    assert second.json()["scene_id"] == result["scene_id"]  # content hash, whatever the encoding
+
+
+def test_jpeg_colour_float_depth_and_point_clouds_are_accepted(client, view):
+    body = rgbd_body(view, color=b64(jpeg_bytes(view.color_image)), depth=b64(npy_bytes(view.depth_metres)))
+    assert client.post("/grasps", json=body).status_code == 200
+    cloud = np.column_stack([view.points, view.colors]).astype(np.float32)
+    response = client.post("/grasps", json={"points": b64(npy_bytes(cloud)), "options": {"num_points": 2048}})
+    assert response.status_code == 200, response.text
+    ply = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(view.points.astype(np.float64)))
+    path = "/tmp/sscl-test-cloud.ply"
+    o3d.io.write_point_cloud(path, ply)
+    upload = client.post("/grasps", files={"points": ("scene.ply", open(path, "rb").read(), "application/octet-stream")},
+                         data={"options": json.dumps({"num_points": 2048})})
+    assert upload.status_code == 200, upload.text
+
+
+def test_graspnet_format_returns_a_17_column_npy(client, view):
+    response = client.post("/grasps", params={"format": "graspnet"}, json=rgbd_body(view))
+    assert response.status_code == 200
+    assert np.load(io.BytesIO(response.content)).shape[1:] == (17,)
+
+
+def _bad_bodies(view):
+    good = rgbd_body(view)
+    small = dict(good["intrinsics"], width=320, height=240, cx=160.0, cy=120.0)
+    depth_float = view.depth_metres.copy()
+    nan_depth = depth_float.copy()
+    nan_depth[100, 100] = np.nan
+    return {
+        "depth size differs from intrinsics": ({**good, "intrinsics": small}, "depth"),
+        "colour size differs from depth": ({**good, "color": b64(png_bytes(view.color_image[:200]))}, "color"),
+        "corrupt PNG": ({**good, "depth": b64(b"\x89PNG\r\n\x1a\n" + b"garbage" * 10)}, "depth"),
+        "corrupt JPEG": ({**good, "color": b64(b"\xff\xd8\xff\xe0" + b"garbage" * 10)}, "color"),
+        "8-bit depth PNG": ({**good, "depth": b64(png_bytes((view.depth_image // 256).astype(np.uint8)))}, "depth"),
+        "integer .npy depth": ({**good, "depth": b64(npy_bytes(view.depth_image.astype(np.int32)))}, "depth"),
+        "NaN depth": ({**good, "depth": b64(npy_bytes(nan_depth))}, "depth"),
+        "inf depth": ({**good, "depth": b64(npy_bytes(np.where(depth_float > 0, np.inf, 0).astype(np.float32)))}, "depth"),
+        "all-zero depth": ({**good, "depth": b64(png_bytes(np.zeros_like(view.depth_image)))}, "depth"),
+        "zero focal length": ({**good, "intrinsics": dict(good["intrinsics"], fx=0.0)}, "fx"),
+        "negative focal length": ({**good, "intrinsics": dict(good["intrinsics"], fy=-5.0)}, "fy"),
+        "too many points": ({**good, "options": {"num_points": 10_000_000}}, "num_points"),
+        "empty workspace": ({**good, "workspace": {"lower": [5, 5, 5], "upper": [6, 6, 6]}}, "workspace"),
+        "unknown option": ({**good, "options": {"bogus": 1}}, "bogus"),
+        "unknown field": ({**good, "dpeth": "x"}, "dpeth"),
+        "invalid base64": ({**good, "depth": "not base64!"}, "depth"),
+        "no input": ({"options": {}}, "depth"),
+        "NaN points": ({"points": b64(npy_bytes(np.full((10, 3), np.nan, np.float32)))}, "points"),
+        "object .npy": ({"points": b64(npy_bytes(np.array([{"a": 1}], dtype=object)))}, "points"),
+    }
+
+
+BAD_CASES = [
+    "depth size differs from intrinsics", "colour size differs from depth", "corrupt PNG", "corrupt JPEG",
+    "8-bit depth PNG", "integer .npy depth", "NaN depth", "inf depth", "all-zero depth", "zero focal length",
+    "negative focal length", "too many points", "empty workspace", "unknown option", "unknown field",
+    "invalid base64", "no input", "NaN points", "object .npy",
+]
+
+
+@pytest.mark.parametrize("case", BAD_CASES)
+def test_bad_input_gets_a_422_naming_the_field(client, view, case):
+    body, field = _bad_bodies(view)[case]
+    response = client.post("/grasps", json=body)
+    assert response.status_code == 422, response.text
+    assert field in _detail(response)
+
+
+def test_unsupported_content_type_and_oversized_bodies(client, weights, view):
+    response = client.post("/grasps", content=b"x", headers={"content-type": "text/plain"})
+    assert response.status_code == 422 and "content-type" in _detail(response)
+    with TestClient(create_app(Settings(weights=weights, max_body_bytes=10_000))) as small:
+        response = small.post("/grasps", json=rgbd_body(view))
+        assert response.status_code == 413 and "limit" in _detail(response)
+
+
+def test_target_queries_by_id_pixel_and_point(client, view):
+    body = rgbd_body(view, options={"num_points": 2048, "collision_threshold": 0.0})
+    scene = client.post("/grasps", json=body).json()
+    assert scene["instances"], "the sample has objects"
+    instance = scene["instances"][0]
+    by_id = client.post(f"/grasps/{instance['id']}", json={"scene_id": scene["scene_id"]})
+    assert by_id.status_code == 200 and all(g["instance_id"] == instance["id"] for g in by_id.json()["grasps"])
+    box = instance["box_2d"]
+    pixel = [(box["u_min"] + box["u_max"]) // 2, (box["v_min"] + box["v_max"]) // 2]
+    assert client.post("/grasps/0", json={"scene_id": scene["scene_id"], "pixel": pixel}).status_code in (200, 404)
+    by_point = client.post("/grasps/0", json={"scene_id": scene["scene_id"], "point": instance["centroid"]})
+    assert by_point.status_code in (200, 404)
+    missing_scene = client.post("/grasps/1", json={"scene_id": "0123456789abcdef01234567"})
+    assert missing_scene.status_code == 404 and "0123456789abcdef01234567" in _detail(missing_scene)
+    missing_instance = client.post("/grasps/999", json={"scene_id": scene["scene_id"]})
+    assert missing_instance.status_code == 404 and "999" in _detail(missing_instance)
+    resent = client.post(f"/grasps/{instance['id']}", json={"scene": body})  # a replica without the cache
+    assert resent.status_code == 200 and resent.json()["scene_id"] == scene["scene_id"]
+
+
+def test_every_route_on_a_real_server(weights, view):
+    app = create_app(Settings(weights=weights))
+    with ServerThread(app) as url, httpx.Client(base_url=url, timeout=60) as http:
+        assert http.get("/healthz").json() == {"status": "ok"}
+        assert http.get("/readyz").status_code == 200
+        assert http.get("/v1/model").json()["gripper"]["max_width"] == 0.1
+        scene = http.post("/grasps", json=rgbd_body(view, options={"num_points": 2048, "collision_threshold": 0.0})).json()
+        first = scene["instances"][0]["id"]
+        assert http.post(f"/grasps/{first}", json={"scene_id": scene["scene_id"]}).status_code == 200
+        overlay = http.get(f"/scenes/{scene['scene_id']}/overlay.png")
+        assert overlay.status_code == 200 and overlay.content[:8] == b"\x89PNG\r\n\x1a\n"
+        assert http.get("/scenes/unknown/overlay.png").status_code == 404
+        metrics = http.get("/metrics").text
+        assert 'sscl_requests_total{route="/grasps",status="200"}' in metrics
+        assert "sscl_stage_seconds_bucket" in metrics and "process_resident_memory_bytes" in metrics
+
+
+def test_full_queue_answers_503_with_retry_after(weights, view):
+    app = create_app(Settings(weights=weights, workers=1, queue_size=0))
+    body = rgbd_body(view, num_points=20000)
+    with ServerThread(app) as url:
+        def post(index):
+            payload = dict(body, options={"num_points": 20000, "min_score": index / 1000})  # distinct scenes
+            return httpx.post(f"{url}/grasps", json=payload, timeout=120)
+
+        with concurrent.futures.ThreadPoolExecutor(6) as pool:
+            responses = list(pool.map(post, range(6)))
+    codes = [r.status_code for r in responses]
+    assert 200 in codes and 503 in codes, codes
+    assert all(r.headers.get("retry-after") for r in responses if r.status_code == 503)
+
+
+def test_grpc_detect_and_target_over_loopback(weights, view):
+    async def scenario():
+        service = GraspService(Settings(weights=weights))
+        service.warm_up()
+        server, port = await start_grpc_server(service, "127.0.0.1", 0)
+        k = intrinsics_json(view)
+        request = grasp_pb2.GraspRequest(
+            depth=png_bytes(view.depth_image), color=png_bytes(view.color_image),
+            intrinsics=grasp_pb2.Intrinsics(**k), options=grasp_pb2.Options(num_points=2048, collision_threshold=0.0),
+        )
+        try:
+            async with grpc.aio.insecure_channel(f"127.0.0.1:{port}", options=[("grpc.max_send_message_length", 64 << 20)]) as channel:
+                stub = grasp_pb2_grpc.GraspsStub(channel)
+                response = await stub.DetectGrasps(request)
+                assert response.scene_id and response.model_name == "sscl" and "forward" in response.timings_ms
+                target = await stub.TargetGrasps(grasp_pb2.TargetRequest(scene_id=response.scene_id, instance=response.instances[0].id))
+                assert all(g.instance_id == response.instances[0].id for g in target.grasps)
+                with pytest.raises(grpc.aio.AioRpcError) as error:
+                    await stub.DetectGrasps(grasp_pb2.GraspRequest(depth=b"junk", intrinsics=request.intrinsics))
+                assert error.value.code() == grpc.StatusCode.INVALID_ARGUMENT and "depth" in error.value.details()
+                with pytest.raises(grpc.aio.AioRpcError) as error:
+                    await stub.TargetGrasps(grasp_pb2.TargetRequest(scene_id="nope", instance=1))
+                assert error.value.code() == grpc.StatusCode.NOT_FOUND
+        finally:
+            await server.stop(0)
+            service.close()
+
+    asyncio.run(scenario())
+
+
+@pytest.fixture(scope="module")
+def api_schema(weights):
+    app = create_app(Settings(weights=weights))
+    service = GraspService(Settings(weights=weights))
+    service.warm_up()
+    app.state.service = service
+    return schemathesis.openapi.from_asgi("/openapi.json", app)
+
+
+def test_schemathesis_finds_no_server_error(api_schema):
+    """Bounded property-based run over every operation of the spec: no 5xx, whatever the input."""
+    failures, calls = [], []
+    for result in api_schema.get_all_operations():
+        operation = result.ok()
+
+        @settings(max_examples=15, deadline=None, suppress_health_check=list(HealthCheck), database=None)
+        @given(operation.as_strategy())
+        def check(case):
+            response = case.call()
+            calls.append(response.status_code)
+            if response.status_code >= 500:
+                failures.append(f"{case.method} {case.formatted_path}: {response.status_code} {response.text[:200]}")
+
+        check()
+    assert len(calls) > 30, "schemathesis generated too few cases to mean anything"
+    assert not failures, failures

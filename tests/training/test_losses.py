@@ -1,0 +1,257 @@
+"""Each loss on hand-made tensors with known values."""
+
+import math
+
+import numpy as np
+import pytest
+import torch
+import torch.nn.functional as F
+
+from model.geometry.frames import fibonacci_sphere, random_rotations
+from model.training.losses import (
+    LossConfig,
+    approach_bin_loss,
+    candidate_targets,
+    decomposed_rotation_loss,
+    discriminative_loss,
+    grasp_pose_loss,
+    quaternion_rotation_loss,
+    rotation_angle,
+    rotation_matrices,
+    sscl_loss,
+    weighted_cross_entropy,
+)
+
+BETA = (5.0, 1.0, 1.0)
+
+
+def test_variance_term_is_zero_inside_delta_v():
+    # two instances; every embedding within 0.4 of its centre (delta_v = 0.5)
+    embedding = torch.tensor([[0.0, 0.4, -0.4, 5.0, 5.3, 4.7], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]]).T
+    instance = torch.tensor([1, 1, 1, 2, 2, 2])
+    terms = discriminative_loss(embedding, instance, 0.5, 1.5, 0.01)
+    assert terms["var"].item() == 0.0
+    assert terms["dist"].item() == 0.0  # centres 5 apart > 2 * delta_d = 3
+
+
+def test_variance_term_known_value():
+    # one instance at x = -1, +1: centre 0, distances 1, hinge (1 - 0.5)^2 = 0.25
+    terms = discriminative_loss(torch.tensor([[-1.0], [1.0]]), torch.tensor([3, 3]), 0.5, 1.5, 0.01)
+    assert terms["var"].item() == pytest.approx(0.25)
+    assert terms["reg"].item() == pytest.approx(0.0)
+    assert terms["dist"].item() == 0.0  # a single instance pushes against nothing
+
+
+def test_distance_term_positive_when_centres_closer_than_2_delta_d():
+    instance = torch.tensor([1, 2])
+    close = discriminative_loss(torch.tensor([[0.0], [2.0]]), instance, 0.5, 1.5, 0.01)
+    # C = 2: (1 / (C (C - 1))) * 2 * (3 - 2)^2 = 1
+    assert close["dist"].item() == pytest.approx(1.0)
+    far = discriminative_loss(torch.tensor([[0.0], [3.5]]), instance, 0.5, 1.5, 0.01)
+    assert far["dist"].item() == 0.0
+    assert far["reg"].item() == pytest.approx((0.0 + 3.5) / 2)
+
+
+def test_background_points_are_ignored():
+    embedding = torch.tensor([[100.0], [0.0], [0.0]])
+    terms = discriminative_loss(embedding, torch.tensor([0, 1, 1]), 0.5, 1.5, 0.01)
+    assert terms["var"].item() == 0.0 and terms["reg"].item() == 0.0
+
+
+def _targets(count=64, seed=0):
+    rotations = torch.tensor(random_rotations(np.random.default_rng(seed), count), dtype=torch.float32)
+    rotations[rotations[:, 0, 1] < 0, :, 1:] *= -1  # canonical v_C
+    return rotations[:, :, 0], rotations[:, :, 1]
+
+
+def test_decomposed_rotation_loss_is_minimal_at_the_ground_truth():
+    approach, closing = _targets()
+    at_truth = decomposed_rotation_loss(approach, closing, approach, closing, BETA)
+    # offset 0, cosine -2 (both |cos| = 1), orthogonality 0
+    assert at_truth["rot"].item() == pytest.approx(-2.0, abs=1e-5)
+    generator = torch.Generator().manual_seed(1)
+    for _ in range(5):
+        noisy_a = approach + 0.2 * torch.randn(approach.shape, generator=generator)
+        noisy_c = closing + 0.2 * torch.randn(closing.shape, generator=generator)
+        assert decomposed_rotation_loss(approach, closing, noisy_a, noisy_c, BETA)["rot"] > at_truth["rot"]
+
+
+def test_rotation_losses_do_not_change_with_the_closing_flip():
+    approach, closing = _targets()
+    predicted_a, predicted_c = approach + 0.1, closing - 0.05
+    decomposed = decomposed_rotation_loss(approach, closing, predicted_a, predicted_c, BETA)["rot"]
+    assert decomposed_rotation_loss(approach, closing, predicted_a, -predicted_c, BETA)["rot"].item() == pytest.approx(decomposed.item())
+    assert decomposed_rotation_loss(approach, -closing, predicted_a, predicted_c, BETA)["rot"].item() == pytest.approx(decomposed.item())
+    quaternion = quaternion_rotation_loss(approach, closing, predicted_a, predicted_c)["rot"]
+    assert quaternion_rotation_loss(approach, closing, predicted_a, -predicted_c)["rot"].item() == pytest.approx(quaternion.item(), abs=1e-5)
+
+
+def test_orthogonality_term_is_zero_for_orthogonal_and_grows_with_alignment():
+    approach = torch.tensor([[1.0, 0.0, 0.0]])
+    orthogonal = decomposed_rotation_loss(approach, torch.tensor([[0.0, 1.0, 0.0]]), approach, torch.tensor([[0.0, 1.0, 0.0]]), BETA)
+    tilted = decomposed_rotation_loss(approach, torch.tensor([[0.0, 1.0, 0.0]]), approach, torch.tensor([[0.5, 1.0, 0.0]]), BETA)
+    assert orthogonal["orth"].item() == 0.0
+    assert tilted["orth"].item() == pytest.approx(0.5 / math.sqrt(1.25))
+
+
+def test_quaternion_angle_matches_the_geodesic_angle():
+    approach, closing = _targets(8)
+    target = rotation_matrices(approach, closing)
+    turn = torch.tensor([[1, 0, 0], [0, math.cos(0.3), -math.sin(0.3)], [0, math.sin(0.3), math.cos(0.3)]])
+    turned = target @ turn  # 0.3 rad about each grasp's own approach axis
+    np.testing.assert_allclose(rotation_angle(target, turned).numpy(), 0.3, atol=1e-3)
+    loss = quaternion_rotation_loss(approach, closing, turned[:, :, 0], turned[:, :, 1])["rot"]
+    assert loss.item() == pytest.approx(0.3, abs=1e-3)
+
+
+def test_weighted_cross_entropy_matches_a_hand_computation():
+    logits = torch.tensor([[2.0, 0.0], [0.0, 1.0], [1.0, 1.0]])
+    target = torch.tensor([0, 1, 1])
+    log_p = F.log_softmax(logits, dim=1)
+    weights = [1.0, 5.0, 5.0]
+    expected = -(weights[0] * log_p[0, 0] + weights[1] * log_p[1, 1] + weights[2] * log_p[2, 1]) / sum(weights)
+    assert weighted_cross_entropy(logits, target, (1.0, 5.0)).item() == pytest.approx(expected.item())
+
+
+def _fake_batch_and_outputs(points=50):
+    generator = torch.Generator().manual_seed(0)
+    approach, closing = _targets(points)
+    graspable = torch.zeros(1, points, dtype=torch.bool)
+    graspable[0, :20] = True
+    batch = {
+        "graspable": graspable, "approach": approach[None], "closing": closing[None],
+        "width": torch.full((1, points), 0.05), "depth": torch.full((1, points), 0.02), "score": torch.full((1, points), 0.8),
+        "semantic": torch.ones(1, points, dtype=torch.long), "instance": torch.randint(1, 3, (1, points), generator=generator),
+        "collision": torch.zeros(1, points, dtype=torch.bool),
+    }
+    outputs = {
+        "graspable_logits": torch.randn(1, points, 2, generator=generator),
+        "approach": approach[None].clone(), "closing": closing[None].clone(),
+        "width": torch.full((1, points), 0.06), "depth": torch.full((1, points), 0.02), "score": torch.full((1, points), 0.8),
+        "semantic_logits": torch.randn(1, points, 2, generator=generator),
+        "embedding": torch.randn(1, points, 16, generator=generator),
+        "collision_free_logits": torch.randn(1, points, 2, generator=generator),
+    }
+    return outputs, batch
+
+
+def test_total_combines_the_terms_with_the_paper_weights():
+    outputs, batch = _fake_batch_and_outputs()
+    terms = sscl_loss(outputs, batch, LossConfig())
+    assert terms["width"].item() == pytest.approx(0.01**2)
+    expected = terms["gp"] + terms["rot"] + 100 * terms["width"] + 1000 * terms["depth"] + 10 * terms["score"]
+    expected = expected + terms["sem"] + terms["var"] + terms["dist"] + 0.01 * terms["reg"] + terms["coll"]
+    assert terms["total"].item() == pytest.approx(expected.item(), rel=1e-5)
+    pose_only = sscl_loss(outputs, batch, LossConfig(segmentation=False, collision=False))
+    assert "sem" not in pose_only and "coll" not in pose_only
+    with pytest.raises(ValueError, match="rotation"):
+        LossConfig(rotation="euler")
+
+
+def _candidate_batch(count=6, candidates=4, seed=3):
+    """Graspable points with ``candidates`` distinct valid grasps each (the last one padding)."""
+    generator = torch.Generator().manual_seed(seed)
+    approach, closing = _targets(count * candidates)
+    shape = (1, count, candidates)
+    batch = {
+        "graspable": torch.ones(1, count, dtype=torch.bool),
+        "cand_approach": approach.reshape(*shape, 3), "cand_closing": closing.reshape(*shape, 3),
+        "cand_width": 0.02 + 0.06 * torch.rand(shape, generator=generator),
+        "cand_depth": torch.full(shape, 0.02), "cand_score": torch.full(shape, 0.8),
+        "cand_valid": torch.ones(shape, dtype=torch.bool),
+    }
+    batch["cand_valid"][..., -1] = False
+    for name in ("approach", "closing", "width", "depth", "score"):  # the primary = candidate 0
+        batch[name] = batch[f"cand_{name}"][:, :, 0].clone()
+    return batch
+
+
+def _predict(batch, index):
+    return {name: batch[f"cand_{name}"][:, :, index].clone() for name in ("approach", "closing", "width", "depth", "score")}
+
+
+def test_min_over_candidates_is_minimal_at_every_valid_candidate_and_ignores_padding():
+    batch = _candidate_batch()
+    mask = batch["graspable"]
+    targets = candidate_targets(batch, mask, "multi")
+    for index in range(3):  # any valid candidate is a perfect answer
+        terms = grasp_pose_loss(_predict(batch, index), targets, mask, LossConfig())
+        assert terms["rot"].item() == pytest.approx(-2.0, abs=1e-5)
+        assert terms["width"].item() == pytest.approx(0.0, abs=1e-10)
+    padded = grasp_pose_loss(_predict(batch, 3), targets, mask, LossConfig())  # the padding is not a target
+    assert padded["rot"].item() > -1.9
+    single = grasp_pose_loss(_predict(batch, 1), candidate_targets(batch, mask, "single"), mask, LossConfig())
+    assert single["rot"].item() > -1.9  # the paper's loss only accepts the primary
+
+
+def test_min_over_candidates_does_not_change_with_the_jaw_flip():
+    batch = _candidate_batch()
+    mask = batch["graspable"]
+    prediction = _predict(batch, 1)
+    prediction["approach"] = prediction["approach"] + 0.1
+    for rotation in ("decomposed", "quaternion"):
+        config = LossConfig(rotation=rotation)
+        base = grasp_pose_loss(prediction, candidate_targets(batch, mask, "multi"), mask, config)["rot"].item()
+        flipped = dict(prediction, closing=-prediction["closing"])
+        assert grasp_pose_loss(flipped, candidate_targets(batch, mask, "multi"), mask, config)["rot"].item() == pytest.approx(base, abs=1e-5)
+
+
+def test_with_one_candidate_multi_equals_the_single_label_loss():
+    outputs, fake = _fake_batch_and_outputs()
+    points = fake["graspable"].shape[1]
+    batch = _candidate_batch(count=points, candidates=1)
+    batch["cand_valid"][:] = True
+    merged = {**fake, **batch}
+    multi = sscl_loss(outputs, merged, LossConfig(labels="multi"))
+    single = sscl_loss(outputs, merged, LossConfig(labels="single"))
+    for name in ("rot", "width", "depth", "score", "total"):
+        assert multi[name].item() == pytest.approx(single[name].item(), rel=1e-6)
+    with pytest.raises(ValueError, match="labels"):
+        LossConfig(labels="many")
+
+
+def _binned_prediction(batch, bins, logits, index):
+    """Outputs of an approach-bin network that chose bin ``argmax(logits)`` and, given it, the
+    closing, width, ... of candidate ``index``."""
+    directions = torch.from_numpy(fibonacci_sphere(bins)).float()
+    prediction = _predict(batch, index)
+    prediction["approach_logits"] = logits
+    prediction["approach"] = directions[logits.argmax(-1)]
+    return prediction
+
+
+def _binned_case(bins=300):
+    """Candidates, their targets, the bin directions and each candidate's nearest bin (G, K)."""
+    batch = _candidate_batch()
+    mask = batch["graspable"]
+    targets = candidate_targets(batch, mask, "multi")
+    directions = torch.from_numpy(fibonacci_sphere(bins)).float()
+    return batch, mask, targets, directions, (targets["approach"] @ directions.T).argmax(-1)
+
+
+def test_approach_bin_loss_accepts_any_candidate_and_ignores_padding():
+    bins = 300
+    batch, mask, targets, directions, nearest_bin = _binned_case(bins)
+    confident = torch.full((len(nearest_bin), bins), -20.0)
+    for index in range(3):  # all the mass on the nearest bin of any valid candidate: ~zero loss
+        logits = confident.scatter(1, nearest_bin[:, index : index + 1], 20.0)
+        assert approach_bin_loss(logits, targets["approach"], targets["valid"], 15.0).max().item() < 1e-6
+    padding_only = confident.scatter(1, nearest_bin[:, 3:4], 20.0)
+    far = (targets["approach"][:, :3] @ directions[nearest_bin[:, 3]].unsqueeze(-1)).squeeze(-1).max(1).values < np.cos(np.radians(15))
+    assert (approach_bin_loss(padding_only, targets["approach"], targets["valid"], 15.0)[far] > 10).all()
+    uniform = approach_bin_loss(torch.zeros(len(nearest_bin), bins), targets["approach"], targets["valid"], 15.0)
+    assert ((uniform > 0) & (uniform < math.log(bins))).all()  # some bins are positive, not all
+
+
+def test_binned_rotation_loss_learns_closing_of_the_candidate_nearest_the_chosen_bin():
+    bins = 300
+    batch, mask, targets, directions, nearest_bin = _binned_case(bins)
+    logits = torch.full((1, len(nearest_bin), bins), -20.0)
+    logits[0] = logits[0].scatter(1, nearest_bin[:, 1:2], 20.0)  # the network picks candidate 1
+    right = grasp_pose_loss(_binned_prediction(batch, bins, logits, 1), targets, mask, LossConfig())
+    wrong = grasp_pose_loss(_binned_prediction(batch, bins, logits, 2), targets, mask, LossConfig())
+    assert right["rot_cos"].item() == pytest.approx(-1.0, abs=1e-5) and right["width"].item() < 1e-10
+    assert wrong["rot_cos"].item() > -0.99 and wrong["rot"].item() > right["rot"].item()
+    flipped = _binned_prediction(batch, bins, logits, 1)
+    flipped["closing"] = -flipped["closing"]  # the jaw symmetry
+    assert grasp_pose_loss(flipped, targets, mask, LossConfig())["rot"].item() == pytest.approx(right["rot"].item(), abs=1e-5)
