@@ -186,12 +186,12 @@ def create_app(settings: Settings | None = None, service: GraspService | None = 
         summary="Grasps for the whole scene, grouped per instance",
     )
     async def grasps(request: Request, service: Service, format: Annotated[str, Query(pattern="^(json|graspnet)$")] = "json"):
-        response = await service.detect(await parse_grasp_request(request))
-        if format == "graspnet":
+        scene_id, scene = await service.scene(await parse_grasp_request(request))
+        if format == "graspnet":  # the grasps as graspnetAPI's GraspGroup rows, without building the JSON answer
             buffer = io.BytesIO()
-            np.save(buffer, service.graspnet_array(response.scene_id))
-            return Response(buffer.getvalue(), media_type="application/octet-stream", headers={"X-Scene-Id": response.scene_id})
-        return response
+            np.save(buffer, scene.result.grasps.to_graspnet_array())
+            return Response(buffer.getvalue(), media_type="application/octet-stream", headers={"X-Scene-Id": scene_id})
+        return service.response(scene_id, scene, scene.result)
 
     @app.post("/grasps/{instance}", response_model=GraspResponse, responses=ERRORS, summary="Grasps for one target instance")
     async def target_grasps(instance: Annotated[int, Path(ge=0, description="instance id; 0 to name it by pixel or point")],

@@ -26,7 +26,7 @@ from scipy.spatial.transform import Rotation
 
 from model.geometry.camera import Intrinsics
 from model.net.checkpoint import BUNDLED_WEIGHTS, load_network, read_metadata
-from model.geometry.gripper import load_gripper
+from model.geometry.gripper import gripper_from_metadata, load_gripper
 from model.pipeline.observation import InvalidObservation, Observation, Workspace
 from model.pipeline.planner import GraspPlanner, OperatingPoint, PlanResult, PlannerOptions
 from model.net.network import parameter_count
@@ -82,6 +82,7 @@ class Settings:
     port: int = 8000
     grpc_port: int = 0  # 0: no gRPC server in this process
     api_token: str = ""  # when set, every route but /healthz needs "Authorization: Bearer <token>"
+    gripper: str = ""  # a named gripper YAML (or a path); it must be the one the weights were trained for
 
     def authorized(self, authorization: str | None) -> bool:
         """Whether an Authorization header (or gRPC metadata) value passes; constant-time."""
@@ -93,7 +94,7 @@ class Settings:
     def from_env(cls, environ: dict | None = None) -> "Settings":
         environ = os.environ if environ is None else environ
         kinds = {"weights": Path, "device": str, "workers": int, "queue_size": int, "cache_size": int, "cache_bytes": int, "torch_threads": int,
-                 "max_body_bytes": int, "max_pixels": int, "request_timeout_s": float, "log_level": str, "host": str, "port": int, "grpc_port": int, "api_token": str}
+                 "max_body_bytes": int, "max_pixels": int, "request_timeout_s": float, "log_level": str, "host": str, "port": int, "grpc_port": int, "api_token": str, "gripper": str}
         values = {}
         for name, kind in kinds.items():
             key = f"SSCL_{name.upper()}"
@@ -182,9 +183,12 @@ class GraspService:
     def __init__(self, settings: Settings):
         self.settings = settings
         torch.set_num_threads(settings.torch_threads)
-        self.gripper = load_gripper()
         network = load_network(settings.weights, settings.device)
         self.metadata = read_metadata(settings.weights)
+        self.gripper = gripper_from_metadata(self.metadata)
+        if settings.gripper and load_gripper(settings.gripper) != self.gripper:
+            raise ValueError(f"SSCL_GRIPPER={settings.gripper} is not the gripper {settings.weights} was trained for "
+                             f"({self.gripper.name}: {self.gripper.as_dict()}); unset it or use weights trained for it")
         self.planner = GraspPlanner(network, self.gripper, settings.device, operating_point=OperatingPoint.from_metadata(self.metadata))
         self.model_info = ModelInfo(
             name="sscl", version=str(self.metadata.get("version", "0.1.0")),
@@ -271,24 +275,26 @@ class GraspService:
         self._remember(scene_id, scene)
         return scene
 
-    async def detect(self, request: GraspRequest, scene_id: str | None = None) -> GraspResponse:
+    async def scene(self, request: GraspRequest, scene_id: str | None = None) -> tuple[str, CachedScene]:
+        """The planned scene of a request (from the cache when the same observation came before)."""
         scene_id = scene_id or scene_hash(request.model_dump_json().encode())
         try:
-            scene = self.cached(scene_id)
+            return scene_id, self.cached(scene_id)
         except NotFound:
-            scene = await self._run(self._plan, request, scene_id)
+            return scene_id, await self._run(self._plan, request, scene_id)
+
+    async def detect(self, request: GraspRequest) -> GraspResponse:
+        scene_id, scene = await self.scene(request)
         return self.response(scene_id, scene, scene.result)
 
     async def target(self, instance: int | None, target: TargetRequest) -> GraspResponse:
         """Grasps for one instance, named by id, pixel or point, on a cached or resent scene."""
         if target.scene is not None:
-            scene_id = target.scene_id or scene_hash(target.scene.model_dump_json().encode())
-            await self.detect(target.scene, scene_id)
+            scene_id, scene = await self.scene(target.scene, target.scene_id)
         elif target.scene_id is None:
             raise InvalidObservation("scene_id", "give scene_id of an earlier /grasps response, or the scene itself")
         else:
-            scene_id = target.scene_id
-        scene = self.cached(scene_id)
+            scene_id, scene = target.scene_id, self.cached(target.scene_id)
         instance = self._resolve_instance(scene, instance, target)
         options = replace(scene.options, target_instance=instance)
         result = await self._run(self.planner.finish, scene.result.cloud, scene.result.network_output, options)
@@ -357,8 +363,6 @@ class GraspService:
             grasps=out, reason=result.reason, below_operating_point=result.below_operating_point, timings_ms={k: round(v, 2) for k, v in result.timings.items()},
         )
 
-    def graspnet_array(self, scene_id: str) -> np.ndarray:
-        return self.cached(scene_id).result.grasps.to_graspnet_array()
 
     def overlay_png(self, scene_id: str) -> bytes:
         from service.overlay import draw_grasps

@@ -193,12 +193,22 @@ class Jaco2Adapter:
     def finger_action(self) -> str:
         return f"/{self.config.name}_driver/fingers_action/finger_positions"
 
-    def tool_poses(self, grasp: GraspOut, base_from_camera: np.ndarray) -> dict[str, np.ndarray]:
-        """Base-frame tool poses of the plan's arm steps for one camera-frame grasp."""
-        rotation = base_from_camera[:3, :3] @ np.asarray(grasp.rotation)
-        fingertip = base_from_camera[:3, :3] @ np.asarray(grasp.translation) + base_from_camera[:3, 3] + grasp.depth * rotation[:, 0]
-        tool = z_approach_from_graspnet(rotation)
+    @staticmethod
+    def base_grasp(grasp: GraspOut, base_from_camera: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+        """The grasp's base-frame rotation and translation: the service's own when it sent them
+        (the request carried camera_pose), else the camera-frame grasp moved by base_from_camera."""
+        if grasp.rotation_base is not None and grasp.translation_base is not None:
+            return np.asarray(grasp.rotation_base), np.asarray(grasp.translation_base)
+        if base_from_camera is None:
+            raise ValueError("the grasp has no base-frame pose: send camera_pose with the request or give base_from_camera")
+        return base_from_camera[:3, :3] @ np.asarray(grasp.rotation), base_from_camera[:3, :3] @ np.asarray(grasp.translation) + base_from_camera[:3, 3]
+
+    def tool_poses(self, grasp: GraspOut, base_from_camera: np.ndarray | None = None) -> dict[str, np.ndarray]:
+        """Base-frame tool poses of the plan's arm steps for one grasp."""
+        rotation, translation = self.base_grasp(grasp, base_from_camera)
         approach = rotation[:, 0]
+        fingertip = translation + grasp.depth * approach
+        tool = z_approach_from_graspnet(rotation)
         at_grasp = fingertip - self.config.hand.tool_offset * approach
         poses = {
             "pregrasp": _pose(tool, at_grasp - self.config.pregrasp_distance * approach),
@@ -208,42 +218,43 @@ class Jaco2Adapter:
         poses["retreat"] = _pose(tool, poses["lift"][:3, 3] - self.config.pregrasp_distance * approach)
         return poses
 
-    def check(self, grasp: GraspOut, base_from_camera: np.ndarray) -> tuple[str | None, dict]:
-        """None if the grasp passes every safety check, else the reason; and the IK solutions."""
+    def check(self, grasp: GraspOut, base_from_camera: np.ndarray | None = None) -> tuple[str | None, dict, dict]:
+        """None if the grasp passes every safety check, else the reason; the tool poses and their
+        IK solutions."""
         config = self.config
-        rotation = base_from_camera[:3, :3] @ np.asarray(grasp.rotation)
         if grasp.width > config.hand.stroke:
-            return f"too wide: {grasp.width:.3f} m exceeds the {config.hand.name} stroke {config.hand.stroke:.3f} m", {}
+            return f"too wide: {grasp.width:.3f} m exceeds the {config.hand.name} stroke {config.hand.stroke:.3f} m", {}, {}
+        rotation, _ = self.base_grasp(grasp, base_from_camera)
         if rotation[2, 0] > config.max_upward_approach:
-            return f"approach from below the table (approach z component {rotation[2, 0]:.2f})", {}
+            return f"approach from below the table (approach z component {rotation[2, 0]:.2f})", {}, {}
         poses = self.tool_poses(grasp, base_from_camera)
         lower, upper = np.asarray(config.workspace_lower), np.asarray(config.workspace_upper)
         fingertip = poses["grasp"][:3, 3] + config.hand.tool_offset * rotation[:, 0]
         for name, point in [("grasp point", fingertip)] + [(n, p[:3, 3]) for n, p in poses.items()]:
             if np.any(point < lower) or np.any(point > upper):
-                return f"outside the workspace: {name} at {np.round(point, 3).tolist()}", {}
+                return f"outside the workspace: {name} at {np.round(point, 3).tolist()}", poses, {}
         if fingertip[2] < config.table_height + config.table_clearance:
-            return f"too close to the table: fingertips at z {fingertip[2]:.3f} m", {}
+            return f"too close to the table: fingertips at z {fingertip[2]:.3f} m", poses, {}
         joints = {}
         if config.robot.startswith("j2n6"):
             seed = HOME_JOINTS
             for name in ("pregrasp", "grasp", "lift", "retreat"):
                 solution = inverse_kinematics(poses[name], seed=seed)
                 if not solution.success:
-                    return f"unreachable: no IK solution for the {name} pose ({solution.position_error * 1000:.0f} mm off)", {}
+                    return f"unreachable: no IK solution for the {name} pose ({solution.position_error * 1000:.0f} mm off)", poses, {}
                 joints[name] = solution.joints.tolist()
                 seed = solution.joints
-        return None, joints
+        return None, poses, joints
 
-    def plan(self, grasps: list[GraspOut], base_from_camera: np.ndarray) -> tuple[Plan | None, list[tuple[GraspOut, str]]]:
-        """The best-scoring grasp that passes every check, its plan, and why the others were refused."""
+    def plan(self, grasps: list[GraspOut], base_from_camera: np.ndarray | None = None) -> tuple[Plan | None, list[tuple[GraspOut, str]]]:
+        """The best-scoring grasp that passes every check, its plan, and why the others were refused.
+        ``base_from_camera`` may be left out when the service answered with base-frame poses."""
         rejected = []
         for grasp in sorted(grasps, key=lambda g: -g.score):
-            reason, joints = self.check(grasp, base_from_camera)
+            reason, poses, joints = self.check(grasp, base_from_camera)
             if reason is not None:
                 rejected.append((grasp, reason))
                 continue
-            poses = self.tool_poses(grasp, base_from_camera)
             opened = self.config.turns_for_width(grasp.width + self.config.open_margin)
             closed = self.config.hand.closed_turns
             steps = [

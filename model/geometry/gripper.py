@@ -17,7 +17,9 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-DEFAULT_GRIPPER_PATH = Path(__file__).resolve().parents[1] / "config" / "gripper_graspnet.yaml"
+CONFIG_DIR = Path(__file__).resolve().parents[1] / "config"
+DEFAULT_GRIPPER = "graspnet"  # model/config/gripper_<name>.yaml
+DEFAULT_GRIPPER_PATH = CONFIG_DIR / f"gripper_{DEFAULT_GRIPPER}.yaml"
 
 
 @dataclass(frozen=True)
@@ -81,6 +83,22 @@ class GripperGeometry:
         return np.sqrt(half_y**2 + reach_x**2 + (self.height / 2) ** 2)
 
 
-def load_gripper(path: str | Path | None = None) -> GripperGeometry:
-    """The configured gripper; the GraspNet evaluation gripper by default."""
-    return GripperGeometry.from_yaml(path or DEFAULT_GRIPPER_PATH)
+def gripper_names() -> list[str]:
+    return sorted(path.stem.removeprefix("gripper_") for path in CONFIG_DIR.glob("gripper_*.yaml"))
+
+
+def load_gripper(name_or_path: str | Path | None = None) -> GripperGeometry:
+    """A named gripper (``model/config/gripper_<name>.yaml``) or a YAML file; the GraspNet
+    evaluation gripper by default."""
+    name_or_path = name_or_path or DEFAULT_GRIPPER
+    named = CONFIG_DIR / f"gripper_{name_or_path}.yaml"
+    path = named if named.is_file() else Path(name_or_path)
+    if not path.is_file():
+        raise ValueError(f"gripper {str(name_or_path)!r} is neither one of {gripper_names()} nor a YAML file")
+    return GripperGeometry.from_yaml(path)
+
+
+def gripper_from_metadata(metadata: dict) -> GripperGeometry:
+    """The gripper a weights file was trained for. Files written before it was recorded were all
+    trained on labels of the default gripper."""
+    return GripperGeometry(**metadata["gripper"]) if "gripper" in metadata else load_gripper()

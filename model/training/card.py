@@ -23,6 +23,7 @@ import numpy as np  # noqa: E402
 import torch  # noqa: E402
 from torch.utils.data import DataLoader  # noqa: E402
 
+from model.geometry.gripper import gripper_from_metadata  # noqa: E402
 from model.net.checkpoint import BUNDLED_WEIGHTS, load_network, read_metadata, save_weights  # noqa: E402
 from model.data.views import view_paths  # noqa: E402
 from model.training.dataset import ViewDataset  # noqa: E402
@@ -86,7 +87,8 @@ def bundle(weights: Path, operating_point: dict) -> None:
     network = load_network(weights)
     metadata = read_metadata(weights)
     metadata.pop("network_config")
-    save_weights(BUNDLED_WEIGHTS, network, {**metadata, "operating_point": operating_point})
+    gripper = gripper_from_metadata(metadata).as_dict()
+    save_weights(BUNDLED_WEIGHTS, network, {**metadata, "gripper": gripper, "operating_point": operating_point})
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -33,6 +33,7 @@ from torch.nn.parallel import DistributedDataParallel
 from torch.utils.data import DataLoader, DistributedSampler
 from tqdm import tqdm
 
+from model.geometry.gripper import DEFAULT_GRIPPER, load_gripper
 from model.net.checkpoint import load_network, load_training_state, save_training_state, save_weights
 from model.training.schedule import StepSchedule, steps_for_budget
 from model.data.views import view_paths
@@ -60,7 +61,8 @@ class TrainConfig:
     decay_start: float = 0.7
     min_lr: float = 1e-5
     decode_points: int | None = None
-    init_weights: str | None = None  # start from these weights (same network config) instead of from scratch
+    init_weights: str | None = None  # start from these weights (shared tensors) instead of from scratch
+    gripper: str = DEFAULT_GRIPPER  # the gripper the views were labelled for; recorded in the weights
     weight_decay: float = 0.0
     workers: int = 2
     threads: int | None = None
@@ -306,7 +308,8 @@ def train(config: TrainConfig) -> dict:
         "replica_checksums": checksums,
     }
     if rank == 0:
-        save_weights(out / "weights.safetensors", network, {"train_config": json.loads(json.dumps(config.__dict__)), **summary})
+        save_weights(out / "weights.safetensors", network,
+                     {"train_config": json.loads(json.dumps(config.__dict__)), "gripper": load_gripper(config.gripper).as_dict(), **summary})
         atomic_save_json(out / "summary.json", summary)
     if world > 1:
         dist.barrier()

@@ -79,7 +79,7 @@ def test_unreachable_below_table_and_too_wide_grasps_are_rejected_with_reasons()
     assert [s.name for s in plan.steps] == ["open", "pregrasp", "grasp", "close", "lift", "retreat"]
     far = _grasp([1.1, 0.0, 0.3], np.array([1.0, 0, 0]), np.array([0, 1.0, 0]), score=0.7)
     roomy = Jaco2Adapter(AdapterConfig(workspace_lower=(-2, -2, -1), workspace_upper=(2, 2, 2)))
-    reason, _ = roomy.check(far, np.eye(4))
+    reason, _, _ = roomy.check(far, np.eye(4))
     assert reason is not None and "unreachable" in reason
 
 
@@ -133,7 +133,7 @@ def test_the_hand_comes_from_its_yaml_and_bounds_the_opening(tmp_path):
     narrow.write_text("name: narrow\nstroke: 0.05\ntool_offset: 0.12\nclosed_turns: 6800\n")
     adapter = Jaco2Adapter(AdapterConfig(hand=HandConfig.load(narrow)))
     grasp = _grasp([0.3, -0.3, 0.12], DOWN, np.array([1.0, 0, 0]), width=0.06)
-    reason, _ = adapter.check(grasp, np.eye(4))
+    reason, _, _ = adapter.check(grasp, np.eye(4))
     assert reason.startswith("too wide") and "narrow" in reason
     wide = Jaco2Adapter()  # the KG-3 takes it; its tool frame sits tool_offset behind the fingertips
     poses = wide.tool_poses(grasp, np.eye(4))
@@ -231,3 +231,17 @@ def test_cli_dry_run_against_a_real_server(tmp_path, sample_paths, capsys):
         assert [step["name"] for step in plan["steps"]] == ["open", "pregrasp", "grasp", "close", "lift", "retreat"]
     else:
         assert code == 1 and "no grasp passed the checks" in err
+
+
+def test_the_service_base_frame_pose_is_used_when_it_came_with_the_grasp():
+    camera_grasp = _grasp([0.0, 0.0, 0.5], np.array([0.0, 0.0, 1.0]), np.array([1.0, 0, 0]), width=0.06)
+    base_rotation = np.stack([DOWN, [1.0, 0, 0], np.cross(DOWN, [1.0, 0, 0])], axis=1)
+    grasp = camera_grasp.model_copy(update={"translation_base": (0.3, -0.3, 0.12), "rotation_base": tuple(map(tuple, base_rotation.tolist()))})
+    adapter = Jaco2Adapter()
+    plan, rejected = adapter.plan([grasp])  # no camera pose needed: the service sent the base-frame pose
+    assert plan is not None, rejected
+    wrong_camera_pose = np.diag([1.0, -1.0, -1.0, 1.0])  # ignored: the service's pose wins
+    np.testing.assert_allclose(adapter.tool_poses(grasp, wrong_camera_pose)["grasp"], adapter.tool_poses(grasp)["grasp"])
+    np.testing.assert_allclose(adapter.tool_poses(grasp)["grasp"][:3, 2], DOWN)
+    with pytest.raises(ValueError, match="camera_pose"):
+        adapter.tool_poses(camera_grasp)
