@@ -107,7 +107,7 @@ class GraspClient:
         self.http = httpx.Client(base_url=base_url, timeout=timeout, transport=transport, headers=_auth(token))
         self.retry = retry
 
-    def __enter__(self) -> "GraspClient":
+    def __enter__(self) -> GraspClient:
         return self
 
     def __exit__(self, *exc) -> None:
@@ -153,7 +153,7 @@ class AsyncGraspClient:
         self.http = httpx.AsyncClient(base_url=base_url, timeout=timeout, transport=transport, headers=_auth(token))
         self.retry = retry
 
-    async def __aenter__(self) -> "AsyncGraspClient":
+    async def __aenter__(self) -> AsyncGraspClient:
         return self
 
     async def __aexit__(self, *exc) -> None:

@@ -50,7 +50,7 @@ class CameraIntrinsics(Strict):
     depth_scale: float = Field(1000.0, gt=0, description="depth PNG units per metre (1000: millimetres); ignored for float .npy depth in metres")
 
     @model_validator(mode="after")
-    def _principal_point_inside(self) -> "CameraIntrinsics":
+    def _principal_point_inside(self) -> CameraIntrinsics:
         if not (0 <= self.cx <= self.width and 0 <= self.cy <= self.height):
             raise ValueError(f"principal point ({self.cx}, {self.cy}) lies outside the {self.width}x{self.height} image")
         return self
@@ -62,7 +62,7 @@ class WorkspaceBox(Strict):
     frame: Literal["camera", "base"] = Field("camera", description="'base' needs camera_pose")
 
     @model_validator(mode="after")
-    def _ordered(self) -> "WorkspaceBox":
+    def _ordered(self) -> WorkspaceBox:
         if any(low >= high for low, high in zip(self.lower, self.upper)):
             raise ValueError("workspace.lower must be below workspace.upper on every axis")
         return self
@@ -92,7 +92,7 @@ class GraspRequest(Strict):
     options: GraspOptions = Field(default_factory=GraspOptions)
 
     @model_validator(mode="after")
-    def _one_input(self) -> "GraspRequest":
+    def _one_input(self) -> GraspRequest:
         if (self.depth is None) == (self.points is None):
             raise ValueError("give exactly one of depth (with intrinsics) or points")
         if self.depth is not None and self.intrinsics is None:

@@ -10,11 +10,11 @@ import time
 import numpy as np
 import torch
 
-from model.net.checkpoint import BUNDLED_WEIGHTS, load_network
 from model.data.views import load_view, view_paths
+from model.net.checkpoint import BUNDLED_WEIGHTS, load_network
+from model.net.network import fuse_for_inference
 from model.pipeline.observation import Observation
 from model.pipeline.planner import PlannerOptions, prepare_cloud
-from model.net.network import fuse_for_inference
 
 
 def median_ms(function, runs: int) -> float:

@@ -18,9 +18,9 @@ import torch
 from torch.utils.data import default_collate
 
 from model.data.views import view_paths
+from model.net.network import SSCLNet, parameter_count
 from model.training.dataset import ViewDataset
 from model.training.losses import LossConfig, sscl_loss
-from model.net.network import SSCLNet, parameter_count
 from model.training.train import at_rows
 
 SAMPLE = Path(__file__).resolve().parents[1] / "tests" / "data" / "sample"

@@ -22,10 +22,10 @@ from prometheus_client import CONTENT_TYPE_LATEST, generate_latest
 from pydantic import ValidationError
 from starlette.datastructures import UploadFile
 
+from clients.schemas import ErrorResponse, GraspRequest, GraspResponse, ModelInfo, TargetRequest
 from model.pipeline.observation import InvalidObservation
 from service.core import GraspService, NotFound, ServiceBusy, Settings
 from service.decoding import TooLarge, decode_points
-from clients.schemas import ErrorResponse, GraspRequest, GraspResponse, ModelInfo, TargetRequest
 
 log = logging.getLogger("service")
 

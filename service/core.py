@@ -24,13 +24,6 @@ import torch
 from prometheus_client import CollectorRegistry, Counter, Gauge, Histogram, ProcessCollector
 from scipy.spatial.transform import Rotation
 
-from model.geometry.camera import Intrinsics
-from model.net.checkpoint import BUNDLED_WEIGHTS, load_network, read_metadata
-from model.geometry.gripper import gripper_from_metadata, load_gripper
-from model.pipeline.observation import InvalidObservation, Observation, Workspace
-from model.pipeline.planner import GraspPlanner, OperatingPoint, PlanResult, PlannerOptions
-from model.net.network import parameter_count
-from service.decoding import DEFAULT_MAX_PIXELS, check_pixels, decode_base64, decode_color, decode_depth, decode_points
 from clients.schemas import (
     Box2D,
     Box3D,
@@ -41,6 +34,13 @@ from clients.schemas import (
     ModelInfo,
     TargetRequest,
 )
+from model.geometry.camera import Intrinsics
+from model.geometry.gripper import gripper_from_metadata, load_gripper
+from model.net.checkpoint import BUNDLED_WEIGHTS, load_network, read_metadata
+from model.net.network import parameter_count
+from model.pipeline.observation import InvalidObservation, Observation, Workspace
+from model.pipeline.planner import GraspPlanner, OperatingPoint, PlannerOptions, PlanResult
+from service.decoding import DEFAULT_MAX_PIXELS, check_pixels, decode_base64, decode_color, decode_depth, decode_points
 
 log = logging.getLogger("service")
 
@@ -91,7 +91,7 @@ class Settings:
         return hmac.compare_digest((authorization or "").encode(), f"Bearer {self.api_token}".encode())
 
     @classmethod
-    def from_env(cls, environ: dict | None = None) -> "Settings":
+    def from_env(cls, environ: dict | None = None) -> Settings:
         environ = os.environ if environ is None else environ
         kinds = {"weights": Path, "device": str, "workers": int, "queue_size": int, "cache_size": int, "cache_bytes": int, "torch_threads": int,
                  "max_body_bytes": int, "max_pixels": int, "request_timeout_s": float, "log_level": str, "host": str, "port": int, "grpc_port": int, "api_token": str, "gripper": str}

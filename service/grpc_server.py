@@ -19,11 +19,11 @@ import logging
 import grpc
 from pydantic import ValidationError
 
+from clients.schemas import GraspRequest, GraspResponse, TargetRequest
 from model.pipeline.observation import InvalidObservation
 from service.core import GraspService, NotFound, ServiceBusy, Settings
 from service.decoding import TooLarge
 from service.grpc_gen import grasp_pb2, grasp_pb2_grpc
-from clients.schemas import GraspRequest, GraspResponse, TargetRequest
 
 log = logging.getLogger("service.grpc")
 

@@ -19,8 +19,8 @@ import httpx
 import numpy as np
 
 from clients.encoding import rgbd_request
-from model.data.views import load_view, view_paths
 from clients.schemas import GraspOptions
+from model.data.views import load_view, view_paths
 
 SAMPLE = Path(__file__).resolve().parents[1] / "tests" / "data" / "sample"
 

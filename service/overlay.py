@@ -8,8 +8,8 @@ import io
 import numpy as np
 from PIL import Image, ImageDraw
 
-from model.geometry.camera import Intrinsics, project
 from model.geometry.boxes import box_corners
+from model.geometry.camera import Intrinsics, project
 from model.geometry.grasp import GraspSet
 from model.geometry.gripper import GripperGeometry
 

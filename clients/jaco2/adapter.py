@@ -45,7 +45,7 @@ class HandConfig:
                 raise ValueError(f"hand {name} must be positive, got {getattr(self, name)}")
 
     @classmethod
-    def load(cls, name_or_path: str | Path = "kg3") -> "HandConfig":
+    def load(cls, name_or_path: str | Path = "kg3") -> HandConfig:
         """A named hand (``HANDS``) or a YAML file with the same fields."""
         path = HANDS.get(str(name_or_path), Path(name_or_path))
         if not path.is_file():
@@ -65,7 +65,7 @@ class Calibration:
     transform: np.ndarray  # T_tool_cam or T_base_cam
 
     @classmethod
-    def from_yaml(cls, path: str | Path) -> "Calibration":
+    def from_yaml(cls, path: str | Path) -> Calibration:
         values = yaml.safe_load(Path(path).read_text())
         if "T_tool_cam" in values:
             return cls("eye_in_hand", _matrix(values["T_tool_cam"], "T_tool_cam"))
@@ -120,7 +120,7 @@ class AdapterConfig:
             raise ValueError(f"robot must be one of {sorted(ROBOTS)}, got {self.robot!r}")
 
     @classmethod
-    def from_yaml(cls, path: str | Path | None) -> "AdapterConfig":
+    def from_yaml(cls, path: str | Path | None) -> AdapterConfig:
         if path is None:
             return cls()
         values = yaml.safe_load(Path(path).read_text()) or {}

@@ -27,9 +27,9 @@ from tqdm import tqdm
 
 from model.data.annotate import AnnotationCache, annotate_object
 from model.data.generate import RESOLUTIONS, GenerationConfig, SceneGenerator, shard_indices
-from model.data.objects import SPLITS, get_object, usable_objects
 from model.data.label_quality import label_quality
 from model.data.labels import LabelConfig
+from model.data.objects import SPLITS, get_object, usable_objects
 from model.data.views import load_view, view_paths
 from model.geometry.gripper import load_gripper
 
@@ -82,7 +82,7 @@ def annotate(args: argparse.Namespace) -> int:
     cache = AnnotationCache(args.cache, load_gripper())
     with multiprocessing.get_context("spawn").Pool(args.workers) as pool:
         jobs = pool.imap_unordered(partial(annotate_object, cache), names)
-        for name, count, elapsed in tqdm(jobs, total=len(names), unit="object"):
+        for _name, count, elapsed in tqdm(jobs, total=len(names), unit="object"):
             counts.append(count)
             if np.isfinite(elapsed):
                 seconds.append(elapsed)

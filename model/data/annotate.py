@@ -20,11 +20,11 @@ import open3d as o3d
 
 from model.data.collision import CollisionMesh, collides_with_meshes
 from model.data.objects import ObjectSpec, get_object, scaled_mesh
-from model.storage import atomic_save_npz
+from model.data.quality import find_jaw_contacts, minimum_friction, raycasting_scene, score_from_friction
 from model.geometry.frames import canonicalize_closing, fibonacci_sphere, grasp_rotation, normalize
 from model.geometry.grasp import GraspSet
 from model.geometry.gripper import GripperGeometry
-from model.data.quality import find_jaw_contacts, minimum_friction, raycasting_scene, score_from_friction
+from model.storage import atomic_save_npz
 
 log = logging.getLogger(__name__)
 

@@ -15,18 +15,18 @@ from pathlib import Path
 
 import numpy as np
 
-from model.geometry.camera import sample_d435_intrinsics
-from model.data.collision import CollisionMesh
 from model.data.annotate import AnnotationCache, AnnotationConfig
+from model.data.collision import CollisionMesh
 from model.data.labels import LabelConfig, label_points, scene_grasps_in_camera
 from model.data.objects import ObjectSpec, get_object, scaled_mesh, usable_objects
 from model.data.render import random_albedos, render, sample_viewpoint
 from model.data.scenes import PhysicsExploded, build_scene
-from model.storage import atomic_save_json
 from model.data.views import View, load_view_geometry, save_view
+from model.geometry.camera import sample_d435_intrinsics
 from model.geometry.frames import transform_points
 from model.geometry.gripper import GripperGeometry, load_gripper
 from model.geometry.pointcloud import DEFAULT_NUM_POINTS, box_mask, cloud_from_rgbd, sample_indices
+from model.storage import atomic_save_json
 
 log = logging.getLogger(__name__)
 

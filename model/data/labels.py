@@ -23,7 +23,6 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from model.data.collision import CollisionMesh, collides_with_meshes
-
 from model.geometry.boxes import below_plane
 from model.geometry.frames import canonicalize_closing, invert_transform
 from model.geometry.grasp import GraspSet
@@ -57,7 +56,7 @@ class CandidateTable:
     collision: np.ndarray  # (M,) bool
 
     @classmethod
-    def from_grasps(cls, grasps: GraspSet, collision: np.ndarray) -> "CandidateTable":
+    def from_grasps(cls, grasps: GraspSet, collision: np.ndarray) -> CandidateTable:
         return cls(
             translation=grasps.translations.astype(np.float32),
             approach=grasps.approaches.astype(np.float32),
@@ -72,7 +71,7 @@ class CandidateTable:
         return {f"candidate_{f.name}": getattr(self, f.name) for f in fields(self)}
 
     @classmethod
-    def from_arrays(cls, arrays) -> "CandidateTable":
+    def from_arrays(cls, arrays) -> CandidateTable:
         return cls(**{f.name: arrays[f"candidate_{f.name}"] for f in fields(cls)})
 
 
@@ -100,7 +99,7 @@ class PointLabels:
         return {**arrays, **self.table.as_arrays()}
 
     @classmethod
-    def from_arrays(cls, arrays) -> "PointLabels":
+    def from_arrays(cls, arrays) -> PointLabels:
         return cls(
             table=CandidateTable.from_arrays(arrays),
             **{name: arrays[f"label_{name}"] for name in cls.per_point_fields()},

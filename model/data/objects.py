@@ -17,7 +17,7 @@ from __future__ import annotations
 import hashlib
 import logging
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cache, lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -150,7 +150,7 @@ def scaled_mesh(spec: ObjectSpec) -> o3d.geometry.TriangleMesh:
     return mesh
 
 
-@lru_cache(maxsize=None)
+@cache
 def usable_objects(split: str) -> tuple[ObjectSpec, ...]:
     """The split's objects whose meshes load; an unreadable one is skipped with a logged reason."""
     specs = []

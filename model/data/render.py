@@ -14,8 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 import open3d as o3d
 
-from model.geometry.camera import Intrinsics, pixel_grid
 from model.data.scenes import TABLE_HALF_SIZE
+from model.geometry.camera import Intrinsics, pixel_grid
 from model.geometry.frames import look_at, normalize
 
 BACKGROUND = 0  # instance id of the table and of empty space

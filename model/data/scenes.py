@@ -12,10 +12,10 @@ from dataclasses import dataclass
 
 import numpy as np
 import pybullet
+from scipy.spatial.transform import Rotation
 
 from model.data.objects import ObjectSpec, load_mesh
 from model.geometry.frames import make_transform, random_rotations
-from scipy.spatial.transform import Rotation
 
 log = logging.getLogger(__name__)
 
@@ -52,7 +52,7 @@ class TableSimulation:
         self.bodies: list[int] = []
         self.centres: list[np.ndarray] = []
 
-    def __enter__(self) -> "TableSimulation":
+    def __enter__(self) -> TableSimulation:
         return self
 
     def __exit__(self, *exc) -> None:

@@ -12,8 +12,8 @@ from pathlib import Path
 
 import numpy as np
 
-from model.geometry.camera import Intrinsics
 from model.data.labels import PointLabels, empty_labels
+from model.geometry.camera import Intrinsics
 from model.storage import atomic_save_npz
 
 # 2: per-point candidate grasps (``label_candidates``) into a per-view table (``candidate_*``).

@@ -18,12 +18,12 @@ from pathlib import Path
 
 import numpy as np
 
-from model.geometry.camera import Intrinsics
-from model.net.checkpoint import BUNDLED_WEIGHTS, load_network, read_metadata
 from model.data.views import View
 from model.evaluation.geometric import antipodal_grasps
+from model.geometry.camera import Intrinsics
 from model.geometry.grasp import GraspSet
 from model.geometry.gripper import GripperGeometry
+from model.net.checkpoint import BUNDLED_WEIGHTS, load_network, read_metadata
 from model.pipeline.observation import Observation
 from model.pipeline.planner import GraspPlanner, OperatingPoint, PlannerOptions, prepare_cloud, run_network
 from model.training.metrics import trivial_grasp_axes
@@ -39,7 +39,7 @@ class Frame:
     camera_pose: np.ndarray  # T_table_cam
 
     @classmethod
-    def from_view(cls, view: View) -> "Frame":
+    def from_view(cls, view: View) -> Frame:
         return cls(view.depth_metres, view.color_image, view.intrinsics, view.camera_pose)
 
     def observation(self) -> Observation:

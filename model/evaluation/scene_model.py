@@ -38,7 +38,7 @@ class SceneModel:
     table_points: np.ndarray  # camera frame
 
     @classmethod
-    def from_view(cls, view: View) -> "SceneModel":
+    def from_view(cls, view: View) -> SceneModel:
         names = [str(name) for name in view.object_names]
         camera_from_world = invert_transform(view.camera_pose)
         poses = np.einsum("ij,kjl->kil", camera_from_world, view.object_poses)
@@ -110,13 +110,14 @@ def export_dexnet_model(name: str, directory: Path = EVAL_MODEL_DIR) -> Path:
     obj_path, sdf_path = Path(f"{stem}.obj"), Path(f"{stem}.sdf")
     if not sdf_path.exists():
         mesh = object_mesh(name)
-        lines = ["v %.7f %.7f %.7f" % tuple(v) for v in np.asarray(mesh.vertices)]
-        lines += ["f %d %d %d" % tuple(f + 1) for f in np.asarray(mesh.triangles)]
+        lines = [f"v {x:.7f} {y:.7f} {z:.7f}" for x, y, z in np.asarray(mesh.vertices)]
+        lines += [f"f {a + 1} {b + 1} {c + 1}" for a, b, c in np.asarray(mesh.triangles)]
         with atomic_target(obj_path) as temporary:
             Path(temporary).write_text("\n".join(lines) + "\n")
         values, origin, resolution = object_sdf(name, directory)
         # dex-net's SdfFile: dims, origin, resolution, then one value a line with x varying fastest.
-        header = "%d %d %d\n%.7f %.7f %.7f\n%.9f\n" % (*values.shape, *origin, resolution)
+        (nx, ny, nz), (ox, oy, oz) = values.shape, origin
+        header = f"{nx} {ny} {nz}\n{ox:.7f} {oy:.7f} {oz:.7f}\n{resolution:.9f}\n"
         with atomic_target(sdf_path) as temporary:
             with open(temporary, "w") as stream:
                 stream.write(header)

@@ -19,19 +19,18 @@ from __future__ import annotations
 from functools import lru_cache
 
 import numpy as np
-
 from scipy.ndimage import map_coordinates
 from scipy.spatial import cKDTree
 
-from model.geometry.boxes import points_in_gripper
+from model.data.quality import minimum_friction
 from model.evaluation.ap import FRICTIONS, TOP_K
 from model.evaluation.scene_model import SceneModel, object_sdf
+from model.geometry.boxes import points_in_gripper
 from model.geometry.frames import invert_transform, transform_directions, transform_points
 from model.geometry.grasp import GraspSet
 from model.geometry.gripper import GripperGeometry, load_gripper
-from model.pipeline.nms import pose_nms
 from model.geometry.pointcloud import box_mask
-from model.data.quality import minimum_friction
+from model.pipeline.nms import pose_nms
 
 PER_OBJECT = 10
 CROP_MARGIN = 0.05

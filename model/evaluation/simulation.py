@@ -28,12 +28,12 @@ import numpy as np
 import pybullet
 from scipy.spatial.transform import Rotation
 
-from model.geometry.camera import D435_NOMINAL
 from model.data.objects import scaled_mesh, usable_objects
 from model.data.render import random_albedos, render, sample_viewpoint
 from model.data.scenes import PhysicsExploded, TableSimulation, drop_objects
 from model.evaluation.methods import Frame, Method
 from model.evaluation.records import CsvLog
+from model.geometry.camera import D435_NOMINAL
 from model.geometry.grasp import GraspSet
 from model.geometry.gripper import GripperGeometry
 

@@ -41,7 +41,7 @@ class Intrinsics:
         return asdict(self)
 
     @classmethod
-    def from_array(cls, values: np.ndarray) -> "Intrinsics":
+    def from_array(cls, values: np.ndarray) -> Intrinsics:
         """From the stored [fx, fy, cx, cy, width, height] vector."""
         fx, fy, cx, cy, width, height = (float(v) for v in values)
         return cls(fx, fy, cx, cy, int(width), int(height))

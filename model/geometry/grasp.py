@@ -40,13 +40,13 @@ class GraspSet:
         self.object_ids = np.broadcast_to(np.asarray(self.object_ids, np.int64), (count,)).copy()
 
     @classmethod
-    def empty(cls) -> "GraspSet":
+    def empty(cls) -> GraspSet:
         return cls(np.zeros((0, 3)), np.zeros((0, 3, 3)), [], [], [], [], [])
 
     def __len__(self) -> int:
         return len(self.translations)
 
-    def __getitem__(self, index) -> "GraspSet":
+    def __getitem__(self, index) -> GraspSet:
         """Select grasps by a boolean mask, an index array or a slice."""
         return GraspSet(**{field.name: getattr(self, field.name)[index] for field in fields(self)})
 
@@ -63,13 +63,13 @@ class GraspSet:
         """Points between the fingertips, t + depth * v_A: where the jaws close."""
         return self.translations + self.depths[:, None] * self.approaches
 
-    def canonical(self) -> "GraspSet":
+    def canonical(self) -> GraspSet:
         """The same grasps with v_C . (1, 0, 0) >= 0 (the parallel-jaw symmetry resolved)."""
         result = self[:]
         result.rotations = canonicalize_closing(self.rotations)
         return result
 
-    def transformed(self, transform: np.ndarray) -> "GraspSet":
+    def transformed(self, transform: np.ndarray) -> GraspSet:
         """The grasps expressed in another frame: ``transform`` maps their frame into it."""
         result = self[:]
         result.rotations = transform[:3, :3] @ self.rotations
@@ -96,7 +96,7 @@ class GraspSet:
         )
 
     @classmethod
-    def from_graspnet_array(cls, rows: np.ndarray) -> "GraspSet":
+    def from_graspnet_array(cls, rows: np.ndarray) -> GraspSet:
         rows = np.asarray(rows, dtype=np.float64)
         if rows.ndim != 2 or rows.shape[1] != GRASPNET_ROW_SIZE:
             raise ValueError(f"GraspGroup array must be (N, {GRASPNET_ROW_SIZE}), got {rows.shape}")
@@ -111,7 +111,7 @@ class GraspSet:
         )
 
     @classmethod
-    def concatenate(cls, sets: list["GraspSet"]) -> "GraspSet":
+    def concatenate(cls, sets: list[GraspSet]) -> GraspSet:
         if not sets:
             return cls.empty()
         return cls(**{f.name: np.concatenate([getattr(s, f.name) for s in sets]) for f in fields(cls)})
@@ -124,5 +124,5 @@ class GraspSet:
         }
 
     @classmethod
-    def from_arrays(cls, arrays, prefix: str = "grasp_") -> "GraspSet":
+    def from_arrays(cls, arrays, prefix: str = "grasp_") -> GraspSet:
         return cls(**{f.name: np.asarray(arrays[f"{prefix}{f.name}"]) for f in fields(cls)})

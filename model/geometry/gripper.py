@@ -40,7 +40,7 @@ class GripperGeometry:
             raise ValueError(f"gripper min_depth {self.min_depth} exceeds max_depth {self.max_depth}")
 
     @classmethod
-    def from_yaml(cls, path: str | Path = DEFAULT_GRIPPER_PATH) -> "GripperGeometry":
+    def from_yaml(cls, path: str | Path = DEFAULT_GRIPPER_PATH) -> GripperGeometry:
         with open(path) as stream:
             values = yaml.safe_load(stream)
         unknown = set(values) - set(cls.__dataclass_fields__)

@@ -54,7 +54,7 @@ class NetworkConfig:
         return asdict(self)
 
     @classmethod
-    def from_dict(cls, values: dict) -> "NetworkConfig":
+    def from_dict(cls, values: dict) -> NetworkConfig:
         values = dict(values)
         if "levels" in values:
             values["levels"] = tuple(

@@ -145,7 +145,7 @@ class PointGeometry:
 
     @classmethod
     @torch.no_grad()
-    def build(cls, xyz: torch.Tensor, levels: list[LevelSpec], seed: int = 0) -> "PointGeometry":
+    def build(cls, xyz: torch.Tensor, levels: list[LevelSpec], seed: int = 0) -> PointGeometry:
         """Geometry of ``xyz`` (B, N, 3); ``seed`` fixes the scan order of the input points, so
         the same cloud always gives the same geometry."""
         generator = torch.Generator().manual_seed(seed)

@@ -18,13 +18,13 @@ import numpy as np
 import torch
 from sklearn.cluster import MeanShift
 
-from model.net.checkpoint import BUNDLED_WEIGHTS, load_network
 from model.data.views import load_view, view_paths
 from model.geometry.gripper import load_gripper
-from model.pipeline.observation import Observation
-from model.pipeline.planner import GraspPlanner, PlannerOptions, group_instances, prepare_cloud, run_network, select_grasps
+from model.net.checkpoint import BUNDLED_WEIGHTS, load_network
 from model.net.network import SSCLNet
 from model.pipeline.nms import pose_nms, pose_nms_reference
+from model.pipeline.observation import Observation
+from model.pipeline.planner import GraspPlanner, PlannerOptions, group_instances, prepare_cloud, run_network, select_grasps
 
 SAMPLE = Path(__file__).resolve().parents[2] / "tests" / "data" / "sample"
 

@@ -48,7 +48,7 @@ class Observation:
     @classmethod
     def from_rgbd(
         cls, depth: np.ndarray, color: np.ndarray, intrinsics: Intrinsics, min_depth: float = 0.1, max_depth: float = 2.0
-    ) -> "Observation":
+    ) -> Observation:
         """Depth in metres (H, W) and colour (H, W, 3) uint8 at the intrinsics' size."""
         depth = np.asarray(depth)
         if depth.ndim != 2:
@@ -69,7 +69,7 @@ class Observation:
         return cls(cloud.points, cloud.colors, cloud.pixels, intrinsics)
 
     @classmethod
-    def from_points(cls, points: np.ndarray, colors: np.ndarray | None = None) -> "Observation":
+    def from_points(cls, points: np.ndarray, colors: np.ndarray | None = None) -> Observation:
         points = np.asarray(points, dtype=np.float64)
         if points.ndim != 2 or points.shape[1] != 3:
             raise InvalidObservation("points", f"must be (N, 3), got shape {points.shape}")

@@ -36,16 +36,15 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
-from model.pipeline.clustering import mean_shift
 from model.geometry.boxes import points_in_gripper_local
 from model.geometry.frames import canonicalize_closing, grasp_rotation
 from model.geometry.grasp import GraspSet
 from model.geometry.gripper import GripperGeometry
+from model.geometry.pointcloud import DEFAULT_NUM_POINTS, Cloud, box_mask, point_features, sample_indices
 from model.net.network import SSCLNet, fuse_for_inference
+from model.pipeline.clustering import mean_shift
 from model.pipeline.nms import pose_nms
 from model.pipeline.observation import InvalidObservation, Observation, Workspace
-from model.geometry.pointcloud import DEFAULT_NUM_POINTS, Cloud, box_mask, point_features, sample_indices
-
 
 MAX_RECHECKED = 1000  # candidates the exact gripper re-check tries at most, best first
 
@@ -58,7 +57,7 @@ class OperatingPoint:
     collision_threshold: float = 0.5  # minimum collision-free probability
 
     @classmethod
-    def from_metadata(cls, metadata: dict) -> "OperatingPoint":
+    def from_metadata(cls, metadata: dict) -> OperatingPoint:
         """The operating point stored with a weights file (``model.training.card``), else the defaults."""
         return cls(**metadata.get("operating_point", {}))
 
@@ -102,7 +101,7 @@ class PlanResult:
     timings: dict[str, float]  # milliseconds per stage and in total
     cloud: Cloud  # the sampled network input
     point_instances: np.ndarray  # (N_p,) instance id per sampled point, 0 = background
-    network_output: "NetworkOutput"  # kept so that target queries can re-select without a forward
+    network_output: NetworkOutput  # kept so that target queries can re-select without a forward
     reason: str | None = None  # why there is no grasp, when there is none
     below_operating_point: bool = False  # nothing passed the thresholds: these are the best below them
 

@@ -23,11 +23,11 @@ import numpy as np  # noqa: E402
 import torch  # noqa: E402
 from torch.utils.data import DataLoader  # noqa: E402
 
+from model.data.views import view_paths  # noqa: E402
 from model.geometry.gripper import gripper_from_metadata  # noqa: E402
 from model.net.checkpoint import BUNDLED_WEIGHTS, load_network, read_metadata, save_weights  # noqa: E402
-from model.data.views import view_paths  # noqa: E402
-from model.training.dataset import ViewDataset  # noqa: E402
 from model.net.network import parameter_count  # noqa: E402
+from model.training.dataset import ViewDataset  # noqa: E402
 from model.training.train import validate  # noqa: E402
 
 TARGETS = {

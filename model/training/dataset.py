@@ -18,13 +18,13 @@ from pathlib import Path
 
 import numpy as np
 import torch
+from scipy.spatial.transform import Rotation
 from torch.utils.data import Dataset
 
 from model.data.labels import CandidateTable
 from model.data.views import check_format
 from model.geometry.frames import canonicalize_closing, grasp_rotation
 from model.geometry.pointcloud import point_features, sample_indices
-from scipy.spatial.transform import Rotation
 
 LABEL_KEYS = ("semantic", "instance", "graspable", "collision", "approach", "closing", "width", "depth", "score")
 PER_POINT_KEYS = ("points", "colors", *LABEL_KEYS, "candidates")

@@ -33,15 +33,15 @@ from torch.nn.parallel import DistributedDataParallel
 from torch.utils.data import DataLoader, DistributedSampler
 from tqdm import tqdm
 
+from model.data.views import view_paths
 from model.geometry.gripper import DEFAULT_GRIPPER, load_gripper
 from model.net.checkpoint import load_network, load_training_state, save_training_state, save_weights
-from model.training.schedule import StepSchedule, steps_for_budget
-from model.data.views import view_paths
+from model.net.network import NetworkConfig, SSCLNet, parameter_count
+from model.storage import atomic_save_json
 from model.training.dataset import AugmentConfig, ViewDataset
 from model.training.losses import LossConfig, head_losses, sscl_loss
 from model.training.metrics import ValidationMetrics
-from model.net.network import NetworkConfig, SSCLNet, parameter_count
-from model.storage import atomic_save_json
+from model.training.schedule import StepSchedule, steps_for_budget
 
 
 @dataclass
@@ -76,7 +76,7 @@ class TrainConfig:
     augment: dict = field(default_factory=dict)
 
     @classmethod
-    def from_yaml(cls, path: str | Path, overrides: dict | None = None) -> "TrainConfig":
+    def from_yaml(cls, path: str | Path, overrides: dict | None = None) -> TrainConfig:
         values = yaml.safe_load(Path(path).read_text()) or {}
         values.update({k: v for k, v in (overrides or {}).items() if v is not None})
         unknown = set(values) - {f.name for f in fields(cls)}

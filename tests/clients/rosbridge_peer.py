@@ -55,7 +55,7 @@ class RosbridgePeer:
                 await socket.send(json.dumps({"op": "publish", "topic": f"{server}/status", "msg": {"header": {}, "status_list": [goal_status]}}))
                 await socket.send(json.dumps({"op": "publish", "topic": f"{server}/result", "msg": {"header": {}, "status": goal_status, "result": {}}}))
 
-    def __enter__(self) -> "RosbridgePeer":
+    def __enter__(self) -> RosbridgePeer:
         self._thread.start()
         self._ready.wait(10)
         return self

@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from clients.http import AsyncGraspClient, GraspClient, GraspServiceError, GraspServiceTimeout, RetryPolicy
+from clients.schemas import GraspOptions, GraspResponse
 from service.app import create_app
 from service.core import Settings
-from clients.schemas import GraspOptions, GraspResponse
 from tests.service.service_helpers import ServerThread
 
 OPTIONS = GraspOptions(num_points=2048, collision_threshold=0.0)

@@ -206,8 +206,8 @@ def test_cli_dry_run_against_a_real_server(tmp_path, sample_paths, capsys):
 
     from clients.encoding import png_bytes
     from clients.jaco2.__main__ import main
-    from model.net.checkpoint import save_weights
     from model.data.views import load_view
+    from model.net.checkpoint import save_weights
     from model.net.network import SSCLNet
     from service.app import create_app
     from service.core import Settings

@@ -2,7 +2,6 @@ import numpy as np
 import pytest
 
 from model.data.collision import CollisionMesh, collides_with_meshes
-
 from model.geometry.boxes import below_plane, box_corners, points_in_gripper, points_in_gripper_local
 from model.geometry.frames import random_rotations
 from model.geometry.grasp import GraspSet

@@ -11,9 +11,9 @@ from model.data.__main__ import main as cli
 from model.data.generate import GenerationConfig, SceneGenerator, scene_seed, shard_indices
 from model.data.objects import get_object, load_mesh, usable_objects
 from model.data.scenes import PhysicsExploded, TableSimulation, build_scene
-from model.storage import atomic_save_npz
 from model.data.views import load_view, view_paths
 from model.geometry.frames import look_at
+from model.storage import atomic_save_npz
 
 SMALL = dict(split="novel", scenes=2, views=1, seed=7, num_points=3000, max_objects=3, resolution="640x480")
 

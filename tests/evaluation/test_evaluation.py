@@ -8,12 +8,12 @@ import numpy as np
 import pytest
 import torch
 
-from model.geometry.camera import D435_NOMINAL
+from clients.conventions import graspnet_from_z_approach
 from model.data.objects import get_object
 from model.data.render import render
 from model.data.scenes import PhysicsExploded, TableSimulation
 from model.data.views import load_view
-from model.evaluation import ablation
+from model.evaluation import ablation, simulation
 from model.evaluation.ap import FRICTIONS, precision_at_k, summarize
 from model.evaluation.contact_graspnet import PointNetConv, global_max_pool, knn_interpolate, radius
 from model.evaluation.geometric import antipodal_grasps
@@ -21,9 +21,8 @@ from model.evaluation.graspnet_adapter import _import_graspnet_api, graspnet_eva
 from model.evaluation.records import CsvLog
 from model.evaluation.scene_model import SceneModel, export_dexnet_model, object_mesh
 from model.evaluation.scorer import cached_sdf, label_grasps, quadratic_zero_crossing, sdf_jaw_contact, select_for_evaluation
-from model.evaluation import simulation
 from model.evaluation.simulation import ATTEMPT_COLUMNS, ExperimentConfig, SimulatedGripper, execute_grasp, summarize_attempts
-from clients.conventions import graspnet_from_z_approach
+from model.geometry.camera import D435_NOMINAL
 from model.geometry.frames import grasp_rotation, is_proper_rotation, look_at
 from model.geometry.grasp import GraspSet
 from model.pipeline.observation import Observation

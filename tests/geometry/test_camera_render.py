@@ -2,8 +2,8 @@ import numpy as np
 import open3d as o3d
 import pytest
 
-from model.geometry.camera import D435_NOMINAL, Intrinsics, backproject, project, sample_d435_intrinsics
 from model.data.render import render
+from model.geometry.camera import D435_NOMINAL, Intrinsics, backproject, project, sample_d435_intrinsics
 from model.geometry.frames import look_at
 from model.geometry.pointcloud import box_mask, cloud_from_rgbd, normalized_coordinates, sample_indices
 from tests.conftest import box_mesh

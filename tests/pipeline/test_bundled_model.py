@@ -8,12 +8,12 @@ from scipy.spatial import cKDTree
 from sklearn.cluster import MeanShift
 from sklearn.metrics import adjusted_rand_score
 
+from model.data.views import load_view
 from model.net.checkpoint import BUNDLED_WEIGHTS, load_network, read_metadata
 from model.pipeline.clustering import mean_shift
-from model.data.views import load_view
-from model.training.dataset import ViewDataset
 from model.pipeline.observation import Observation
 from model.pipeline.planner import MAX_RECHECKED, GraspPlanner, OperatingPoint, PlannerOptions, prepare_cloud, run_network
+from model.training.dataset import ViewDataset
 from model.training.metrics import ValidationMetrics
 
 

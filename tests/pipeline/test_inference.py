@@ -6,16 +6,16 @@ import torch
 from sklearn.cluster import MeanShift
 from sklearn.metrics import adjusted_rand_score
 
-from model.geometry.camera import Intrinsics
-from model.pipeline.clustering import mean_shift
-from model.geometry.boxes import points_in_gripper
 from model.data.views import load_view
+from model.geometry.boxes import points_in_gripper
+from model.geometry.camera import Intrinsics
 from model.geometry.frames import random_rotations
 from model.geometry.grasp import GraspSet
+from model.net.network import SSCLNet
+from model.pipeline.clustering import mean_shift
+from model.pipeline.nms import pose_nms, pose_nms_reference
 from model.pipeline.observation import InvalidObservation, Observation, Workspace
 from model.pipeline.planner import GraspPlanner, PlannerOptions, top_k
-from model.net.network import SSCLNet
-from model.pipeline.nms import pose_nms, pose_nms_reference
 
 TOP_DOWN = np.stack([[0, 0, -1.0], [1.0, 0, 0], [0, -1.0, 0]], axis=1)  # approach -z, closing +x
 

@@ -9,8 +9,8 @@ import time
 import uvicorn
 
 from clients.encoding import b64, intrinsics_schema, jpeg_bytes, npy_bytes, png_bytes, rgbd_request  # noqa: F401
-from model.data.views import View
 from clients.schemas import GraspOptions
+from model.data.views import View
 
 
 def intrinsics_json(view: View) -> dict:

@@ -23,11 +23,11 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from PIL import Image
 
+from clients.schemas import GraspRequest
 from service.app import create_app
 from service.core import GraspService, Settings
 from service.grpc_gen import grasp_pb2, grasp_pb2_grpc
 from service.grpc_server import start_grpc_server
-from clients.schemas import GraspRequest
 from tests.service.service_helpers import ServerThread, b64, free_port, png_bytes, rgbd_body
 
 NON_FINITE = [math.nan, math.inf, -math.inf]

@@ -8,11 +8,11 @@ import io
 import json
 
 import grpc
-import schemathesis
 import httpx
 import numpy as np
 import open3d as o3d
 import pytest
+import schemathesis
 from fastapi.testclient import TestClient
 from hypothesis import HealthCheck, given, settings
 

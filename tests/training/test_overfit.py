@@ -7,8 +7,8 @@ import pytest
 import torch
 from torch.utils.data import DataLoader
 
-from model.training.dataset import ViewDataset
 from model.net.network import SSCLNet
+from model.training.dataset import ViewDataset
 from model.training.train import TrainConfig, train, validate
 
 CONFIG = "model/config/overfit.yaml"
