@@ -50,8 +50,15 @@ def intrinsics_schema(intrinsics: PinholeIntrinsics, depth_scale: float | None =
     """The request's intrinsics; a ``CameraIntrinsics`` keeps its own depth scale unless one is given."""
     if depth_scale is None:
         depth_scale = getattr(intrinsics, "depth_scale", 1000.0)
-    return CameraIntrinsics(fx=intrinsics.fx, fy=intrinsics.fy, cx=intrinsics.cx, cy=intrinsics.cy,
-                            width=intrinsics.width, height=intrinsics.height, depth_scale=depth_scale)
+    return CameraIntrinsics(
+        fx=intrinsics.fx,
+        fy=intrinsics.fy,
+        cx=intrinsics.cx,
+        cy=intrinsics.cy,
+        width=intrinsics.width,
+        height=intrinsics.height,
+        depth_scale=depth_scale,
+    )
 
 
 def rgbd_request(

@@ -126,19 +126,29 @@ class GraspClient:
             time.sleep(wait)
             attempt += 1
 
-    def grasps_rgbd(self, depth: np.ndarray, color: np.ndarray | None, intrinsics: PinholeIntrinsics, options: GraspOptions | None = None,
-                    camera_pose: np.ndarray | None = None, workspace: WorkspaceBox | None = None) -> GraspResponse:
+    def grasps_rgbd(
+        self,
+        depth: np.ndarray,
+        color: np.ndarray | None,
+        intrinsics: PinholeIntrinsics,
+        options: GraspOptions | None = None,
+        camera_pose: np.ndarray | None = None,
+        workspace: WorkspaceBox | None = None,
+    ) -> GraspResponse:
         return self._post("/grasps", _Requests.rgbd(depth, color, intrinsics, options, camera_pose, workspace))
 
     def grasps_files(self, color_path, depth_path, intrinsics: PinholeIntrinsics, **kwargs) -> GraspResponse:
         depth, color = read_rgbd_files(color_path, depth_path)
         return self.grasps_rgbd(depth, color, intrinsics, **kwargs)
 
-    def grasps_cloud(self, points: np.ndarray, colors: np.ndarray | None = None, options: GraspOptions | None = None, **fields) -> GraspResponse:
+    def grasps_cloud(
+        self, points: np.ndarray, colors: np.ndarray | None = None, options: GraspOptions | None = None, **fields
+    ) -> GraspResponse:
         return self._post("/grasps", _Requests.cloud(points, colors, options, **fields))
 
-    def target(self, instance: int | None = None, scene_id: str | None = None, pixel=None, point=None,
-               scene: GraspRequest | None = None) -> GraspResponse:
+    def target(
+        self, instance: int | None = None, scene_id: str | None = None, pixel=None, point=None, scene: GraspRequest | None = None
+    ) -> GraspResponse:
         return self._post(*_Requests.target(instance, scene_id, pixel, point, scene))
 
     def model(self) -> ModelInfo:
@@ -172,7 +182,9 @@ class AsyncGraspClient:
             await asyncio.sleep(wait)
             attempt += 1
 
-    async def grasps_rgbd(self, depth, color, intrinsics: PinholeIntrinsics, options=None, camera_pose=None, workspace=None) -> GraspResponse:
+    async def grasps_rgbd(
+        self, depth, color, intrinsics: PinholeIntrinsics, options=None, camera_pose=None, workspace=None
+    ) -> GraspResponse:
         return await self._post("/grasps", _Requests.rgbd(depth, color, intrinsics, options, camera_pose, workspace))
 
     async def grasps_cloud(self, points, colors=None, options=None, **fields) -> GraspResponse:

@@ -14,7 +14,12 @@ from pydantic import BaseModel, ConfigDict, Field, field_validator, model_valida
 
 Vector3 = tuple[float, float, float]
 Matrix3 = tuple[Vector3, Vector3, Vector3]
-Matrix4 = tuple[tuple[float, float, float, float], tuple[float, float, float, float], tuple[float, float, float, float], tuple[float, float, float, float]]
+Matrix4 = tuple[
+    tuple[float, float, float, float],
+    tuple[float, float, float, float],
+    tuple[float, float, float, float],
+    tuple[float, float, float, float],
+]
 
 MAX_POINTS_OPTION = 50000
 RIGID_TOLERANCE = 1e-3  # camera_pose: max |R^T R - I| entry, and |last row - (0, 0, 0, 1)|
@@ -47,7 +52,9 @@ class CameraIntrinsics(Strict):
     cy: float
     width: int = Field(gt=0, le=8192)
     height: int = Field(gt=0, le=8192)
-    depth_scale: float = Field(1000.0, gt=0, description="depth PNG units per metre (1000: millimetres); ignored for float .npy depth in metres")
+    depth_scale: float = Field(
+        1000.0, gt=0, description="depth PNG units per metre (1000: millimetres); ignored for float .npy depth in metres"
+    )
 
     @model_validator(mode="after")
     def _principal_point_inside(self) -> CameraIntrinsics:
@@ -70,12 +77,19 @@ class WorkspaceBox(Strict):
 
 class GraspOptions(Strict):
     max_grasps: int = Field(50, ge=1, le=1000)
-    max_grasps_per_instance: int | None = Field(None, ge=1, le=1000, description="cap per instance after the overall ranking; none by default")
+    max_grasps_per_instance: int | None = Field(
+        None, ge=1, le=1000, description="cap per instance after the overall ranking; none by default"
+    )
     min_score: float = Field(0.0, ge=0.0, le=1.0, description="minimum predicted force-closure score")
     graspable_threshold: float | None = Field(
-        None, ge=0.0, le=1.0, description="minimum predicted graspable probability; default: the model's calibrated operating point (GET /v1/model)")
+        None,
+        ge=0.0,
+        le=1.0,
+        description="minimum predicted graspable probability; default: the model's calibrated operating point (GET /v1/model)",
+    )
     collision_threshold: float | None = Field(
-        None, ge=0.0, le=1.0, description="minimum predicted collision-free probability; default: the model's calibrated operating point")
+        None, ge=0.0, le=1.0, description="minimum predicted collision-free probability; default: the model's calibrated operating point"
+    )
     num_points: int = Field(20000, ge=1024, le=MAX_POINTS_OPTION)
     recheck: bool = Field(True, description="exact point-in-gripper re-check of the final grasps")
 
@@ -150,7 +164,8 @@ class GraspOut(Strict):
     score: float
     collision_free_probability: float
     graspable_probability: float | None = Field(
-        None, description="predicted graspable probability; score = graspable_probability x collision_free_probability, the rank")
+        None, description="predicted graspable probability; score = graspable_probability x collision_free_probability, the rank"
+    )
     width: float
     depth: float
     height: float
@@ -181,7 +196,8 @@ class GraspResponse(Strict):
     grasps: list[GraspOut]
     reason: str | None = Field(None, description="why there is no grasp, when there is none")
     below_operating_point: bool = Field(
-        False, description="no grasp passed the model's thresholds; these are the best below them (each passed the gripper re-check)")
+        False, description="no grasp passed the model's thresholds; these are the best below them (each passed the gripper re-check)"
+    )
     timings_ms: dict[str, float]
 
 

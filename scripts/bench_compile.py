@@ -1,6 +1,6 @@
 """Eager vs torch.compile forward at 20,000 points (same process, same input; median of runs).
 
-    python scripts/bench_compile.py [--weights model/weights/sscl.safetensors]
+python scripts/bench_compile.py [--weights model/weights/sscl.safetensors]
 """
 
 import argparse
@@ -35,7 +35,9 @@ def main() -> None:
     torch.set_num_threads(2)
     view = load_view(view_paths("tests/data/sample")[0])
     eager = fuse_for_inference(load_network(args.weights))
-    cloud, features = prepare_cloud(Observation.from_points(view.points, view.colors), PlannerOptions(), np.random.default_rng(0), eager.config.normals)
+    cloud, features = prepare_cloud(
+        Observation.from_points(view.points, view.colors), PlannerOptions(), np.random.default_rng(0), eager.config.normals
+    )
     xyz, feats = torch.from_numpy(cloud.points[None]), torch.from_numpy(features[None])
     with torch.inference_mode():
         reference = eager(xyz, feats)
@@ -47,8 +49,10 @@ def main() -> None:
         compiled_ms = median_ms(lambda: compiled(xyz, feats), args.runs)
         outputs = compiled(xyz, feats)
     worst = max(float((outputs[k] - reference[k]).abs().max()) for k in reference)
-    print(f"full forward at 20000 points: eager {eager_ms:.0f} ms, torch.compile {compiled_ms:.0f} ms "
-          f"(compile {compile_s:.0f} s, max |difference| {worst:.2e}), median of {args.runs}")
+    print(
+        f"full forward at 20000 points: eager {eager_ms:.0f} ms, torch.compile {compiled_ms:.0f} ms "
+        f"(compile {compile_s:.0f} s, max |difference| {worst:.2e}), median of {args.runs}"
+    )
 
 
 if __name__ == "__main__":

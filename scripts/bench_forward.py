@@ -74,8 +74,10 @@ def main() -> None:
             started = time.perf_counter()
             network(xyz, features)
             times.append(time.perf_counter() - started)
-    print(f"parameters {parameter_count(network):,}; forward at {args.points} points: median {1000 * statistics.median(times):.0f} ms "
-          f"(min {1000 * min(times):.0f}, max {1000 * max(times):.0f}) over {args.runs} runs, {args.threads} threads")
+    print(
+        f"parameters {parameter_count(network):,}; forward at {args.points} points: median {1000 * statistics.median(times):.0f} ms "
+        f"(min {1000 * min(times):.0f}, max {1000 * max(times):.0f}) over {args.runs} runs, {args.threads} threads"
+    )
 
     network.train()
     optimizer = torch.optim.Adam(network.parameters(), lr=1e-4)
@@ -92,9 +94,11 @@ def main() -> None:
             training_step(network, optimizer, batch, decode)
             steps[decode].append(time.perf_counter() - started)
     full, partial = statistics.median(steps[False]), statistics.median(steps[True])
-    print(f"training step (forward, losses, backward, Adam), batch {args.train_batch} x {args.train_points} points, "
-          f"median of {args.runs}: every point decoded {full:.3f} s; {args.decode_points} decoded per view {partial:.3f} s "
-          f"({full / partial:.2f}x the views per second)")
+    print(
+        f"training step (forward, losses, backward, Adam), batch {args.train_batch} x {args.train_points} points, "
+        f"median of {args.runs}: every point decoded {full:.3f} s; {args.decode_points} decoded per view {partial:.3f} s "
+        f"({full / partial:.2f}x the views per second)"
+    )
     if args.flops:
         print_flops(network, batch, args.decode_points)
     if args.profile:

@@ -1,6 +1,6 @@
 """Append one training run's row to docs/training/experiments.csv (the experiment log).
 
-    python scripts/experiment_row.py --run runs/proxy_multi --name multi --budget-minutes 10 --command "..."
+python scripts/experiment_row.py --run runs/proxy_multi --name multi --budget-minutes 10 --command "..."
 """
 
 from __future__ import annotations
@@ -13,9 +13,16 @@ from pathlib import Path
 
 LOG = Path("docs/training/experiments.csv")
 FIGURES = (
-    "approach_error_nearest_median_deg", "closing_error_nearest_median_deg", "approach_error_median_deg",
-    "closing_error_median_deg", "graspable_precision_at_recall_0.5", "collision_accuracy", "instance_ari",
-    "width_error_mean_mm", "baseline_approach_error_nearest_median_deg", "baseline_closing_error_nearest_median_deg",
+    "approach_error_nearest_median_deg",
+    "closing_error_nearest_median_deg",
+    "approach_error_median_deg",
+    "closing_error_median_deg",
+    "graspable_precision_at_recall_0.5",
+    "collision_accuracy",
+    "instance_ari",
+    "width_error_mean_mm",
+    "baseline_approach_error_nearest_median_deg",
+    "baseline_closing_error_nearest_median_deg",
 )
 COLUMNS = ("name", "commit", "command", "budget_minutes", "steps", "seconds_per_step", "wall_minutes", *FIGURES)
 
@@ -33,9 +40,13 @@ def main() -> int:
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
     dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], capture_output=True, text=True).stdout.strip()
     row = {
-        "name": args.name, "commit": commit + ("+dirty" if dirty else ""), "command": args.command,
-        "budget_minutes": args.budget_minutes, "steps": summary["steps"],
-        "seconds_per_step": round(sorted(seconds)[len(seconds) // 2], 3), "wall_minutes": round(summary["wall_seconds"] / 60, 1),
+        "name": args.name,
+        "commit": commit + ("+dirty" if dirty else ""),
+        "command": args.command,
+        "budget_minutes": args.budget_minutes,
+        "steps": summary["steps"],
+        "seconds_per_step": round(sorted(seconds)[len(seconds) // 2], 3),
+        "wall_minutes": round(summary["wall_seconds"] / 60, 1),
         **{name: round(float(validation[name]), 3) for name in FIGURES},
     }
     LOG.parent.mkdir(parents=True, exist_ok=True)

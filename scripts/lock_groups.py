@@ -36,12 +36,12 @@ def closure(requirements: list[str]) -> dict[str, str]:
         if name in found:
             continue
         distribution = metadata.distribution(requirement.name)
-        found[name] = f"{distribution.metadata['Name']}=={distribution.version.split('+')[0]}"  # no local tag: torch's +cpu comes from the index
+        found[name] = (
+            f"{distribution.metadata['Name']}=={distribution.version.split('+')[0]}"  # no local tag: torch's +cpu comes from the index
+        )
         for text in distribution.requires or []:
             dependency = Requirement(text)
-            active = dependency.marker is None or any(
-                dependency.marker.evaluate({"extra": extra}) for extra in (requirement.extras | {""})
-            )
+            active = dependency.marker is None or any(dependency.marker.evaluate({"extra": extra}) for extra in (requirement.extras | {""}))
             if active:
                 pending.append(dependency)
     return found
@@ -57,7 +57,8 @@ def main() -> None:
     direct = {"serve": project["dependencies"], **{group: extra_requirements({group}) for group in GROUPS[1:]}}
     if (ROOT / "requirements" / "eval-imports.txt").exists():  # what the --no-deps packages import
         direct["eval"] = direct["eval"] + [
-            line.split("==")[0] for line in (ROOT / "requirements" / "eval-imports.txt").read_text().splitlines()
+            line.split("==")[0]
+            for line in (ROOT / "requirements" / "eval-imports.txt").read_text().splitlines()
             if line and not line.startswith("#")
         ]
     seen: set[str] = set()

@@ -34,7 +34,9 @@ def main() -> int:
     benchmark.score(args.out, views, list(methods), "fast", workers=2)
     for name in methods:
         summary = summarize(benchmark.load_precisions(args.out, "fast", name, "seen"))
-        print(f"{name}: fast AP {summary['AP']:.2f} (AP0.8 {summary['AP0.8']:.2f}, AP0.4 {summary['AP0.4']:.2f}) over {summary['views']} views")
+        print(
+            f"{name}: fast AP {summary['AP']:.2f} (AP0.8 {summary['AP0.8']:.2f}, AP0.4 {summary['AP0.4']:.2f}) over {summary['views']} views"
+        )
     return 0
 
 

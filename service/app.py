@@ -137,8 +137,12 @@ def create_app(settings: Settings | None = None, service: GraspService | None = 
         length = request.headers.get("content-length")
         route = request.scope.get("path", "")
         if route != "/healthz" and not settings.authorized(request.headers.get("authorization")):
-            response = _error(401, "authorization", "send 'Authorization: Bearer <token>' with the service's SSCL_API_TOKEN",
-                              {"WWW-Authenticate": "Bearer"})
+            response = _error(
+                401,
+                "authorization",
+                "send 'Authorization: Bearer <token>' with the service's SSCL_API_TOKEN",
+                {"WWW-Authenticate": "Bearer"},
+            )
         elif length is not None and length.isdigit() and int(length) > settings.max_body_bytes:
             response = _error(413, "body", f"{length} bytes exceeds the {settings.max_body_bytes}-byte limit")
         else:
@@ -156,7 +160,9 @@ def create_app(settings: Settings | None = None, service: GraspService | None = 
     # written back as JSON, and echoing a multi-megabyte image helps nobody.
     @app.exception_handler(ValidationError)
     async def invalid_schema(_request: Request, error: ValidationError):
-        return JSONResponse({"detail": json.loads(error.json(include_url=False, include_input=False, include_context=False))}, status_code=422)
+        return JSONResponse(
+            {"detail": json.loads(error.json(include_url=False, include_input=False, include_context=False))}, status_code=422
+        )
 
     @app.exception_handler(RequestValidationError)
     async def invalid_request(_request: Request, error: RequestValidationError):
@@ -178,11 +184,19 @@ def create_app(settings: Settings | None = None, service: GraspService | None = 
     @app.post(
         "/grasps",
         response_model=GraspResponse,
-        responses={**ERRORS, 200: {"content": {"application/octet-stream": {}}, "description": "JSON, or a GraspGroup .npy with format=graspnet"}},
-        openapi_extra={"requestBody": {"required": True, "content": {
-            "application/json": {"schema": {"$ref": "#/components/schemas/GraspRequest"}},
-            "multipart/form-data": {"schema": MULTIPART_SCHEMA},
-        }}},
+        responses={
+            **ERRORS,
+            200: {"content": {"application/octet-stream": {}}, "description": "JSON, or a GraspGroup .npy with format=graspnet"},
+        },
+        openapi_extra={
+            "requestBody": {
+                "required": True,
+                "content": {
+                    "application/json": {"schema": {"$ref": "#/components/schemas/GraspRequest"}},
+                    "multipart/form-data": {"schema": MULTIPART_SCHEMA},
+                },
+            }
+        },
         summary="Grasps for the whole scene, grouped per instance",
     )
     async def grasps(request: Request, service: Service, format: Annotated[str, Query(pattern="^(json|graspnet)$")] = "json"):
@@ -194,8 +208,11 @@ def create_app(settings: Settings | None = None, service: GraspService | None = 
         return service.response(scene_id, scene, scene.result)
 
     @app.post("/grasps/{instance}", response_model=GraspResponse, responses=ERRORS, summary="Grasps for one target instance")
-    async def target_grasps(instance: Annotated[int, Path(ge=0, description="instance id; 0 to name it by pixel or point")],
-                            target: TargetRequest, service: Service):
+    async def target_grasps(
+        instance: Annotated[int, Path(ge=0, description="instance id; 0 to name it by pixel or point")],
+        target: TargetRequest,
+        service: Service,
+    ):
         return await service.target(instance or None, target)
 
     @app.get("/healthz", summary="The process is alive")
@@ -219,8 +236,12 @@ def create_app(settings: Settings | None = None, service: GraspService | None = 
     async def model(service: Service):
         return service.model_info
 
-    @app.get("/scenes/{scene_id}/overlay.png", response_class=Response, responses={404: {"model": ErrorResponse}},
-             summary="The colour image with the final grasps drawn")
+    @app.get(
+        "/scenes/{scene_id}/overlay.png",
+        response_class=Response,
+        responses={404: {"model": ErrorResponse}},
+        summary="The colour image with the final grasps drawn",
+    )
     async def overlay(scene_id: str, service: Service):
         return Response(service.overlay_png(scene_id), media_type="image/png")
 

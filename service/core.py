@@ -93,8 +93,24 @@ class Settings:
     @classmethod
     def from_env(cls, environ: dict | None = None) -> Settings:
         environ = os.environ if environ is None else environ
-        kinds = {"weights": Path, "device": str, "workers": int, "queue_size": int, "cache_size": int, "cache_bytes": int, "torch_threads": int,
-                 "max_body_bytes": int, "max_pixels": int, "request_timeout_s": float, "log_level": str, "host": str, "port": int, "grpc_port": int, "api_token": str, "gripper": str}
+        kinds = {
+            "weights": Path,
+            "device": str,
+            "workers": int,
+            "queue_size": int,
+            "cache_size": int,
+            "cache_bytes": int,
+            "torch_threads": int,
+            "max_body_bytes": int,
+            "max_pixels": int,
+            "request_timeout_s": float,
+            "log_level": str,
+            "host": str,
+            "port": int,
+            "grpc_port": int,
+            "api_token": str,
+            "gripper": str,
+        }
         values = {}
         for name, kind in kinds.items():
             key = f"SSCL_{name.upper()}"
@@ -136,8 +152,13 @@ class Metrics:
 
     def __post_init__(self) -> None:
         self.requests = Counter("sscl_requests", "Requests by route and status", ["route", "status"], registry=self.registry)
-        self.latency = Histogram("sscl_stage_seconds", "Latency per pipeline stage", ["stage"], registry=self.registry,
-                                 buckets=(0.005, 0.01, 0.025, 0.05, 0.1, 0.2, 0.3, 0.5, 1.0, 2.0, 5.0, 10.0))
+        self.latency = Histogram(
+            "sscl_stage_seconds",
+            "Latency per pipeline stage",
+            ["stage"],
+            registry=self.registry,
+            buckets=(0.005, 0.01, 0.025, 0.05, 0.1, 0.2, 0.3, 0.5, 1.0, 2.0, 5.0, 10.0),
+        )
         self.queue_depth = Gauge("sscl_queue_depth", "Requests running or waiting for a worker", registry=self.registry)
         self.cache_bytes = Gauge("sscl_scene_cache_bytes", "Bytes of arrays held by the scene cache", registry=self.registry)
         ProcessCollector(registry=self.registry)  # process_resident_memory_bytes and friends
@@ -154,10 +175,14 @@ def _to_options(request: GraspRequest) -> PlannerOptions:
         frame = np.asarray(request.camera_pose) if request.workspace.frame == "base" else None
         workspace = Workspace(tuple(request.workspace.lower), tuple(request.workspace.upper), frame)
     return PlannerOptions(
-        num_points=options.num_points, workspace=workspace, graspable_threshold=options.graspable_threshold,
+        num_points=options.num_points,
+        workspace=workspace,
+        graspable_threshold=options.graspable_threshold,
         collision_threshold=options.collision_threshold,
-        min_score=options.min_score, max_grasps_per_instance=options.max_grasps_per_instance,
-        max_grasps=options.max_grasps, recheck=options.recheck,
+        min_score=options.min_score,
+        max_grasps_per_instance=options.max_grasps_per_instance,
+        max_grasps=options.max_grasps,
+        recheck=options.recheck,
     )
 
 
@@ -187,14 +212,22 @@ class GraspService:
         self.metadata = read_metadata(settings.weights)
         self.gripper = gripper_from_metadata(self.metadata)
         if settings.gripper and load_gripper(settings.gripper) != self.gripper:
-            raise ValueError(f"SSCL_GRIPPER={settings.gripper} is not the gripper {settings.weights} was trained for "
-                             f"({self.gripper.name}: {self.gripper.as_dict()}); unset it or use weights trained for it")
+            raise ValueError(
+                f"SSCL_GRIPPER={settings.gripper} is not the gripper {settings.weights} was trained for "
+                f"({self.gripper.name}: {self.gripper.as_dict()}); unset it or use weights trained for it"
+            )
         self.planner = GraspPlanner(network, self.gripper, settings.device, operating_point=OperatingPoint.from_metadata(self.metadata))
         self.model_info = ModelInfo(
-            name="sscl", version=str(self.metadata.get("version", "0.1.0")),
+            name="sscl",
+            version=str(self.metadata.get("version", "0.1.0")),
             architecture="SSCL: PointNet++ encoder + segmentation/grasp/collision decoders (Li et al. 2021, Table I)",
-            parameters=parameter_count(network), gripper=self.gripper.as_dict(),
-            data_card={k: v for k, v in self.metadata.items() if k in ("steps", "epochs_completed", "wall_seconds", "train_config", "operating_point")},
+            parameters=parameter_count(network),
+            gripper=self.gripper.as_dict(),
+            data_card={
+                k: v
+                for k, v in self.metadata.items()
+                if k in ("steps", "epochs_completed", "wall_seconds", "train_config", "operating_point")
+            },
         )
         self.executor = ThreadPoolExecutor(max_workers=settings.workers, thread_name_prefix="planner")
         self._slots = threading.BoundedSemaphore(settings.workers + settings.queue_size)
@@ -336,12 +369,18 @@ class GraspService:
         for index in range(len(grasps)):  # building response objects: one per returned grasp (<= max_grasps)
             rotation, translation = grasps.rotations[index], grasps.translations[index]
             entry = dict(
-                instance_id=int(grasps.object_ids[index]), score=float(grasps.scores[index]),
+                instance_id=int(grasps.object_ids[index]),
+                score=float(grasps.scores[index]),
                 collision_free_probability=float(result.collision_free[index]),
-                graspable_probability=float(result.graspable[index]), width=float(grasps.widths[index]),
-                depth=float(grasps.depths[index]), height=float(grasps.heights[index]), translation=tuple(translation.tolist()),
-                rotation=tuple(map(tuple, rotation.tolist())), quaternion=tuple(quaternions[index].tolist()),
-                approach=tuple(rotation[:, 0].tolist()), closing=tuple(rotation[:, 1].tolist()),
+                graspable_probability=float(result.graspable[index]),
+                width=float(grasps.widths[index]),
+                depth=float(grasps.depths[index]),
+                height=float(grasps.heights[index]),
+                translation=tuple(translation.tolist()),
+                rotation=tuple(map(tuple, rotation.tolist())),
+                quaternion=tuple(quaternions[index].tolist()),
+                approach=tuple(rotation[:, 0].tolist()),
+                closing=tuple(rotation[:, 1].tolist()),
             )
             if base is not None:
                 entry["translation_base"] = tuple((base[:3, :3] @ translation + base[:3, 3]).tolist())
@@ -354,15 +393,25 @@ class GraspService:
             if scene.intrinsics is not None and len(pixels):
                 rows, cols = np.divmod(pixels, scene.intrinsics.width)
                 box = Box2D(u_min=int(cols.min()), v_min=int(rows.min()), u_max=int(cols.max()), v_max=int(rows.max()))
-            instances.append(InstanceOut(
-                id=instance.id, point_count=instance.point_count, centroid=tuple(instance.centroid.tolist()),
-                bbox=Box3D(lower=tuple(instance.lower.tolist()), upper=tuple(instance.upper.tolist())), box_2d=box,
-            ))
+            instances.append(
+                InstanceOut(
+                    id=instance.id,
+                    point_count=instance.point_count,
+                    centroid=tuple(instance.centroid.tolist()),
+                    bbox=Box3D(lower=tuple(instance.lower.tolist()), upper=tuple(instance.upper.tolist())),
+                    box_2d=box,
+                )
+            )
         return GraspResponse(
-            scene_id=scene_id, model=self.model_info, base_frame_included=base is not None, instances=instances,
-            grasps=out, reason=result.reason, below_operating_point=result.below_operating_point, timings_ms={k: round(v, 2) for k, v in result.timings.items()},
+            scene_id=scene_id,
+            model=self.model_info,
+            base_frame_included=base is not None,
+            instances=instances,
+            grasps=out,
+            reason=result.reason,
+            below_operating_point=result.below_operating_point,
+            timings_ms={k: round(v, 2) for k, v in result.timings.items()},
         )
-
 
     def overlay_png(self, scene_id: str) -> bytes:
         from service.overlay import draw_grasps
@@ -374,4 +423,3 @@ class GraspService:
 
     def model_card(self) -> dict:
         return json.loads(self.model_info.model_dump_json())
-

@@ -43,10 +43,13 @@ def request_from_proto(message: grasp_pb2.GraspRequest) -> GraspRequest:
         if len(message.camera_pose) != 16:
             raise InvalidObservation("camera_pose", f"needs 16 values (row-major 4x4), got {len(message.camera_pose)}")
         values = list(message.camera_pose)
-        fields["camera_pose"] = [values[row * 4:(row + 1) * 4] for row in range(4)]
+        fields["camera_pose"] = [values[row * 4 : (row + 1) * 4] for row in range(4)]
     if message.HasField("workspace"):
-        fields["workspace"] = {"lower": list(message.workspace.lower), "upper": list(message.workspace.upper),
-                               "frame": message.workspace.frame or "camera"}
+        fields["workspace"] = {
+            "lower": list(message.workspace.lower),
+            "upper": list(message.workspace.upper),
+            "frame": message.workspace.frame or "camera",
+        }
     if message.HasField("options"):
         fields["options"] = {f.name: value for f, value in message.options.ListFields()}
     return GraspRequest.model_validate(fields)
@@ -66,10 +69,16 @@ def response_to_proto(response: GraspResponse) -> grasp_pb2.GraspResponse:
         ],
         grasps=[
             grasp_pb2.Grasp(
-                instance_id=g.instance_id, score=g.score, collision_free_probability=g.collision_free_probability,
+                instance_id=g.instance_id,
+                score=g.score,
+                collision_free_probability=g.collision_free_probability,
                 graspable_probability=g.graspable_probability,
-                width=g.width, depth=g.depth, height=g.height, translation=g.translation,
-                rotation=[value for row in g.rotation for value in row], quaternion=g.quaternion,
+                width=g.width,
+                depth=g.depth,
+                height=g.height,
+                translation=g.translation,
+                rotation=[value for row in g.rotation for value in row],
+                quaternion=g.quaternion,
                 translation_base=g.translation_base or [],
                 rotation_base=[value for row in g.rotation_base for value in row] if g.rotation_base else [],
             )
@@ -140,10 +149,13 @@ class TokenInterceptor(grpc.aio.ServerInterceptor):
 
 async def start_grpc_server(service: GraspService, host: str, port: int) -> tuple[grpc.aio.Server, int]:
     """Start serving; returns the server and the port it bound (``port`` 0 picks a free one)."""
-    server = grpc.aio.server(interceptors=[TokenInterceptor(service.settings)], options=[
-        ("grpc.max_receive_message_length", service.settings.max_body_bytes),
-        ("grpc.max_send_message_length", service.settings.max_body_bytes),
-    ])
+    server = grpc.aio.server(
+        interceptors=[TokenInterceptor(service.settings)],
+        options=[
+            ("grpc.max_receive_message_length", service.settings.max_body_bytes),
+            ("grpc.max_send_message_length", service.settings.max_body_bytes),
+        ],
+    )
     grasp_pb2_grpc.add_GraspsServicer_to_server(GraspServicer(service), server)
     bound = server.add_insecure_port(f"{host}:{port}")
     await server.start()

@@ -178,12 +178,18 @@ class Jaco2Adapter:
         goal = {
             "pose": {
                 "header": {"frame_id": self.config.base_frame},
-                "pose": {"position": dict(zip("xyz", map(float, pose[:3, 3]))),
-                         "orientation": dict(zip("xyzw", map(float, quaternion)))},
+                "pose": {"position": dict(zip("xyz", map(float, pose[:3, 3]))), "orientation": dict(zip("xyzw", map(float, quaternion)))},
             },
         }
-        return Step("arm", name, goal, f"/{self.config.name}_driver/pose_action/tool_pose", "kinova_msgs/ArmPoseAction",
-                    self._finger_goal(finger_turns), list(map(float, kinova_euler(pose[:3, :3]))))
+        return Step(
+            "arm",
+            name,
+            goal,
+            f"/{self.config.name}_driver/pose_action/tool_pose",
+            "kinova_msgs/ArmPoseAction",
+            self._finger_goal(finger_turns),
+            list(map(float, kinova_euler(pose[:3, :3]))),
+        )
 
     def _finger_step(self, name: str, turns: float) -> Step:
         goal = self._finger_goal(turns)
@@ -201,7 +207,9 @@ class Jaco2Adapter:
             return np.asarray(grasp.rotation_base), np.asarray(grasp.translation_base)
         if base_from_camera is None:
             raise ValueError("the grasp has no base-frame pose: send camera_pose with the request or give base_from_camera")
-        return base_from_camera[:3, :3] @ np.asarray(grasp.rotation), base_from_camera[:3, :3] @ np.asarray(grasp.translation) + base_from_camera[:3, 3]
+        return base_from_camera[:3, :3] @ np.asarray(grasp.rotation), base_from_camera[:3, :3] @ np.asarray(
+            grasp.translation
+        ) + base_from_camera[:3, 3]
 
     def tool_poses(self, grasp: GraspOut, base_from_camera: np.ndarray | None = None) -> dict[str, np.ndarray]:
         """Base-frame tool poses of the plan's arm steps for one grasp."""

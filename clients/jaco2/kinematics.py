@@ -60,8 +60,13 @@ class IKResult:
     success: bool
 
 
-def inverse_kinematics(target: np.ndarray, seed: np.ndarray = HOME_JOINTS, tolerance: tuple[float, float] = (1e-3, np.radians(1.0)),
-                       restarts: int = 8, rng_seed: int = 0) -> IKResult:
+def inverse_kinematics(
+    target: np.ndarray,
+    seed: np.ndarray = HOME_JOINTS,
+    tolerance: tuple[float, float] = (1e-3, np.radians(1.0)),
+    restarts: int = 8,
+    rng_seed: int = 0,
+) -> IKResult:
     """Numerical IK (bounded least squares on position and rotation error) within the joint limits.
 
     Starts from ``seed`` and, if that fails, from random configurations; returns the best found.
@@ -78,7 +83,9 @@ def inverse_kinematics(target: np.ndarray, seed: np.ndarray = HOME_JOINTS, toler
     free = lower < -100
     lower[free], upper[free] = -4 * np.pi, 4 * np.pi
     best = None
-    starts = [np.clip(seed, lower, upper)] + [rng.uniform(np.where(free, -np.pi, lower), np.where(free, np.pi, upper)) for _ in range(restarts)]
+    starts = [np.clip(seed, lower, upper)] + [
+        rng.uniform(np.where(free, -np.pi, lower), np.where(free, np.pi, upper)) for _ in range(restarts)
+    ]
     for start in starts:
         solution = least_squares(residual, start, bounds=(lower, upper), xtol=1e-10, ftol=1e-10)
         pose = forward_kinematics(solution.x)

@@ -58,8 +58,16 @@ class RosbridgeExecutor:
         try:
             for step in plan.steps:
                 if step.kind == "arm" and fingers != step.fingers:
-                    send(Step("fingers", f"hold fingers before {step.name}", step.fingers, finger_step.action,
-                              finger_step.action_type, step.fingers))
+                    send(
+                        Step(
+                            "fingers",
+                            f"hold fingers before {step.name}",
+                            step.fingers,
+                            finger_step.action,
+                            finger_step.action_type,
+                            step.fingers,
+                        )
+                    )
                     fingers = step.fingers
                 send(step)
                 fingers = step.fingers

@@ -1,12 +1,12 @@
 """Command line of the data engine.
 
-    python -m model.data generate --split train --scenes 500 --views 4 --seed 0 --workers 2 --out data/train
-    python -m model.data generate ... --shard 0/4        # one of 4 independent parts
-    python -m model.data annotate --split train --workers 2
-    python -m model.data bench
-    python -m model.data sample --out tests/data/sample
-    python -m model.data relabel --dir data/train --workers 2     # upgrade views to this format
-    python -m model.data label-quality --dir tests/data/sample [--radius 0.005 0.01 --margin 0.1]
+python -m model.data generate --split train --scenes 500 --views 4 --seed 0 --workers 2 --out data/train
+python -m model.data generate ... --shard 0/4        # one of 4 independent parts
+python -m model.data annotate --split train --workers 2
+python -m model.data bench
+python -m model.data sample --out tests/data/sample
+python -m model.data relabel --dir data/train --workers 2     # upgrade views to this format
+python -m model.data label-quality --dir tests/data/sample [--radius 0.005 0.01 --margin 0.1]
 """
 
 from __future__ import annotations
@@ -49,13 +49,19 @@ def _parse_shard(text: str) -> tuple[int, int]:
 
 def generate(args: argparse.Namespace) -> int:
     config = GenerationConfig(
-        split=args.split, scenes=args.scenes, views=args.views, seed=args.seed,
-        num_points=args.num_points, resolution=args.resolution,
+        split=args.split,
+        scenes=args.scenes,
+        views=args.views,
+        seed=args.seed,
+        num_points=args.num_points,
+        resolution=args.resolution,
     )
     generator = SceneGenerator(config, args.out, args.cache)
     indices = [i for i in shard_indices(args.scenes, args.shard) if not generator.is_done(i)]
-    print(f"{args.split}: {len(indices)} scenes to generate into {args.out} "
-          f"({args.scenes} in all, shard {args.shard[0]}/{args.shard[1]}), {args.workers} workers")
+    print(
+        f"{args.split}: {len(indices)} scenes to generate into {args.out} "
+        f"({args.scenes} in all, shard {args.shard[0]}/{args.shard[1]}), {args.workers} workers"
+    )
     started = time.perf_counter()
     views = skipped = 0
     if args.workers > 1:
@@ -86,9 +92,10 @@ def annotate(args: argparse.Namespace) -> int:
             counts.append(count)
             if np.isfinite(elapsed):
                 seconds.append(elapsed)
-    print(f"{len(names)} objects: mean {np.mean(counts):.0f} grasps/object (min {min(counts)}, "
-          f"{sum(c == 0 for c in counts)} with none)"
-          + (f"; {statistics.median(seconds):.2f} s/object median (new ones)" if seconds else ""))
+    print(
+        f"{len(names)} objects: mean {np.mean(counts):.0f} grasps/object (min {min(counts)}, "
+        f"{sum(c == 0 for c in counts)} with none)" + (f"; {statistics.median(seconds):.2f} s/object median (new ones)" if seconds else "")
+    )
     return 0
 
 
@@ -123,7 +130,11 @@ def label_quality_table(args: argparse.Namespace) -> int:
         generator = SceneGenerator(GenerationConfig(split="train", scenes=0, labels=setting or LabelConfig()), args.dir, args.cache)
         views = [generator.relabelled(path) if setting else load_view(path) for path in paths]
         figures = [label_quality(view.points, view.labels) for view in views]
-        row = {"setting": "stored" if setting is None else f"radius {setting.mapping_radius * 1000:g} mm, margin {setting.score_margin:g}, K {setting.max_candidates}"}
+        row = {
+            "setting": "stored"
+            if setting is None
+            else f"radius {setting.mapping_radius * 1000:g} mm, margin {setting.score_margin:g}, K {setting.max_candidates}"
+        }
         row.update({name: float(np.nanmedian([f[name] for f in figures])) for name in figures[0]})
         rows.append(row)
     names = list(rows[0])
@@ -144,8 +155,10 @@ def bench(args: argparse.Namespace) -> int:
             started = time.perf_counter()
             counts.append(len(cache.get(get_object(name))))
             per_object.append(time.perf_counter() - started)
-        print(f"annotation: {statistics.median(per_object):.2f} s/object median over {len(per_object)} objects, "
-              f"{np.mean(counts):.0f} grasps/object mean")
+        print(
+            f"annotation: {statistics.median(per_object):.2f} s/object median over {len(per_object)} objects, "
+            f"{np.mean(counts):.0f} grasps/object mean"
+        )
         config = GenerationConfig(split="train", scenes=args.scenes, views=args.views, resolution="640x480")
         generator = SceneGenerator(config, Path(scratch) / "warm", Path(scratch) / "cache")
         for index in range(args.scenes):  # first pass fills the annotation cache
@@ -157,8 +170,10 @@ def bench(args: argparse.Namespace) -> int:
             views = len(timed.generate(index)["views"])
             if views:
                 per_view.append((time.perf_counter() - started) / views)
-        print(f"views (cached annotations, physics included): {statistics.median(per_view):.2f} s/view median, "
-              f"p90 {np.percentile(per_view, 90):.2f} over {len(per_view)} scenes x {args.views} views, one process")
+        print(
+            f"views (cached annotations, physics included): {statistics.median(per_view):.2f} s/view median, "
+            f"p90 {np.percentile(per_view, 90):.2f} over {len(per_view)} scenes x {args.views} views, one process"
+        )
     return 0
 
 

@@ -44,9 +44,7 @@ class AnnotationConfig:
         return hashlib.sha256(json.dumps(asdict(self), sort_keys=True).encode()).hexdigest()[:10]
 
 
-def candidate_grasps(
-    points: np.ndarray, normals: np.ndarray, config: AnnotationConfig
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def candidate_grasps(points: np.ndarray, normals: np.ndarray, config: AnnotationConfig) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Translations (M, 3), rotations (M, 3, 3) and depths (M,) of all candidates."""
     views = fibonacci_sphere(config.views)
     # Approach into the surface: v_A within max_view_angle of the inward normal -n.
@@ -69,9 +67,7 @@ def candidate_grasps(
     )
 
 
-def annotate_mesh(
-    mesh: o3d.geometry.TriangleMesh, gripper: GripperGeometry, config: AnnotationConfig, object_id: int = -1
-) -> GraspSet:
+def annotate_mesh(mesh: o3d.geometry.TriangleMesh, gripper: GripperGeometry, config: AnnotationConfig, object_id: int = -1) -> GraspSet:
     """Force-closing, self-collision-free grasps of one mesh, in its frame, canonical v_C."""
     o3d.utility.random.seed(config.seed)
     samples = mesh.sample_points_uniformly(config.surface_points, use_triangle_normal=True)

@@ -121,9 +121,7 @@ def scene_grasps_in_camera(
     return merged
 
 
-def scene_collisions(
-    grasps: GraspSet, gripper: GripperGeometry, meshes: list[CollisionMesh], camera_pose: np.ndarray
-) -> np.ndarray:
+def scene_collisions(grasps: GraspSet, gripper: GripperGeometry, meshes: list[CollisionMesh], camera_pose: np.ndarray) -> np.ndarray:
     """Collision of each camera-frame grasp with the table top (z = 0 in the world) or another object."""
     table_normal = camera_pose[:3, :3].T @ np.array([0.0, 0.0, 1.0])  # world up, in the camera frame
     table_offset = -float(table_normal @ (camera_pose[:3, :3].T @ camera_pose[:3, 3]))

@@ -75,7 +75,11 @@ class TableSimulation:
             physicsClientId=self.client,
         )
         pybullet.changeDynamics(
-            body, -1, lateralFriction=self.friction, rollingFriction=0.001, spinningFriction=0.001,
+            body,
+            -1,
+            lateralFriction=self.friction,
+            rollingFriction=0.001,
+            spinningFriction=0.001,
             physicsClientId=self.client,
         )
         self.bodies.append(body)
@@ -109,10 +113,7 @@ class TableSimulation:
     def speeds(self) -> np.ndarray:
         """(K, 2) linear and angular speed of every body."""
         return np.array(
-            [
-                [np.linalg.norm(v) for v in pybullet.getBaseVelocity(body, physicsClientId=self.client)]
-                for body in self.bodies
-            ]
+            [[np.linalg.norm(v) for v in pybullet.getBaseVelocity(body, physicsClientId=self.client)] for body in self.bodies]
         ).reshape(-1, 2)
 
     def check_sane(self) -> None:

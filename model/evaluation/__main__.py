@@ -43,23 +43,32 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
     parser.add_argument("--scenes", type=int, default=30, help="scenes per split")
     parser.add_argument("--views-per-scene", type=int, default=2)
     parser.add_argument("--methods", default=",".join(METHODS))
-    parser.add_argument("--scorer", choices=benchmark.SCORERS, default="graspnet", help="scorer of the main table (the fast one always runs too)")
+    parser.add_argument(
+        "--scorer", choices=benchmark.SCORERS, default="graspnet", help="scorer of the main table (the fast one always runs too)"
+    )
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--ablation-steps", type=int, default=300, help="training budget of every ablation variant (0: skip)")
     parser.add_argument("--ablation-scenes", type=int, default=30, help="scenes per split (1 view each) to score ablations on")
     parser.add_argument("--sim-scenes", type=int, default=10, help="simulated scenes per object count (0: skip)")
     parser.add_argument("--sim-minutes", type=float, default=None, help="stop the simulation after this long (resumable)")
     parser.add_argument("--timing-views", type=int, default=5, help="views per split that the timing stage times each method on")
-    parser.add_argument("--stages", default=",".join(STAGES),
-                        help="stages to run now, or 'report' for none (the report covers whatever the output folder "
-                             "holds); e.g. one process per method running only 'simulation' shares the two cores")
+    parser.add_argument(
+        "--stages",
+        default=",".join(STAGES),
+        help="stages to run now, or 'report' for none (the report covers whatever the output folder "
+        "holds); e.g. one process per method running only 'simulation' shares the two cores",
+    )
     return parser.parse_args(argv)
 
 
-def estimate_seconds(views: int, methods: list[str], scorers: list[str], workers: int, ablation_views: int, timed_views: int, args) -> float:
+def estimate_seconds(
+    views: int, methods: list[str], scorers: list[str], workers: int, ablation_views: int, timed_views: int, args
+) -> float:
     predict = (views + timed_views) * sum(PREDICT_SECONDS[m] for m in methods)
     score = views * len(methods) * sum(SCORE_SECONDS[s] for s in scorers) / workers
-    ablations = len(ablation.VARIANTS) * (args.ablation_steps * TRAIN_STEP_SECONDS + ablation_views * (PREDICT_SECONDS["sscl"] + SCORE_SECONDS["fast"]))
+    ablations = len(ablation.VARIANTS) * (
+        args.ablation_steps * TRAIN_STEP_SECONDS + ablation_views * (PREDICT_SECONDS["sscl"] + SCORE_SECONDS["fast"])
+    )
     scenes = args.sim_scenes * len(simulation.ExperimentConfig().object_counts)
     sim = scenes * sum(ATTEMPTS_PER_SCENE * (PREDICT_SECONDS[m] + PHYSICS_SECONDS) for m in methods)
     if args.sim_minutes is not None:
@@ -77,7 +86,9 @@ def main(argv: list[str] | None = None) -> int:
         raise SystemExit(f"--methods: unknown {sorted(unknown)}; choose from {METHODS}")
     stages = [s for s in args.stages.split(",") if s and s != "report"]
     if set(stages) - set(STAGES):
-        raise SystemExit(f"--stages: unknown {sorted(set(stages) - set(STAGES))}; choose from {list(STAGES)} or 'report' (only rewrite the report)")
+        raise SystemExit(
+            f"--stages: unknown {sorted(set(stages) - set(STAGES))}; choose from {list(STAGES)} or 'report' (only rewrite the report)"
+        )
     if args.small:
         splits, view_sets = ["seen"], [benchmark.ViewSet("seen", tuple(sorted(SAMPLE.glob("scene_*_view_*.npz")))[:2])]
         ablation_sets, train_dirs, base_config = view_sets, [str(SAMPLE)], SMOKE_CONFIG
@@ -101,9 +112,12 @@ def main(argv: list[str] | None = None) -> int:
     views = sum(len(v.paths) for v in view_sets) if "ap" in stages else 0
     ablation_views = sum(len(v.paths) for v in ablation_sets) if args.ablation_steps else 0
     estimate = estimate_seconds(views, methods, scorers, args.workers, ablation_views, timing_views * len(view_sets), args)
-    print(f"expected runtime from scratch: about {estimate / 60:.0f} min ({views} views x {len(methods)} methods, "
-          f"{len(ablation.VARIANTS) if args.ablation_steps else 0} ablation variants x {args.ablation_steps} steps, "
-          f"{args.sim_scenes} simulated scenes per object count); stages already in the CSV files are skipped", flush=True)
+    print(
+        f"expected runtime from scratch: about {estimate / 60:.0f} min ({views} views x {len(methods)} methods, "
+        f"{len(ablation.VARIANTS) if args.ablation_steps else 0} ablation variants x {args.ablation_steps} steps, "
+        f"{args.sim_scenes} simulated scenes per object count); stages already in the CSV files are skipped",
+        flush=True,
+    )
     started, started_at = time.monotonic(), time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
     gripper = load_gripper()
     predictors = {name: make_method(name, gripper) for name in methods}
@@ -123,28 +137,36 @@ def main(argv: list[str] | None = None) -> int:
         benchmark.time_methods(out, view_sets, predictors, timing_views)
     command = "python -m model.evaluation " + " ".join(shlex.quote(a) for a in (argv if argv is not None else sys.argv[1:]))
     if stages:
-        append_json_line(out / INVOCATIONS, {"started": started_at, "minutes": round((time.monotonic() - started) / 60, 1), "command": command})
+        append_json_line(
+            out / INVOCATIONS, {"started": started_at, "minutes": round((time.monotonic() - started) / 60, 1), "command": command}
+        )
     # The variants, their budget and their views as the output folder holds them, whichever invocation made them.
-    scored_views = {name: sum(len(benchmark.precision_paths(out, "fast", f"ablation:{name}", s)) for s in splits) for name in ablation.VARIANTS}
+    scored_views = {
+        name: sum(len(benchmark.precision_paths(out, "fast", f"ablation:{name}", s)) for s in splits) for name in ablation.VARIANTS
+    }
     ablations = [name for name, count in scored_views.items() if count]
     budgets = sorted({ablation.steps_done(out / "ablation" / name) for name in ablations})
     scored = sorted({scored_views[name] for name in ablations})
     meta = {
         "title": "small (CI)" if args.small else "full",
-        "commands": [f"{r['command']}  # started {r['started']}, {r['minutes']} min" + (f"; {r['note']}" if r.get("note") else "")
-                     for r in read_json_lines(out / INVOCATIONS)],
+        "commands": [
+            f"{r['command']}  # started {r['started']}, {r['minutes']} min" + (f"; {r['note']}" if r.get("note") else "")
+            for r in read_json_lines(out / INVOCATIONS)
+        ],
         "scorers": scorers,
         "facts": {
-            "views": ", ".join(f"{v.split}: {len(v.paths)} views of {len({p.name.split('_view_')[0] for p in v.paths})} scenes" for v in view_sets),
+            "views": ", ".join(
+                f"{v.split}: {len(v.paths)} views of {len({p.name.split('_view_')[0] for p in v.paths})} scenes" for v in view_sets
+            ),
             "machine": "2 CPU cores, no GPU",
         },
         "ablation_budget": f"Budget: every variant trained from scratch for {'/'.join(map(str, budgets))} steps (batch and points of `{base_config.name}`), "
-                           f"on the same views; scored on {'/'.join(map(str, scored))} views (1 per scene).",
+        f"on the same views; scored on {'/'.join(map(str, scored))} views (1 per scene).",
         "simulation": f"Novel-split objects, one oblique RGB-D view per attempt, at most {sim_config.max_attempts} attempts per scene; "
-                      "success = lifted and still held after the wait; completion = objects removed / objects on the table after the drop "
-                      "(objects placed). A dropped pile that never came to rest was redrawn from the next layout seed, the same for every method; "
-                      "an attempt after which the physics diverged counts as a failure and ends its scene. "
-                      "Counts of scenes, objects and attempts are per row.",
+        "success = lifted and still held after the wait; completion = objects removed / objects on the table after the drop "
+        "(objects placed). A dropped pile that never came to rest was redrawn from the next layout seed, the same for every method; "
+        "an attempt after which the physics diverged counts as a failure and ends its scene. "
+        "Counts of scenes, objects and attempts are per row.",
     }
     print(f"report: {write_report(out, methods, splits, ablations, meta)}")
     return 0

@@ -45,7 +45,9 @@ def steps_done(run: Path) -> int:
     return int(load_training_state(checkpoint)["step"]) if checkpoint.exists() else 0
 
 
-def train_variants(out: Path, steps: int, names: list[str] | None = None, train_dirs: list[str] | None = None, base: Path = BASE_CONFIG) -> dict[str, Path]:
+def train_variants(
+    out: Path, steps: int, names: list[str] | None = None, train_dirs: list[str] | None = None, base: Path = BASE_CONFIG
+) -> dict[str, Path]:
     """Train every variant to ``steps`` steps; returns each one's weights file."""
     weights = {}
     for name in names or list(VARIANTS):

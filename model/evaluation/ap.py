@@ -20,7 +20,7 @@ def precision_at_k(labels: np.ndarray, frictions: np.ndarray = FRICTIONS, top_k:
     success = (labels[:, None] > 0) & (labels[:, None] <= frictions[None, :] + 1e-9)
     hits = np.zeros((top_k, len(frictions)))
     hits[: len(labels)] = np.cumsum(success, axis=0)
-    hits[len(labels):] = hits[len(labels) - 1] if len(labels) else 0.0
+    hits[len(labels) :] = hits[len(labels) - 1] if len(labels) else 0.0
     return hits / np.arange(1, top_k + 1)[:, None]
 
 

@@ -113,8 +113,13 @@ def score_view(task: tuple[str, Path, Path]) -> dict:
     else:
         labels = label_grasps(select_for_evaluation(grasps, scene), scene)
         same_label = same_success = len(labels)
-    return {"precision": precision_at_k(labels), "evaluated": len(labels), "successes": int(np.sum(labels > 0)),
-            "same_label": same_label, "same_success": same_success}
+    return {
+        "precision": precision_at_k(labels),
+        "evaluated": len(labels),
+        "successes": int(np.sum(labels > 0)),
+        "same_label": same_label,
+        "same_success": same_success,
+    }
 
 
 def score(out: Path, view_sets: list[ViewSet], methods: list[str], scorer: str, workers: int = 2) -> None:
@@ -137,8 +142,9 @@ def score(out: Path, view_sets: list[ViewSet], methods: list[str], scorer: str, 
             with atomic_target(target) as temporary, open(temporary, "wb") as stream:
                 np.save(stream, precision)
             summary = summarize([precision])
-            log_file.append(method=name, split=split, view=stem, **result,
-                            AP=summary["AP"], **{"AP0.8": summary["AP0.8"], "AP0.4": summary["AP0.4"]})
+            log_file.append(
+                method=name, split=split, view=stem, **result, AP=summary["AP"], **{"AP0.8": summary["AP0.8"], "AP0.4": summary["AP0.4"]}
+            )
 
 
 def precision_paths(out: Path, scorer: str, method: str, split: str) -> list[Path]:

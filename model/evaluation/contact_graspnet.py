@@ -53,7 +53,7 @@ def radius(x: torch.Tensor, y: torch.Tensor, r: float, batch_x=None, batch_y=Non
     """(row, col): row indexes the queries ``y``, col their neighbours in ``x``; first-k by index."""
     rows, cols = [], []
     for start in range(0, len(y), chunk):
-        inside = torch.cdist(y[start:start + chunk], x) < r
+        inside = torch.cdist(y[start : start + chunk], x) < r
         first = inside & (inside.cumsum(dim=1) <= max_num_neighbors)
         row, col = first.nonzero(as_tuple=True)
         rows.append(row + start)
@@ -106,8 +106,12 @@ def _register_stand_ins() -> None:
     meshcat.geometry = types.ModuleType("meshcat.geometry")
     meshcat.transformations = types.ModuleType("meshcat.transformations")
     for name, module in {
-        "torch_geometric": geometric, "torch_geometric.nn": nn_module, "torch_geometric.nn.conv": conv,
-        "meshcat": meshcat, "meshcat.geometry": meshcat.geometry, "meshcat.transformations": meshcat.transformations,
+        "torch_geometric": geometric,
+        "torch_geometric.nn": nn_module,
+        "torch_geometric.nn.conv": conv,
+        "meshcat": meshcat,
+        "meshcat.geometry": meshcat.geometry,
+        "meshcat.transformations": meshcat.transformations,
     }.items():
         sys.modules.setdefault(name, module)
 

@@ -72,7 +72,9 @@ def _candidates(seeds: np.ndarray, normals: np.ndarray, config: AntipodalConfig)
     )
 
 
-def _evaluate_chunk(grasps: GraspSet, points: np.ndarray, normals: np.ndarray, gripper: GripperGeometry, config: AntipodalConfig) -> tuple[np.ndarray, np.ndarray]:
+def _evaluate_chunk(
+    grasps: GraspSet, points: np.ndarray, normals: np.ndarray, gripper: GripperGeometry, config: AntipodalConfig
+) -> tuple[np.ndarray, np.ndarray]:
     """Opening width and antipodal score per candidate (score -1 where rejected)."""
     local = np.einsum("nji,npj->npi", grasps.rotations, points[None] - grasps.translations[:, None])
     x, y, z = local[..., 0], local[..., 1], local[..., 2]
@@ -97,7 +99,9 @@ def _evaluate_chunk(grasps: GraspSet, points: np.ndarray, normals: np.ndarray, g
     return widths, np.where(valid & plausible, np.maximum(cos_upper, cos_lower), -1.0)
 
 
-def antipodal_grasps(points: np.ndarray, gripper: GripperGeometry, rng: np.random.Generator, config: AntipodalConfig = AntipodalConfig()) -> GraspSet:
+def antipodal_grasps(
+    points: np.ndarray, gripper: GripperGeometry, rng: np.random.Generator, config: AntipodalConfig = AntipodalConfig()
+) -> GraspSet:
     """Scored, collision-checked antipodal grasps on a camera-frame cloud (no NMS)."""
     points = np.asarray(points, dtype=np.float64)
     if len(points) > config.max_points:

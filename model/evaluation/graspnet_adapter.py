@@ -67,8 +67,14 @@ def graspnet_eval_view(grasps: GraspSet, scene: SceneModel, max_width: float = 0
         return GraspSet.empty(), np.zeros(0)
     dexnet_models = [_dexnet_model(name) for name in scene.names]
     grasp_list, score_list, _ = eval_utils.eval_grasp(
-        GraspGroup(rows), scene.model_points, dexnet_models, list(scene.poses), config.get_config(),
-        table=scene.table_points, voxel_size=0.008, TOP_K=50,
+        GraspGroup(rows),
+        scene.model_points,
+        dexnet_models,
+        list(scene.poses),
+        config.get_config(),
+        table=scene.table_points,
+        voxel_size=0.008,
+        TOP_K=50,
     )
     evaluated = [GraspSet.from_graspnet_array(rows_i) for rows_i in grasp_list]
     for index, group in enumerate(evaluated):

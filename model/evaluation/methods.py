@@ -63,7 +63,9 @@ def make_method(name: str, gripper: GripperGeometry, weights: Path = BUNDLED_WEI
         width = metadata.get("train_width_mean_m") or 0.05
 
         def camera_ray(frame: Frame) -> GraspSet:
-            cloud, features = prepare_cloud(frame.observation(), options, np.random.default_rng(options.seed), planner.network.config.normals)
+            cloud, features = prepare_cloud(
+                frame.observation(), options, np.random.default_rng(options.seed), planner.network.config.normals
+            )
             output = run_network(planner.network, [cloud], [features], planner.device)[0]
             approach, closing = trivial_grasp_axes(cloud.points)
             output = replace(output, approach=approach, closing=closing, width=np.full_like(output.width, width))

@@ -104,16 +104,28 @@ def _fmt(value: float) -> str:
 
 def write_report(out: Path, methods: list[str], splits: list[str], ablations: list[str], meta: dict) -> Path:
     """``out/report.md`` with every table and plot; returns its path."""
-    lines = [f"# Evaluation report: {meta['title']}", "", "Made by these commands, in this order, into one output folder "
-             "(each stage resumes from the folder's CSV files; `invocations.jsonl`):", "", "```bash"]
+    lines = [
+        f"# Evaluation report: {meta['title']}",
+        "",
+        "Made by these commands, in this order, into one output folder "
+        "(each stage resumes from the folder's CSV files; `invocations.jsonl`):",
+        "",
+        "```bash",
+    ]
     lines += meta["commands"] + ["```", ""]
     lines += [f"- {key}: {value}" for key, value in meta.get("facts", {}).items()]
     median_seconds, seconds_source = _median_seconds(out)
     lines += ["", "## 1. AP (GraspNet-1Billion's definition) on the synthetic benchmark", ""]
-    lines += ["The paper's numbers are on GraspNet-1Billion (real RealSense scenes); ours are on this project's "
-              "synthetic views (`docs/DATA.md`). They are not the same benchmark.", ""]
+    lines += [
+        "The paper's numbers are on GraspNet-1Billion (real RealSense scenes); ours are on this project's "
+        "synthetic views (`docs/DATA.md`). They are not the same benchmark.",
+        "",
+    ]
     for scorer in meta["scorers"]:
-        lines += [f"**Scorer: {scorer}** ({'graspnetAPI eval_grasp, dex-net force closure' if scorer == 'graspnet' else 'the fast own scorer'})", ""]
+        lines += [
+            f"**Scorer: {scorer}** ({'graspnetAPI eval_grasp, dex-net force closure' if scorer == 'graspnet' else 'the fast own scorer'})",
+            "",
+        ]
         lines += ["| method | " + " | ".join(f"{s} AP | {s} AP0.8 | {s} AP0.4" for s in splits) + " | views | s/view (median) |"]
         lines += ["|---" * (2 + 3 * len(splits) + 1) + "|"]
         table = ap_table(out, scorer, methods, splits, median_seconds)
@@ -132,25 +144,40 @@ def write_report(out: Path, methods: list[str], splits: list[str], ablations: li
         lines += ["", f"![Precision@k]({plot})", ""]
     agreement = scorer_agreement(out)
     if agreement["grasps"]:
-        lines += [f"Fast scorer vs graspnetAPI on the grasps graspnetAPI evaluated: the same per-grasp label "
-                  f"(friction level or failure) on {100 * agreement['same_label']:.1f}% of {agreement['grasps']} grasps "
-                  f"({agreement['views']} views), the same success/failure at mu = 1.2 on {100 * agreement['same_success']:.1f}%.", ""]
+        lines += [
+            f"Fast scorer vs graspnetAPI on the grasps graspnetAPI evaluated: the same per-grasp label "
+            f"(friction level or failure) on {100 * agreement['same_label']:.1f}% of {agreement['grasps']} grasps "
+            f"({agreement['views']} views), the same success/failure at mu = 1.2 on {100 * agreement['same_success']:.1f}%.",
+            "",
+        ]
     if ablations:
         lines += ["## 2. Ablations (Tables II and III)", "", meta.get("ablation_budget", ""), ""]
-        lines += ["| variant | " + " | ".join(f"{s} AP" for s in splits) + " | paper seen AP (GraspNet-1B) |", "|---" * (len(splits) + 2) + "|"]
+        lines += [
+            "| variant | " + " | ".join(f"{s} AP" for s in splits) + " | paper seen AP (GraspNet-1B) |",
+            "|---" * (len(splits) + 2) + "|",
+        ]
         table = ap_table(out, "fast", [f"ablation:{a}" for a in ablations], splits, median_seconds)
         for variant in ablations:
             mine = [r for r in table if r["method"] == f"ablation:{variant}"]
             lines.append(f"| {variant} | " + " | ".join(_fmt(r["AP"]) for r in mine) + f" | {PAPER_ABLATION_SEEN_AP[variant]:.2f} |")
-        lines += ["", "Scorer: fast own scorer. `quaternion` is the full model trained with the quaternion-angle rotation loss (Table III).", ""]
+        lines += [
+            "",
+            "Scorer: fast own scorer. `quaternion` is the full model trained with the quaternion-angle rotation loss (Table III).",
+            "",
+        ]
     attempts_path = out / "attempts.csv"
     if attempts_path.exists():
         table = summarize_attempts(CsvLog(attempts_path, ATTEMPT_COLUMNS).rows())
         lines += ["## 3. Simulated robot experiment (Table IV)", "", meta.get("simulation", ""), ""]
-        lines += ["| method | objects | scenes | objects placed | attempts | success rate | completion rate |", "|---|---|---|---|---|---|---|"]
+        lines += [
+            "| method | objects | scenes | objects placed | attempts | success rate | completion rate |",
+            "|---|---|---|---|---|---|---|",
+        ]
         for (method, count), values in table.items():
-            lines.append(f"| {method} | {count} | {values['scenes']} | {values['placed']} | {values['attempts']} | "
-                         f"{100 * values['success_rate']:.1f}% | {100 * values['completion_rate']:.1f}% |")
+            lines.append(
+                f"| {method} | {count} | {values['scenes']} | {values['placed']} | {values['attempts']} | "
+                f"{100 * values['success_rate']:.1f}% | {100 * values['completion_rate']:.1f}% |"
+            )
         for name, (success, completion) in PAPER_ROBOT.items():
             lines.append(f"| {name} | 5/8/10 | 9 | - | - | {success:.1f}% | {completion:.1f}% |")
         if table:

@@ -79,7 +79,9 @@ def sdf_resolution(mesh: o3d.geometry.TriangleMesh, cells: int = SDF_CELLS) -> f
     return float(np.max(np.asarray(mesh.get_max_bound()) - np.asarray(mesh.get_min_bound())) / cells)
 
 
-def signed_distance_grid(mesh: o3d.geometry.TriangleMesh, cells: int = SDF_CELLS, padding: int = SDF_PADDING) -> tuple[np.ndarray, np.ndarray, float]:
+def signed_distance_grid(
+    mesh: o3d.geometry.TriangleMesh, cells: int = SDF_CELLS, padding: int = SDF_PADDING
+) -> tuple[np.ndarray, np.ndarray, float]:
     """Signed distances (negative inside) on a cubic-celled grid around the mesh: values (nx, ny, nz), origin, resolution."""
     lower, upper = np.asarray(mesh.get_min_bound()), np.asarray(mesh.get_max_bound())
     resolution = sdf_resolution(mesh, cells)

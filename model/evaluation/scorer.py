@@ -123,7 +123,8 @@ def label_grasps(grasps: GraspSet, scene: SceneModel, gripper: GripperGeometry |
         grid = cached_sdf(scene.names[index])
         # dex-net's jaws: one starts at c - w/2 v_C and closes along +v_C, the other from c + w/2 v_C along -v_C.
         (negative_point, negative_found), (positive_point, positive_found) = (
-            sdf_jaw_contact(grid, centres - sign * group.widths[:, None] / 2 * closings, sign * closings, group.widths) for sign in (1.0, -1.0)
+            sdf_jaw_contact(grid, centres - sign * group.widths[:, None] / 2 * closings, sign * closings, group.widths)
+            for sign in (1.0, -1.0)
         )
         (positive, positive_ok), (negative, negative_ok) = (surface_normals(grid, p) for p in (positive_point, negative_point))
         # dex-net's friction test uses |n . axis| (normal orientation ignored): orient both along the jaw forces.
@@ -136,7 +137,9 @@ def label_grasps(grasps: GraspSet, scene: SceneModel, gripper: GripperGeometry |
     return labels
 
 
-def sdf_jaw_contact(grid: tuple[np.ndarray, np.ndarray, float], starts: np.ndarray, directions: np.ndarray, widths: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def sdf_jaw_contact(
+    grid: tuple[np.ndarray, np.ndarray, float], starts: np.ndarray, directions: np.ndarray, widths: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """dex-net's ``find_contact`` for many jaws at once: object-frame contact points and whether found.
 
     Each jaw samples its line from ``starts`` along ``directions`` for half its grasp's width, at
@@ -182,7 +185,7 @@ def quadratic_zero_crossing(x1, y1, x2, y2, x3, y3, eps: float = 1.0) -> tuple[n
     t2 = np.linalg.norm(x2 - x1, axis=-1)
     t3 = np.linalg.norm(x3 - x1, axis=-1)
     ones, zeros = np.ones_like(t2), np.zeros_like(t2)
-    design = np.stack([np.stack([zeros, zeros, ones], -1), np.stack([t2 ** 2, t2, ones], -1), np.stack([t3 ** 2, t3, ones], -1)], -2)
+    design = np.stack([np.stack([zeros, zeros, ones], -1), np.stack([t2**2, t2, ones], -1), np.stack([t3**2, t3, ones], -1)], -2)
     a, b, c = np.moveaxis(np.linalg.solve(design, np.stack([y1, y2, y3], -1)[..., None])[..., 0], -1, 0)
     curved = np.abs(a) >= 1e-10
     safe_a = np.where(curved, a, 1.0)

@@ -38,7 +38,22 @@ from model.geometry.grasp import GraspSet
 from model.geometry.gripper import GripperGeometry
 
 log = logging.getLogger(__name__)
-ATTEMPT_COLUMNS = ["method", "objects", "seed", "scene", "layout", "run", "attempt", "proposed", "success", "object", "placed", "remaining", "plan_seconds", "scene_done"]
+ATTEMPT_COLUMNS = [
+    "method",
+    "objects",
+    "seed",
+    "scene",
+    "layout",
+    "run",
+    "attempt",
+    "proposed",
+    "success",
+    "object",
+    "placed",
+    "remaining",
+    "plan_seconds",
+    "scene_done",
+]
 
 
 @dataclass(frozen=True)
@@ -67,8 +82,10 @@ class SimulatedGripper:
         g = gripper
         finger_length = g.max_depth + g.base_depth
         palm = pybullet.createCollisionShape(
-            pybullet.GEOM_BOX, halfExtents=[g.finger_width / 2, g.max_width / 2 + g.finger_width, g.height / 2],
-            collisionFramePosition=[-g.base_depth - g.finger_width / 2, 0, 0], physicsClientId=client,
+            pybullet.GEOM_BOX,
+            halfExtents=[g.finger_width / 2, g.max_width / 2 + g.finger_width, g.height / 2],
+            collisionFramePosition=[-g.base_depth - g.finger_width / 2, 0, 0],
+            physicsClientId=client,
         )
         finger = pybullet.createCollisionShape(
             pybullet.GEOM_BOX, halfExtents=[finger_length / 2, g.finger_width / 2, g.height / 2], physicsClientId=client
@@ -76,11 +93,18 @@ class SimulatedGripper:
         finger_x = (g.max_depth - g.base_depth) / 2
         offset = g.max_width / 2 + g.finger_width / 2  # finger centre at full opening
         self.body = pybullet.createMultiBody(
-            baseMass=0.5, baseCollisionShapeIndex=palm, basePosition=self.PARK.tolist(),
-            linkMasses=[0.05, 0.05], linkCollisionShapeIndices=[finger, finger], linkVisualShapeIndices=[-1, -1],
-            linkPositions=[[finger_x, -offset, 0], [finger_x, offset, 0]], linkOrientations=[[0, 0, 0, 1]] * 2,
-            linkInertialFramePositions=[[0, 0, 0]] * 2, linkInertialFrameOrientations=[[0, 0, 0, 1]] * 2,
-            linkParentIndices=[0, 0], linkJointTypes=[pybullet.JOINT_PRISMATIC] * 2,
+            baseMass=0.5,
+            baseCollisionShapeIndex=palm,
+            basePosition=self.PARK.tolist(),
+            linkMasses=[0.05, 0.05],
+            linkCollisionShapeIndices=[finger, finger],
+            linkVisualShapeIndices=[-1, -1],
+            linkPositions=[[finger_x, -offset, 0], [finger_x, offset, 0]],
+            linkOrientations=[[0, 0, 0, 1]] * 2,
+            linkInertialFramePositions=[[0, 0, 0]] * 2,
+            linkInertialFrameOrientations=[[0, 0, 0, 1]] * 2,
+            linkParentIndices=[0, 0],
+            linkJointTypes=[pybullet.JOINT_PRISMATIC] * 2,
             linkJointAxis=[[0, 1, 0], [0, -1, 0]],  # positive joint values close each finger
             physicsClientId=client,
         )
@@ -101,14 +125,22 @@ class SimulatedGripper:
 
     def hold(self, closing: float, force: float = 200.0) -> None:
         for joint in (0, 1):
-            pybullet.setJointMotorControl2(self.body, joint, pybullet.POSITION_CONTROL, targetPosition=closing, force=force, physicsClientId=self.client)
+            pybullet.setJointMotorControl2(
+                self.body, joint, pybullet.POSITION_CONTROL, targetPosition=closing, force=force, physicsClientId=self.client
+            )
 
     def move(self, target: np.ndarray, steps: int) -> None:
         """Move the palm in a straight line to ``target`` (4x4) over ``steps`` simulation steps."""
         start, orientation = pybullet.getBasePositionAndOrientation(self.body, physicsClientId=self.client)
         for fraction in np.linspace(0, 1, steps)[1:]:
             position = (1 - fraction) * np.asarray(start) + fraction * target[:3, 3]
-            pybullet.changeConstraint(self.constraint, position.tolist(), Rotation.from_matrix(target[:3, :3]).as_quat().tolist(), maxForce=500, physicsClientId=self.client)
+            pybullet.changeConstraint(
+                self.constraint,
+                position.tolist(),
+                Rotation.from_matrix(target[:3, :3]).as_quat().tolist(),
+                maxForce=500,
+                physicsClientId=self.client,
+            )
             pybullet.stepSimulation(physicsClientId=self.client)
 
     def touching(self, body: int) -> bool:
@@ -174,7 +206,14 @@ def run_scene(method: Method, gripper: GripperGeometry, count: int, seed: int, c
             started = time.perf_counter()
             grasps = method(frame) if np.any(view.depth > 0) else GraspSet.empty()
             plan_seconds = time.perf_counter() - started
-            row = {"attempt": attempt, "proposed": len(grasps), "success": 0, "object": "", "placed": len(placed), "plan_seconds": plan_seconds}
+            row = {
+                "attempt": attempt,
+                "proposed": len(grasps),
+                "success": 0,
+                "object": "",
+                "placed": len(placed),
+                "plan_seconds": plan_seconds,
+            }
             if len(grasps) == 0:
                 yield {**row, "remaining": len(simulation.bodies), "scene_done": 1}
                 return
@@ -192,7 +231,11 @@ def run_scene(method: Method, gripper: GripperGeometry, count: int, seed: int, c
                 log.warning("scene %d: attempt %d ended the scene: %s", seed, attempt, error)
                 yield {**row, "remaining": len(simulation.bodies), "scene_done": 1}
                 return
-            fallen = [body for body, pose in zip(list(simulation.bodies), simulation.poses()) if pose[2, 3] < -0.05 or np.any(np.abs(pose[:2, 3]) > 0.45)]
+            fallen = [
+                body
+                for body, pose in zip(list(simulation.bodies), simulation.poses())
+                if pose[2, 3] < -0.05 or np.any(np.abs(pose[:2, 3]) > 0.45)
+            ]
             for body in fallen:
                 simulation.remove(body)
             done = not simulation.bodies or attempt == config.max_attempts - 1
@@ -206,7 +249,11 @@ def lowest_point(simulation: TableSimulation, body: int) -> float:
 
 
 def run_experiment(
-    out: Path, methods: dict[str, Method], gripper: GripperGeometry, config: ExperimentConfig = ExperimentConfig(), deadline: float | None = None
+    out: Path,
+    methods: dict[str, Method],
+    gripper: GripperGeometry,
+    config: ExperimentConfig = ExperimentConfig(),
+    deadline: float | None = None,
 ) -> None:
     """Run every (method, object count, scene) not yet finished in ``out/attempts.csv``.
 
@@ -226,7 +273,9 @@ def run_experiment(
                 run_scene_layouts(attempts, name, method, gripper, count, scene, config)
 
 
-def run_scene_layouts(attempts: CsvLog, name: str, method: Method, gripper: GripperGeometry, count: int, scene: int, config: ExperimentConfig) -> None:
+def run_scene_layouts(
+    attempts: CsvLog, name: str, method: Method, gripper: GripperGeometry, count: int, scene: int, config: ExperimentConfig
+) -> None:
     """Run one scene into ``attempts``, redrawing its layout while the physics rejects the drop.
 
     Only the drop, which does not depend on the method, can reject a layout (``run_scene`` raises

@@ -46,9 +46,7 @@ def points_in_gripper(grasps: GraspSet, gripper: GripperGeometry, points: np.nda
     tall = np.abs(z) < gripper.height / 2
     along_fingers = (x > -gripper.base_depth) & (x < depth)
     in_finger_band = (np.abs(y) > half_width) & (np.abs(y) < half_width + gripper.finger_width)
-    in_palm = (x > -gripper.base_depth - gripper.finger_width) & (x < -gripper.base_depth) & (
-        np.abs(y) < half_width + gripper.finger_width
-    )
+    in_palm = (x > -gripper.base_depth - gripper.finger_width) & (x < -gripper.base_depth) & (np.abs(y) < half_width + gripper.finger_width)
     collides = np.any(tall & ((along_fingers & in_finger_band) | in_palm), axis=1)
     inner = np.sum(tall & along_fingers & (np.abs(y) <= half_width), axis=1)
     return collides, inner
@@ -63,7 +61,7 @@ def points_in_gripper_local(
     inner = np.zeros(len(grasps), dtype=np.int64)
     order = np.argsort(grasps.translations[:, 0], kind="stable")  # spatially coherent chunks crop tighter
     for start in range(0, len(order), chunk):  # a loop over a few chunks, each vectorized
-        members = order[start:start + chunk]
+        members = order[start : start + chunk]
         centres = grasps.translations[members]
         nearby = points[box_mask(points, centres.min(axis=0) - reach, centres.max(axis=0) + reach)]
         collides[members], inner[members] = points_in_gripper(grasps[members], gripper, nearby)

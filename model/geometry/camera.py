@@ -73,17 +73,13 @@ def sample_d435_intrinsics(rng: np.random.Generator, resolution: tuple[int, int]
 
 def pixel_grid(intrinsics: Intrinsics) -> tuple[np.ndarray, np.ndarray]:
     """(H, W) arrays of pixel column and row coordinates."""
-    return np.meshgrid(
-        np.arange(intrinsics.width, dtype=np.float64), np.arange(intrinsics.height, dtype=np.float64)
-    )
+    return np.meshgrid(np.arange(intrinsics.width, dtype=np.float64), np.arange(intrinsics.height, dtype=np.float64))
 
 
 def backproject(depth: np.ndarray, intrinsics: Intrinsics) -> np.ndarray:
     """(H, W) depth in metres -> (H, W, 3) points in the camera frame (zero depth gives the origin)."""
     if depth.shape != (intrinsics.height, intrinsics.width):
-        raise ValueError(
-            f"depth is {depth.shape[1]}x{depth.shape[0]} but intrinsics say {intrinsics.width}x{intrinsics.height}"
-        )
+        raise ValueError(f"depth is {depth.shape[1]}x{depth.shape[0]} but intrinsics say {intrinsics.width}x{intrinsics.height}")
     u, v = pixel_grid(intrinsics)
     z = depth.astype(np.float64)
     return np.stack([(u - intrinsics.cx) * z / intrinsics.fx, (v - intrinsics.cy) * z / intrinsics.fy, z], axis=-1)

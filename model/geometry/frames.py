@@ -104,9 +104,7 @@ def fibonacci_sphere(count: int) -> np.ndarray:
     index = np.arange(count) + 0.5
     polar = np.arccos(1.0 - 2.0 * index / count)
     azimuth = np.pi * (1.0 + 5.0**0.5) * index
-    return np.stack(
-        [np.cos(azimuth) * np.sin(polar), np.sin(azimuth) * np.sin(polar), np.cos(polar)], axis=-1
-    )
+    return np.stack([np.cos(azimuth) * np.sin(polar), np.sin(azimuth) * np.sin(polar), np.cos(polar)], axis=-1)
 
 
 def is_proper_rotation(rotations: np.ndarray, atol: float = 1e-6) -> np.ndarray:

@@ -118,10 +118,7 @@ class GraspSet:
 
     def to_arrays(self, prefix: str = "grasp_") -> dict[str, np.ndarray]:
         """Compact float32/int32 arrays for npz storage (see docs/DATA.md)."""
-        return {
-            f"{prefix}{f.name}": getattr(self, f.name).astype(np.int32 if f.name == "object_ids" else np.float32)
-            for f in fields(self)
-        }
+        return {f"{prefix}{f.name}": getattr(self, f.name).astype(np.int32 if f.name == "object_ids" else np.float32) for f in fields(self)}
 
     @classmethod
     def from_arrays(cls, arrays, prefix: str = "grasp_") -> GraspSet:

@@ -29,9 +29,7 @@ class Cloud:
     pixels: np.ndarray  # (N,) int64 flat pixel index (row * width + col), -1 for non-image input
 
 
-def cloud_from_rgbd(
-    depth: np.ndarray, color: np.ndarray, intrinsics: Intrinsics, min_depth: float = 0.1, max_depth: float = 2.0
-) -> Cloud:
+def cloud_from_rgbd(depth: np.ndarray, color: np.ndarray, intrinsics: Intrinsics, min_depth: float = 0.1, max_depth: float = 2.0) -> Cloud:
     """Back-project valid depth (metres) with its colour; depth outside [min, max] is dropped."""
     if color.shape[:2] != depth.shape:
         raise ValueError(f"color is {color.shape[1]}x{color.shape[0]} but depth is {depth.shape[1]}x{depth.shape[0]}")
@@ -71,7 +69,9 @@ def estimate_normals(points: np.ndarray) -> np.ndarray:
     cloud.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(radius=NORMAL_RADIUS, max_nn=NORMAL_NEIGHBOURS))
     normals = np.asarray(cloud.normals)
     towards_camera = -points / np.maximum(np.linalg.norm(points, axis=1, keepdims=True), 1e-9)
-    normals = np.where(np.isfinite(normals).all(axis=1, keepdims=True) & (np.linalg.norm(normals, axis=1, keepdims=True) > 0.5), normals, towards_camera)
+    normals = np.where(
+        np.isfinite(normals).all(axis=1, keepdims=True) & (np.linalg.norm(normals, axis=1, keepdims=True) > 0.5), normals, towards_camera
+    )
     flip = np.sum(normals * towards_camera, axis=1) < 0
     normals[flip] *= -1
     return normals.astype(np.float32)

@@ -58,8 +58,7 @@ class NetworkConfig:
         values = dict(values)
         if "levels" in values:
             values["levels"] = tuple(
-                LevelSpec(level["centroids"], level["radius"], level["neighbours"], tuple(level["widths"]))
-                for level in values["levels"]
+                LevelSpec(level["centroids"], level["radius"], level["neighbours"], tuple(level["widths"])) for level in values["levels"]
             )
         return cls(**values)
 

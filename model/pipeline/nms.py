@@ -83,7 +83,8 @@ def pose_nms_reference(grasps: GraspSet, distance: float = 0.01, angle: float = 
             best = pool.pop(0)
             survivors.append(best)
             pool = [
-                other for other in pool
+                other
+                for other in pool
                 if not (
                     np.linalg.norm(grasps.translations[best] - grasps.translations[other]) < distance
                     and rotation_distance(grasps.rotations[best][None], grasps.rotations[other][None])[0, 0] < angle

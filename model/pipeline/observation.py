@@ -58,9 +58,16 @@ class Observation:
                 "depth", f"is {depth.shape[1]}x{depth.shape[0]} but the intrinsics say {intrinsics.width}x{intrinsics.height}"
             )
         if color.shape != depth.shape + (3,):
-            raise InvalidObservation("color", f"is {color.shape[1]}x{color.shape[0]} (shape {color.shape}) but depth is {depth.shape[1]}x{depth.shape[0]}")
+            raise InvalidObservation(
+                "color", f"is {color.shape[1]}x{color.shape[0]} (shape {color.shape}) but depth is {depth.shape[1]}x{depth.shape[0]}"
+            )
         if not np.issubdtype(depth.dtype, np.floating) or not np.all(np.isfinite(depth)):
-            raise InvalidObservation("depth", "must be finite floating-point metres (NaN or inf found)" if np.issubdtype(depth.dtype, np.floating) else f"must be floating-point metres, got dtype {depth.dtype}")
+            raise InvalidObservation(
+                "depth",
+                "must be finite floating-point metres (NaN or inf found)"
+                if np.issubdtype(depth.dtype, np.floating)
+                else f"must be floating-point metres, got dtype {depth.dtype}",
+            )
         if not np.any(depth > 0):
             raise InvalidObservation("depth", "has no valid (non-zero) pixel")
         cloud = cloud_from_rgbd(depth, np.asarray(color, dtype=np.uint8), intrinsics, min_depth, max_depth)

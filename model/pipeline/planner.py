@@ -170,7 +170,8 @@ def run_network(network: SSCLNet, clouds: list[Cloud], features: list[np.ndarray
 
     graspable = scatter(_positive_probability(partial["graspable_logits"]))
     collision_free = (
-        scatter(_positive_probability(partial["collision_free_logits"])) if "collision_free_logits" in partial
+        scatter(_positive_probability(partial["collision_free_logits"]))
+        if "collision_free_logits" in partial
         else np.ones((batch, count), dtype=np.float32)
     )
     fields = {name: scatter(partial[name].float().cpu().numpy()) for name in ("approach", "closing", "width", "depth", "score")}
@@ -206,7 +207,12 @@ def group_instances(output: NetworkOutput, bandwidth: float, seed: int = 0) -> n
 
 
 def select_grasps(
-    cloud: Cloud, output: NetworkOutput, instances: np.ndarray, gripper: GripperGeometry, options: PlannerOptions, thresholds: OperatingPoint
+    cloud: Cloud,
+    output: NetworkOutput,
+    instances: np.ndarray,
+    gripper: GripperGeometry,
+    options: PlannerOptions,
+    thresholds: OperatingPoint,
 ) -> tuple[GraspSet, np.ndarray, np.ndarray]:
     """Grasps at the points of found instances that pass ``thresholds`` (G_C of Algorithm 1), with
     their collision-free and graspable probabilities; scores = their product."""
@@ -253,7 +259,11 @@ def describe_instances(cloud: Cloud, labels: np.ndarray) -> list[Instance]:
         if not members.any():
             continue
         points = cloud.points[members]
-        instances.append(Instance(instance, int(members.sum()), points.mean(axis=0), points.min(axis=0), points.max(axis=0), np.unique(cloud.pixels[members])))
+        instances.append(
+            Instance(
+                instance, int(members.sum()), points.mean(axis=0), points.min(axis=0), points.max(axis=0), np.unique(cloud.pixels[members])
+            )
+        )
     return instances
 
 
@@ -261,7 +271,11 @@ class GraspPlanner:
     """The planner: a loaded network and a gripper; ``plan`` maps an observation to grasps."""
 
     def __init__(
-        self, network: SSCLNet, gripper: GripperGeometry, device: str | torch.device = "cpu", fuse: bool = True,
+        self,
+        network: SSCLNet,
+        gripper: GripperGeometry,
+        device: str | torch.device = "cpu",
+        fuse: bool = True,
         operating_point: OperatingPoint = OperatingPoint(),
     ):
         self.operating_point = operating_point
@@ -337,7 +351,7 @@ class GraspPlanner:
             ranked = top_k(grasps, None, MAX_RECHECKED)
             passed: list[np.ndarray] = []
             for start in range(0, len(ranked), 2 * options.max_grasps):
-                chunk = ranked[start:start + 2 * options.max_grasps]
+                chunk = ranked[start : start + 2 * options.max_grasps]
                 collides, inner = points_in_gripper_local(grasps[chunk], self.gripper, cloud.points, self._reach)
                 passed.append(chunk[~collides & (inner >= options.min_inner_points)])
                 if sum(map(len, passed)) >= options.max_grasps and options.max_grasps_per_instance is None:

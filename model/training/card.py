@@ -59,7 +59,7 @@ def plot_losses(losses_csv: Path, out: Path) -> None:
             continue
         values = np.array([float(r[name]) if r[name] else np.nan for r in rows])
         smooth = np.convolve(np.nan_to_num(values), np.ones(window) / window, mode="valid")
-        (axes[0] if name == "total" else axes[1]).plot(steps[window - 1:], smooth, label=name)
+        (axes[0] if name == "total" else axes[1]).plot(steps[window - 1 :], smooth, label=name)
     axes[0].set_yscale("log")
     for axis, title in zip(axes, ("total loss", "terms")):
         axis.set_xlabel("step")
@@ -96,8 +96,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--run", type=Path, required=True)
     parser.add_argument("--val", type=Path, default=Path("data/seen"))
     parser.add_argument("--val-views", type=int, default=80)
-    parser.add_argument("--train-command", default="python -m model.training.train --config model/config/train_cpu.yaml",
-                        help="the training command of the run, for the card")
+    parser.add_argument(
+        "--train-command",
+        default="python -m model.training.train --config model/config/train_cpu.yaml",
+        help="the training command of the run, for the card",
+    )
     args = parser.parse_args(argv)
     torch.set_num_threads(2)
     out = BUNDLED_WEIGHTS.parent
@@ -108,14 +111,21 @@ def main(argv: list[str] | None = None) -> int:
     paths = view_paths(args.val)[: args.val_views]
     baseline_width = metadata.get("train_width_mean_m") or 0.05
     figures = {
-        density: validate(network, DataLoader(ViewDataset(paths, density, normals=network.config.normals), batch_size=1), torch.device("cpu"), baseline_width)
+        density: validate(
+            network,
+            DataLoader(ViewDataset(paths, density, normals=network.config.normals), batch_size=1),
+            torch.device("cpu"),
+            baseline_width,
+        )
         for density in DENSITIES
     }
     # The operating point: the graspable threshold that keeps 90 % of the graspable points (at
     # 20,000 points), and collision-free probability 0.5, the classifier's own boundary. Recall 0.5
     # (where the card's precision target is set) left 1-18 grasps a view, too few for the AP's top 50.
-    operating_point = {"graspable_threshold": round(figures[DENSITIES[0]][f"graspable_threshold_at_recall_{OPERATING_RECALL}"], 4),
-                       "collision_threshold": 0.5}
+    operating_point = {
+        "graspable_threshold": round(figures[DENSITIES[0]][f"graspable_threshold_at_recall_{OPERATING_RECALL}"], 4),
+        "collision_threshold": 0.5,
+    }
     bundle(weights, operating_point)
     plot_losses(args.run / "losses.csv", out / "loss_curve.png")
     history = list(csv.DictReader(open(args.run / "validation.csv"))) if (args.run / "validation.csv").exists() else []
@@ -129,7 +139,8 @@ def main(argv: list[str] | None = None) -> int:
         f"decoding {config.get('decode_points') or 'every'} points per view, labels `{config.get('loss', {}).get('labels', 'multi')}`, "
         f"Adam lr {config.get('lr')} (warm-up {config.get('warmup_steps')} steps, flat, cosine from {config.get('decay_start')} of the plan to {config.get('min_lr')}).",
         f"- Command: `{args.train_command}`, then `python -m model.training.card --run {args.run} --val {args.val} --val-views {args.val_views}`"
-        + (f" (started from `{config['init_weights']}` as it was then)" if config.get("init_weights") else "") + ".",
+        + (f" (started from `{config['init_weights']}` as it was then)" if config.get("init_weights") else "")
+        + ".",
         f"- Steps {metadata.get('steps')} of {metadata.get('planned_steps')} planned, "
         f"wall time {metadata.get('wall_seconds', 0) / 60:.0f} min on 2 CPU cores.",
         f"- Operating point (stored in the weights, used by the planner): graspable probability >= "
@@ -145,8 +156,13 @@ def main(argv: list[str] | None = None) -> int:
         *figure_table(figures),
     ]
     if history:
-        lines += ["", "## Validation during training (40 views, 20,000 points)", "",
-                  "| step | precision at recall 0.5 | v_A nearest | v_C nearest | collision acc. | ARI |", "|---|---|---|---|---|---|"]
+        lines += [
+            "",
+            "## Validation during training (40 views, 20,000 points)",
+            "",
+            "| step | precision at recall 0.5 | v_A nearest | v_C nearest | collision acc. | ARI |",
+            "|---|---|---|---|---|---|",
+        ]
         for row in history:
             lines.append(
                 f"| {row['step']} | {float(row['graspable_precision_at_recall_0.5']):.3f} | {float(row.get('approach_error_nearest_median_deg', 'nan')):.1f} | "

@@ -57,7 +57,9 @@ def rotate_about_table_normal(arrays: dict[str, np.ndarray], angle: float) -> No
     centre = arrays["points"].mean(axis=0)
     arrays["points"] = ((arrays["points"] - centre) @ rotation.T + centre).astype(np.float32)
     graspable = arrays["graspable"]
-    arrays["approach"][graspable], arrays["closing"][graspable] = _rotated(rotation, arrays["approach"][graspable], arrays["closing"][graspable])
+    arrays["approach"][graspable], arrays["closing"][graspable] = _rotated(
+        rotation, arrays["approach"][graspable], arrays["closing"][graspable]
+    )
     table = arrays["table"]
     table.approach, table.closing = _rotated(rotation, table.approach, table.closing)
 

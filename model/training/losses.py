@@ -196,13 +196,18 @@ def binned_rotation_loss(
         "rot_off": closing_offset(closing_target, closing).mean(),
         "rot_cos": -(closing_target * F.normalize(closing, dim=-1)).sum(-1).abs().mean(),
         "rot_orth": orthogonality(approach, closing),
-        "rot_bins": approach_bin_loss(outputs["approach_logits"][graspable], targets["approach"], targets["valid"],
-                                      config.approach_bin_radius_deg).mean(),
+        "rot_bins": approach_bin_loss(
+            outputs["approach_logits"][graspable], targets["approach"], targets["valid"], config.approach_bin_radius_deg
+        ).mean(),
     }
     for name in ("width", "depth", "score"):
         terms[name] = ((outputs[name][graspable] - targets[name].gather(1, chosen)[:, 0]) ** 2).mean()
-    terms["rot"] = (config.beta[0] * terms["rot_off"] + config.beta[1] * terms["rot_cos"] + config.beta[2] * terms["rot_orth"]
-                    + config.approach_bin_weight * terms["rot_bins"])
+    terms["rot"] = (
+        config.beta[0] * terms["rot_off"]
+        + config.beta[1] * terms["rot_cos"]
+        + config.beta[2] * terms["rot_orth"]
+        + config.approach_bin_weight * terms["rot_bins"]
+    )
     return terms
 
 

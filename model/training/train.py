@@ -183,20 +183,31 @@ def train(config: TrainConfig) -> dict:
     out.mkdir(parents=True, exist_ok=True)
 
     train_set = ViewDataset(
-        _collect(config.train), config.num_points, AugmentConfig(**config.augment), config.seed, config.decode_points,
+        _collect(config.train),
+        config.num_points,
+        AugmentConfig(**config.augment),
+        config.seed,
+        config.decode_points,
         config.network_config().normals,
     )
     sampler = DistributedSampler(train_set, world, rank, shuffle=True, seed=config.seed) if world > 1 else None
     generator = torch.Generator().manual_seed(config.seed)
     loader = DataLoader(
-        train_set, batch_size=config.batch_size, shuffle=sampler is None, sampler=sampler, drop_last=len(train_set) >= config.batch_size * world,
-        num_workers=config.workers, generator=generator, persistent_workers=False,
+        train_set,
+        batch_size=config.batch_size,
+        shuffle=sampler is None,
+        sampler=sampler,
+        drop_last=len(train_set) >= config.batch_size * world,
+        num_workers=config.workers,
+        generator=generator,
+        persistent_workers=False,
     )
     val_loader = None
     if config.val and rank == 0:
         val_paths = _collect(config.val)[: config.val_views]
-        val_loader = DataLoader(ViewDataset(val_paths, config.val_num_points, normals=config.network_config().normals),
-                                batch_size=1, num_workers=config.workers)
+        val_loader = DataLoader(
+            ViewDataset(val_paths, config.val_num_points, normals=config.network_config().normals), batch_size=1, num_workers=config.workers
+        )
 
     network = SSCLNet(config.network_config()).to(device)
     optimizer = torch.optim.Adam(network.parameters(), lr=config.lr, weight_decay=config.weight_decay)
@@ -209,7 +220,9 @@ def train(config: TrainConfig) -> dict:
     if config.init_weights and not resume.exists():
         fresh = initialize_from(network, load_network(config.init_weights).state_dict(), config.init_weights)
         if fresh and rank == 0:
-            print(f"init_weights: {len(fresh)} tensors not in {config.init_weights} start fresh ({', '.join(sorted({n.split('.')[0] for n in fresh}))})")
+            print(
+                f"init_weights: {len(fresh)} tensors not in {config.init_weights} start fresh ({', '.join(sorted({n.split('.')[0] for n in fresh}))})"
+            )
     if resume.exists():
         state = load_training_state(resume)
         network.load_state_dict(state["model"])
@@ -232,15 +245,25 @@ def train(config: TrainConfig) -> dict:
 
     def save() -> None:
         if rank == 0:
-            save_training_state(resume, {
-                "model": network.state_dict(), "optimizer": optimizer.state_dict(), "planned_steps": planned_steps or 0,
-                "epoch": epoch, "step": step, "elapsed": elapsed_before + time.monotonic() - started,
-                "width_sum": width_sum, "width_count": width_count,
-            })
+            save_training_state(
+                resume,
+                {
+                    "model": network.state_dict(),
+                    "optimizer": optimizer.state_dict(),
+                    "planned_steps": planned_steps or 0,
+                    "epoch": epoch,
+                    "step": step,
+                    "elapsed": elapsed_before + time.monotonic() - started,
+                    "width_sum": width_sum,
+                    "width_count": width_count,
+                },
+            )
 
     if rank == 0:
-        print(f"{parameter_count(network):,} parameters, {len(train_set)} training views, {len(loader)} steps/epoch, "
-              f"world size {world}, device {device}, planned steps {planned_steps or f'from a {config.budget_minutes} min budget'}")
+        print(
+            f"{parameter_count(network):,} parameters, {len(train_set)} training views, {len(loader)} steps/epoch, "
+            f"world size {world}, device {device}, planned steps {planned_steps or f'from a {config.budget_minutes} min budget'}"
+        )
     progress = tqdm(total=planned_steps, initial=step, unit="step", disable=rank != 0, dynamic_ncols=True)
 
     def finished() -> bool:
@@ -279,11 +302,16 @@ def train(config: TrainConfig) -> dict:
             progress.update(1)
             progress.set_postfix(loss=f"{terms['total'].item():.3f}", epoch=epoch)
             if rank == 0:
-                _append_csv(out / "losses.csv", {
-                    "step": step, "epoch": epoch, "lr": rate,
-                    "seconds": round(step_seconds[-1], 4),
-                    **{name: round(value.item(), 6) for name, value in terms.items()},
-                })
+                _append_csv(
+                    out / "losses.csv",
+                    {
+                        "step": step,
+                        "epoch": epoch,
+                        "lr": rate,
+                        "seconds": round(step_seconds[-1], 4),
+                        **{name: round(value.item(), 6) for name, value in terms.items()},
+                    },
+                )
             if step % config.checkpoint_every == 0:
                 save()
             if val_loader is not None and (step % config.val_every == 0 or (planned_steps is not None and step == planned_steps)):
@@ -301,15 +329,21 @@ def train(config: TrainConfig) -> dict:
     if world > 1:
         dist.all_gather_object(checksums, weights_checksum(network))
     summary = {
-        "steps": step, "planned_steps": planned_steps, "epochs_completed": epoch, "world_size": world,
+        "steps": step,
+        "planned_steps": planned_steps,
+        "epochs_completed": epoch,
+        "world_size": world,
         "train_width_mean_m": width_sum / width_count if width_count else None,
         "wall_seconds": elapsed_before + time.monotonic() - started,
         "parameters": parameter_count(network),
         "replica_checksums": checksums,
     }
     if rank == 0:
-        save_weights(out / "weights.safetensors", network,
-                     {"train_config": json.loads(json.dumps(config.__dict__)), "gripper": load_gripper(config.gripper).as_dict(), **summary})
+        save_weights(
+            out / "weights.safetensors",
+            network,
+            {"train_config": json.loads(json.dumps(config.__dict__)), "gripper": load_gripper(config.gripper).as_dict(), **summary},
+        )
         atomic_save_json(out / "summary.json", summary)
     if world > 1:
         dist.barrier()
@@ -341,11 +375,20 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--max-steps", type=int, help="stop after this many more steps (resumable)")
     parser.add_argument("--time-limit-minutes", type=float, help="end this chunk after so many minutes (resumable)")
     parser.add_argument("--budget-minutes", type=float, help="plan the schedule's steps to fill this much training time")
-    parser.add_argument("--set", action="append", default=[], metavar="KEY=YAML",
-                        help="override a config entry, e.g. --set loss.labels=single --set lr=0.002")
+    parser.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=YAML",
+        help="override a config entry, e.g. --set loss.labels=single --set lr=0.002",
+    )
     args = parser.parse_args(argv)
-    overrides = {"out": args.out, "max_steps": args.max_steps, "time_limit_minutes": args.time_limit_minutes,
-                 "budget_minutes": args.budget_minutes}
+    overrides = {
+        "out": args.out,
+        "max_steps": args.max_steps,
+        "time_limit_minutes": args.time_limit_minutes,
+        "budget_minutes": args.budget_minutes,
+    }
     config = TrainConfig.from_yaml(args.config, overrides)
     if args.budget_minutes is not None:  # the budget replaces the config's planned steps
         config.steps = None

@@ -52,8 +52,12 @@ class RosbridgePeer:
                     continue
                 status = ABORTED if server in self.fail else SUCCEEDED
                 goal_status = {"goal_id": message["msg"]["goal_id"], "status": status, "text": ""}
-                await socket.send(json.dumps({"op": "publish", "topic": f"{server}/status", "msg": {"header": {}, "status_list": [goal_status]}}))
-                await socket.send(json.dumps({"op": "publish", "topic": f"{server}/result", "msg": {"header": {}, "status": goal_status, "result": {}}}))
+                await socket.send(
+                    json.dumps({"op": "publish", "topic": f"{server}/status", "msg": {"header": {}, "status_list": [goal_status]}})
+                )
+                await socket.send(
+                    json.dumps({"op": "publish", "topic": f"{server}/result", "msg": {"header": {}, "status": goal_status, "result": {}}})
+                )
 
     def __enter__(self) -> RosbridgePeer:
         self._thread.start()

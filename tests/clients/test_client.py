@@ -65,8 +65,11 @@ def test_503_is_retried_after_retry_after():
     with pytest.raises(GraspServiceError) as error:
         client.grasps_cloud(np.zeros((10, 3)))
     assert len(calls) == 3 and error.value.status == 422
-    gives_up = GraspClient("http://127.0.0.1:1", transport=httpx.MockTransport(lambda r: httpx.Response(503, headers={"Retry-After": "0"}, json={"detail": "busy"})),
-                           retry=RetryPolicy(attempts=2))
+    gives_up = GraspClient(
+        "http://127.0.0.1:1",
+        transport=httpx.MockTransport(lambda r: httpx.Response(503, headers={"Retry-After": "0"}, json={"detail": "busy"})),
+        retry=RetryPolicy(attempts=2),
+    )
     with pytest.raises(GraspServiceError) as error:
         gives_up.grasps_cloud(np.zeros((10, 3)))
     assert error.value.status == 503

@@ -10,8 +10,16 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
-CLIENT_MODULES = ("clients.http", "clients.encoding", "clients.schemas", "clients.jaco2", "clients.jaco2.adapter",
-                  "clients.jaco2.kinematics", "clients.jaco2.rosbridge", "clients.jaco2.__main__")
+CLIENT_MODULES = (
+    "clients.http",
+    "clients.encoding",
+    "clients.schemas",
+    "clients.jaco2",
+    "clients.jaco2.adapter",
+    "clients.jaco2.kinematics",
+    "clients.jaco2.rosbridge",
+    "clients.jaco2.__main__",
+)
 HEAVY = ("torch", "open3d", "fcl", "pybullet", "trimesh", "model", "service")
 PROBE = f"""
 import sys

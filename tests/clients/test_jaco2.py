@@ -45,9 +45,19 @@ def test_kinova_euler_is_scipy_intrinsic_xyz_and_round_trips():
 
 def _grasp(translation, approach, closing, width=0.05, score=0.9) -> GraspOut:
     rotation = np.stack([approach, closing, np.cross(approach, closing)], axis=1)
-    return GraspOut(instance_id=1, score=score, collision_free_probability=0.9, width=width, depth=0.02, height=0.02,
-                    translation=tuple(translation), rotation=tuple(map(tuple, rotation.tolist())),
-                    quaternion=tuple(Rotation.from_matrix(rotation).as_quat().tolist()), approach=tuple(approach), closing=tuple(closing))
+    return GraspOut(
+        instance_id=1,
+        score=score,
+        collision_free_probability=0.9,
+        width=width,
+        depth=0.02,
+        height=0.02,
+        translation=tuple(translation),
+        rotation=tuple(map(tuple, rotation.tolist())),
+        quaternion=tuple(Rotation.from_matrix(rotation).as_quat().tolist()),
+        approach=tuple(approach),
+        closing=tuple(closing),
+    )
 
 
 DOWN = np.array([0.0, 0.0, -1.0])
@@ -61,7 +71,9 @@ def test_a_top_down_grasp_gives_a_tool_pose_whose_z_points_down():
     np.testing.assert_allclose(poses["grasp"][:3, 0], [1.0, 0, 0])
     assert poses["pregrasp"][2, 3] == pytest.approx(poses["grasp"][2, 3] + 0.10)
     assert poses["lift"][2, 3] == pytest.approx(poses["grasp"][2, 3] + 0.10)
-    np.testing.assert_allclose(z_approach_from_graspnet(np.stack([DOWN, [1.0, 0, 0], np.cross(DOWN, [1.0, 0, 0])], 1)), poses["grasp"][:3, :3])
+    np.testing.assert_allclose(
+        z_approach_from_graspnet(np.stack([DOWN, [1.0, 0, 0], np.cross(DOWN, [1.0, 0, 0])], 1)), poses["grasp"][:3, :3]
+    )
 
 
 def test_unreachable_below_table_and_too_wide_grasps_are_rejected_with_reasons():
@@ -217,14 +229,31 @@ def test_cli_dry_run_against_a_real_server(tmp_path, sample_paths, capsys):
     (tmp_path / "c.png").write_bytes(png_bytes(view.color_image))
     (tmp_path / "d.png").write_bytes(png_bytes(view.depth_image))
     k = view.intrinsics
-    (tmp_path / "k.json").write_text(json_module.dumps({"fx": k.fx, "fy": k.fy, "cx": k.cx, "cy": k.cy, "width": k.width, "height": k.height}))
+    (tmp_path / "k.json").write_text(
+        json_module.dumps({"fx": k.fx, "fy": k.fy, "cx": k.cx, "cy": k.cy, "width": k.width, "height": k.height})
+    )
     # a static camera 0.6 m above the base, looking down
     (tmp_path / "calib.yaml").write_text("T_base_cam: [[1, 0, 0, 0.3], [0, -1, 0, -0.2], [0, 0, -1, 0.6], [0, 0, 0, 1]]\n")
     torch.manual_seed(0)
     save_weights(tmp_path / "w.safetensors", SSCLNet().eval())
     with ServerThread(create_app(Settings(weights=tmp_path / "w.safetensors"))) as url:
-        code = main(["--server", url, "--color", str(tmp_path / "c.png"), "--depth", str(tmp_path / "d.png"),
-                     "--intrinsics", str(tmp_path / "k.json"), "--calib", str(tmp_path / "calib.yaml"), "--dry-run", "--num-points", "2048"])
+        code = main(
+            [
+                "--server",
+                url,
+                "--color",
+                str(tmp_path / "c.png"),
+                "--depth",
+                str(tmp_path / "d.png"),
+                "--intrinsics",
+                str(tmp_path / "k.json"),
+                "--calib",
+                str(tmp_path / "calib.yaml"),
+                "--dry-run",
+                "--num-points",
+                "2048",
+            ]
+        )
     out, err = capsys.readouterr()
     if code == 0:
         plan = json_module.loads(out)
@@ -236,7 +265,9 @@ def test_cli_dry_run_against_a_real_server(tmp_path, sample_paths, capsys):
 def test_the_service_base_frame_pose_is_used_when_it_came_with_the_grasp():
     camera_grasp = _grasp([0.0, 0.0, 0.5], np.array([0.0, 0.0, 1.0]), np.array([1.0, 0, 0]), width=0.06)
     base_rotation = np.stack([DOWN, [1.0, 0, 0], np.cross(DOWN, [1.0, 0, 0])], axis=1)
-    grasp = camera_grasp.model_copy(update={"translation_base": (0.3, -0.3, 0.12), "rotation_base": tuple(map(tuple, base_rotation.tolist()))})
+    grasp = camera_grasp.model_copy(
+        update={"translation_base": (0.3, -0.3, 0.12), "rotation_base": tuple(map(tuple, base_rotation.tolist()))}
+    )
     adapter = Jaco2Adapter()
     plan, rejected = adapter.plan([grasp])  # no camera pose needed: the service sent the base-frame pose
     assert plan is not None, rejected

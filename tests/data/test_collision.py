@@ -61,8 +61,15 @@ def test_chunked_local_recheck_equals_the_full_cloud_check(gripper):
     rng = np.random.default_rng(3)
     points = rng.uniform(-0.2, 0.2, (3000, 3))
     count = 60
-    grasps = GraspSet(rng.uniform(-0.15, 0.15, (count, 3)), random_rotations(rng, count), rng.uniform(0.02, 0.1, count),
-                      rng.uniform(0.01, 0.04, count), gripper.height, 1.0, 1)
+    grasps = GraspSet(
+        rng.uniform(-0.15, 0.15, (count, 3)),
+        random_rotations(rng, count),
+        rng.uniform(0.02, 0.1, count),
+        rng.uniform(0.01, 0.04, count),
+        gripper.height,
+        1.0,
+        1,
+    )
     reach = float(gripper.bounding_radius(np.array([gripper.max_width]), np.array([gripper.max_depth]))[0])
     collides, inner = points_in_gripper(grasps, gripper, points)
     local_collides, local_inner = points_in_gripper_local(grasps, gripper, points, reach, chunk=7)

@@ -51,8 +51,23 @@ def test_shards_union_equals_the_unsharded_run_and_reruns_skip(tmp_path, cache):
 
 
 def test_cli_generate_resumes(tmp_path, cache, capsys):
-    args = ["generate", "--split", "novel", "--scenes", "1", "--views", "1", "--num-points", "2000",
-            "--resolution", "1280x720", "--out", str(tmp_path), "--cache", str(cache)]
+    args = [
+        "generate",
+        "--split",
+        "novel",
+        "--scenes",
+        "1",
+        "--views",
+        "1",
+        "--num-points",
+        "2000",
+        "--resolution",
+        "1280x720",
+        "--out",
+        str(tmp_path),
+        "--cache",
+        str(cache),
+    ]
     assert cli(args) == 0
     assert "1 scenes to generate" in capsys.readouterr().out
     view = load_view(view_paths(tmp_path)[0])
@@ -113,7 +128,9 @@ def test_rejected_scene_and_invisible_view_are_logged_in_the_manifest(tmp_path, 
 
     monkeypatch.setattr(generate_module, "build_scene", build_scene)
     # a camera looking up at the sky sees no object
-    monkeypatch.setattr(generate_module, "sample_viewpoint", lambda rng, centre: look_at(np.array([0, 0, 0.5]), np.array([0, 0, 2.0]), up=(0, 1, 0)))
+    monkeypatch.setattr(
+        generate_module, "sample_viewpoint", lambda rng, centre: look_at(np.array([0, 0, 0.5]), np.array([0, 0, 2.0]), up=(0, 1, 0))
+    )
     manifest = SceneGenerator(GenerationConfig(**SMALL), tmp_path / "b", cache).generate(0)
     assert manifest["views"] == [] and manifest["skipped"][-1]["reason"] == "no visible object"
     assert not view_paths(tmp_path / "b")

@@ -1,6 +1,5 @@
 """Upgrading a view file of an older format in place, and the label-quality figures."""
 
-
 import numpy as np
 import pytest
 

@@ -107,9 +107,15 @@ def labelled_view(sample_paths):
     rng = np.random.default_rng(0)
     index = rng.choice(np.flatnonzero(labels.graspable), 300, replace=False)
     approach = labels.approach[index] + rng.normal(0, 0.15, (len(index), 3))  # a mix of good and poor grasps
-    grasps = GraspSet(labels.grasp_point[index], grasp_rotation(approach, labels.closing[index]),
-                      labels.width[index] * rng.uniform(0.8, 1.3, len(index)), labels.depth[index], 0.02,
-                      rng.uniform(0, 1, len(index)), labels.instance[index])
+    grasps = GraspSet(
+        labels.grasp_point[index],
+        grasp_rotation(approach, labels.closing[index]),
+        labels.width[index] * rng.uniform(0.8, 1.3, len(index)),
+        labels.depth[index],
+        0.02,
+        rng.uniform(0, 1, len(index)),
+        labels.instance[index],
+    )
     return SceneModel.from_view(view), grasps
 
 
@@ -274,13 +280,22 @@ def test_ablation_variants_are_configurations(tmp_path):
 @pytest.mark.timeout(900)
 def test_small_evaluation_writes_the_report(tmp_path):
     """The CI-sized run of the one command: every stage, every method, then the report."""
-    result = subprocess.run([sys.executable, "-m", "model.evaluation", "--small", "--out", str(tmp_path)],
-                            cwd=ROOT, capture_output=True, text=True, timeout=900)
+    result = subprocess.run(
+        [sys.executable, "-m", "model.evaluation", "--small", "--out", str(tmp_path)], cwd=ROOT, capture_output=True, text=True, timeout=900
+    )
     assert result.returncode == 0, result.stderr[-3000:]
     assert "expected runtime" in result.stdout
     report = (tmp_path / "report.md").read_text()
     assert f"python -m model.evaluation --small --out {tmp_path}  # started" in report
-    for section in ("| sscl |", "| sscl_camera_ray |", "| geometric |", "| contact_graspnet |", "Ablations", "| quaternion |", "Simulated robot"):
+    for section in (
+        "| sscl |",
+        "| sscl_camera_ray |",
+        "| geometric |",
+        "| contact_graspnet |",
+        "Ablations",
+        "| quaternion |",
+        "Simulated robot",
+    ):
         assert section in report
     assert (tmp_path / "precision_graspnet.png").stat().st_size > 1000
     rows = CsvLog(tmp_path / "attempts.csv", ATTEMPT_COLUMNS).rows()

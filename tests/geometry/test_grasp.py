@@ -42,9 +42,7 @@ def test_transform_and_fingertips():
     shift[:3, 3] = [1.0, 2.0, 3.0]
     moved = grasps.transformed(shift)
     np.testing.assert_allclose(moved.translations, grasps.translations + [1, 2, 3])
-    np.testing.assert_allclose(
-        grasps.fingertip_centres, grasps.translations + grasps.depths[:, None] * grasps.approaches
-    )
+    np.testing.assert_allclose(grasps.fingertip_centres, grasps.translations + grasps.depths[:, None] * grasps.approaches)
 
 
 def test_gripper_yaml_and_validation(tmp_path):

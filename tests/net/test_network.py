@@ -49,7 +49,7 @@ def test_ball_query_returns_the_first_k_points_inside_the_radius():
             expected = torch.nonzero(inside[batch, centre]).flatten()[:16]
             got = groups[batch, centre]
             assert torch.equal(got[: len(expected)], expected)
-            assert torch.all(got[len(expected):] == expected[0])  # padded with the first
+            assert torch.all(got[len(expected) :] == expected[0])  # padded with the first
 
 
 def test_interpolation_as_a_sparse_product_matches_a_gather():
@@ -122,7 +122,9 @@ def test_smoke_training_on_the_sample_lowers_the_loss_and_resumes(tmp_path):
 
 
 def test_training_can_start_from_a_weights_file_and_refuses_another_network(tmp_path, weights):
-    config = TrainConfig.from_yaml(ROOT / "tests" / "training" / "smoke_train.yaml", {"out": str(tmp_path / "run"), "max_steps": 1, "lr": 1e-12})
+    config = TrainConfig.from_yaml(
+        ROOT / "tests" / "training" / "smoke_train.yaml", {"out": str(tmp_path / "run"), "max_steps": 1, "lr": 1e-12}
+    )
     config.train = [str(ROOT / "tests" / "data" / "sample")]
     config.init_weights = str(weights)
     train(config)
@@ -149,15 +151,28 @@ def test_approach_bins_choose_one_of_the_fixed_directions_and_condition_the_clos
     assert torch.equal(outputs["approach"], chosen)
     features = network.grasp_decoder(*network.encode(xyz, torch.rand(1, 512, 6))[:2])
     other = torch.roll(network.approach_directions, 1, 0)[outputs["approach_logits"].argmax(-1)]
-    assert not torch.allclose(network.closing_head(torch.cat([features, chosen], -1)), network.closing_head(torch.cat([features, other], -1)))
+    assert not torch.allclose(
+        network.closing_head(torch.cat([features, chosen], -1)), network.closing_head(torch.cat([features, other], -1))
+    )
 
 
 @pytest.mark.slow
 def test_distributed_training_keeps_replicas_identical(tmp_path):
     environment = {**os.environ, "PYTHONPATH": str(ROOT), "OMP_NUM_THREADS": "1"}
     command = [
-        sys.executable, "-m", "torch.distributed.run", "--nproc_per_node=2", "--master_port=29533",
-        "-m", "model.training.train", "--config", str(ROOT / "tests" / "training" / "smoke_train.yaml"), "--out", str(tmp_path), "--max-steps", "3",
+        sys.executable,
+        "-m",
+        "torch.distributed.run",
+        "--nproc_per_node=2",
+        "--master_port=29533",
+        "-m",
+        "model.training.train",
+        "--config",
+        str(ROOT / "tests" / "training" / "smoke_train.yaml"),
+        "--out",
+        str(tmp_path),
+        "--max-steps",
+        "3",
     ]
     result = subprocess.run(command, cwd=ROOT, env=environment, capture_output=True, text=True, timeout=600)
     assert result.returncode == 0, result.stderr[-3000:]

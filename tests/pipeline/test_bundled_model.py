@@ -68,7 +68,9 @@ def test_pipeline_grasps_lie_on_objects(network, gripper, views):
 
 def test_fast_mean_shift_agrees_with_scikit_learn_on_real_embeddings(network, views):
     view = views[0]
-    cloud, features = prepare_cloud(Observation.from_points(view.points, view.colors), PlannerOptions(), np.random.default_rng(0), network.config.normals)
+    cloud, features = prepare_cloud(
+        Observation.from_points(view.points, view.colors), PlannerOptions(), np.random.default_rng(0), network.config.normals
+    )
     output = run_network(network, [cloud], [features], torch.device("cpu"))[0]
     embedding = output.embedding[output.foreground]
     sample = np.random.default_rng(0).choice(len(embedding), min(3000, len(embedding)), replace=False)
@@ -83,7 +85,7 @@ def test_planner_returns_the_50_best_grasps_and_never_nothing(network, gripper, 
     result = planner.plan(observation)
     every = planner.plan(observation, PlannerOptions(max_grasps=MAX_RECHECKED))  # all that pass, up to the re-check's cap
     assert len(result.grasps) == min(50, len(every.grasps)) > 0 and not result.below_operating_point
-    np.testing.assert_allclose(result.grasps.scores, every.grasps.scores[:len(result.grasps)])  # the best of them
+    np.testing.assert_allclose(result.grasps.scores, every.grasps.scores[: len(result.grasps)])  # the best of them
     assert np.all(np.diff(result.grasps.scores) <= 1e-12)  # ranked by graspable x collision-free
     np.testing.assert_allclose(result.grasps.scores, result.graspable * result.collision_free, rtol=1e-6)
     # thresholds nothing can pass: the best grasps below them, flagged, rather than an empty answer

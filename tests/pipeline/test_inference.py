@@ -47,15 +47,21 @@ def test_nms_matches_the_reference_loop_on_random_grasps():
     rng = np.random.default_rng(0)
     count = 300
     grasps = GraspSet(
-        rng.uniform(-0.02, 0.02, (count, 3)), random_rotations(rng, count), 0.05, 0.02, 0.02,
-        rng.uniform(0, 1, count), rng.integers(1, 4, count),
+        rng.uniform(-0.02, 0.02, (count, 3)),
+        random_rotations(rng, count),
+        0.05,
+        0.02,
+        0.02,
+        rng.uniform(0, 1, count),
+        rng.integers(1, 4, count),
     )
     np.testing.assert_array_equal(pose_nms(grasps, 0.01, np.radians(60)), pose_nms_reference(grasps, 0.01, np.radians(60)))
 
 
 def test_top_k_per_instance_and_overall():
-    grasps = GraspSet(np.zeros((6, 3)), np.broadcast_to(np.eye(3), (6, 3, 3)), 0.05, 0.02, 0.02,
-                      [0.9, 0.8, 0.7, 0.6, 0.5, 0.4], [1, 1, 1, 2, 2, 3])
+    grasps = GraspSet(
+        np.zeros((6, 3)), np.broadcast_to(np.eye(3), (6, 3, 3)), 0.05, 0.02, 0.02, [0.9, 0.8, 0.7, 0.6, 0.5, 0.4], [1, 1, 1, 2, 2, 3]
+    )
     assert top_k(grasps, 2, 10).tolist() == [0, 1, 3, 4, 5]
     assert top_k(grasps, 2, 3).tolist() == [0, 1, 3]
 

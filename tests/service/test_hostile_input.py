@@ -72,8 +72,12 @@ def test_non_finite_intrinsics_are_a_named_422(server, view, name, value):
 
 
 @settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
-@given(place=st.sampled_from(["workspace.lower", "workspace.upper", "camera_pose", "options.min_score", "options.collision_threshold", "point"]),
-       value=st.sampled_from(NON_FINITE))
+@given(
+    place=st.sampled_from(
+        ["workspace.lower", "workspace.upper", "camera_pose", "options.min_score", "options.collision_threshold", "point"]
+    ),
+    value=st.sampled_from(NON_FINITE),
+)
 def test_non_finite_values_anywhere_are_a_named_422(server, view, place, value):
     body = rgbd_body(view)
     path = "/grasps"
@@ -90,12 +94,15 @@ def test_non_finite_values_anywhere_are_a_named_422(server, view, place, value):
     _assert_named_4xx(_post_raw(server, body, path), 422, place.split(".")[-1], server)
 
 
-@pytest.mark.parametrize("pose, problem", [
-    (np.diag([2.0, 2.0, 2.0, 1.0]), "orthonormal"),
-    (np.array([[1, 0.3, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]), "orthonormal"),
-    (np.diag([1.0, 1.0, -1.0, 1.0]), "reflection"),
-    (np.array([[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 1, 1]]), "last row"),
-])
+@pytest.mark.parametrize(
+    "pose, problem",
+    [
+        (np.diag([2.0, 2.0, 2.0, 1.0]), "orthonormal"),
+        (np.array([[1, 0.3, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]), "orthonormal"),
+        (np.diag([1.0, 1.0, -1.0, 1.0]), "reflection"),
+        (np.array([[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 1, 1]]), "last row"),
+    ],
+)
 def test_a_camera_pose_that_is_not_rigid_is_refused(server, view, pose, problem):
     response = server.post("/grasps", json=rgbd_body(view, camera_pose=pose.tolist()))
     _assert_named_4xx(response, 422, "camera_pose", server)
@@ -152,17 +159,34 @@ def test_the_same_cases_through_grpc(weights, view):
             async with grpc.aio.insecure_channel(f"127.0.0.1:{port}") as channel:
                 stub = grasp_pb2_grpc.GraspsStub(channel)
                 cases = [
-                    (dict(depth=png_bytes(view.depth_image), intrinsics=grasp_pb2.Intrinsics(**{**k, "fx": math.nan})), grpc.StatusCode.INVALID_ARGUMENT, "fx"),
-                    (dict(depth=_png_header_only(20000, 20000), intrinsics=grasp_pb2.Intrinsics(**k)), grpc.StatusCode.RESOURCE_EXHAUSTED, "depth"),
-                    (dict(depth=png_bytes(view.depth_image), intrinsics=grasp_pb2.Intrinsics(**k), camera_pose=np.diag([2.0, 2, 2, 1]).ravel().tolist()),
-                     grpc.StatusCode.INVALID_ARGUMENT, "camera_pose"),
+                    (
+                        dict(depth=png_bytes(view.depth_image), intrinsics=grasp_pb2.Intrinsics(**{**k, "fx": math.nan})),
+                        grpc.StatusCode.INVALID_ARGUMENT,
+                        "fx",
+                    ),
+                    (
+                        dict(depth=_png_header_only(20000, 20000), intrinsics=grasp_pb2.Intrinsics(**k)),
+                        grpc.StatusCode.RESOURCE_EXHAUSTED,
+                        "depth",
+                    ),
+                    (
+                        dict(
+                            depth=png_bytes(view.depth_image),
+                            intrinsics=grasp_pb2.Intrinsics(**k),
+                            camera_pose=np.diag([2.0, 2, 2, 1]).ravel().tolist(),
+                        ),
+                        grpc.StatusCode.INVALID_ARGUMENT,
+                        "camera_pose",
+                    ),
                 ]
                 for fields, code, named in cases:
                     with pytest.raises(grpc.aio.AioRpcError) as caught:
                         await stub.DetectGrasps(grasp_pb2.GraspRequest(**fields))
                     assert caught.value.code() == code and named in caught.value.details()
                     json.loads(caught.value.details())
-                scene = await stub.DetectGrasps(grasp_pb2.GraspRequest(depth=png_bytes(view.depth_image), intrinsics=grasp_pb2.Intrinsics(**k)))
+                scene = await stub.DetectGrasps(
+                    grasp_pb2.GraspRequest(depth=png_bytes(view.depth_image), intrinsics=grasp_pb2.Intrinsics(**k))
+                )
                 with pytest.raises(grpc.aio.AioRpcError) as caught:
                     await stub.TargetGrasps(grasp_pb2.TargetRequest(scene_id=scene.scene_id, instance=999))
                 assert caught.value.code() == grpc.StatusCode.NOT_FOUND and json.loads(caught.value.details())["field"] == "instance"
@@ -177,11 +201,17 @@ def test_with_a_token_every_route_but_healthz_needs_it(weights, view):
     with ServerThread(create_app(Settings(weights=weights, api_token="s3cret"))) as url:
         with httpx.Client(base_url=url, timeout=60) as client:
             assert client.get("/healthz").status_code == 200
-            for response in (client.get("/readyz"), client.get("/v1/model"), client.post("/grasps", json=rgbd_body(view)),
-                             client.get("/metrics"), client.get("/readyz", headers={"Authorization": "Bearer wrong"})):
+            for response in (
+                client.get("/readyz"),
+                client.get("/v1/model"),
+                client.post("/grasps", json=rgbd_body(view)),
+                client.get("/metrics"),
+                client.get("/readyz", headers={"Authorization": "Bearer wrong"}),
+            ):
                 assert response.status_code == 401 and response.json()["detail"]["field"] == "authorization"
                 assert response.headers["www-authenticate"] == "Bearer"
             from clients.http import GraspClient
+
             with GraspClient(url, token="s3cret") as authorized:
                 assert authorized.http.get("/readyz").status_code == 200
 
@@ -216,8 +246,14 @@ def test_missing_or_corrupt_weights_end_the_process_with_one_line(tmp_path, cont
     if content is not None:
         weights.write_bytes(content)
     environment = {"SSCL_WEIGHTS": str(weights), "SSCL_PORT": "0", "PATH": "/usr/bin:/bin"}
-    result = subprocess.run([sys.executable, "-m", "service"], env=environment, capture_output=True, text=True, timeout=120,
-                            cwd=Path(__file__).resolve().parents[2])
+    result = subprocess.run(
+        [sys.executable, "-m", "service"],
+        env=environment,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        cwd=Path(__file__).resolve().parents[2],
+    )
     assert result.returncode == 2
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("sscl-grasp: cannot start:") and "Traceback" not in result.stderr, result.stderr
@@ -228,8 +264,14 @@ def test_sigterm_drains_in_flight_work_then_exits_zero(weights, view):
 
     port = free_port()
     environment = {"SSCL_WEIGHTS": str(weights), "SSCL_PORT": str(port), "SSCL_REQUEST_TIMEOUT_S": "60", "PATH": "/usr/bin:/bin"}
-    process = subprocess.Popen([sys.executable, "-m", "service"], env=environment, cwd=Path(__file__).resolve().parents[2],
-                               stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    process = subprocess.Popen(
+        [sys.executable, "-m", "service"],
+        env=environment,
+        cwd=Path(__file__).resolve().parents[2],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     url = f"http://127.0.0.1:{port}"
     try:
         with httpx.Client(base_url=url, timeout=120) as client:
@@ -240,7 +282,9 @@ def test_sigterm_drains_in_flight_work_then_exits_zero(weights, view):
                         break
                 except httpx.TransportError:
                     pass
-                assert time.monotonic() < deadline and process.poll() is None, process.stderr.read() if process.poll() is not None else "timeout"
+                assert time.monotonic() < deadline and process.poll() is None, (
+                    process.stderr.read() if process.poll() is not None else "timeout"
+                )
                 time.sleep(0.2)
             slow: dict = {}
             body = rgbd_body(view, num_points=50000)

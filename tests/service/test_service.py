@@ -45,8 +45,10 @@ def test_json_and_multipart_give_the_same_scene(client, view):
     result = first.json()
     assert result["frame"] == "camera" and result["model"]["name"] == "sscl"
     assert set(result["timings_ms"]) >= {"forward", "cluster", "nms", "total"}
-    files = {"depth": ("depth.png", png_bytes(view.depth_image), "image/png"),
-             "color": ("color.png", png_bytes(view.color_image), "image/png")}
+    files = {
+        "depth": ("depth.png", png_bytes(view.depth_image), "image/png"),
+        "color": ("color.png", png_bytes(view.color_image), "image/png"),
+    }
     form = {"intrinsics": json.dumps(body["intrinsics"]), "options": json.dumps(body["options"])}
     second = client.post("/grasps", files=files, data=form)
     assert second.status_code == 200, second.text
@@ -62,8 +64,11 @@ def test_jpeg_colour_float_depth_and_point_clouds_are_accepted(client, view):
     ply = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(view.points.astype(np.float64)))
     path = "/tmp/sscl-test-cloud.ply"
     o3d.io.write_point_cloud(path, ply)
-    upload = client.post("/grasps", files={"points": ("scene.ply", open(path, "rb").read(), "application/octet-stream")},
-                         data={"options": json.dumps({"num_points": 2048})})
+    upload = client.post(
+        "/grasps",
+        files={"points": ("scene.ply", open(path, "rb").read(), "application/octet-stream")},
+        data={"options": json.dumps({"num_points": 2048})},
+    )
     assert upload.status_code == 200, upload.text
 
 
@@ -103,10 +108,25 @@ def _bad_bodies(view):
 
 
 BAD_CASES = [
-    "depth size differs from intrinsics", "colour size differs from depth", "corrupt PNG", "corrupt JPEG",
-    "8-bit depth PNG", "integer .npy depth", "NaN depth", "inf depth", "all-zero depth", "zero focal length",
-    "negative focal length", "too many points", "empty workspace", "unknown option", "unknown field",
-    "invalid base64", "no input", "NaN points", "object .npy",
+    "depth size differs from intrinsics",
+    "colour size differs from depth",
+    "corrupt PNG",
+    "corrupt JPEG",
+    "8-bit depth PNG",
+    "integer .npy depth",
+    "NaN depth",
+    "inf depth",
+    "all-zero depth",
+    "zero focal length",
+    "negative focal length",
+    "too many points",
+    "empty workspace",
+    "unknown option",
+    "unknown field",
+    "invalid base64",
+    "no input",
+    "NaN points",
+    "object .npy",
 ]
 
 
@@ -167,6 +187,7 @@ def test_full_queue_answers_503_with_retry_after(weights, view):
     app = create_app(Settings(weights=weights, workers=1, queue_size=0))
     body = rgbd_body(view, num_points=20000)
     with ServerThread(app) as url:
+
         def post(index):
             payload = dict(body, options={"num_points": 20000, "min_score": index / 1000})  # distinct scenes
             return httpx.post(f"{url}/grasps", json=payload, timeout=120)
@@ -185,8 +206,10 @@ def test_grpc_detect_and_target_over_loopback(weights, view):
         server, port = await start_grpc_server(service, "127.0.0.1", 0)
         k = intrinsics_json(view)
         request = grasp_pb2.GraspRequest(
-            depth=png_bytes(view.depth_image), color=png_bytes(view.color_image),
-            intrinsics=grasp_pb2.Intrinsics(**k), options=grasp_pb2.Options(num_points=2048, collision_threshold=0.0),
+            depth=png_bytes(view.depth_image),
+            color=png_bytes(view.color_image),
+            intrinsics=grasp_pb2.Intrinsics(**k),
+            options=grasp_pb2.Options(num_points=2048, collision_threshold=0.0),
         )
         try:
             async with grpc.aio.insecure_channel(f"127.0.0.1:{port}", options=[("grpc.max_send_message_length", 64 << 20)]) as channel:

@@ -83,7 +83,9 @@ def test_rotation_losses_do_not_change_with_the_closing_flip():
     assert decomposed_rotation_loss(approach, closing, predicted_a, -predicted_c, BETA)["rot"].item() == pytest.approx(decomposed.item())
     assert decomposed_rotation_loss(approach, -closing, predicted_a, predicted_c, BETA)["rot"].item() == pytest.approx(decomposed.item())
     quaternion = quaternion_rotation_loss(approach, closing, predicted_a, predicted_c)["rot"]
-    assert quaternion_rotation_loss(approach, closing, predicted_a, -predicted_c)["rot"].item() == pytest.approx(quaternion.item(), abs=1e-5)
+    assert quaternion_rotation_loss(approach, closing, predicted_a, -predicted_c)["rot"].item() == pytest.approx(
+        quaternion.item(), abs=1e-5
+    )
 
 
 def test_orthogonality_term_is_zero_for_orthogonal_and_grows_with_alignment():
@@ -119,15 +121,23 @@ def _fake_batch_and_outputs(points=50):
     graspable = torch.zeros(1, points, dtype=torch.bool)
     graspable[0, :20] = True
     batch = {
-        "graspable": graspable, "approach": approach[None], "closing": closing[None],
-        "width": torch.full((1, points), 0.05), "depth": torch.full((1, points), 0.02), "score": torch.full((1, points), 0.8),
-        "semantic": torch.ones(1, points, dtype=torch.long), "instance": torch.randint(1, 3, (1, points), generator=generator),
+        "graspable": graspable,
+        "approach": approach[None],
+        "closing": closing[None],
+        "width": torch.full((1, points), 0.05),
+        "depth": torch.full((1, points), 0.02),
+        "score": torch.full((1, points), 0.8),
+        "semantic": torch.ones(1, points, dtype=torch.long),
+        "instance": torch.randint(1, 3, (1, points), generator=generator),
         "collision": torch.zeros(1, points, dtype=torch.bool),
     }
     outputs = {
         "graspable_logits": torch.randn(1, points, 2, generator=generator),
-        "approach": approach[None].clone(), "closing": closing[None].clone(),
-        "width": torch.full((1, points), 0.06), "depth": torch.full((1, points), 0.02), "score": torch.full((1, points), 0.8),
+        "approach": approach[None].clone(),
+        "closing": closing[None].clone(),
+        "width": torch.full((1, points), 0.06),
+        "depth": torch.full((1, points), 0.02),
+        "score": torch.full((1, points), 0.8),
         "semantic_logits": torch.randn(1, points, 2, generator=generator),
         "embedding": torch.randn(1, points, 16, generator=generator),
         "collision_free_logits": torch.randn(1, points, 2, generator=generator),
@@ -155,9 +165,11 @@ def _candidate_batch(count=6, candidates=4, seed=3):
     shape = (1, count, candidates)
     batch = {
         "graspable": torch.ones(1, count, dtype=torch.bool),
-        "cand_approach": approach.reshape(*shape, 3), "cand_closing": closing.reshape(*shape, 3),
+        "cand_approach": approach.reshape(*shape, 3),
+        "cand_closing": closing.reshape(*shape, 3),
         "cand_width": 0.02 + 0.06 * torch.rand(shape, generator=generator),
-        "cand_depth": torch.full(shape, 0.02), "cand_score": torch.full(shape, 0.8),
+        "cand_depth": torch.full(shape, 0.02),
+        "cand_score": torch.full(shape, 0.8),
         "cand_valid": torch.ones(shape, dtype=torch.bool),
     }
     batch["cand_valid"][..., -1] = False
@@ -193,7 +205,9 @@ def test_min_over_candidates_does_not_change_with_the_jaw_flip():
         config = LossConfig(rotation=rotation)
         base = grasp_pose_loss(prediction, candidate_targets(batch, mask, "multi"), mask, config)["rot"].item()
         flipped = dict(prediction, closing=-prediction["closing"])
-        assert grasp_pose_loss(flipped, candidate_targets(batch, mask, "multi"), mask, config)["rot"].item() == pytest.approx(base, abs=1e-5)
+        assert grasp_pose_loss(flipped, candidate_targets(batch, mask, "multi"), mask, config)["rot"].item() == pytest.approx(
+            base, abs=1e-5
+        )
 
 
 def test_with_one_candidate_multi_equals_the_single_label_loss():
