@@ -15,7 +15,7 @@ from contextlib import asynccontextmanager
 from typing import Annotated
 
 import numpy as np
-from fastapi import Depends, FastAPI, Path, Query, Request
+from fastapi import APIRouter, Depends, FastAPI, Path, Query, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse, Response
 from prometheus_client import CONTENT_TYPE_LATEST, generate_latest
@@ -106,9 +106,82 @@ async def parse_grasp_request(request: Request) -> GraspRequest:
     return parsed
 
 
-def create_app(settings: Settings | None = None, service: GraspService | None = None) -> FastAPI:
-    settings = settings or Settings.from_env()
-    logging.basicConfig(level=settings.log_level.upper(), format="%(asctime)s %(levelname)s %(name)s: %(message)s")
+router = APIRouter()
+
+
+@router.post(
+    "/grasps",
+    response_model=GraspResponse,
+    responses={
+        **ERRORS,
+        200: {"content": {"application/octet-stream": {}}, "description": "JSON, or a GraspGroup .npy with format=graspnet"},
+    },
+    openapi_extra={
+        "requestBody": {
+            "required": True,
+            "content": {
+                "application/json": {"schema": {"$ref": "#/components/schemas/GraspRequest"}},
+                "multipart/form-data": {"schema": MULTIPART_SCHEMA},
+            },
+        }
+    },
+    summary="Grasps for the whole scene, grouped per instance",
+)
+async def grasps(request: Request, service: Service, format: Annotated[str, Query(pattern="^(json|graspnet)$")] = "json"):
+    scene_id, scene = await service.scene(await parse_grasp_request(request))
+    if format == "graspnet":  # the grasps as graspnetAPI's GraspGroup rows, without building the JSON answer
+        buffer = io.BytesIO()
+        np.save(buffer, scene.result.grasps.to_graspnet_array())
+        return Response(buffer.getvalue(), media_type="application/octet-stream", headers={"X-Scene-Id": scene_id})
+    return service.response(scene_id, scene, scene.result)
+
+
+@router.post("/grasps/{instance}", response_model=GraspResponse, responses=ERRORS, summary="Grasps for one target instance")
+async def target_grasps(
+    instance: Annotated[int, Path(ge=0, description="instance id; 0 to name it by pixel or point")],
+    target: TargetRequest,
+    service: Service,
+):
+    return await service.target(instance or None, target)
+
+
+@router.get("/healthz", summary="The process is alive")
+async def healthz() -> dict:
+    return {"status": "ok"}
+
+
+@router.get("/readyz", summary="The model is loaded and warmed up", responses={503: {"model": ErrorResponse}})
+async def readyz(request: Request):
+    service = getattr(request.app.state, "service", None)
+    if service is None or not service.ready:
+        return _error(503, "model", "not loaded yet")
+    if service.draining:
+        return _error(503, "service", "shutting down", {"Retry-After": "5"})
+    return {"status": "ready"}
+
+
+@router.get("/metrics", summary="Prometheus metrics", response_class=Response)
+async def metrics(service: Service):
+    return Response(generate_latest(service.metrics.registry), media_type=CONTENT_TYPE_LATEST)
+
+
+@router.get("/v1/model", response_model=ModelInfo, summary="Model name, version, architecture, gripper, data card")
+async def model(service: Service):
+    return service.model_info
+
+
+@router.get(
+    "/scenes/{scene_id}/overlay.png",
+    response_class=Response,
+    responses={404: {"model": ErrorResponse}},
+    summary="The colour image with the final grasps drawn",
+)
+async def overlay(scene_id: str, service: Service):
+    return Response(service.overlay_png(scene_id), media_type="image/png")
+
+
+def _lifespan(settings: Settings, service: GraspService | None):
+    """Load (or take) the service and warm it up before serving; the gRPC server beside it if asked."""
 
     @asynccontextmanager
     async def lifespan(app: FastAPI):
@@ -125,12 +198,11 @@ def create_app(settings: Settings | None = None, service: GraspService | None = 
             await grpc_server.stop(grace=1)
         app.state.service.close()
 
-    app = FastAPI(
-        title="sscl-grasp",
-        version="0.1.0",
-        summary="6-DoF parallel-jaw grasps per object instance from RGB-D or point clouds (SSCL).",
-        lifespan=lifespan,
-    )
+    return lifespan
+
+
+def _add_limits_and_metrics(app: FastAPI, settings: Settings) -> None:
+    """The bearer token, the body-size limit, and the request counter of every route."""
 
     @app.middleware("http")
     async def limits_and_metrics(request: Request, call_next):
@@ -151,6 +223,10 @@ def create_app(settings: Settings | None = None, service: GraspService | None = 
         if hasattr(request.app.state, "service"):
             request.app.state.service.metrics.requests.labels(template, str(response.status_code)).inc()
         return response
+
+
+def _add_error_handlers(app: FastAPI, settings: Settings) -> None:
+    """Every error becomes a JSON body naming the field and the problem, with its status code."""
 
     @app.exception_handler(InvalidObservation)
     async def invalid(_request: Request, error: InvalidObservation):
@@ -181,68 +257,17 @@ def create_app(settings: Settings | None = None, service: GraspService | None = 
     async def timed_out(_request: Request, _error: TimeoutError):
         return _error(504, "service", f"the request took longer than {settings.request_timeout_s} s")
 
-    @app.post(
-        "/grasps",
-        response_model=GraspResponse,
-        responses={
-            **ERRORS,
-            200: {"content": {"application/octet-stream": {}}, "description": "JSON, or a GraspGroup .npy with format=graspnet"},
-        },
-        openapi_extra={
-            "requestBody": {
-                "required": True,
-                "content": {
-                    "application/json": {"schema": {"$ref": "#/components/schemas/GraspRequest"}},
-                    "multipart/form-data": {"schema": MULTIPART_SCHEMA},
-                },
-            }
-        },
-        summary="Grasps for the whole scene, grouped per instance",
+
+def create_app(settings: Settings | None = None, service: GraspService | None = None) -> FastAPI:
+    settings = settings or Settings.from_env()
+    logging.basicConfig(level=settings.log_level.upper(), format="%(asctime)s %(levelname)s %(name)s: %(message)s")
+    app = FastAPI(
+        title="sscl-grasp",
+        version="0.1.0",
+        summary="6-DoF parallel-jaw grasps per object instance from RGB-D or point clouds (SSCL).",
+        lifespan=_lifespan(settings, service),
     )
-    async def grasps(request: Request, service: Service, format: Annotated[str, Query(pattern="^(json|graspnet)$")] = "json"):
-        scene_id, scene = await service.scene(await parse_grasp_request(request))
-        if format == "graspnet":  # the grasps as graspnetAPI's GraspGroup rows, without building the JSON answer
-            buffer = io.BytesIO()
-            np.save(buffer, scene.result.grasps.to_graspnet_array())
-            return Response(buffer.getvalue(), media_type="application/octet-stream", headers={"X-Scene-Id": scene_id})
-        return service.response(scene_id, scene, scene.result)
-
-    @app.post("/grasps/{instance}", response_model=GraspResponse, responses=ERRORS, summary="Grasps for one target instance")
-    async def target_grasps(
-        instance: Annotated[int, Path(ge=0, description="instance id; 0 to name it by pixel or point")],
-        target: TargetRequest,
-        service: Service,
-    ):
-        return await service.target(instance or None, target)
-
-    @app.get("/healthz", summary="The process is alive")
-    async def healthz() -> dict:
-        return {"status": "ok"}
-
-    @app.get("/readyz", summary="The model is loaded and warmed up", responses={503: {"model": ErrorResponse}})
-    async def readyz(request: Request):
-        service = getattr(request.app.state, "service", None)
-        if service is None or not service.ready:
-            return _error(503, "model", "not loaded yet")
-        if service.draining:
-            return _error(503, "service", "shutting down", {"Retry-After": "5"})
-        return {"status": "ready"}
-
-    @app.get("/metrics", summary="Prometheus metrics", response_class=Response)
-    async def metrics(service: Service):
-        return Response(generate_latest(service.metrics.registry), media_type=CONTENT_TYPE_LATEST)
-
-    @app.get("/v1/model", response_model=ModelInfo, summary="Model name, version, architecture, gripper, data card")
-    async def model(service: Service):
-        return service.model_info
-
-    @app.get(
-        "/scenes/{scene_id}/overlay.png",
-        response_class=Response,
-        responses={404: {"model": ErrorResponse}},
-        summary="The colour image with the final grasps drawn",
-    )
-    async def overlay(scene_id: str, service: Service):
-        return Response(service.overlay_png(scene_id), media_type="image/png")
-
+    _add_limits_and_metrics(app, settings)
+    _add_error_handlers(app, settings)
+    app.include_router(router)
     return app

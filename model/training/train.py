@@ -22,7 +22,7 @@ import json
 import math
 import os
 import time
-from dataclasses import dataclass, field, fields
+from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 
 import numpy as np
@@ -174,24 +174,15 @@ def _append_csv(path: Path, row: dict) -> None:
 TIMING_STEPS = 12  # steps timed to plan a --budget-minutes run (the first 2 are warm-up, not counted)
 
 
-def train(config: TrainConfig) -> dict:
-    rank, world, device = _distributed()
-    if config.threads:
-        torch.set_num_threads(config.threads)
-    torch.manual_seed(config.seed)
-    out = Path(config.out)
-    out.mkdir(parents=True, exist_ok=True)
-
+def make_loaders(
+    config: TrainConfig, rank: int, world: int
+) -> tuple[ViewDataset, DistributedSampler | None, DataLoader, DataLoader | None]:
+    """The training set, its (distributed) sampler and loader, and the validation loader on rank 0."""
+    normals = config.network_config().normals
     train_set = ViewDataset(
-        _collect(config.train),
-        config.num_points,
-        AugmentConfig(**config.augment),
-        config.seed,
-        config.decode_points,
-        config.network_config().normals,
+        _collect(config.train), config.num_points, AugmentConfig(**config.augment), config.seed, config.decode_points, normals
     )
     sampler = DistributedSampler(train_set, world, rank, shuffle=True, seed=config.seed) if world > 1 else None
-    generator = torch.Generator().manual_seed(config.seed)
     loader = DataLoader(
         train_set,
         batch_size=config.batch_size,
@@ -199,151 +190,186 @@ def train(config: TrainConfig) -> dict:
         sampler=sampler,
         drop_last=len(train_set) >= config.batch_size * world,
         num_workers=config.workers,
-        generator=generator,
+        generator=torch.Generator().manual_seed(config.seed),
         persistent_workers=False,
     )
     val_loader = None
     if config.val and rank == 0:
-        val_paths = _collect(config.val)[: config.val_views]
-        val_loader = DataLoader(
-            ViewDataset(val_paths, config.val_num_points, normals=config.network_config().normals), batch_size=1, num_workers=config.workers
-        )
+        val_set = ViewDataset(_collect(config.val)[: config.val_views], config.val_num_points, normals=normals)
+        val_loader = DataLoader(val_set, batch_size=1, num_workers=config.workers)
+    return train_set, sampler, loader, val_loader
 
-    network = SSCLNet(config.network_config()).to(device)
-    optimizer = torch.optim.Adam(network.parameters(), lr=config.lr, weight_decay=config.weight_decay)
+
+@dataclass
+class Progress:
+    """What a resumed run continues from (saved in ``last.pt`` with the weights and Adam's state)."""
+
+    planned_steps: int | None
+    epoch: int = 0
+    step: int = 0
+    elapsed: float = 0.0  # seconds of training before this process
+    width_sum: float = 0.0  # graspable label widths seen, for the card's trivial width predictor
+    width_count: int = 0
+
+
+def restore(config: TrainConfig, network: SSCLNet, optimizer: torch.optim.Optimizer, resume: Path, rank: int) -> Progress:
+    """Continue from ``resume`` when it exists; else start, from ``init_weights`` if given."""
+    progress = Progress(config.steps)
+    if not resume.exists():
+        if config.init_weights:
+            fresh = initialize_from(network, load_network(config.init_weights).state_dict(), config.init_weights)
+            if fresh and rank == 0:
+                heads = ", ".join(sorted({name.split(".")[0] for name in fresh}))
+                print(f"init_weights: {len(fresh)} tensors not in {config.init_weights} start fresh ({heads})")
+        return progress
+    state = load_training_state(resume)
+    network.load_state_dict(state["model"])
+    optimizer.load_state_dict(state["optimizer"])
+    progress = Progress(
+        int(state["planned_steps"]) or config.steps,
+        int(state["epoch"]),
+        int(state["step"]),
+        float(state["elapsed"]),
+        float(state.get("width_sum", 0.0)),
+        int(state.get("width_count", 0)),
+    )
+    if rank == 0:
+        print(f"resuming from {resume}: step {progress.step} of {progress.planned_steps or 'a budget-planned number'}")
+    return progress
+
+
+def save_progress(path: Path, network: SSCLNet, optimizer: torch.optim.Optimizer, progress: Progress, elapsed: float) -> None:
+    state = {**asdict(progress), "planned_steps": progress.planned_steps or 0, "elapsed": progress.elapsed + elapsed}
+    save_training_state(path, {"model": network.state_dict(), "optimizer": optimizer.state_dict(), **state})
+
+
+def optimize(
+    model: torch.nn.Module,
+    optimizer: torch.optim.Optimizer,
+    batch: dict[str, torch.Tensor],
+    rate: float,
+    loss_config: LossConfig,
+    before_backward=None,
+):
+    """One step on a batch: labels gathered at the decoded rows, the loss, backward, Adam.
+    ``before_backward(terms)`` may look at the graph first (the per-head gradient norms)."""
+    rows = batch.pop("rows", None)
+    if rows is not None:  # labels at the decoded points only
+        batch = {k: v if k in ("xyz", "features") else at_rows(v, rows) for k, v in batch.items()}
+    for group in optimizer.param_groups:
+        group["lr"] = rate
+    terms = sscl_loss(model(batch["xyz"], batch["features"], rows), batch, loss_config)
+    if before_backward is not None:
+        before_backward(terms)
+    optimizer.zero_grad(set_to_none=True)
+    terms["total"].backward()
+    optimizer.step()
+    return terms, batch
+
+
+def summarize(config: TrainConfig, network: SSCLNet, progress: Progress, world: int, elapsed: float) -> dict:
+    """The run's summary (replica checksums gathered across ranks); rank 0 writes it with the weights."""
+    checksums = [weights_checksum(network)] * world
+    if world > 1:
+        dist.all_gather_object(checksums, weights_checksum(network))
+    return {
+        "steps": progress.step,
+        "planned_steps": progress.planned_steps,
+        "epochs_completed": progress.epoch,
+        "world_size": world,
+        "train_width_mean_m": progress.width_sum / progress.width_count if progress.width_count else None,
+        "wall_seconds": progress.elapsed + elapsed,
+        "parameters": parameter_count(network),
+        "replica_checksums": checksums,
+    }
+
+
+def train(config: TrainConfig) -> dict:
     if config.steps is None and config.budget_minutes is None:
         raise ValueError("set either steps or budget_minutes")
-    planned_steps = config.steps
-    epoch, step, elapsed_before = 0, 0, 0.0
-    width_sum, width_count = 0.0, 0
+    rank, world, device = _distributed()
+    if config.threads:
+        torch.set_num_threads(config.threads)
+    torch.manual_seed(config.seed)
+    out = Path(config.out)
+    out.mkdir(parents=True, exist_ok=True)
+    train_set, sampler, loader, val_loader = make_loaders(config, rank, world)
+    network = SSCLNet(config.network_config()).to(device)
+    optimizer = torch.optim.Adam(network.parameters(), lr=config.lr, weight_decay=config.weight_decay)
     resume = out / "last.pt"
-    if config.init_weights and not resume.exists():
-        fresh = initialize_from(network, load_network(config.init_weights).state_dict(), config.init_weights)
-        if fresh and rank == 0:
-            print(
-                f"init_weights: {len(fresh)} tensors not in {config.init_weights} start fresh ({', '.join(sorted({n.split('.')[0] for n in fresh}))})"
-            )
-    if resume.exists():
-        state = load_training_state(resume)
-        network.load_state_dict(state["model"])
-        optimizer.load_state_dict(state["optimizer"])
-        epoch, step, elapsed_before = int(state["epoch"]), int(state["step"]), float(state["elapsed"])
-        planned_steps = int(state["planned_steps"]) if state.get("planned_steps") else planned_steps
-        width_sum, width_count = float(state.get("width_sum", 0.0)), int(state.get("width_count", 0))
-        if rank == 0:
-            print(f"resuming from {resume}: step {step} of {planned_steps or 'a budget-planned number'}")
+    progress = restore(config, network, optimizer, resume, rank)
     model = DistributedDataParallel(network) if world > 1 else network
     loss_config = config.loss_config()
-    stop_at = step + config.max_steps if config.max_steps is not None else math.inf
+    stop_at = progress.step + config.max_steps if config.max_steps is not None else math.inf
     deadline = time.monotonic() + 60 * config.time_limit_minutes if config.time_limit_minutes else math.inf
     started = time.monotonic()
     step_seconds: list[float] = []
 
     def schedule() -> StepSchedule:
         # Until a budget run has timed its first steps, only the warm-up part of the curve is used.
-        return StepSchedule(config.lr, planned_steps or 10**9, config.warmup_steps, config.decay_start, config.min_lr)
+        return StepSchedule(config.lr, progress.planned_steps or 10**9, config.warmup_steps, config.decay_start, config.min_lr)
 
     def save() -> None:
         if rank == 0:
-            save_training_state(
-                resume,
-                {
-                    "model": network.state_dict(),
-                    "optimizer": optimizer.state_dict(),
-                    "planned_steps": planned_steps or 0,
-                    "epoch": epoch,
-                    "step": step,
-                    "elapsed": elapsed_before + time.monotonic() - started,
-                    "width_sum": width_sum,
-                    "width_count": width_count,
-                },
-            )
+            save_progress(resume, network, optimizer, progress, time.monotonic() - started)
+
+    def log_head_norms(terms: dict[str, torch.Tensor]) -> None:
+        _append_csv(out / "grad_norms.csv", {"step": progress.step, **head_gradient_norms(network, terms, loss_config)})
+
+    def finished() -> bool:
+        planned = progress.planned_steps
+        return (planned is not None and progress.step >= planned) or progress.step >= stop_at or time.monotonic() > deadline
 
     if rank == 0:
         print(
-            f"{parameter_count(network):,} parameters, {len(train_set)} training views, {len(loader)} steps/epoch, "
-            f"world size {world}, device {device}, planned steps {planned_steps or f'from a {config.budget_minutes} min budget'}"
+            f"{parameter_count(network):,} parameters, {len(train_set)} training views, {len(loader)} steps/epoch, world size {world}, "
+            f"device {device}, planned steps {progress.planned_steps or f'from a {config.budget_minutes} min budget'}"
         )
-    progress = tqdm(total=planned_steps, initial=step, unit="step", disable=rank != 0, dynamic_ncols=True)
-
-    def finished() -> bool:
-        return (planned_steps is not None and step >= planned_steps) or step >= stop_at or time.monotonic() > deadline
-
+    bar = tqdm(total=progress.planned_steps, initial=progress.step, unit="step", disable=rank != 0, dynamic_ncols=True)
     # Resuming mid-epoch restarts that epoch's data order: the skipped part is re-drawn, not lost.
     while not finished():
-        train_set.set_epoch(epoch)
+        train_set.set_epoch(progress.epoch)
         if sampler is not None:
-            sampler.set_epoch(epoch)
+            sampler.set_epoch(progress.epoch)
         model.train()
         for batch in loader:
             step_started = time.perf_counter()
+            rate = schedule().rate(progress.step)
             batch = {k: v.to(device, non_blocking=True) for k, v in batch.items()}
-            rows = batch.pop("rows", None)
-            if rows is not None:  # labels at the decoded points only
-                batch = {k: v if k in ("xyz", "features") else at_rows(v, rows) for k, v in batch.items()}
-            rate = schedule().rate(step)
-            for group in optimizer.param_groups:
-                group["lr"] = rate
-            terms = sscl_loss(model(batch["xyz"], batch["features"], rows), batch, loss_config)
-            if world == 1 and config.grad_norm_every and step % config.grad_norm_every == 0:
-                _append_csv(out / "grad_norms.csv", {"step": step, **head_gradient_norms(network, terms, loss_config)})
-            optimizer.zero_grad(set_to_none=True)
-            terms["total"].backward()
-            optimizer.step()
+            measure = world == 1 and config.grad_norm_every and progress.step % config.grad_norm_every == 0
+            terms, batch = optimize(model, optimizer, batch, rate, loss_config, log_head_norms if measure else None)
             graspable = batch["graspable"].bool()
-            width_sum += float(batch["width"][graspable].sum())
-            width_count += int(graspable.sum())
-            step += 1
+            progress.width_sum += float(batch["width"][graspable].sum())
+            progress.width_count += int(graspable.sum())
+            progress.step += 1
             step_seconds.append(time.perf_counter() - step_started)
-            if planned_steps is None and len(step_seconds) == TIMING_STEPS:
-                planned_steps = steps_for_budget(config.budget_minutes, float(np.median(step_seconds[2:])))
-                progress.total = planned_steps
-                progress.refresh()
-            progress.update(1)
-            progress.set_postfix(loss=f"{terms['total'].item():.3f}", epoch=epoch)
+            if progress.planned_steps is None and len(step_seconds) == TIMING_STEPS:
+                progress.planned_steps = steps_for_budget(config.budget_minutes, float(np.median(step_seconds[2:])))
+                bar.total = progress.planned_steps
+                bar.refresh()
+            bar.update(1)
+            bar.set_postfix(loss=f"{terms['total'].item():.3f}", epoch=progress.epoch)
             if rank == 0:
-                _append_csv(
-                    out / "losses.csv",
-                    {
-                        "step": step,
-                        "epoch": epoch,
-                        "lr": rate,
-                        "seconds": round(step_seconds[-1], 4),
-                        **{name: round(value.item(), 6) for name, value in terms.items()},
-                    },
-                )
-            if step % config.checkpoint_every == 0:
+                row = {"step": progress.step, "epoch": progress.epoch, "lr": rate, "seconds": round(step_seconds[-1], 4)}
+                _append_csv(out / "losses.csv", {**row, **{name: round(value.item(), 6) for name, value in terms.items()}})
+            if progress.step % config.checkpoint_every == 0:
                 save()
-            if val_loader is not None and (step % config.val_every == 0 or (planned_steps is not None and step == planned_steps)):
-                figures = validate(network, val_loader, device, width_sum / max(width_count, 1))
-                _append_csv(out / "validation.csv", {"step": step, **{k: round(v, 5) for k, v in figures.items()}})
-                progress.write(f"step {step}: " + ", ".join(f"{k} {v:.3f}" for k, v in figures.items()))
+            last = progress.planned_steps is not None and progress.step == progress.planned_steps
+            if val_loader is not None and (progress.step % config.val_every == 0 or last):
+                figures = validate(network, val_loader, device, progress.width_sum / max(progress.width_count, 1))
+                _append_csv(out / "validation.csv", {"step": progress.step, **{k: round(v, 5) for k, v in figures.items()}})
+                bar.write(f"step {progress.step}: " + ", ".join(f"{k} {v:.3f}" for k, v in figures.items()))
             if finished():
                 break
         else:
-            epoch += 1
+            progress.epoch += 1
     save()
-    progress.close()
+    bar.close()
 
-    checksums = [weights_checksum(network)] * world
-    if world > 1:
-        dist.all_gather_object(checksums, weights_checksum(network))
-    summary = {
-        "steps": step,
-        "planned_steps": planned_steps,
-        "epochs_completed": epoch,
-        "world_size": world,
-        "train_width_mean_m": width_sum / width_count if width_count else None,
-        "wall_seconds": elapsed_before + time.monotonic() - started,
-        "parameters": parameter_count(network),
-        "replica_checksums": checksums,
-    }
+    summary = summarize(config, network, progress, world, time.monotonic() - started)
     if rank == 0:
-        save_weights(
-            out / "weights.safetensors",
-            network,
-            {"train_config": json.loads(json.dumps(config.__dict__)), "gripper": load_gripper(config.gripper).as_dict(), **summary},
-        )
+        metadata = {"train_config": json.loads(json.dumps(config.__dict__)), "gripper": load_gripper(config.gripper).as_dict()}
+        save_weights(out / "weights.safetensors", network, {**metadata, **summary})
         atomic_save_json(out / "summary.json", summary)
     if world > 1:
         dist.barrier()

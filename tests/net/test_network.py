@@ -111,8 +111,11 @@ def test_weights_round_trip_through_safetensors(tmp_path):
 def test_smoke_training_on_the_sample_lowers_the_loss_and_resumes(tmp_path):
     config = TrainConfig.from_yaml(ROOT / "tests" / "training" / "smoke_train.yaml", {"out": str(tmp_path), "max_steps": 12})
     config.train = [str(ROOT / "tests" / "data" / "sample")]
+    config.grad_norm_every = 5
     summary = train(config)
     assert summary["steps"] == 12
+    norms = list(csv.DictReader(open(tmp_path / "grad_norms.csv")))
+    assert [row["step"] for row in norms] == ["0", "5", "10"] and all(float(row["grasp"]) > 0 for row in norms)
     losses = [float(row["total"]) for row in csv.DictReader(open(tmp_path / "losses.csv"))]
     assert np.mean(losses[-3:]) < 0.5 * np.mean(losses[:3])
     # a second chunk continues from last.pt rather than starting again
