@@ -73,8 +73,8 @@ def rgbd_request(
     depth = np.asarray(depth)
     encoded = png_bytes(depth) if depth.dtype == np.uint16 else npy_bytes(depth.astype(np.float32))
     return GraspRequest(
-        depth=b64(encoded),
-        color=b64(png_bytes(color)) if color is not None else None,
+        depth=encoded,
+        color=png_bytes(color) if color is not None else None,
         intrinsics=intrinsics_schema(intrinsics),
         camera_pose=None if camera_pose is None else tuple(map(tuple, np.asarray(camera_pose, float).tolist())),
         workspace=workspace,
@@ -84,4 +84,4 @@ def rgbd_request(
 
 def cloud_request(points: np.ndarray, colors: np.ndarray | None = None, options: GraspOptions | None = None, **fields) -> GraspRequest:
     array = np.asarray(points, np.float32) if colors is None else np.column_stack([points, colors]).astype(np.float32)
-    return GraspRequest(points=b64(npy_bytes(array)), options=options or GraspOptions(), **fields)
+    return GraspRequest(points=npy_bytes(array), options=options or GraspOptions(), **fields)

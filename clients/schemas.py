@@ -7,10 +7,12 @@ an error rather than silently ignored.
 
 from __future__ import annotations
 
-from typing import Literal
+import base64
+import binascii
+from typing import Annotated, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, PlainSerializer, WithJsonSchema, field_validator, model_validator
 
 Vector3 = tuple[float, float, float]
 Matrix3 = tuple[Vector3, Vector3, Vector3]
@@ -28,6 +30,25 @@ RIGID_TOLERANCE = 1e-3  # camera_pose: max |R^T R - I| entry, and |last row - (0
 class Strict(BaseModel):
     # NaN and infinity are refused in every float field (Python's json writes both).
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+
+
+def _from_base64(value):
+    if isinstance(value, str):
+        try:
+            return base64.b64decode(value, validate=True)
+        except (binascii.Error, ValueError):
+            raise ValueError("is not valid base64") from None
+    return value
+
+
+# An encoded file (PNG, JPEG, .npy, ...): base64 text in JSON, the bytes themselves in Python, so
+# multipart uploads and gRPC's bytes fields need no base64 round trip.
+Blob = Annotated[
+    bytes,
+    BeforeValidator(_from_base64),
+    PlainSerializer(lambda data: base64.b64encode(data).decode(), return_type=str),
+    WithJsonSchema({"type": "string"}),
+]
 
 
 def rigid_transform_problem(matrix) -> str | None:
@@ -97,10 +118,10 @@ class GraspOptions(Strict):
 class GraspRequest(Strict):
     """Either depth (+ colour) with intrinsics, or a point cloud."""
 
-    depth: str | None = Field(None, description="base64 16-bit PNG (depth_scale units) or float32 .npy (metres)")
-    color: str | None = Field(None, description="base64 PNG or JPEG, same size as depth")
+    depth: Blob | None = Field(None, description="base64 16-bit PNG (depth_scale units) or float32 .npy (metres)")
+    color: Blob | None = Field(None, description="base64 PNG or JPEG, same size as depth")
     intrinsics: CameraIntrinsics | None = None
-    points: str | None = Field(None, description="base64 .npy (N, 3) float, or (N, 6) with RGB 0-255 in the last three columns")
+    points: Blob | None = Field(None, description="base64 .npy (N, 3) float, or (N, 6) with RGB 0-255 in the last three columns")
     camera_pose: Matrix4 | None = Field(None, description="T_base_cam: camera -> robot base, row-major 4x4")
     workspace: WorkspaceBox | None = None
     options: GraspOptions = Field(default_factory=GraspOptions)

@@ -7,7 +7,6 @@ green, and handed to routes by dependency injection; there is no module-level st
 
 from __future__ import annotations
 
-import base64
 import io
 import json
 import logging
@@ -71,8 +70,8 @@ async def _read_upload(form, name: str) -> tuple[bytes, str] | None:
 
 
 async def parse_grasp_request(request: Request) -> GraspRequest:
-    """A ``GraspRequest`` from a JSON body or a multipart upload (files become base64 fields, so
-    both encodings of the same content get the same scene id)."""
+    """A ``GraspRequest`` from a JSON body or a multipart upload (the uploaded files as they are;
+    the scene id hashes the decoded files, so both encodings of the same content share it)."""
     content_type = request.headers.get("content-type", "")
     if content_type.startswith("multipart/form-data"):
         form = await request.form()
@@ -90,7 +89,7 @@ async def parse_grasp_request(request: Request) -> GraspRequest:
                     buffer = io.BytesIO()
                     np.save(buffer, stacked)
                     data = buffer.getvalue()
-                fields[name] = base64.b64encode(data).decode()
+                fields[name] = data
         for name in ("intrinsics", "camera_pose", "workspace", "options"):
             upload = await _read_upload(form, name)
             if upload is not None:

@@ -40,7 +40,7 @@ from model.net.checkpoint import BUNDLED_WEIGHTS, load_network, read_metadata
 from model.net.network import parameter_count
 from model.pipeline.observation import InvalidObservation, Observation, Workspace
 from model.pipeline.planner import GraspPlanner, OperatingPoint, PlannerOptions, PlanResult
-from service.decoding import DEFAULT_MAX_PIXELS, check_pixels, decode_base64, decode_color, decode_depth, decode_points
+from service.decoding import DEFAULT_MAX_PIXELS, check_pixels, decode_color, decode_depth, decode_points
 
 log = logging.getLogger("service")
 
@@ -164,8 +164,13 @@ class Metrics:
         ProcessCollector(registry=self.registry)  # process_resident_memory_bytes and friends
 
 
-def scene_hash(payload: bytes) -> str:
-    return hashlib.sha256(payload).hexdigest()[:24]
+def scene_hash(request: GraspRequest) -> str:
+    """The id of an observation: its decoded files and its other fields, however they were encoded."""
+    digest = hashlib.sha256(request.model_dump_json(exclude={"depth", "color", "points"}).encode())
+    for name in ("depth", "color", "points"):
+        blob = getattr(request, name)
+        digest.update(f"{name}:{'none' if blob is None else len(blob)}:".encode() + (blob or b""))
+    return digest.hexdigest()[:24]
 
 
 def _to_options(request: GraspRequest) -> PlannerOptions:
@@ -189,14 +194,14 @@ def _to_options(request: GraspRequest) -> PlannerOptions:
 def decode_observation(request: GraspRequest, max_pixels: int = DEFAULT_MAX_PIXELS) -> tuple[Observation, np.ndarray | None]:
     """The request's observation and its colour image (None for point clouds)."""
     if request.points is not None:
-        points, colors = decode_points(decode_base64("points", request.points))
+        points, colors = decode_points(request.points)
         return Observation.from_points(points, colors), None
     k = request.intrinsics
     intrinsics = Intrinsics(k.fx, k.fy, k.cx, k.cy, k.width, k.height)
     check_pixels("intrinsics", k.width, k.height, max_pixels)
-    depth = decode_depth(decode_base64("depth", request.depth), k.depth_scale, max_pixels=max_pixels)
+    depth = decode_depth(request.depth, k.depth_scale, max_pixels=max_pixels)
     if request.color is not None:
-        color = decode_color(decode_base64("color", request.color), max_pixels=max_pixels)
+        color = decode_color(request.color, max_pixels=max_pixels)
     else:
         color = np.full(depth.shape + (3,), 128, dtype=np.uint8)
     if request.camera_pose is not None and not np.all(np.isfinite(request.camera_pose)):
@@ -310,7 +315,7 @@ class GraspService:
 
     async def scene(self, request: GraspRequest, scene_id: str | None = None) -> tuple[str, CachedScene]:
         """The planned scene of a request (from the cache when the same observation came before)."""
-        scene_id = scene_id or scene_hash(request.model_dump_json().encode())
+        scene_id = scene_id or scene_hash(request)
         try:
             return scene_id, self.cached(scene_id)
         except NotFound:

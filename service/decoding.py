@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import base64
-import binascii
 import io
 import os
 import tempfile
@@ -21,13 +19,6 @@ DEFAULT_MAX_PIXELS = 3840 * 2160
 
 class TooLarge(InvalidObservation):
     """The input is well formed but over a size budget (HTTP 413, gRPC RESOURCE_EXHAUSTED)."""
-
-
-def decode_base64(field: str, text: str) -> bytes:
-    try:
-        return base64.b64decode(text, validate=True)
-    except (binascii.Error, ValueError):
-        raise InvalidObservation(field, "is not valid base64") from None
 
 
 def _npy(field: str, data: bytes) -> np.ndarray:

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import argparse
 import asyncio
-import base64
 import json
 import logging
 
@@ -33,7 +32,7 @@ def request_from_proto(message: grasp_pb2.GraspRequest) -> GraspRequest:
     for name in ("depth", "color", "points"):
         data = getattr(message, name)
         if data:
-            fields[name] = base64.b64encode(data).decode()
+            fields[name] = data
     if message.HasField("intrinsics"):
         k = message.intrinsics
         fields["intrinsics"] = {"fx": k.fx, "fy": k.fy, "cx": k.cx, "cy": k.cy, "width": k.width, "height": k.height}

@@ -16,8 +16,9 @@ import schemathesis
 from fastapi.testclient import TestClient
 from hypothesis import HealthCheck, given, settings
 
+from clients.schemas import GraspRequest
 from service.app import create_app
-from service.core import GraspService, Settings
+from service.core import GraspService, Settings, scene_hash
 from service.grpc_gen import grasp_pb2, grasp_pb2_grpc
 from service.grpc_server import start_grpc_server
 from service.openapi import SPEC_PATH, render_spec
@@ -53,6 +54,18 @@ def test_json_and_multipart_give_the_same_scene(client, view):
     second = client.post("/grasps", files=files, data=form)
     assert second.status_code == 200, second.text
     assert second.json()["scene_id"] == result["scene_id"]  # content hash, whatever the encoding
+
+
+def test_files_are_bytes_inside_and_base64_only_in_json(view):
+    encoded = png_bytes(view.depth_image)
+    k = {"fx": 600.0, "fy": 600.0, "cx": 320.0, "cy": 240.0, "width": 640, "height": 480}
+    from_json = GraspRequest.model_validate_json(json.dumps({"depth": b64(encoded), "intrinsics": k}))
+    from_bytes = GraspRequest(depth=encoded, intrinsics=k)
+    assert from_json.depth == from_bytes.depth == encoded
+    assert json.loads(from_bytes.model_dump_json())["depth"] == b64(encoded)
+    assert scene_hash(from_json) == scene_hash(from_bytes) != scene_hash(GraspRequest(depth=encoded[:-1] + b"x", intrinsics=k))
+    with pytest.raises(ValueError, match="not valid base64"):
+        GraspRequest.model_validate({"depth": "not base64!", "intrinsics": k})
 
 
 def test_jpeg_colour_float_depth_and_point_clouds_are_accepted(client, view):
@@ -216,6 +229,9 @@ def test_grpc_detect_and_target_over_loopback(weights, view):
                 stub = grasp_pb2_grpc.GraspsStub(channel)
                 response = await stub.DetectGrasps(request)
                 assert response.scene_id and response.model_name == "sscl" and "forward" in response.timings_ms
+                as_json = {"depth": b64(request.depth), "color": b64(request.color), "intrinsics": k,
+                           "options": {"num_points": 2048, "collision_threshold": 0.0}}  # fmt: skip
+                assert response.scene_id == scene_hash(GraspRequest.model_validate_json(json.dumps(as_json)))  # one id, any encoding
                 target = await stub.TargetGrasps(grasp_pb2.TargetRequest(scene_id=response.scene_id, instance=response.instances[0].id))
                 assert all(g.instance_id == response.instances[0].id for g in target.grasps)
                 with pytest.raises(grpc.aio.AioRpcError) as error:
