@@ -12,19 +12,21 @@ ENV PIP_NO_CACHE_DIR=1 PYTHONDONTWRITEBYTECODE=1 PYTHONUNBUFFERED=1 \
 
 WORKDIR /app
 COPY scripts/install-system-deps.sh scripts/
-RUN scripts/install-system-deps.sh && rm -rf /var/lib/apt/lists/*
+RUN scripts/install-system-deps.sh && apt-get clean && rm -rf /var/lib/apt/lists/*
 
 COPY requirements/serve.lock requirements/
+COPY scripts/slim-site-packages.sh scripts/
 RUN test -n "$TORCH_INDEX_URL" || (echo "pass --build-arg TORCH_INDEX_URL=<PyTorch CPU wheel index>" >&2; exit 1) \
  && pip install --index-url "$TORCH_INDEX_URL" torch==2.13.0 \
- && pip install -r requirements/serve.lock
+ && pip install -r requirements/serve.lock \
+ && scripts/slim-site-packages.sh
 
 COPY pyproject.toml README.md ./
 COPY model model
 COPY service service
 COPY clients clients
 COPY openapi openapi
-RUN pip install --no-deps . && useradd --create-home --uid 10001 sscl
+RUN pip install --no-deps . && rm -rf build *.egg-info && useradd --create-home --uid 10001 sscl
 USER sscl
 
 EXPOSE 8000 50051

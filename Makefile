@@ -5,7 +5,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 LOCKS := requirements/serve.lock requirements/train.lock requirements/eval.lock requirements/dev.lock
 
-.PHONY: install test lint format serve openapi grpc-stubs bench-data sample evaluate evaluate-small clean-venv
+.PHONY: install test image-test lint format serve openapi grpc-stubs bench-data sample evaluate evaluate-small clean-venv
 
 # The host venv has every group (serving, training, evaluation, development); the service image
 # installs requirements/serve.lock alone. The locks pin every package (torch==2.13.0, the CPU
@@ -24,6 +24,10 @@ install: $(STAMP)
 test: $(STAMP)
 	$(VENV)/bin/ruff check .
 	$(PY) -m pytest -q
+
+# Builds the service image with podman and smoke-tests it (README: Container); root, 2-5 minutes.
+image-test: $(STAMP)
+	PYTHON=$(abspath $(PY)) scripts/image_test.sh
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .

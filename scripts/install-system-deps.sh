@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
-# Open3D's shared-library dependencies. Installs with apt only what is missing, so it is a no-op
+# Open3D's shared-library dependencies (libEGL too: Open3D 0.20 links it even on the CPU). Installs with apt only what is missing, so it is a no-op
 # on a prepared machine and inside the container image.
 set -euo pipefail
 missing=()
-for pkg in libusb-1.0-0 libgl1 libgomp1; do
+for pkg in libusb-1.0-0 libgl1 libegl1 libgomp1; do
   dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed" || missing+=("$pkg")
 done
 [ ${#missing[@]} -eq 0 ] && exit 0
