@@ -7,6 +7,7 @@ green, and handed to routes by dependency injection; there is no module-level st
 
 from __future__ import annotations
 
+import asyncio
 import io
 import json
 import logging
@@ -19,7 +20,7 @@ from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse, Response
 from prometheus_client import CONTENT_TYPE_LATEST, generate_latest
 from pydantic import ValidationError
-from starlette.datastructures import UploadFile
+from starlette.datastructures import Headers, UploadFile
 
 from clients.schemas import ErrorResponse, GraspRequest, GraspResponse, ModelInfo, TargetRequest
 from model.pipeline.observation import InvalidObservation
@@ -127,7 +128,10 @@ router = APIRouter()
     summary="Grasps for the whole scene, grouped per instance",
 )
 async def grasps(request: Request, service: Service, format: Annotated[str, Query(pattern="^(json|graspnet)$")] = "json"):
-    scene_id, scene = await service.scene(await parse_grasp_request(request))
+    planned = await while_connected(request, service.scene(await parse_grasp_request(request)))
+    if isinstance(planned, Response):
+        return planned
+    scene_id, scene = planned
     if format == "graspnet":  # the grasps as graspnetAPI's GraspGroup rows, without building the JSON answer
         buffer = io.BytesIO()
         np.save(buffer, scene.result.grasps.to_graspnet_array())
@@ -137,11 +141,12 @@ async def grasps(request: Request, service: Service, format: Annotated[str, Quer
 
 @router.post("/grasps/{instance}", response_model=GraspResponse, responses=ERRORS, summary="Grasps for one target instance")
 async def target_grasps(
+    request: Request,
     instance: Annotated[int, Path(ge=0, description="instance id; 0 to name it by pixel or point")],
     target: TargetRequest,
     service: Service,
 ):
-    return await service.target(instance or None, target)
+    return await while_connected(request, service.target(instance or None, target))
 
 
 @router.get("/healthz", summary="The process is alive")
@@ -200,28 +205,38 @@ def _lifespan(settings: Settings, service: GraspService | None):
     return lifespan
 
 
-def _add_limits_and_metrics(app: FastAPI, settings: Settings) -> None:
-    """The bearer token, the body-size limit, and the request counter of every route."""
+class LimitsAndMetrics:
+    """The bearer token, the body-size limit, and the request counter of every route. Plain ASGI:
+    Starlette's BaseHTTPMiddleware would hide a client's disconnect from the routes."""
 
-    @app.middleware("http")
-    async def limits_and_metrics(request: Request, call_next):
-        length = request.headers.get("content-length")
-        route = request.scope.get("path", "")
-        if route != "/healthz" and not settings.authorized(request.headers.get("authorization")):
-            response = _error(
-                401,
-                "authorization",
-                "send 'Authorization: Bearer <token>' with the service's SSCL_API_TOKEN",
-                {"WWW-Authenticate": "Bearer"},
-            )
-        elif length is not None and length.isdigit() and int(length) > settings.max_body_bytes:
-            response = _error(413, "body", f"{length} bytes exceeds the {settings.max_body_bytes}-byte limit")
+    def __init__(self, app, settings: Settings):
+        self.app = app
+        self.settings = settings
+
+    async def __call__(self, scope, receive, send) -> None:
+        if scope["type"] != "http":
+            await self.app(scope, receive, send)
+            return
+        headers = Headers(scope=scope)
+        path, length, status = scope.get("path", ""), headers.get("content-length"), {}
+
+        async def recording_send(message) -> None:
+            if message["type"] == "http.response.start":
+                status["code"] = message["status"]
+            await send(message)
+
+        if path != "/healthz" and not self.settings.authorized(headers.get("authorization")):
+            problem = "send 'Authorization: Bearer <token>' with the service's SSCL_API_TOKEN"
+            await _error(401, "authorization", problem, {"WWW-Authenticate": "Bearer"})(scope, receive, recording_send)
+        elif length is not None and length.isdigit() and int(length) > self.settings.max_body_bytes:
+            problem = f"{length} bytes exceeds the {self.settings.max_body_bytes}-byte limit"
+            await _error(413, "body", problem)(scope, receive, recording_send)
         else:
-            response = await call_next(request)
-        template = request.scope.get("route").path if request.scope.get("route") is not None else route
-        if hasattr(request.app.state, "service"):
-            request.app.state.service.metrics.requests.labels(template, str(response.status_code)).inc()
-        return response
+            await self.app(scope, receive, recording_send)
+        route = scope.get("route")
+        service = getattr(scope["app"].state, "service", None)
+        if service is not None:
+            service.metrics.requests.labels(route.path if route is not None else path, str(status.get("code", 500))).inc()
 
 
 def _add_error_handlers(app: FastAPI, settings: Settings) -> None:
@@ -253,8 +268,25 @@ def _add_error_handlers(app: FastAPI, settings: Settings) -> None:
         return _error(503, "service", str(error), {"Retry-After": str(error.retry_after)})
 
     @app.exception_handler(TimeoutError)
-    async def timed_out(_request: Request, _error: TimeoutError):
+    async def timed_out(_request: Request, _timeout: TimeoutError):
         return _error(504, "service", f"the request took longer than {settings.request_timeout_s} s")
+
+
+CLIENT_GONE = 499  # nginx's "client closed request": counted in /metrics, sent to no one
+DISCONNECT_POLL_S = 0.1
+
+
+async def while_connected(request: Request, work):
+    """Await ``work`` unless the client goes away first: then it is cancelled, and a request still
+    waiting for a worker leaves the queue (its slot serves the next request instead)."""
+    task = asyncio.ensure_future(work)
+    while True:
+        done, _ = await asyncio.wait({task}, timeout=DISCONNECT_POLL_S)
+        if done:
+            return task.result()
+        if await request.is_disconnected():
+            task.cancel()
+            return Response(status_code=CLIENT_GONE)
 
 
 def create_app(settings: Settings | None = None, service: GraspService | None = None) -> FastAPI:
@@ -266,7 +298,7 @@ def create_app(settings: Settings | None = None, service: GraspService | None = 
         summary="6-DoF parallel-jaw grasps per object instance from RGB-D or point clouds (SSCL).",
         lifespan=_lifespan(settings, service),
     )
-    _add_limits_and_metrics(app, settings)
+    app.add_middleware(LimitsAndMetrics, settings=settings)
     _add_error_handlers(app, settings)
     app.include_router(router)
     return app
