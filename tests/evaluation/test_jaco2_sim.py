@@ -1,0 +1,84 @@
+"""The simulated Jaco2 (issue #13): its URDF, made from the project's kinematics, against Kinova's
+published one (read from ../shared/reference, never copied) and against the adapter's FK."""
+
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+import pybullet
+import pytest
+from scipy.spatial.transform import Rotation
+
+from clients.jaco2.kinematics import HOME_JOINTS, forward_kinematics
+from model.evaluation.jaco2_sim import jaco2_urdf, turns_to_angle
+
+REFERENCE = Path(__file__).resolve().parents[3] / "shared" / "reference" / "kinova" / "j2n6s300.urdf"
+ARM_JOINTS = [f"j2n6s300_joint_{index}" for index in range(1, 7)]
+
+
+def _origin(joint) -> np.ndarray:
+    origin = joint.find("origin")
+    transform = np.eye(4)
+    transform[:3, :3] = Rotation.from_euler("xyz", [float(v) for v in origin.get("rpy", "0 0 0").split()]).as_matrix()
+    transform[:3, 3] = [float(v) for v in origin.get("xyz").split()]
+    return transform
+
+
+def urdf_forward_kinematics(text: str, joints: np.ndarray, tool: str = "j2n6s300_joint_end_effector") -> np.ndarray:
+    """Base -> tool pose of a URDF's arm chain at Kinova joint angles (revolute about each axis)."""
+    chain = {joint.get("name"): joint for joint in ET.fromstring(text).findall("joint")}
+    pose = np.eye(4)
+    for name, angle in zip(ARM_JOINTS, joints):
+        axis = np.array([float(v) for v in chain[name].find("axis").get("xyz").split()])
+        motion = np.eye(4)
+        motion[:3, :3] = Rotation.from_rotvec(axis * angle).as_matrix()
+        pose = pose @ _origin(chain[name]) @ motion
+    return pose @ _origin(chain[tool])
+
+
+def _configurations(count: int = 20) -> list[np.ndarray]:
+    rng = np.random.default_rng(0)
+    lower, upper = np.radians([0, 50, 25, 0, 0, 0]), np.radians([360, 310, 335, 360, 360, 360])
+    return [HOME_JOINTS, *rng.uniform(lower, upper, (count, 6))]
+
+
+def _pose_error(a: np.ndarray, b: np.ndarray) -> tuple[float, float]:
+    return float(np.linalg.norm(a[:3, 3] - b[:3, 3])), float(np.degrees(Rotation.from_matrix(a[:3, :3].T @ b[:3, :3]).magnitude()))
+
+
+@pytest.mark.skipif(not REFERENCE.exists(), reason="Kinova's reference URDF is not beside the repository")
+def test_the_simulated_arm_matches_kinovas_urdf_chain_and_kinematics():
+    ours, theirs = jaco2_urdf(), REFERENCE.read_text()
+    for joints in _configurations():
+        millimetres, degrees = _pose_error(urdf_forward_kinematics(ours, joints), urdf_forward_kinematics(theirs, joints))
+        assert millimetres * 1000 < 1.0 and degrees < 0.5, (joints, millimetres, degrees)
+    limits = {j.get("name"): j.find("limit") for j in ET.fromstring(theirs).findall("joint") if j.find("limit") is not None}
+    for j in ET.fromstring(ours).findall("joint"):
+        if j.get("name") in ("j2n6s300_joint_2", "j2n6s300_joint_3"):  # the two limited joints
+            for bound in ("lower", "upper"):
+                assert float(j.find("limit").get(bound)) == pytest.approx(float(limits[j.get("name")].get(bound)), abs=np.radians(0.5))
+
+
+def test_pybullet_loads_the_arm_and_its_tool_pose_is_the_adapters_forward_kinematics(tmp_path):
+    path = tmp_path / "j2n6s300.urdf"
+    path.write_text(jaco2_urdf())
+    client = pybullet.connect(pybullet.DIRECT)
+    try:
+        arm = pybullet.loadURDF(str(path), useFixedBase=True, physicsClientId=client)
+        names = {
+            pybullet.getJointInfo(arm, i, physicsClientId=client)[1].decode(): i
+            for i in range(pybullet.getNumJoints(arm, physicsClientId=client))
+        }
+        tool = names["j2n6s300_joint_end_effector"]
+        for joints in _configurations():
+            for name, angle in zip(ARM_JOINTS, joints):
+                pybullet.resetJointState(arm, names[name], angle, physicsClientId=client)
+            position, quaternion = pybullet.getLinkState(arm, tool, computeForwardKinematics=True, physicsClientId=client)[4:6]
+            simulated = np.eye(4)
+            simulated[:3, :3], simulated[:3, 3] = Rotation.from_quat(quaternion).as_matrix(), position
+            millimetres, degrees = _pose_error(simulated, forward_kinematics(joints))
+            assert millimetres * 1000 < 1.0 and degrees < 0.5, (joints, millimetres, degrees)
+        assert {f"j2n6s300_joint_finger_{k}" for k in (1, 2, 3)} <= set(names)
+    finally:
+        pybullet.disconnect(client)
+    assert turns_to_angle(6800) == pytest.approx(np.radians(80)) and turns_to_angle(0) == 0
