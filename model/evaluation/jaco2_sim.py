@@ -16,17 +16,36 @@ against it (joint chain and forward kinematics).
 
 from __future__ import annotations
 
+import os
+import tempfile
 import warnings
+from dataclasses import dataclass
 
 import numpy as np
+import pybullet
 from scipy.spatial.transform import Rotation
 
-from clients.jaco2.kinematics import DH_A, DH_ALPHA, DH_D, JOINT_OFFSET, JOINT_SIGN, LOWER, UPPER
+from clients.jaco2.adapter import Plan, Step
+from clients.jaco2.kinematics import (
+    DH_A,
+    DH_ALPHA,
+    DH_D,
+    HOME_JOINTS,
+    JOINT_OFFSET,
+    JOINT_SIGN,
+    LOWER,
+    UPPER,
+    inverse_kinematics,
+    kinova_euler,
+)
+from clients.jaco2.rosbridge import ExecutionAborted
+from model.geometry.frames import invert_transform
 
 LINK_RADIUS = 0.04  # m, the capsules of the arm (the real links are 0.07-0.09 m across)
 LINK_MASS = 0.6  # kg per link; the joints are position-controlled, so masses only shape contacts
 EFFORT = (40.0, 80.0, 40.0, 20.0, 20.0, 20.0)  # N m, kinova-ros's URDF efforts
 VELOCITY = np.radians((36.0, 36.0, 36.0, 48.0, 48.0, 48.0))  # rad/s, the joints' speed limits
+UNLIMITED = LOWER < -2 * np.pi  # the joints that turn freely (j1, j4, j5, j6)
 FINGER_CLOSED = 1.51  # rad, the proximal joint's range (0 = open)
 FINGER_LENGTH = 0.06  # m, proximal joint to fingertip
 FINGER_X = 0.025  # m, proximal joints this far from the tool z axis along +-x
@@ -122,3 +141,154 @@ def jaco2_urdf(robot: str = "j2n6s300") -> str:
         parts.append(_segment(name, np.array([0.0, 0.0, FINGER_LENGTH]), 0.01, 0.02))
     parts.append("</robot>")
     return "".join(parts)
+
+
+@dataclass(frozen=True)
+class DriverTolerances:
+    """When kinova-ros's pose action reports success or aborts (the reference README's facts)."""
+
+    position: float = 0.01  # m
+    euler: float = float(np.radians(2.0))  # per Kinova Euler angle (ThetaX, ThetaY, ThetaZ)
+    stall_seconds: float = 1.0  # no joint moving for this long before the goal: aborted
+    timeout_seconds: float = 30.0
+
+
+class SimulatedJaco2:
+    """The arm in a PyBullet client: joint position control under the joints' speed limits, and
+    fingers that close under a force limit and stop on contact. Poses are in ``<robot>_link_base``."""
+
+    TIME_STEP = 1.0 / 240.0
+    FINGER_FORCE = 2.0  # N m at each proximal joint
+
+    def __init__(self, client: int, world_from_base: np.ndarray | None = None, robot: str = "j2n6s300"):
+        self.client = client
+        self.world_from_base = np.eye(4) if world_from_base is None else np.asarray(world_from_base, float)
+        with tempfile.NamedTemporaryFile("w", suffix=".urdf", delete=False) as stream:
+            stream.write(jaco2_urdf(robot))
+        quaternion = Rotation.from_matrix(self.world_from_base[:3, :3]).as_quat()
+        self.body = pybullet.loadURDF(stream.name, self.world_from_base[:3, 3], quaternion, useFixedBase=True, physicsClientId=client)
+        os.unlink(stream.name)
+        index = {
+            pybullet.getJointInfo(self.body, i, physicsClientId=client)[1].decode(): i
+            for i in range(pybullet.getNumJoints(self.body, physicsClientId=client))
+        }
+        self.arm_joints = [index[f"{robot}_joint_{k}"] for k in range(1, 7)]
+        self.finger_joints = [index[f"{robot}_joint_finger_{k}"] for k in range(1, 4)]
+        self.tool_link = index[f"{robot}_joint_end_effector"]
+        self.reset(HOME_JOINTS)
+
+    def reset(self, joints: np.ndarray) -> None:
+        for joint, angle in zip(self.arm_joints, joints):
+            pybullet.resetJointState(self.body, joint, float(angle), physicsClientId=self.client)
+        for joint in self.finger_joints:
+            pybullet.resetJointState(self.body, joint, 0.0, physicsClientId=self.client)
+        self._hold(self.joint_angles(), 0.0)
+
+    def joint_angles(self) -> np.ndarray:
+        return np.array([state[0] for state in pybullet.getJointStates(self.body, self.arm_joints, physicsClientId=self.client)])
+
+    def finger_angles(self) -> np.ndarray:
+        return np.array([state[0] for state in pybullet.getJointStates(self.body, self.finger_joints, physicsClientId=self.client)])
+
+    def tool_pose(self) -> np.ndarray:
+        position, quaternion = pybullet.getLinkState(self.body, self.tool_link, computeForwardKinematics=True, physicsClientId=self.client)[
+            4:6
+        ]
+        world = np.eye(4)
+        world[:3, :3], world[:3, 3] = Rotation.from_quat(quaternion).as_matrix(), position
+        return invert_transform(self.world_from_base) @ world
+
+    def _hold(self, joints: np.ndarray, finger_angle: float | None) -> None:
+        pybullet.setJointMotorControlArray(
+            self.body,
+            self.arm_joints,
+            pybullet.POSITION_CONTROL,
+            targetPositions=list(joints),
+            forces=list(EFFORT),
+            physicsClientId=self.client,
+        )
+        if finger_angle is not None:
+            pybullet.setJointMotorControlArray(
+                self.body,
+                self.finger_joints,
+                pybullet.POSITION_CONTROL,
+                targetPositions=[finger_angle] * 3,
+                forces=[self.FINGER_FORCE] * 3,
+                physicsClientId=self.client,
+            )
+
+    def move_joints(self, target: np.ndarray, tolerances: DriverTolerances = DriverTolerances()) -> str | None:
+        """Joint-space interpolation to ``target`` at the joints' speed limits; None when it got
+        there, else why not (stalled, timed out)."""
+        start = self.joint_angles()
+        target = start + _wrapped(np.asarray(target, float) - start, UNLIMITED)
+        duration = float(np.max(np.abs(target - start) / VELOCITY))
+        steps, still, previous = int(np.ceil(duration / self.TIME_STEP)), 0, start
+        for step in range(int((duration + tolerances.timeout_seconds) / self.TIME_STEP)):
+            fraction = min(1.0, (step + 1) / max(steps, 1))
+            self._hold(start + fraction * (target - start), None)
+            pybullet.stepSimulation(physicsClientId=self.client)
+            now = self.joint_angles()
+            if fraction >= 1.0 and np.max(np.abs(now - target)) < 1e-3:
+                return None
+            still = still + 1 if np.max(np.abs(now - previous)) < 1e-5 else 0
+            if still * self.TIME_STEP >= tolerances.stall_seconds:
+                return f"stalled {np.degrees(np.max(np.abs(now - target))):.1f} deg from the goal"
+            previous = now
+        return f"not there within {tolerances.timeout_seconds} s"
+
+    def close_fingers(self, angle: float, seconds: float = 1.5) -> np.ndarray:
+        """Drive the fingers toward ``angle`` under the force limit; they stop on contact."""
+        self._hold(self.joint_angles(), angle)
+        for _ in range(int(seconds / self.TIME_STEP)):
+            pybullet.stepSimulation(physicsClientId=self.client)
+        return self.finger_angles()
+
+
+def _wrapped(delta: np.ndarray, unlimited: np.ndarray) -> np.ndarray:
+    """The shortest turn for the unlimited joints (any multiple of 2 pi is the same pose)."""
+    return np.where(unlimited, (delta + np.pi) % (2 * np.pi) - np.pi, delta)
+
+
+def euler_errors(reached: np.ndarray, goal: np.ndarray) -> np.ndarray:
+    """Per-angle difference of Kinova Euler angles (radians, wrapped), as the driver compares them."""
+    return np.abs(_wrapped(kinova_euler(reached) - kinova_euler(goal), np.ones(3, bool)))
+
+
+class SimulationExecutor:
+    """Runs a ``clients.jaco2`` plan on the simulated arm, with the rosbridge executor's interface:
+    ``execute(plan)`` returns the names of the steps done, or raises ``ExecutionAborted`` with the
+    step and the reason, judged the way the driver judges (``DriverTolerances``)."""
+
+    def __init__(self, arm: SimulatedJaco2, tolerances: DriverTolerances = DriverTolerances()):
+        self.arm, self.tolerances = arm, tolerances
+
+    def execute(self, plan: Plan) -> list[str]:
+        done = []
+        for step in plan.steps:
+            if step.kind == "fingers":
+                self.arm.close_fingers(turns_to_angle(step.goal["fingers"]["finger1"]))
+            else:
+                self._move(step)
+            done.append(step.name)
+        return done
+
+    def _move(self, step: Step) -> None:
+        pose = step.goal["pose"]["pose"]
+        goal = np.eye(4)
+        goal[:3, :3] = Rotation.from_quat([pose["orientation"][k] for k in "xyzw"]).as_matrix()
+        goal[:3, 3] = [pose["position"][k] for k in "xyz"]
+        solution = inverse_kinematics(goal, seed=self.arm.joint_angles())
+        if not solution.success:
+            raise ExecutionAborted(step.name, f"no IK solution ({solution.position_error * 1000:.0f} mm off)")
+        self.arm._hold(self.arm.joint_angles(), turns_to_angle(step.fingers["fingers"]["finger1"]))
+        problem = self.arm.move_joints(solution.joints, self.tolerances)
+        if problem is not None:
+            raise ExecutionAborted(step.name, problem)
+        reached = self.arm.tool_pose()
+        position_error = float(np.linalg.norm(reached[:3, 3] - goal[:3, 3]))
+        angles = euler_errors(reached[:3, :3], goal[:3, :3])
+        if position_error > self.tolerances.position or np.any(angles > self.tolerances.euler):
+            raise ExecutionAborted(
+                step.name, f"reached {position_error * 1000:.0f} mm and {np.degrees(angles.max()):.1f} deg (Euler) from the goal"
+            )

@@ -9,8 +9,11 @@ import pybullet
 import pytest
 from scipy.spatial.transform import Rotation
 
+from clients.jaco2.adapter import Jaco2Adapter
 from clients.jaco2.kinematics import HOME_JOINTS, forward_kinematics
-from model.evaluation.jaco2_sim import jaco2_urdf, turns_to_angle
+from clients.jaco2.rosbridge import ExecutionAborted
+from clients.schemas import GraspOut
+from model.evaluation.jaco2_sim import SimulatedJaco2, SimulationExecutor, euler_errors, jaco2_urdf, turns_to_angle
 
 REFERENCE = Path(__file__).resolve().parents[3] / "shared" / "reference" / "kinova" / "j2n6s300.urdf"
 ARM_JOINTS = [f"j2n6s300_joint_{index}" for index in range(1, 7)]
@@ -82,3 +85,39 @@ def test_pybullet_loads_the_arm_and_its_tool_pose_is_the_adapters_forward_kinema
     finally:
         pybullet.disconnect(client)
     assert turns_to_angle(6800) == pytest.approx(np.radians(80)) and turns_to_angle(0) == 0
+
+
+def _grasp_plan(translation, approach=(0.0, 0.0, -1.0), closing=(1.0, 0.0, 0.0)):
+    approach, closing = np.asarray(approach), np.asarray(closing)
+    rotation = np.stack([approach, closing, np.cross(approach, closing)], axis=1)
+    grasp = GraspOut(
+        instance_id=1, score=0.9, collision_free_probability=0.9, width=0.05, depth=0.02, height=0.02,
+        translation=tuple(translation), rotation=tuple(map(tuple, rotation.tolist())),
+        quaternion=tuple(Rotation.from_matrix(rotation).as_quat().tolist()), approach=tuple(approach), closing=tuple(closing),
+    )  # fmt: skip
+    plan, rejected = Jaco2Adapter().plan([grasp], np.eye(4))
+    assert plan is not None, rejected
+    return plan
+
+
+def test_the_simulation_executor_runs_a_plan_the_way_the_driver_reports_it():
+    client = pybullet.connect(pybullet.DIRECT)
+    try:
+        arm = SimulatedJaco2(client)
+        plan = _grasp_plan([0.3, -0.3, 0.12])
+        assert SimulationExecutor(arm).execute(plan) == [step.name for step in plan.steps]
+        retreat = next(step for step in plan.steps if step.name == "retreat").goal["pose"]["pose"]
+        np.testing.assert_allclose(arm.tool_pose()[:3, 3], [retreat["position"][k] for k in "xyz"], atol=0.01)
+        assert np.all(arm.finger_angles() > np.radians(60))  # closed on nothing: near the 80 deg of 6800 turns
+        far = _grasp_plan([0.3, -0.3, 0.12])
+        far.steps[1].goal["pose"]["pose"]["position"] = {"x": 1.5, "y": 0.0, "z": 0.3}  # out of reach
+        with pytest.raises(ExecutionAborted, match="pregrasp.*no IK solution"):
+            SimulationExecutor(arm).execute(far)
+    finally:
+        pybullet.disconnect(client)
+
+
+def test_euler_errors_compare_angles_as_the_driver_does():
+    goal = Rotation.from_euler("XYZ", [0.1, 0.2, 3.1]).as_matrix()
+    near = Rotation.from_euler("XYZ", [0.1, 0.2, -3.1]).as_matrix()  # 2 pi - 6.2 rad apart: wrapped
+    assert np.degrees(euler_errors(near, goal)).max() == pytest.approx(np.degrees(2 * np.pi - 6.2), abs=1e-6)
