@@ -114,6 +114,10 @@ class AdapterConfig:
     table_height: float = 0.0  # z of the table top in the base frame
     table_clearance: float = 0.01
     max_upward_approach: float = 0.2  # reject approaches with v_A . z_base above this (from below)
+    # The driver compares Kinova Euler angles; near ThetaY = +-90 deg ThetaX and ThetaZ are
+    # ill-conditioned (their error is the real one over cos ThetaY), so a reached pose can be
+    # reported as aborted. ThetaY = asin(tool z . base x): no turn about the approach changes it.
+    max_euler_pitch_deg: float = 80.0
 
     def __post_init__(self) -> None:
         if self.robot not in ROBOTS:
@@ -236,6 +240,13 @@ class Jaco2Adapter:
         if rotation[2, 0] > config.max_upward_approach:
             return f"approach from below the table (approach z component {rotation[2, 0]:.2f})", {}, {}
         poses = self.tool_poses(grasp, base_from_camera)
+        pitch = np.degrees(abs(np.arcsin(np.clip(poses["grasp"][0, 2], -1.0, 1.0))))
+        if pitch > config.max_euler_pitch_deg:
+            return (
+                f"Euler-singular: ThetaY {pitch:.0f} deg (approach along the base x axis), past {config.max_euler_pitch_deg:.0f}",
+                poses,
+                {},
+            )
         lower, upper = np.asarray(config.workspace_lower), np.asarray(config.workspace_upper)
         fingertip = poses["grasp"][:3, 3] + config.hand.tool_offset * rotation[:, 0]
         for name, point in [("grasp point", fingertip)] + [(n, p[:3, 3]) for n, p in poses.items()]:

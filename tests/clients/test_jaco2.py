@@ -89,7 +89,7 @@ def test_unreachable_below_table_and_too_wide_grasps_are_rejected_with_reasons()
     assert "too wide" in reasons[0.8]
     assert plan is not None and plan.grasp.score == 0.5
     assert [s.name for s in plan.steps] == ["open", "pregrasp", "grasp", "close", "lift", "retreat"]
-    far = _grasp([1.1, 0.0, 0.3], np.array([1.0, 0, 0]), np.array([0, 1.0, 0]), score=0.7)
+    far = _grasp([1.1, 0.0, 0.3], DOWN, np.array([1.0, 0, 0]), score=0.7)
     roomy = Jaco2Adapter(AdapterConfig(workspace_lower=(-2, -2, -1), workspace_upper=(2, 2, 2)))
     reason, _, _ = roomy.check(far, np.eye(4))
     assert reason is not None and "unreachable" in reason
@@ -276,3 +276,15 @@ def test_the_service_base_frame_pose_is_used_when_it_came_with_the_grasp():
     np.testing.assert_allclose(adapter.tool_poses(grasp)["grasp"][:3, 2], DOWN)
     with pytest.raises(ValueError, match="camera_pose"):
         adapter.tool_poses(camera_grasp)
+
+
+def test_goals_near_the_euler_singularity_are_refused_with_a_reason():
+    adapter = Jaco2Adapter()
+    along_x = _grasp([0.3, -0.3, 0.2], np.array([1.0, 0, 0]), np.array([0, 1.0, 0]), width=0.06)  # tool z = base x
+    reason, _, _ = adapter.check(along_x, np.eye(4))
+    assert reason.startswith("Euler-singular") and "ThetaY 90" in reason
+    tilted = np.array([np.cos(np.radians(60)), 0, -np.sin(np.radians(60))])  # ThetaY 30 deg: fine
+    reason, _, _ = adapter.check(_grasp([0.3, -0.3, 0.2], tilted, np.array([0, 1.0, 0]), width=0.06), np.eye(4))
+    assert reason is None or not reason.startswith("Euler-singular")
+    pose = adapter.tool_poses(along_x, np.eye(4))["grasp"]
+    assert abs(np.degrees(kinova_euler(pose[:3, :3])[1])) == pytest.approx(90.0, abs=1e-6)
