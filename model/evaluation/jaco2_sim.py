@@ -7,8 +7,8 @@ fixed Rz in the joint's origin) followed by the fixed Tz(d) Tx(a) Rx(alpha) in t
 origin, so the URDF's forward kinematics are the adapter's by construction. Links are capsules
 along each DH segment; the hand is the KG-3's layout on the tool frame (``kg3.yaml``): finger 1 on
 tool +x, fingers 2 and 3 on -x, tips toward tool +z, each a proximal revolute joint closing toward
-the tool z axis (0 open .. 1.51 rad closed; Kinova turns t give t * 80 / 6800 degrees). The
-fingers' lengths and spread are round numbers for now, not yet the KG-3's measured stroke.
+the tool z axis (0 open .. 1.51 rad closed; Kinova turns t give t * 80 / 6800 degrees), open 0.17
+m at the tips (the KG-3's stroke) and meeting on the axis at 6800 turns.
 
 Kinova's published URDF (kinova-ros) is not used to build anything here; the tests check this arm
 against it (joint chain and forward kinematics).
@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import os
 import tempfile
+import time
 import warnings
 from dataclasses import dataclass
 
@@ -45,11 +46,16 @@ LINK_RADIUS = 0.04  # m, the capsules of the arm (the real links are 0.07-0.09 m
 LINK_MASS = 0.6  # kg per link; the joints are position-controlled, so masses only shape contacts
 EFFORT = (40.0, 80.0, 40.0, 20.0, 20.0, 20.0)  # N m, kinova-ros's URDF efforts
 VELOCITY = np.radians((36.0, 36.0, 36.0, 48.0, 48.0, 48.0))  # rad/s, the joints' speed limits
+REACHED = np.radians(0.5)  # joint error at which a move has arrived (the pose check then decides)
 UNLIMITED = LOWER < -2 * np.pi  # the joints that turn freely (j1, j4, j5, j6)
 FINGER_CLOSED = 1.51  # rad, the proximal joint's range (0 = open)
-FINGER_LENGTH = 0.06  # m, proximal joint to fingertip
+# Finger layout: open (0 turns) the tips are 0.17 m apart, the KG-3's stroke (kg3.yaml); closed
+# (6800 turns, 80 deg) they meet on the tool z axis. Solved from x_tip = FINGER_X + L sin(splay - angle):
+# L sin(splay) = 0.085 - FINGER_X and L sin(splay - 80 deg) = -FINGER_X.
 FINGER_X = 0.025  # m, proximal joints this far from the tool z axis along +-x
 FINGER_Y = 0.02  # m, fingers 2 and 3 sit at +-y on the -x side
+FINGER_SPLAY = np.radians(59.0)  # outward tilt of an open finger from the tool z axis
+FINGER_LENGTH = 0.07  # m, proximal joint to fingertip
 
 
 def turns_to_angle(turns: float) -> float:
@@ -134,10 +140,10 @@ def jaco2_urdf(robot: str = "j2n6s300") -> str:
     # each closing its tip toward the z axis (finger 1 from +x, fingers 2 and 3 from -x).
     for finger, (x, y) in enumerate(((FINGER_X, 0.0), (-FINGER_X, FINGER_Y), (-FINGER_X, -FINGER_Y)), start=1):
         name = f"{robot}_link_finger_{finger}"
-        axis = (0.0, -1.0, 0.0) if x > 0 else (0.0, 1.0, 0.0)  # positive angle swings the tip toward -x (finger 1) or +x
-        parts.append(
-            _revolute(f"{robot}_joint_finger_{finger}", tool, name, _transform(translation=(x, y, 0.0)), axis, 0.0, FINGER_CLOSED, 2.0, 1.0)
-        )
+        side = np.sign(x)  # +1: finger 1, splayed toward +x and closing toward -x; -1: fingers 2 and 3
+        splayed = _transform(Rotation.from_euler("y", side * FINGER_SPLAY).as_matrix(), (x, y, 0.0))
+        axis = (0.0, -side, 0.0)
+        parts.append(_revolute(f"{robot}_joint_finger_{finger}", tool, name, splayed, axis, 0.0, FINGER_CLOSED, 2.0, 1.0))
         parts.append(_segment(name, np.array([0.0, 0.0, FINGER_LENGTH]), 0.01, 0.02))
     parts.append("</robot>")
     return "".join(parts)
@@ -229,7 +235,7 @@ class SimulatedJaco2:
             self._hold(start + fraction * (target - start), None)
             pybullet.stepSimulation(physicsClientId=self.client)
             now = self.joint_angles()
-            if fraction >= 1.0 and np.max(np.abs(now - target)) < 1e-3:
+            if fraction >= 1.0 and np.max(np.abs(now - target)) < REACHED:
                 return None
             still = still + 1 if np.max(np.abs(now - previous)) < 1e-5 else 0
             if still * self.TIME_STEP >= tolerances.stall_seconds:
@@ -292,3 +298,71 @@ class SimulationExecutor:
             raise ExecutionAborted(
                 step.name, f"reached {position_error * 1000:.0f} mm and {np.degrees(angles.max()):.1f} deg (Euler) from the goal"
             )
+
+
+ARM_BASE_IN_WORLD = np.array([-0.45, 0.0, 0.0])  # the arm stands at the table's -x edge, facing +x
+LIFTED = 0.05  # m: an object whose lowest point is this far above the table after the plan is held
+HOLD_SECONDS = 1.0
+
+
+@dataclass
+class ArmAttempt:
+    """One attempt of the closed loop: render -> service -> client -> adapter -> simulated arm."""
+
+    grasps: int  # grasps the service returned
+    outcome: str  # "success", or why not: "no grasp", "rejected: ...", "aborted: ...", "slip"
+    steps_done: list[str]
+    lifted_body: int | None
+    seconds: float
+
+
+def world_from_arm_base() -> np.ndarray:
+    transform = np.eye(4)
+    transform[:3, 3] = ARM_BASE_IN_WORLD
+    return transform
+
+
+def arm_attempt(
+    grasp_client,
+    simulation,
+    arm: SimulatedJaco2,
+    adapter,
+    calibration,
+    intrinsics,
+    meshes_and_albedos,
+    rng: np.random.Generator,
+    options=None,
+) -> ArmAttempt:
+    """Render the scene from the calibrated camera (a static one, or on the tool at the arm's
+    current pose), ask the running service over HTTP (``clients.http``), plan with the adapter and
+    execute on the simulated arm. ``meshes_and_albedos`` gives the objects' world-frame meshes and
+    colours (one row per object plus the table's). The arm itself is not rendered."""
+    from clients.schemas import GraspOptions
+    from model.data.render import render
+
+    started = time.perf_counter()
+    base_from_camera = calibration.base_from_camera(arm.tool_pose())
+    meshes, albedos = meshes_and_albedos()
+    view = render(meshes, albedos, intrinsics, arm.world_from_base @ base_from_camera, rng)
+    result = grasp_client.grasps_rgbd(view.depth, view.color, intrinsics, options or GraspOptions(), camera_pose=base_from_camera)
+    if not result.grasps:
+        return ArmAttempt(0, "no grasp", [], None, time.perf_counter() - started)
+    plan, rejected = adapter.plan(result.grasps)
+    if plan is None:
+        return ArmAttempt(len(result.grasps), f"rejected: {rejected[0][1]}", [], None, time.perf_counter() - started)
+    executor = SimulationExecutor(arm)
+    try:
+        done = executor.execute(plan)
+    except ExecutionAborted as error:
+        arm.reset(HOME_JOINTS)
+        return ArmAttempt(len(result.grasps), f"aborted: {error}", [], None, time.perf_counter() - started)
+    for _ in range(int(HOLD_SECONDS / SimulatedJaco2.TIME_STEP)):
+        pybullet.stepSimulation(physicsClientId=simulation.client)
+    held = [
+        body
+        for body in simulation.bodies
+        if pybullet.getAABB(body, physicsClientId=simulation.client)[0][2] > LIFTED
+        and pybullet.getContactPoints(body, arm.body, physicsClientId=simulation.client)
+    ]
+    outcome = "success" if held else "slip"
+    return ArmAttempt(len(result.grasps), outcome, done, held[0] if held else None, time.perf_counter() - started)

@@ -9,7 +9,7 @@ import pybullet
 import pytest
 from scipy.spatial.transform import Rotation
 
-from clients.jaco2.adapter import Jaco2Adapter
+from clients.jaco2.adapter import AdapterConfig, Calibration, Jaco2Adapter
 from clients.jaco2.kinematics import HOME_JOINTS, forward_kinematics
 from clients.jaco2.rosbridge import ExecutionAborted
 from clients.schemas import GraspOut
@@ -121,3 +121,34 @@ def test_euler_errors_compare_angles_as_the_driver_does():
     goal = Rotation.from_euler("XYZ", [0.1, 0.2, 3.1]).as_matrix()
     near = Rotation.from_euler("XYZ", [0.1, 0.2, -3.1]).as_matrix()  # 2 pi - 6.2 rad apart: wrapped
     assert np.degrees(euler_errors(near, goal)).max() == pytest.approx(np.degrees(2 * np.pi - 6.2), abs=1e-6)
+
+
+def test_one_arm_episode_end_to_end_lifts_an_object():
+    """Service on loopback -> clients.http -> clients.jaco2 plan -> simulated arm -> a lifted mug."""
+    from clients.http import GraspClient
+    from model.data.objects import scaled_mesh, usable_objects
+    from model.data.render import random_albedos
+    from model.data.scenes import TableSimulation, drop_objects
+    from model.evaluation.jaco2_sim import arm_attempt, world_from_arm_base
+    from model.geometry.camera import D435_NOMINAL
+    from model.geometry.frames import invert_transform, look_at
+    from service.app import create_app
+    from service.core import Settings
+    from tests.service.service_helpers import ServerThread
+
+    rng = np.random.default_rng(0)
+    mug = next(spec for spec in usable_objects("novel") if spec.name == "mug")
+    with TableSimulation() as simulation, ServerThread(create_app(Settings())) as url, GraspClient(url) as client:
+        drop_objects(simulation, [mug], rng)
+        albedos = random_albedos(rng, 1)
+        arm = SimulatedJaco2(simulation.client, world_from_arm_base())
+        stand = Calibration("fixed", invert_transform(world_from_arm_base()) @ look_at(np.array([-0.3, 0.35, 0.55]), np.zeros(3)))
+        adapter = Jaco2Adapter(AdapterConfig(table_height=0.0))
+        scene = lambda: ([scaled_mesh(mug).transform(pose) for pose in simulation.poses()], albedos)  # noqa: E731
+        attempts = []
+        for _ in range(3):
+            attempts.append(arm_attempt(client, simulation, arm, adapter, stand, D435_NOMINAL[(640, 480)], scene, rng))
+            if attempts[-1].outcome == "success":
+                break
+    assert attempts[-1].outcome == "success", [attempt.outcome for attempt in attempts]
+    assert attempts[-1].steps_done == ["open", "pregrasp", "grasp", "close", "lift", "retreat"]
