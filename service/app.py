@@ -79,6 +79,9 @@ async def parse_grasp_request(request: Request) -> GraspRequest:
         unknown = set(form.keys()) - set(MULTIPART_SCHEMA["properties"])
         if unknown:
             raise InvalidObservation(sorted(unknown)[0], f"unknown form field; expected {sorted(MULTIPART_SCHEMA['properties'])}")
+        repeated = sorted({name for name in form.keys() if len(form.getlist(name)) > 1})
+        if repeated:
+            raise InvalidObservation(repeated[0], "was sent more than once; send each part once")
         fields: dict = {}
         for name in ("depth", "color", "points"):
             upload = await _read_upload(form, name)

@@ -12,7 +12,7 @@ from PIL import Image, UnidentifiedImageError
 
 from model.pipeline.observation import InvalidObservation
 
-MAX_INPUT_POINTS = 2_000_000
+MAX_INPUT_POINTS = 2_000_000  # a 1920 x 1080 cloud fits; larger is refused (413) before loading when the header says so
 # 3840 x 2160: a 4K colour stream (the largest of the common RGB-D cameras; 1280 x 720 fits 9 times).
 DEFAULT_MAX_PIXELS = 3840 * 2160
 
@@ -21,7 +21,17 @@ class TooLarge(InvalidObservation):
     """The input is well formed but over a size budget (HTTP 413, gRPC RESOURCE_EXHAUSTED)."""
 
 
-def _npy(field: str, data: bytes) -> np.ndarray:
+def _npy(field: str, data: bytes, max_rows: int | None = None) -> np.ndarray:
+    """A .npy array without pickles; with ``max_rows``, its header is checked before the data is read."""
+    try:
+        stream = io.BytesIO(data)
+        version = np.lib.format.read_magic(stream)
+        header = np.lib.format.read_array_header_1_0 if version == (1, 0) else np.lib.format.read_array_header_2_0
+        shape = header(stream)[0]
+    except Exception:  # numpy raises several types for malformed headers
+        raise InvalidObservation(field, "is not a readable .npy array") from None
+    if max_rows is not None and shape and shape[0] > max_rows:
+        raise TooLarge(field, f"has {shape[0]} points; at most {max_rows} are accepted")
     try:
         return np.load(io.BytesIO(data), allow_pickle=False)
     except Exception:  # numpy raises several types for malformed files
@@ -83,7 +93,7 @@ def decode_points(data: bytes, filename: str = "points.npy", field: str = "point
     """(N, 3) points and optional (N, 3) uint8 colours from .npy, .ply or .pcd bytes."""
     suffix = os.path.splitext(filename)[1].lower() or ".npy"
     if suffix == ".npy" or data[:6] == b"\x93NUMPY":
-        array = _npy(field, data)
+        array = _npy(field, data, MAX_INPUT_POINTS)
         if array.ndim != 2 or array.shape[1] not in (3, 6) or not np.issubdtype(array.dtype, np.number):
             raise InvalidObservation(field, f"must be a numeric (N, 3) or (N, 6) array, got {array.dtype} {array.shape}")
         points, colors = array[:, :3].astype(np.float64), (array[:, 3:] if array.shape[1] == 6 else None)
@@ -99,7 +109,7 @@ def decode_points(data: bytes, filename: str = "points.npy", field: str = "point
     else:
         raise InvalidObservation(field, f"unsupported point cloud format {suffix!r}; use .npy, .ply or .pcd")
     if len(points) > MAX_INPUT_POINTS:
-        raise InvalidObservation(field, f"has {len(points)} points; at most {MAX_INPUT_POINTS} are accepted")
+        raise TooLarge(field, f"has {len(points)} points; at most {MAX_INPUT_POINTS} are accepted")
     if colors is not None:
         if not np.all(np.isfinite(colors)) or colors.min() < 0 or colors.max() > 255:
             raise InvalidObservation(field, "colours must be finite and within 0-255")

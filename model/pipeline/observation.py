@@ -12,6 +12,8 @@ import numpy as np
 from model.geometry.camera import Intrinsics
 from model.geometry.pointcloud import cloud_from_rgbd
 
+MIN_POINTS = 100  # fewer observed points cannot fill the network's neighbourhoods: a 1-point "cloud" is no scene
+
 
 class InvalidObservation(ValueError):
     """The input cannot be used; the message names the field and the problem."""
@@ -71,8 +73,11 @@ class Observation:
         if not np.any(depth > 0):
             raise InvalidObservation("depth", "has no valid (non-zero) pixel")
         cloud = cloud_from_rgbd(depth, np.asarray(color, dtype=np.uint8), intrinsics, min_depth, max_depth)
-        if len(cloud.points) == 0:
-            raise InvalidObservation("depth", f"no pixel lies between min_depth {min_depth} m and max_depth {max_depth} m")
+        if len(cloud.points) < MIN_POINTS:
+            raise InvalidObservation(
+                "depth",
+                f"{len(cloud.points)} pixels lie between min_depth {min_depth} m and max_depth {max_depth} m; at least {MIN_POINTS} are needed",
+            )
         return cls(cloud.points, cloud.colors, cloud.pixels, intrinsics)
 
     @classmethod
@@ -80,8 +85,8 @@ class Observation:
         points = np.asarray(points, dtype=np.float64)
         if points.ndim != 2 or points.shape[1] != 3:
             raise InvalidObservation("points", f"must be (N, 3), got shape {points.shape}")
-        if len(points) == 0:
-            raise InvalidObservation("points", "is empty")
+        if len(points) < MIN_POINTS:
+            raise InvalidObservation("points", f"has {len(points)} points; at least {MIN_POINTS} are needed")
         if not np.all(np.isfinite(points)):
             raise InvalidObservation("points", "contains NaN or inf")
         if colors is None:

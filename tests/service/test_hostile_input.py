@@ -325,3 +325,57 @@ def test_the_scene_cache_is_bounded_in_bytes_as_well_as_entries(weights, view):
     assert kept == ids[-2:] and total <= 2.5 * scene_bytes  # the two most recent
     ids, kept, total, _ = asyncio.run(cache_after_all(1))
     assert kept == [] and total == 0  # a scene over the whole budget is not kept
+
+
+def _npy_header_only(rows: int) -> bytes:
+    """A .npy that declares (rows, 3) float32 and holds no data: a cloud too large to load."""
+    stream = io.BytesIO()
+    np.lib.format.write_array_header_1_0(stream, {"descr": "<f4", "fortran_order": False, "shape": (rows, 3)})
+    return stream.getvalue()
+
+
+def _npy(array) -> bytes:
+    stream = io.BytesIO()
+    np.save(stream, array, allow_pickle=True)
+    return stream.getvalue()
+
+
+def _cloud_cases():
+    return {
+        "empty cloud": (_npy(np.zeros((0, 3), np.float32)), 422),
+        "1-point cloud": (_npy(np.array([[0.0, 0.0, 0.5]], np.float32)), 422),
+        "all-NaN cloud": (_npy(np.full((100, 3), np.nan, np.float32)), 422),
+        "10-million-point cloud": (_npy_header_only(10_000_000), 413),
+        "pickled .npy": (_npy(np.array([{"points": 1}], dtype=object)), 422),
+        "not a .npy": (b"PK\x03\x04 a zip, not an array", 422),
+    }
+
+
+@pytest.mark.parametrize("case", sorted(_cloud_cases()))
+def test_hostile_point_clouds_get_a_named_4xx(server, case):
+    data, status = _cloud_cases()[case]
+    _assert_named_4xx(_post_raw(server, {"points": b64(data)}), status, "points", server)
+
+
+def test_depth_images_of_the_wrong_kind_or_size_are_a_named_422(server, view):
+    depth_8bit = (view.depth_image // 256).astype(np.uint8)
+    jpeg = io.BytesIO()
+    Image.fromarray(view.color_image).save(jpeg, format="JPEG")
+    for depth, field in ((png_bytes(depth_8bit), "depth"), (png_bytes(view.color_image), "depth"), (jpeg.getvalue(), "depth")):
+        _assert_named_4xx(_post_raw(server, rgbd_body(view, depth=b64(depth))), 422, field, server)
+    small_colour = png_bytes(view.color_image[::2, ::2].copy())
+    _assert_named_4xx(_post_raw(server, rgbd_body(view, color=b64(small_colour))), 422, "color", server)
+
+
+def test_wrong_content_type_and_broken_multipart_are_a_named_422(server, view):
+    body = rgbd_body(view)
+    text = server.post("/grasps", content=b"depth=...", headers={"content-type": "text/plain"})
+    _assert_named_4xx(text, 422, "content-type", server)
+    form = {"intrinsics": json.dumps(body["intrinsics"])}
+    depth = ("depth.png", png_bytes(view.depth_image), "image/png")
+    _assert_named_4xx(
+        server.post("/grasps", data=form, files={"color": ("c.png", png_bytes(view.color_image), "image/png")}), 422, "depth", server
+    )
+    duplicated = server.post("/grasps", data=form, files=[("depth", depth), ("depth", depth)])
+    _assert_named_4xx(duplicated, 422, "depth", server)
+    assert "more than once" in duplicated.text
