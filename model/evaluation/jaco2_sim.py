@@ -164,7 +164,8 @@ class SimulatedJaco2:
     fingers that close under a force limit and stop on contact. Poses are in ``<robot>_link_base``."""
 
     TIME_STEP = 1.0 / 240.0
-    FINGER_FORCE = 2.0  # N m at each proximal joint
+    FINGER_FORCE = 5.0  # N m at each proximal joint: about 70 N at the tip, a firm KG-3 grip
+    FINGER_FRICTION = 1.0  # the fingers' rubber pads
 
     def __init__(self, client: int, world_from_base: np.ndarray | None = None, robot: str = "j2n6s300"):
         self.client = client
@@ -181,6 +182,8 @@ class SimulatedJaco2:
         self.arm_joints = [index[f"{robot}_joint_{k}"] for k in range(1, 7)]
         self.finger_joints = [index[f"{robot}_joint_finger_{k}"] for k in range(1, 4)]
         self.tool_link = index[f"{robot}_joint_end_effector"]
+        for joint in self.finger_joints:
+            pybullet.changeDynamics(self.body, joint, lateralFriction=self.FINGER_FRICTION, physicsClientId=client)
         self.reset(HOME_JOINTS)
 
     def reset(self, joints: np.ndarray) -> None:

@@ -124,7 +124,8 @@ def test_euler_errors_compare_angles_as_the_driver_does():
 
 
 def test_one_arm_episode_end_to_end_lifts_an_object():
-    """Service on loopback -> clients.http -> clients.jaco2 plan -> simulated arm -> a lifted mug."""
+    """Service on loopback -> clients.http -> clients.jaco2 plan -> simulated arm -> a lifted mug
+    (within 5 attempts, as in the clutter experiment's budget of 15 for a pile)."""
     from clients.http import GraspClient
     from model.data.objects import scaled_mesh, usable_objects
     from model.data.render import random_albedos
@@ -146,7 +147,7 @@ def test_one_arm_episode_end_to_end_lifts_an_object():
         adapter = Jaco2Adapter(AdapterConfig(table_height=0.0))
         scene = lambda: ([scaled_mesh(mug).transform(pose) for pose in simulation.poses()], albedos)  # noqa: E731
         attempts = []
-        for _ in range(3):
+        for _ in range(5):
             attempts.append(arm_attempt(client, simulation, arm, adapter, stand, D435_NOMINAL[(640, 480)], scene, rng))
             if attempts[-1].outcome == "success":
                 break
