@@ -54,5 +54,7 @@ def mean_shift(
             suppressed[: index + 1] = False
             keep &= ~suppressed
     modes = modes[keep]
+    if len(modes) == 0:  # no seed kept any support (e.g. non-finite embeddings): one cluster, not a crash
+        return np.zeros(count, dtype=np.int64), torch.nan_to_num(points).mean(0, keepdim=True).numpy()
     labels = torch.cdist(points, modes).argmin(1)
     return labels.numpy().astype(np.int64), modes.numpy()
