@@ -5,6 +5,9 @@
 #   git show 40c3529:model/weights/sscl.safetensors > runs/init_40c3529.safetensors
 #   python -m model.training.train --config model/config/finetune_bins_cpu.yaml --budget-minutes 80
 #   python -m model.training.card --run runs/finetune_bins --val data/seen --val-views 78
+# The bundled weights came from this. To continue them (same network), start from the committed file:
+#   python -m model.training.train --config model/config/finetune_bins_cpu.yaml --out runs/continue \
+#     --set init_weights=model/weights/sscl.safetensors --budget-minutes 60
 train: [data/train]
 val: [data/seen]
 val_views: 40
