@@ -2,7 +2,8 @@
 # decoding of train_cpu.yaml; the bundled network's inputs, so no normal features):
 #   python -m model.training.train --config model/config/finetune_cpu.yaml --out runs/finetune --budget-minutes 22
 #   python -m model.training.card --run runs/finetune --val data/seen --val-views 78
-# The weights bundled now came from this, started from those bundled at commit 40c3529.
+# The weights bundled in session 4 came from this (from those bundled at 40c3529); the bundled ones
+# now come from finetune_bins_cpu.yaml (approach bins), which this network config cannot continue.
 train: [data/train]
 val: [data/seen]
 val_views: 40
