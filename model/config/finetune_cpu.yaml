@@ -1,4 +1,4 @@
-# Continue training the bundled weights with the current recipe (labels, loss, schedule, sparse
+# The regression recipe of session 4: continue the weights bundled at 40c3529 (labels, loss, schedule, sparse
 # decoding of train_cpu.yaml; the bundled network's inputs, so no normal features):
 #   python -m model.training.train --config model/config/finetune_cpu.yaml --out runs/finetune --budget-minutes 22
 #   python -m model.training.card --run runs/finetune --val data/seen --val-views 78
