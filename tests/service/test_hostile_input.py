@@ -179,6 +179,19 @@ def test_the_same_cases_through_grpc(weights, view):
                         "camera_pose",
                     ),
                 ]
+                status_codes = {413: grpc.StatusCode.RESOURCE_EXHAUSTED, 422: grpc.StatusCode.INVALID_ARGUMENT}
+                cases += [(dict(points=data), status_codes[status], "points") for data, status in _cloud_cases().values()]
+                intrinsics = grasp_pb2.Intrinsics(**k)
+                wrong_depths = (png_bytes((view.depth_image // 256).astype(np.uint8)), png_bytes(view.color_image), b"not an image")
+                cases += [(dict(depth=depth, intrinsics=intrinsics), grpc.StatusCode.INVALID_ARGUMENT, "depth") for depth in wrong_depths]
+                small_colour = png_bytes(view.color_image[::2, ::2].copy())
+                cases.append(
+                    (
+                        dict(depth=png_bytes(view.depth_image), color=small_colour, intrinsics=intrinsics),
+                        grpc.StatusCode.INVALID_ARGUMENT,
+                        "color",
+                    )
+                )
                 for fields, code, named in cases:
                     with pytest.raises(grpc.aio.AioRpcError) as caught:
                         await stub.DetectGrasps(grasp_pb2.GraspRequest(**fields))
