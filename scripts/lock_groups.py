@@ -9,6 +9,7 @@ ones lack: the service image installs serve.lock alone.
 
 from __future__ import annotations
 
+import functools
 import importlib.metadata as metadata
 import os
 import tempfile
@@ -47,13 +48,18 @@ def closure(requirements: list[str]) -> dict[str, str]:
     return found
 
 
+@functools.cache
+def project_table() -> dict:
+    return tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
+
+
 def extra_requirements(extras: set[str]) -> list[str]:
-    optional = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["optional-dependencies"]
+    optional = project_table()["optional-dependencies"]
     return [text for extra in extras for text in optional[extra]]
 
 
 def main() -> None:
-    project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
+    project = project_table()
     direct = {"serve": project["dependencies"], **{group: extra_requirements({group}) for group in GROUPS[1:]}}
     if (ROOT / "requirements" / "eval-imports.txt").exists():  # what the --no-deps packages import
         direct["eval"] = direct["eval"] + [

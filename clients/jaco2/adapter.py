@@ -236,10 +236,10 @@ class Jaco2Adapter:
         config = self.config
         if grasp.width > config.hand.stroke:
             return f"too wide: {grasp.width:.3f} m exceeds the {config.hand.name} stroke {config.hand.stroke:.3f} m", {}, {}
-        rotation, _ = self.base_grasp(grasp, base_from_camera)
-        if rotation[2, 0] > config.max_upward_approach:
-            return f"approach from below the table (approach z component {rotation[2, 0]:.2f})", {}, {}
         poses = self.tool_poses(grasp, base_from_camera)
+        approach = poses["grasp"][:3, 2]  # tool z is the approach
+        if approach[2] > config.max_upward_approach:
+            return f"approach from below the table (approach z component {approach[2]:.2f})", {}, {}
         pitch = np.degrees(abs(np.arcsin(np.clip(poses["grasp"][0, 2], -1.0, 1.0))))
         if pitch > config.max_euler_pitch_deg:
             return (
@@ -248,7 +248,7 @@ class Jaco2Adapter:
                 {},
             )
         lower, upper = np.asarray(config.workspace_lower), np.asarray(config.workspace_upper)
-        fingertip = poses["grasp"][:3, 3] + config.hand.tool_offset * rotation[:, 0]
+        fingertip = poses["grasp"][:3, 3] + config.hand.tool_offset * approach
         for name, point in [("grasp point", fingertip)] + [(n, p[:3, 3]) for n, p in poses.items()]:
             if np.any(point < lower) or np.any(point > upper):
                 return f"outside the workspace: {name} at {np.round(point, 3).tolist()}", poses, {}

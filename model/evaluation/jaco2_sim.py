@@ -191,7 +191,7 @@ class SimulatedJaco2:
             pybullet.resetJointState(self.body, joint, float(angle), physicsClientId=self.client)
         for joint in self.finger_joints:
             pybullet.resetJointState(self.body, joint, 0.0, physicsClientId=self.client)
-        self._hold(self.joint_angles(), 0.0)
+        self.hold(self.joint_angles(), 0.0)
 
     def joint_angles(self) -> np.ndarray:
         return np.array([state[0] for state in pybullet.getJointStates(self.body, self.arm_joints, physicsClientId=self.client)])
@@ -207,7 +207,8 @@ class SimulatedJaco2:
         world[:3, :3], world[:3, 3] = Rotation.from_quat(quaternion).as_matrix(), position
         return invert_transform(self.world_from_base) @ world
 
-    def _hold(self, joints: np.ndarray, finger_angle: float | None) -> None:
+    def hold(self, joints: np.ndarray, finger_angle: float | None) -> None:
+        """Command the arm joints to ``joints`` and, unless None, the fingers to ``finger_angle``."""
         pybullet.setJointMotorControlArray(
             self.body,
             self.arm_joints,
@@ -235,7 +236,7 @@ class SimulatedJaco2:
         steps, still, previous = int(np.ceil(duration / self.TIME_STEP)), 0, start
         for step in range(int((duration + tolerances.timeout_seconds) / self.TIME_STEP)):
             fraction = min(1.0, (step + 1) / max(steps, 1))
-            self._hold(start + fraction * (target - start), None)
+            self.hold(start + fraction * (target - start), None)
             pybullet.stepSimulation(physicsClientId=self.client)
             now = self.joint_angles()
             if fraction >= 1.0 and np.max(np.abs(now - target)) < REACHED:
@@ -248,7 +249,7 @@ class SimulatedJaco2:
 
     def close_fingers(self, angle: float, seconds: float = 1.5) -> np.ndarray:
         """Drive the fingers toward ``angle`` under the force limit; they stop on contact."""
-        self._hold(self.joint_angles(), angle)
+        self.hold(self.joint_angles(), angle)
         for _ in range(int(seconds / self.TIME_STEP)):
             pybullet.stepSimulation(physicsClientId=self.client)
         return self.finger_angles()
@@ -290,7 +291,7 @@ class SimulationExecutor:
         solution = inverse_kinematics(goal, seed=self.arm.joint_angles())
         if not solution.success:
             raise ExecutionAborted(step.name, f"no IK solution ({solution.position_error * 1000:.0f} mm off)")
-        self.arm._hold(self.arm.joint_angles(), turns_to_angle(step.fingers["fingers"]["finger1"]))
+        self.arm.hold(self.arm.joint_angles(), turns_to_angle(step.fingers["fingers"]["finger1"]))
         problem = self.arm.move_joints(solution.joints, self.tolerances)
         if problem is not None:
             raise ExecutionAborted(step.name, problem)
