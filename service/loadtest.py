@@ -1,28 +1,53 @@
 """Bounded load test against a running service on loopback (a benchmark, not a test).
 
     python -m service.loadtest --url http://127.0.0.1:8000 --clients 8 --seconds 30
+    python -m service.loadtest --mode mixed --clients 4 --seconds 600     # the soak
 
-Each client posts the committed sample views in turn (distinct payloads, so the scene cache does
-not answer for the model). Reports throughput, p50/p99 latency of 200s, the number of 503s, any
-other failure, and the server's peak resident memory (from /metrics) seen during the run.
+``scenes``: each client posts the committed sample views in turn (distinct payloads, so the scene
+cache does not answer for the model). ``mixed``: each client cycles through a valid scene, a
+target query on the scene it got back, a hostile request and a client that hangs up before the
+answer. Every request has the outcomes it may deliberately get (a 503 with Retry-After under
+load, the named 4xx of a hostile case, a 404 naming ``scene_id`` once the cache has evicted a
+scene); anything else, and every 5xx, is a failure. Reports throughput, p50/p99 latency of the
+200s, the counts per kind and outcome, and the server's resident memory (from /metrics): after
+the first minute, at the end and its peak. Exits 1 on any failure, or when the memory at the end
+is more than 10 % above its value after the first minute (the soak's leak check).
 """
 
 from __future__ import annotations
 
 import argparse
+import base64
+import io
+import json
 import re
 import threading
 import time
+from collections import Counter
+from dataclasses import dataclass
 from pathlib import Path
 
 import httpx
 import numpy as np
+from PIL import Image
 
 from clients.encoding import rgbd_request
 from clients.schemas import GraspOptions
 from model.data.views import load_view, view_paths
 
 SAMPLE = Path(__file__).resolve().parents[1] / "tests" / "data" / "sample"
+SETTLE_SECONDS = 60.0  # the memory reference is taken after this much of the run
+MEMORY_GROWTH_LIMIT = 0.10
+
+
+@dataclass(frozen=True)
+class HostileCase:
+    """A request the service must refuse with ``status`` (and never a 5xx)."""
+
+    name: str
+    status: int
+    content: bytes
+    content_type: str = "application/json"
 
 
 def _bodies(num_points: int) -> list[dict]:
@@ -30,19 +55,39 @@ def _bodies(num_points: int) -> list[dict]:
     for path in view_paths(SAMPLE):
         view = load_view(path)
         request = rgbd_request(view.depth_image, view.color_image, view.intrinsics, GraspOptions(num_points=num_points))
-        bodies.append(request.model_dump(exclude_none=True))
+        bodies.append(request.model_dump(mode="json", exclude_none=True))
     return bodies
 
 
-def _rss(client: httpx.Client) -> float:
-    text = client.get("/metrics").text
-    match = re.search(r"^process_resident_memory_bytes (\S+)$", text, re.MULTILINE)
-    return float(match.group(1)) if match else float("nan")
+def _png(width: int, height: int) -> bytes:
+    buffer = io.BytesIO()
+    Image.new("I;16", (width, height)).save(buffer, format="PNG")
+    return buffer.getvalue()
+
+
+def hostile_cases(body: dict) -> list[HostileCase]:
+    """A few of the hostile suite's cases (tests/service/test_hostile_input.py), built on ``body``."""
+
+    def variant(**changes) -> bytes:
+        return json.dumps({**body, **changes}).encode()  # json writes NaN / Infinity as Python does
+
+    sheared = [[1.0, 0.3, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]]
+    bomb = base64.b64encode(_png(20000, 20000)).decode()
+    return [
+        HostileCase("nan focal length", 422, variant(intrinsics={**body["intrinsics"], "fx": float("nan")})),
+        HostileCase("infinite principal point", 422, variant(intrinsics={**body["intrinsics"], "cx": float("inf")})),
+        HostileCase("sheared camera pose", 422, variant(camera_pose=sheared)),
+        HostileCase("decompression bomb", 413, variant(depth=bomb)),
+        HostileCase("truncated depth", 422, variant(depth=body["depth"][:200])),
+        HostileCase("not json", 422, b"{ this is not json"),
+        HostileCase("wrong content type", 422, b"depth=1", "text/plain"),
+    ]
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m service.loadtest", description=__doc__.splitlines()[0])
     parser.add_argument("--url", default="http://127.0.0.1:8000")
+    parser.add_argument("--mode", choices=("scenes", "mixed"), default="scenes")
     parser.add_argument("--clients", type=int, default=8)
     parser.add_argument("--seconds", type=float, default=30.0)
     parser.add_argument("--num-points", type=int, default=20000)
@@ -50,54 +95,125 @@ def main(argv: list[str] | None = None) -> int:
     if not re.match(r"^http://(127\.\d+\.\d+\.\d+|localhost|\[::1\])(:\d+)?$", args.url):
         parser.error("the load test only targets loopback addresses")
     bodies = _bodies(args.num_points)
-    latencies, codes, lock = [], [], threading.Lock()
-    deadline = time.monotonic() + args.seconds
-    peak_rss = [0.0]
+    cases = hostile_cases(bodies[0])
+    kinds = ("scene",) if args.mode == "scenes" else ("scene", "target", "hostile", "disconnect")
+    outcomes: Counter = Counter()
+    failures: list[str] = []
+    latencies, lock = [], threading.Lock()
+    memory: list[tuple[float, float]] = []
+    started = time.monotonic()
+    deadline = started + args.seconds
+
+    def record(kind: str, outcome: str, failed: bool = False, latency: float | None = None) -> None:
+        with lock:
+            outcomes[(kind, outcome)] += 1
+            if failed:
+                failures.append(f"{kind}: {outcome}")
+            if latency is not None:
+                latencies.append(latency)
+
+    def post_scene(http: httpx.Client, index: int, sequence: int) -> tuple[str, int] | None:
+        """A valid scene; returns its scene id and first instance when answered with one."""
+        body = dict(bodies[sequence % len(bodies)])
+        # a distinct min_score per request: a new scene id, so every request runs the model
+        body["options"] = dict(body["options"], min_score=round(1e-6 * (index * 100000 + sequence), 6))
+        began = time.perf_counter()
+        response = http.post("/grasps", json=body)
+        if response.status_code == 200:
+            record("scene", "200", latency=time.perf_counter() - began)
+            answer = response.json()
+            return (answer["scene_id"], answer["instances"][0]["id"]) if answer["instances"] else None
+        busy = response.status_code == 503 and "retry-after" in response.headers
+        record("scene", str(response.status_code), failed=not busy)
+        if busy:  # as a client should
+            time.sleep(min(float(response.headers["retry-after"]), max(0.0, deadline - time.monotonic())))
+        return None
+
+    def ask_target(http: httpx.Client, scene: tuple[str, int] | None) -> None:
+        if scene is None:
+            return
+        response = http.post(f"/grasps/{scene[1]}", json={"scene_id": scene[0]})
+        evicted = response.status_code == 404 and response.json()["detail"].get("field") == "scene_id"
+        record("target", str(response.status_code), failed=response.status_code not in (200, 503) and not evicted)
+
+    def send_hostile(http: httpx.Client, case: HostileCase) -> None:
+        response = http.post("/grasps", content=case.content, headers={"content-type": case.content_type})
+        try:
+            named = response.status_code == case.status and bool(response.json()["detail"])
+        except ValueError:
+            named = False
+        record("hostile", f"{case.name}: {response.status_code}", failed=not named and response.status_code != 503)
+
+    def hang_up(index: int, sequence: int) -> None:
+        """A client that gives up 0.2 s into a scene: the server must free its slot."""
+        body = dict(bodies[sequence % len(bodies)])
+        body["options"] = dict(body["options"], min_score=round(1e-6 * (index * 100000 + sequence) + 0.5, 6))
+        with httpx.Client(base_url=args.url, timeout=httpx.Timeout(10.0, read=0.2)) as impatient:
+            try:
+                response = impatient.post("/grasps", json=body)
+                record("disconnect", f"answered {response.status_code}", failed=response.status_code >= 500 and response.status_code != 503)
+            except httpx.ReadTimeout:
+                record("disconnect", "hung up")
 
     def client(index: int) -> None:
         with httpx.Client(base_url=args.url, timeout=120) as http:
-            sequence = 0
+            sequence, scene = 0, None
             while time.monotonic() < deadline:
-                body = dict(bodies[sequence % len(bodies)])
-                # a distinct min_score per request: a new scene id, so every request runs the model
-                body["options"] = dict(body["options"], min_score=round(1e-6 * (index * 100000 + sequence), 6))
-                started = time.perf_counter()
-                retry_after = 0.0
+                kind = kinds[sequence % len(kinds)]
                 try:
-                    response = http.post("/grasps", json=body)
-                    code = response.status_code
-                    retry_after = float(response.headers.get("retry-after", 0)) if code == 503 else 0.0
+                    if kind == "scene":
+                        scene = post_scene(http, index, sequence)
+                    elif kind == "target":
+                        ask_target(http, scene)
+                    elif kind == "hostile":
+                        send_hostile(http, cases[(sequence // len(kinds) + index) % len(cases)])
+                    else:
+                        hang_up(index, sequence)
                 except httpx.HTTPError as error:
-                    code = f"error: {type(error).__name__}"
-                with lock:
-                    codes.append(code)
-                    if code == 200:
-                        latencies.append(time.perf_counter() - started)
+                    record(kind, f"error: {type(error).__name__}", failed=True)
                 sequence += 1
-                time.sleep(min(retry_after, max(0.0, deadline - time.monotonic())))  # as a client should
 
     def watch_memory() -> None:
         with httpx.Client(base_url=args.url, timeout=10) as http:
             while time.monotonic() < deadline:
-                peak_rss[0] = max(peak_rss[0], _rss(http))
-                time.sleep(0.5)
+                text = http.get("/metrics").text
+                match = re.search(r"^process_resident_memory_bytes (\S+)$", text, re.MULTILINE)
+                if match:
+                    memory.append((time.monotonic() - started, float(match.group(1))))
+                time.sleep(1.0)
 
     threads = [threading.Thread(target=client, args=(i,)) for i in range(args.clients)] + [threading.Thread(target=watch_memory)]
-    started = time.monotonic()
     for thread in threads:
         thread.start()
     for thread in threads:
         thread.join()
     elapsed = time.monotonic() - started
-    ok = codes.count(200)
-    busy = codes.count(503)
-    other = [c for c in codes if c not in (200, 503)]
-    print(f"{args.clients} clients, {elapsed:.0f} s, {args.num_points} points: {len(codes)} requests")
-    print(f"throughput {ok / elapsed:.2f} grasp results/s; 503s {busy}; other failures {len(other)} {sorted(set(map(str, other)))}")
+    print(f"{args.mode}: {args.clients} clients, {elapsed:.0f} s, {args.num_points} points: {sum(outcomes.values())} requests")
+    print(f"throughput {outcomes[('scene', '200')] / elapsed:.2f} scene results/s")
+    for (kind, outcome), count in sorted(outcomes.items()):
+        print(f"  {kind:10s} {outcome:40s} {count}")
     if latencies:
-        print(f"latency of 200s: p50 {1000 * np.percentile(latencies, 50):.0f} ms, p99 {1000 * np.percentile(latencies, 99):.0f} ms")
-    print(f"server peak RSS {peak_rss[0] / 2**20:.0f} MB")
-    return 0 if not other else 1
+        print(f"latency of scene 200s: p50 {1000 * np.percentile(latencies, 50):.0f} ms, p99 {1000 * np.percentile(latencies, 99):.0f} ms")
+    status = 0
+    if failures:
+        print(f"FAILURES {len(failures)}: {sorted(set(failures))}")
+        status = 1
+    if memory:
+        settled = [rss for at, rss in memory if at >= min(SETTLE_SECONDS, memory[-1][0])]
+        reference, final, peak = settled[0], memory[-1][1], max(rss for _, rss in memory)
+        growth = final / reference - 1.0
+        print(
+            f"server RSS after {min(SETTLE_SECONDS, memory[-1][0]):.0f} s {reference / 2**20:.0f} MB, at the end {final / 2**20:.0f} MB ({100 * growth:+.1f} %), peak {peak / 2**20:.0f} MB"
+        )
+        times = np.array([at for at, _ in memory])
+        marks = np.arange(SETTLE_SECONDS, times[-1], SETTLE_SECONDS)
+        minutes = [memory[int(np.searchsorted(times, mark))][1] for mark in marks]
+        if len(minutes) > 1:
+            print("server RSS at each minute from the first: " + ", ".join(f"{rss / 2**20:.0f}" for rss in minutes) + " MB")
+        if elapsed >= 2 * SETTLE_SECONDS and growth > MEMORY_GROWTH_LIMIT:
+            print(f"FAILURE: memory grew more than {100 * MEMORY_GROWTH_LIMIT:.0f} % after the first minute")
+            status = 1
+    return status
 
 
 if __name__ == "__main__":

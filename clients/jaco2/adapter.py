@@ -112,7 +112,7 @@ class AdapterConfig:
     workspace_lower: tuple[float, float, float] = (-0.8, -0.8, -0.1)
     workspace_upper: tuple[float, float, float] = (0.8, 0.8, 0.9)
     table_height: float = 0.0  # z of the table top in the base frame
-    table_clearance: float = 0.01
+    table_clearance: float = 0.02  # fingertips above the table: the pads are ~1 cm thick (the simulation found 1 cm scraping it)
     max_upward_approach: float = 0.2  # reject approaches with v_A . z_base above this (from below)
     # The driver compares Kinova Euler angles; near ThetaY = +-90 deg ThetaX and ThetaZ are
     # ill-conditioned (their error is the real one over cos ThetaY), so a reached pose can be

@@ -9,6 +9,7 @@ long run can be stopped and continued. ``--small`` is the CI-sized version on th
 from __future__ import annotations
 
 import argparse
+import functools
 import logging
 import shlex
 import sys
@@ -17,7 +18,7 @@ from pathlib import Path
 
 from model.evaluation import ablation, benchmark, simulation
 from model.evaluation.methods import METHODS, make_method
-from model.evaluation.records import append_json_line, read_json_lines
+from model.evaluation.records import CsvLog, append_json_line, read_json_lines
 from model.evaluation.report import write_report
 from model.geometry.gripper import load_gripper
 
@@ -132,7 +133,9 @@ def main(argv: list[str] | None = None) -> int:
         benchmark.score(out, ablation_sets, list(variant_methods), "fast", args.workers)
     if args.sim_scenes:
         deadline = time.monotonic() + 60 * args.sim_minutes if args.sim_minutes else None
-        simulation.run_experiment(out, predictors, gripper, sim_config, deadline)
+        players = {name: functools.partial(simulation.run_scene, method, gripper, config=sim_config) for name, method in predictors.items()}
+        attempts = CsvLog(out / "attempts.csv", simulation.ATTEMPT_COLUMNS)
+        simulation.run_experiment(attempts, players, sim_config, deadline)
     if timing_views:
         benchmark.time_methods(out, view_sets, predictors, timing_views)
     command = "python -m model.evaluation " + " ".join(shlex.quote(a) for a in (argv if argv is not None else sys.argv[1:]))

@@ -20,6 +20,7 @@ import os
 import tempfile
 import time
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -40,7 +41,10 @@ from clients.jaco2.kinematics import (
     kinova_euler,
 )
 from clients.jaco2.rosbridge import ExecutionAborted
+from clients.schemas import GraspOptions, GraspOut
+from model.evaluation.methods import Frame, Method
 from model.geometry.frames import invert_transform
+from model.geometry.grasp import GraspSet
 
 LINK_RADIUS = 0.04  # m, the capsules of the arm (the real links are 0.07-0.09 m across)
 LINK_MASS = 0.6  # kg per link; the joints are position-controlled, so masses only shape contacts
@@ -150,6 +154,54 @@ def jaco2_urdf(robot: str = "j2n6s300") -> str:
 
 
 @dataclass(frozen=True)
+class HandMeasurement:
+    """The simulated hand's opening and where its fingertips close, in its tool frame."""
+
+    stroke: float  # m, between finger 1's tip and the middle of fingers 2 and 3's tips, fully open
+    contact_depth: dict[float, float]  # object width -> tool z of the fingertips when they reach it
+
+    @property
+    def tool_offset(self) -> float:
+        """The tool frame's distance behind the point between the fingertips, over the widths."""
+        return float(np.median(list(self.contact_depth.values())))
+
+
+def measure_hand(widths: tuple[float, ...] = (0.02, 0.04, 0.06, 0.08, 0.10, 0.12), robot: str = "j2n6s300") -> HandMeasurement:
+    """Calibrate ``kg3.yaml`` from the simulated hand: load the arm, turn the finger joints over
+    their range and read the fingertips in the tool frame from PyBullet's link states. For each
+    width, the fingertips' depth along tool z when finger 1's tip is width / 2 from the axis (where
+    closing on an object of that width stops)."""
+    client = pybullet.connect(pybullet.DIRECT)
+    try:
+        arm = SimulatedJaco2(client, robot=robot)
+        tool_from_world = invert_transform(arm.world_from_base @ arm.tool_pose())
+
+        def tips(angle: float) -> np.ndarray:
+            for joint in arm.finger_joints:
+                pybullet.resetJointState(arm.body, joint, angle, physicsClientId=client)
+            points = []
+            for joint in arm.finger_joints:
+                position, quaternion = pybullet.getLinkState(arm.body, joint, computeForwardKinematics=True, physicsClientId=client)[4:6]
+                tip = np.asarray(position) + Rotation.from_quat(quaternion).apply([0.0, 0.0, FINGER_LENGTH])
+                points.append(tool_from_world[:3, :3] @ tip + tool_from_world[:3, 3])
+            return np.array(points)
+
+        angles = np.linspace(0.0, FINGER_CLOSED, 400)
+        finger_tips = np.array([tips(angle) for angle in angles])  # (angles, 3 fingers, xyz)
+        opposite = finger_tips[0, 1:].mean(axis=0)
+        stroke = float(np.linalg.norm(finger_tips[0, 0] - opposite))
+        reach = finger_tips[:, 0, 0]  # finger 1's tip x: falls as it closes
+        depth = {
+            float(width): float(np.interp(width / 2, reach[::-1], finger_tips[::-1, 0, 2]))
+            for width in widths
+            if reach.min() <= width / 2 <= reach.max()
+        }
+        return HandMeasurement(stroke, depth)
+    finally:
+        pybullet.disconnect(client)
+
+
+@dataclass(frozen=True)
 class DriverTolerances:
     """When kinova-ros's pose action reports success or aborts (the reference README's facts)."""
 
@@ -182,9 +234,25 @@ class SimulatedJaco2:
         self.arm_joints = [index[f"{robot}_joint_{k}"] for k in range(1, 7)]
         self.finger_joints = [index[f"{robot}_joint_finger_{k}"] for k in range(1, 4)]
         self.tool_link = index[f"{robot}_joint_end_effector"]
+        self.hand_links = [index[f"{robot}_joint_6"], self.tool_link, *self.finger_joints]  # the wrist link carries the hand
         for joint in self.finger_joints:
             pybullet.changeDynamics(self.body, joint, lateralFriction=self.FINGER_FRICTION, physicsClientId=client)
+        self.contacts: set[tuple[int, int]] = set()  # (other body, own link) touched since clear_contacts
         self.reset(HOME_JOINTS)
+
+    def step(self) -> None:
+        """One physics step, recording what the arm touches."""
+        pybullet.stepSimulation(physicsClientId=self.client)
+        self.contacts.update((point[2], point[3]) for point in pybullet.getContactPoints(bodyA=self.body, physicsClientId=self.client))
+
+    def clear_contacts(self) -> None:
+        self.contacts = set()
+
+    def collided(self, table: int, objects: list[int]) -> bool:
+        """Whether, since clear_contacts, any link touched the table or the arm above the hand touched
+        an object (the hand, palm and fingers, touching the pile is what grasping in clutter is)."""
+        objects, hand = set(objects), set(self.hand_links)
+        return any(body == table or (body in objects and link not in hand) for body, link in self.contacts)
 
     def reset(self, joints: np.ndarray) -> None:
         for joint, angle in zip(self.arm_joints, joints):
@@ -237,7 +305,7 @@ class SimulatedJaco2:
         for step in range(int((duration + tolerances.timeout_seconds) / self.TIME_STEP)):
             fraction = min(1.0, (step + 1) / max(steps, 1))
             self.hold(start + fraction * (target - start), None)
-            pybullet.stepSimulation(physicsClientId=self.client)
+            self.step()
             now = self.joint_angles()
             if fraction >= 1.0 and np.max(np.abs(now - target)) < REACHED:
                 return None
@@ -251,7 +319,7 @@ class SimulatedJaco2:
         """Drive the fingers toward ``angle`` under the force limit; they stop on contact."""
         self.hold(self.joint_angles(), angle)
         for _ in range(int(seconds / self.TIME_STEP)):
-            pybullet.stepSimulation(physicsClientId=self.client)
+            self.step()
         return self.finger_angles()
 
 
@@ -309,14 +377,69 @@ LIFTED = 0.05  # m: an object whose lowest point is this far above the table aft
 HOLD_SECONDS = 1.0
 
 
+# What proposes grasps to the arm: the rendered frame (camera pose = T_world_cam) and the camera in
+# the arm's base frame -> grasps as the service answers them. ``service_source`` asks the running
+# service; ``method_source`` wraps an evaluation method (e.g. the antipodal baseline) instead.
+GraspSource = Callable[[Frame, np.ndarray], list[GraspOut]]
+
+
+def service_source(client, options: GraspOptions | None = None) -> GraspSource:
+    """Grasps from the running service over HTTP (``clients.http.GraspClient``), in both frames."""
+
+    def propose(frame: Frame, base_from_camera: np.ndarray) -> list[GraspOut]:
+        return client.grasps_rgbd(
+            frame.depth, frame.color, frame.intrinsics, options or GraspOptions(), camera_pose=base_from_camera
+        ).grasps
+
+    return propose
+
+
+def method_source(method: Method, max_grasps: int = 50) -> GraspSource:
+    """Grasps from an evaluation method, best first, as the service would send them."""
+
+    def propose(frame: Frame, base_from_camera: np.ndarray) -> list[GraspOut]:
+        grasps = method(frame)
+        order = np.argsort(-grasps.scores)[:max_grasps]
+        return grasp_outs(grasps[order], base_from_camera)
+
+    return propose
+
+
+def grasp_outs(grasps: GraspSet, base_from_camera: np.ndarray) -> list[GraspOut]:
+    """Camera-frame grasps as the response's ``GraspOut`` rows, base-frame poses included."""
+    base_rotations = base_from_camera[:3, :3] @ grasps.rotations
+    base_translations = grasps.translations @ base_from_camera[:3, :3].T + base_from_camera[:3, 3]
+    quaternions = Rotation.from_matrix(grasps.rotations).as_quat() if len(grasps) else np.zeros((0, 4))
+    return [
+        GraspOut(
+            instance_id=int(grasps.object_ids[i]),
+            score=float(grasps.scores[i]),
+            collision_free_probability=1.0,
+            width=float(grasps.widths[i]),
+            depth=float(grasps.depths[i]),
+            height=float(grasps.heights[i]),
+            translation=tuple(grasps.translations[i].tolist()),
+            rotation=tuple(map(tuple, grasps.rotations[i].tolist())),
+            quaternion=tuple(quaternions[i].tolist()),
+            approach=tuple(grasps.rotations[i][:, 0].tolist()),
+            closing=tuple(grasps.rotations[i][:, 1].tolist()),
+            translation_base=tuple(base_translations[i].tolist()),
+            rotation_base=tuple(map(tuple, base_rotations[i].tolist())),
+        )
+        for i in range(len(grasps))
+    ]
+
+
 @dataclass
 class ArmAttempt:
-    """One attempt of the closed loop: render -> service -> client -> adapter -> simulated arm."""
+    """One attempt of the closed loop: render -> grasp source -> adapter -> simulated arm."""
 
-    grasps: int  # grasps the service returned
-    outcome: str  # "success", or why not: "no grasp", "rejected: ...", "aborted: ...", "slip"
+    grasps: int  # grasps proposed
+    outcome: str  # "success", "no grasp", "rejected", "aborted", "collision" or "slip"
+    reason: str  # for a failure, what the adapter, the executor or the check said
     steps_done: list[str]
     lifted_body: int | None
+    collided: bool  # the arm touched the table, or the pile with more than its fingers
     seconds: float
 
 
@@ -327,7 +450,7 @@ def world_from_arm_base() -> np.ndarray:
 
 
 def arm_attempt(
-    grasp_client,
+    propose: GraspSource,
     simulation,
     arm: SimulatedJaco2,
     adapter,
@@ -335,38 +458,45 @@ def arm_attempt(
     intrinsics,
     meshes_and_albedos,
     rng: np.random.Generator,
-    options=None,
 ) -> ArmAttempt:
     """Render the scene from the calibrated camera (a static one, or on the tool at the arm's
-    current pose), ask the running service over HTTP (``clients.http``), plan with the adapter and
-    execute on the simulated arm. ``meshes_and_albedos`` gives the objects' world-frame meshes and
-    colours (one row per object plus the table's). The arm itself is not rendered."""
-    from clients.schemas import GraspOptions
+    current pose), ask ``propose`` for grasps, plan with the adapter and execute on the simulated
+    arm, then hold for a second. ``meshes_and_albedos`` gives the objects' world-frame meshes and
+    colours (one row per object plus the table's). The arm itself is not rendered. The arm is left
+    where the plan ended (``arm.reset`` sends it home)."""
     from model.data.render import render
 
     started = time.perf_counter()
     base_from_camera = calibration.base_from_camera(arm.tool_pose())
+    world_from_camera = arm.world_from_base @ base_from_camera
     meshes, albedos = meshes_and_albedos()
-    view = render(meshes, albedos, intrinsics, arm.world_from_base @ base_from_camera, rng)
-    result = grasp_client.grasps_rgbd(view.depth, view.color, intrinsics, options or GraspOptions(), camera_pose=base_from_camera)
-    if not result.grasps:
-        return ArmAttempt(0, "no grasp", [], None, time.perf_counter() - started)
-    plan, rejected = adapter.plan(result.grasps)
+    view = render(meshes, albedos, intrinsics, world_from_camera, rng)
+    grasps = propose(Frame(view.depth, view.color, intrinsics, world_from_camera), base_from_camera)
+
+    def ended(outcome: str, reason: str = "", done: list[str] | None = None, body: int | None = None) -> ArmAttempt:
+        collided = arm.collided(simulation.table, simulation.bodies)
+        if outcome in ("aborted", "slip") and collided:
+            outcome, reason = "collision", f"{outcome}: {reason}".rstrip(": ")
+        return ArmAttempt(len(grasps), outcome, reason, done or [], body, collided, time.perf_counter() - started)
+
+    arm.clear_contacts()
+    if not grasps:
+        return ended("no grasp")
+    plan, rejected = adapter.plan(grasps, base_from_camera)
     if plan is None:
-        return ArmAttempt(len(result.grasps), f"rejected: {rejected[0][1]}", [], None, time.perf_counter() - started)
-    executor = SimulationExecutor(arm)
+        return ended("rejected", rejected[0][1])
     try:
-        done = executor.execute(plan)
+        done = SimulationExecutor(arm).execute(plan)
     except ExecutionAborted as error:
-        arm.reset(HOME_JOINTS)
-        return ArmAttempt(len(result.grasps), f"aborted: {error}", [], None, time.perf_counter() - started)
+        return ended("aborted", str(error))
     for _ in range(int(HOLD_SECONDS / SimulatedJaco2.TIME_STEP)):
-        pybullet.stepSimulation(physicsClientId=simulation.client)
+        arm.step()
     held = [
         body
         for body in simulation.bodies
         if pybullet.getAABB(body, physicsClientId=simulation.client)[0][2] > LIFTED
         and pybullet.getContactPoints(body, arm.body, physicsClientId=simulation.client)
     ]
-    outcome = "success" if held else "slip"
-    return ArmAttempt(len(result.grasps), outcome, done, held[0] if held else None, time.perf_counter() - started)
+    if held:
+        return ended("success", "", done, held[0])
+    return ended("slip", "nothing held after the lift", done)

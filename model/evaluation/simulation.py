@@ -21,19 +21,19 @@ import hashlib
 import logging
 import time
 import uuid
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 import pybullet
 from scipy.spatial.transform import Rotation
 
-from model.data.objects import scaled_mesh, usable_objects
+from model.data.objects import ObjectSpec, scaled_mesh, usable_objects
 from model.data.render import random_albedos, render, sample_viewpoint
 from model.data.scenes import PhysicsExploded, TableSimulation, drop_objects
 from model.evaluation.methods import Frame, Method
 from model.evaluation.records import CsvLog
-from model.geometry.camera import D435_NOMINAL
+from model.geometry.camera import D435_NOMINAL, Intrinsics
 from model.geometry.grasp import GraspSet
 from model.geometry.gripper import GripperGeometry
 
@@ -181,28 +181,57 @@ def scene_seed(method_seed: int, objects: int, scene: int, layout: int = 0) -> i
     return int.from_bytes(digest[:8], "little")
 
 
+@dataclass
+class Pile:
+    """A dropped pile of novel objects, their colours and the camera that looks at it."""
+
+    placed: dict[int, tuple[ObjectSpec, np.ndarray]]  # body -> (object, albedo) of what is on the table
+    table_albedo: np.ndarray
+    camera_pose: np.ndarray  # T_world_cam
+    intrinsics: Intrinsics
+
+    def meshes_and_albedos(self, simulation: TableSimulation) -> tuple[list, np.ndarray]:
+        """World-frame meshes of the objects still on the table and the colours (the table's last)."""
+        meshes = [scaled_mesh(self.placed[body][0]).transform(pose) for body, pose in zip(simulation.bodies, simulation.poses())]
+        return meshes, np.array([self.placed[body][1] for body in simulation.bodies] + [self.table_albedo])
+
+    def render(self, simulation: TableSimulation, rng: np.random.Generator):
+        return render(*self.meshes_and_albedos(simulation), self.intrinsics, self.camera_pose, rng)
+
+
+def set_up_pile(simulation: TableSimulation, count: int, rng: np.random.Generator) -> Pile:
+    """Drop ``count`` novel objects drawn by ``rng`` and place the camera: the same pile and view
+    for every method, and for the floating gripper and the arm, given the same seed."""
+    catalogue = usable_objects("novel")
+    specs = [catalogue[i] for i in rng.choice(len(catalogue), count, replace=count > len(catalogue))]
+    on_table = drop_objects(simulation, specs, rng)
+    albedos = random_albedos(rng, len(specs))
+    placed = {}
+    for body, spec, albedo, keep in zip(list(simulation.bodies), specs, albedos, on_table):
+        if keep:
+            placed[body] = (spec, albedo)
+        else:
+            simulation.remove(body)
+    camera_pose = sample_viewpoint(rng, np.zeros(3), elevation_deg=(40.0, 60.0), distance=(0.6, 0.7), aim_jitter=0.0)
+    return Pile(placed, albedos[-1], camera_pose, D435_NOMINAL[(640, 480)])
+
+
+def remove_fallen(simulation: TableSimulation) -> None:
+    """Take off what fell from the table (below it or past its edges)."""
+    for body, pose in zip(list(simulation.bodies), simulation.poses()):
+        if pose[2, 3] < -0.05 or np.any(np.abs(pose[:2, 3]) > 0.45):
+            simulation.remove(body)
+
+
 def run_scene(method: Method, gripper: GripperGeometry, count: int, seed: int, config: ExperimentConfig):
     """Yield one dict per attempt of one scene (the last has scene_done = 1)."""
     rng = np.random.default_rng(seed)
-    catalogue = usable_objects("novel")
-    specs = [catalogue[i] for i in rng.choice(len(catalogue), count, replace=count > len(catalogue))]
     with TableSimulation() as simulation:
-        on_table = drop_objects(simulation, specs, rng)
-        albedos = random_albedos(rng, len(specs))
-        placed = {}  # body -> (spec, albedo) of the objects on the table
-        for body, spec, albedo, keep in zip(list(simulation.bodies), specs, albedos, on_table):
-            if keep:
-                placed[body] = (spec, albedo)
-            else:
-                simulation.remove(body)
+        pile = set_up_pile(simulation, count, rng)
         hand = SimulatedGripper(simulation.client, gripper)
-        camera_pose = sample_viewpoint(rng, np.zeros(3), elevation_deg=(40.0, 60.0), distance=(0.6, 0.7), aim_jitter=0.0)
-        intrinsics = D435_NOMINAL[(640, 480)]
         for attempt in range(config.max_attempts):
-            meshes = [scaled_mesh(placed[body][0]).transform(pose) for body, pose in zip(simulation.bodies, simulation.poses())]
-            colours = np.array([placed[body][1] for body in simulation.bodies] + [albedos[-1]])
-            view = render(meshes, colours, intrinsics, camera_pose, rng)
-            frame = Frame(view.depth, view.color, intrinsics, camera_pose)
+            view = pile.render(simulation, rng)
+            frame = Frame(view.depth, view.color, pile.intrinsics, pile.camera_pose)
             started = time.perf_counter()
             grasps = method(frame) if np.any(view.depth > 0) else GraspSet.empty()
             plan_seconds = time.perf_counter() - started
@@ -211,7 +240,7 @@ def run_scene(method: Method, gripper: GripperGeometry, count: int, seed: int, c
                 "proposed": len(grasps),
                 "success": 0,
                 "object": "",
-                "placed": len(placed),
+                "placed": len(pile.placed),
                 "plan_seconds": plan_seconds,
             }
             if len(grasps) == 0:
@@ -219,9 +248,9 @@ def run_scene(method: Method, gripper: GripperGeometry, count: int, seed: int, c
                 return
             best = int(np.argmax(grasps.scores))
             try:
-                held = execute_grasp(simulation, hand, grasps.transformed(camera_pose)[best : best + 1], config)
+                held = execute_grasp(simulation, hand, grasps.transformed(pile.camera_pose)[best : best + 1], config)
                 if held is not None:
-                    row.update(success=1, object=placed[held][0].name)
+                    row.update(success=1, object=pile.placed[held][0].name)
                     simulation.remove(held)
                 hand.park()
                 simulation.settle(max_seconds=2.0)
@@ -231,13 +260,7 @@ def run_scene(method: Method, gripper: GripperGeometry, count: int, seed: int, c
                 log.warning("scene %d: attempt %d ended the scene: %s", seed, attempt, error)
                 yield {**row, "remaining": len(simulation.bodies), "scene_done": 1}
                 return
-            fallen = [
-                body
-                for body, pose in zip(list(simulation.bodies), simulation.poses())
-                if pose[2, 3] < -0.05 or np.any(np.abs(pose[:2, 3]) > 0.45)
-            ]
-            for body in fallen:
-                simulation.remove(body)
+            remove_fallen(simulation)
             done = not simulation.bodies or attempt == config.max_attempts - 1
             yield {**row, "remaining": len(simulation.bodies), "scene_done": int(done)}
             if done:
@@ -248,44 +271,40 @@ def lowest_point(simulation: TableSimulation, body: int) -> float:
     return float(pybullet.getAABB(body, physicsClientId=simulation.client)[0][2])
 
 
-def run_experiment(
-    out: Path,
-    methods: dict[str, Method],
-    gripper: GripperGeometry,
-    config: ExperimentConfig = ExperimentConfig(),
-    deadline: float | None = None,
-) -> None:
-    """Run every (method, object count, scene) not yet finished in ``out/attempts.csv``.
+# One scene of one method: (object count, scene seed) -> the rows of its attempts, the last with
+# scene_done = 1; it raises PhysicsExploded before its first row when the pile does not come to rest.
+ScenePlayer = Callable[[int, int], Iterator[dict]]
+
+
+def run_experiment(attempts: CsvLog, players: dict[str, ScenePlayer], config: ExperimentConfig, deadline: float | None = None) -> None:
+    """Run every (method, object count, scene) not yet finished in ``attempts``.
 
     Scenes are the outer loop, so a run cut short by ``deadline`` (a ``time.monotonic`` value) has
     covered every method and object count about equally; the next run continues it.
     """
-    attempts = CsvLog(Path(out) / "attempts.csv", ATTEMPT_COLUMNS)
     finished = {(r["method"], r["objects"], r["scene"]) for r in attempts.rows() if r["scene_done"] == "1"}
     for scene in range(config.scenes_per_count):
         for count in config.object_counts:
-            for name, method in methods.items():
+            for name, play in players.items():
                 if (name, str(count), str(scene)) in finished:
                     continue
                 if deadline is not None and time.monotonic() > deadline:
                     log.info("time limit reached; rerun to continue from %s", attempts.path)
                     return
-                run_scene_layouts(attempts, name, method, gripper, count, scene, config)
+                run_scene_layouts(attempts, name, play, count, scene, config)
 
 
-def run_scene_layouts(
-    attempts: CsvLog, name: str, method: Method, gripper: GripperGeometry, count: int, scene: int, config: ExperimentConfig
-) -> None:
+def run_scene_layouts(attempts: CsvLog, name: str, play: ScenePlayer, count: int, scene: int, config: ExperimentConfig) -> None:
     """Run one scene into ``attempts``, redrawing its layout while the physics rejects the drop.
 
-    Only the drop, which does not depend on the method, can reject a layout (``run_scene`` raises
+    Only the drop, which does not depend on the method, can reject a layout (a player raises
     before its first attempt); so every method plays the same layout of each scene.
     """
     seed = config.seeds[scene % len(config.seeds)]
     for layout in range(config.layouts_per_scene):
         run = uuid.uuid4().hex[:8]  # rows of an interrupted or rejected run of this scene are ignored
         try:
-            for row in run_scene(method, gripper, count, scene_seed(seed, count, scene, layout), config):
+            for row in play(count, scene_seed(seed, count, scene, layout)):
                 attempts.append(method=name, objects=count, seed=seed, scene=scene, layout=layout, run=run, **row)
             return
         except PhysicsExploded as error:

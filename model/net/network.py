@@ -9,7 +9,11 @@ FP[128,128,128], then its heads:
   depth, score; or, with ``NetworkConfig.approach_bins`` = V > 0, MLP(128,128,V) logits over V
   fixed approach directions (a Fibonacci sphere) and MLP(131,128,3) v_C given the chosen
   approach (its direction appended to the features). A regressed v_A averages the several good
-  approaches of a point; a classification picks one of them (graspnet-baseline scores 300 views);
+  approaches of a point; a classification picks one of them (graspnet-baseline scores 300 views).
+  With ``NetworkConfig.closing_bins`` = B > 0 as well, v_C is a choice too: MLP(131,128,B) logits
+  over B angles of the jaw line about the chosen approach (180 deg / B apart, graspnet-baseline
+  uses 12), measured from a reference axis that depends on the approach only
+  (``closing_reference``), since a regressed v_C averages a point's several good jaw lines;
 * collision: MLP(128,128,2) logits, class 1 = collision-free.
 
 Neighbours per ball: 32 at every level (PointNet++'s segmentation setting). At 20,000 points a
@@ -22,9 +26,11 @@ The ablations of the paper's Table II drop the segmentation and/or collision dec
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass, field
 
 import torch
+import torch.nn.functional as F
 from torch import nn
 
 from model.geometry.frames import fibonacci_sphere
@@ -48,7 +54,12 @@ class NetworkConfig:
     collision: bool = True
     normals: bool = False  # estimated surface normals as three more input features
     approach_bins: int = 0  # > 0: classify v_A over this many directions instead of regressing it
+    closing_bins: int = 0  # > 0 (with approach_bins): classify v_C's angle about v_A over 180 deg
     levels: tuple[LevelSpec, ...] = field(default=ENCODER_LEVELS)
+
+    def __post_init__(self) -> None:
+        if self.closing_bins and not self.approach_bins:
+            raise ValueError("network.closing_bins needs network.approach_bins: the angle is measured about a chosen approach")
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -89,6 +100,21 @@ class Decoder(nn.Module):
         return features
 
 
+def closing_reference(approach: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """Unit vectors (u, w) spanning the plane normal to each unit approach (..., 3): u is the
+    camera x axis made orthogonal to the approach (the y axis when the approach is within 25 deg
+    of x), w = approach x u. A jaw line at angle t about the approach is cos t u + sin t w."""
+    axes = torch.eye(3, dtype=approach.dtype, device=approach.device)
+    reference = torch.where(approach[..., :1].abs() > 0.9, axes[1], axes[0])
+    u = F.normalize(reference - (reference * approach).sum(-1, keepdim=True) * approach, dim=-1)
+    return u, torch.cross(approach, u, dim=-1)
+
+
+def closing_bin_angles(count: int, device: torch.device | None = None) -> torch.Tensor:
+    """(count,) bin centres in [0, pi): the jaw line is symmetric, so 180 deg covers it."""
+    return (torch.arange(count, device=device) + 0.5) * (math.pi / count)
+
+
 def head(outputs: int) -> PointMLP:
     """MLP(128, 128, outputs) on per-point 128-d decoder features."""
     return PointMLP([128, 128, 128, outputs], final_activation=False)
@@ -110,7 +136,10 @@ class SSCLNet(nn.Module):
         self.graspable_head, self.grasp_values_head = head(2), head(3)
         if config.approach_bins:
             self.approach_head = head(config.approach_bins)
-            self.closing_head = PointMLP([128 + 3, 128, 128, 3], final_activation=False)
+            if config.closing_bins:  # its own name: weights with a regressed v_C still initialize the rest
+                self.closing_bin_head = PointMLP([128 + 3, 128, 128, config.closing_bins], final_activation=False)
+            else:
+                self.closing_head = PointMLP([128 + 3, 128, 128, 3], final_activation=False)
             directions = torch.from_numpy(fibonacci_sphere(config.approach_bins)).float()
             self.register_buffer("approach_directions", directions, persistent=False)
         else:
@@ -153,14 +182,21 @@ class SSCLNet(nn.Module):
 
     def _rotation(self, grasp: torch.Tensor) -> dict[str, torch.Tensor]:
         """v_A and v_C from the grasp features: regressed, or v_A the best of the approach bins and
-        v_C predicted given it (the same at training and inference: no teacher forcing)."""
+        v_C predicted (regressed or the best angle bin) given it (the same at training and
+        inference: no teacher forcing)."""
         if not self.config.approach_bins:
             rotation = self.rotation_head(grasp)
             return {"approach": rotation[..., :3], "closing": rotation[..., 3:]}
         logits = self.approach_head(grasp)
         approach = self.approach_directions[logits.detach().argmax(-1)]
-        closing = self.closing_head(torch.cat([grasp, approach], dim=-1))
-        return {"approach_logits": logits, "approach": approach, "closing": closing}
+        conditioned = torch.cat([grasp, approach], dim=-1)
+        if not self.config.closing_bins:
+            return {"approach_logits": logits, "approach": approach, "closing": self.closing_head(conditioned)}
+        closing_logits = self.closing_bin_head(conditioned)
+        angle = closing_bin_angles(self.config.closing_bins, grasp.device)[closing_logits.detach().argmax(-1)]
+        u, w = closing_reference(approach)
+        closing = torch.cos(angle)[..., None] * u + torch.sin(angle)[..., None] * w
+        return {"approach_logits": logits, "approach": approach, "closing_logits": closing_logits, "closing": closing}
 
     def forward(self, xyz: torch.Tensor, features: torch.Tensor, rows: torch.Tensor | None = None) -> dict[str, torch.Tensor]:
         """Every output at every point, (B, N, k); or, given ``rows`` (B, R) point indices, at those

@@ -27,6 +27,13 @@ candidates' approaches (and each candidate's nearest bin always is); the term is
 -log(sum of the softmax over the positive bins), so any good approach satisfies it, as the minimum
 over candidates does for regression. v_C, width, depth and score are then learnt against the
 candidate whose approach is nearest the chosen bin, the one the planner will build its grasp on.
+
+Closing bins (``NetworkConfig.closing_bins``): v_C is then a choice among jaw-line angles about
+the chosen approach. The candidates that count are those within ``approach_bin_radius_deg`` of the
+chosen approach (the nearest one always does); each one's jaw line, projected on the plane normal
+to the chosen approach, makes positive the angle bins within ``closing_bin_radius_deg`` of it (and
+its nearest bin); the term is -log P(a positive bin), as for v_A. Width, depth and score are then
+learnt against the candidate nearest the chosen approach and jaw line together.
 """
 
 from __future__ import annotations
@@ -39,6 +46,7 @@ import torch
 import torch.nn.functional as F
 
 from model.geometry.frames import fibonacci_sphere
+from model.net.network import closing_bin_angles, closing_reference
 
 
 @dataclass(frozen=True)
@@ -53,6 +61,8 @@ class LossConfig:
     labels: str = "multi"  # or "single": the paper's loss on one grasp per point
     approach_bin_radius_deg: float = 15.0  # with approach bins: positives around each candidate
     approach_bin_weight: float = 1.0
+    closing_bin_radius_deg: float = 10.0  # with closing bins: positives around each jaw line
+    closing_bin_weight: float = 1.0
     segmentation: bool = True
     collision: bool = True
 
@@ -180,8 +190,30 @@ def approach_bin_loss(logits: torch.Tensor, approach: torch.Tensor, valid: torch
     cosine = approach @ directions.T  # (G, K, V)
     nearest = cosine >= cosine.max(dim=-1, keepdim=True).values
     positive = ((cosine >= math.cos(math.radians(radius_deg))) | nearest) & valid[..., None]
-    positive = positive.any(dim=1)
+    return positive_bin_loss(logits, positive.any(dim=1))
+
+
+def positive_bin_loss(logits: torch.Tensor, positive: torch.Tensor) -> torch.Tensor:
+    """-log of the softmax mass on the positive bins, per row: logits and positive (G, V)."""
     return torch.logsumexp(logits, -1) - torch.logsumexp(logits.masked_fill(~positive, -torch.inf), -1)
+
+
+def closing_bin_loss(
+    logits: torch.Tensor, approach: torch.Tensor, targets: dict[str, torch.Tensor], approach_radius_deg: float, radius_deg: float
+) -> torch.Tensor:
+    """-log P(a positive jaw-line bin) per point: logits (G, B), the chosen unit approaches
+    (G, 3), the candidates' (G, K, 3) approach / closing and (G, K) validity."""
+    nearness = torch.where(targets["valid"], (targets["approach"] * approach[:, None]).sum(-1), -torch.inf)
+    counted = (nearness >= math.cos(math.radians(approach_radius_deg))) | (nearness >= nearness.max(dim=1, keepdim=True).values)
+    u, w = closing_reference(approach)
+    closing = targets["closing"]
+    angle = torch.atan2((closing * w[:, None]).sum(-1), (closing * u[:, None]).sum(-1))  # (G, K)
+    offset = angle[..., None] - closing_bin_angles(logits.shape[-1], logits.device)  # (G, K, B)
+    distance = torch.remainder(offset + math.pi / 2, math.pi) - math.pi / 2  # the jaw line is sign-free
+    distance = distance.abs()
+    nearest = distance <= distance.min(dim=-1, keepdim=True).values
+    positive = ((distance <= math.radians(radius_deg)) | nearest) & (counted & targets["valid"])[..., None]
+    return positive_bin_loss(logits, positive.any(dim=1))
 
 
 def binned_rotation_loss(
@@ -189,25 +221,32 @@ def binned_rotation_loss(
 ) -> dict[str, torch.Tensor]:
     """Approach-bin, closing, width, depth and score terms of a network that classifies v_A."""
     approach, closing = outputs["approach"][graspable].unsqueeze(1), outputs["closing"][graspable].unsqueeze(1)
-    nearness = torch.where(targets["valid"], (targets["approach"] * approach).sum(-1), -torch.inf)
-    chosen = nearness.argmax(dim=1, keepdim=True)
-    closing_target = targets["closing"].gather(1, chosen[..., None].expand(-1, -1, 3))
+    nearness = (targets["approach"] * approach).sum(-1)
     terms = {
-        "rot_off": closing_offset(closing_target, closing).mean(),
-        "rot_cos": -(closing_target * F.normalize(closing, dim=-1)).sum(-1).abs().mean(),
-        "rot_orth": orthogonality(approach, closing),
         "rot_bins": approach_bin_loss(
             outputs["approach_logits"][graspable], targets["approach"], targets["valid"], config.approach_bin_radius_deg
         ).mean(),
     }
+    if "closing_logits" in outputs:
+        terms["rot_closing_bins"] = closing_bin_loss(
+            outputs["closing_logits"][graspable], approach[:, 0], targets, config.approach_bin_radius_deg, config.closing_bin_radius_deg
+        ).mean()
+        terms["rot"] = config.approach_bin_weight * terms["rot_bins"] + config.closing_bin_weight * terms["rot_closing_bins"]
+        nearness = nearness + (targets["closing"] * closing).sum(-1).abs()
+    chosen = torch.where(targets["valid"], nearness, -torch.inf).argmax(dim=1, keepdim=True)
+    if "closing_logits" not in outputs:
+        closing_target = targets["closing"].gather(1, chosen[..., None].expand(-1, -1, 3))
+        terms["rot_off"] = closing_offset(closing_target, closing).mean()
+        terms["rot_cos"] = -(closing_target * F.normalize(closing, dim=-1)).sum(-1).abs().mean()
+        terms["rot_orth"] = orthogonality(approach, closing)
+        terms["rot"] = (
+            config.beta[0] * terms["rot_off"]
+            + config.beta[1] * terms["rot_cos"]
+            + config.beta[2] * terms["rot_orth"]
+            + config.approach_bin_weight * terms["rot_bins"]
+        )
     for name in ("width", "depth", "score"):
         terms[name] = ((outputs[name][graspable] - targets[name].gather(1, chosen)[:, 0]) ** 2).mean()
-    terms["rot"] = (
-        config.beta[0] * terms["rot_off"]
-        + config.beta[1] * terms["rot_cos"]
-        + config.beta[2] * terms["rot_orth"]
-        + config.approach_bin_weight * terms["rot_bins"]
-    )
     return terms
 
 

@@ -140,7 +140,7 @@ def test_robot_name_prefixes_the_actions_and_the_base_frame(tmp_path):
 
 def test_the_hand_comes_from_its_yaml_and_bounds_the_opening(tmp_path):
     hand = HandConfig.load("kg3")
-    assert (hand.name, hand.stroke, hand.tool_offset) == ("kinova-kg3", 0.17, 0.05)
+    assert (hand.name, hand.stroke, hand.tool_offset) == ("kinova-kg3", 0.17, 0.068)
     narrow = tmp_path / "narrow.yaml"
     narrow.write_text("name: narrow\nstroke: 0.05\ntool_offset: 0.12\nclosed_turns: 6800\n")
     adapter = Jaco2Adapter(AdapterConfig(hand=HandConfig.load(narrow)))
@@ -150,7 +150,7 @@ def test_the_hand_comes_from_its_yaml_and_bounds_the_opening(tmp_path):
     wide = Jaco2Adapter()  # the KG-3 takes it; its tool frame sits tool_offset behind the fingertips
     poses = wide.tool_poses(grasp, np.eye(4))
     fingertip = np.asarray(grasp.translation) + grasp.depth * DOWN
-    np.testing.assert_allclose(poses["grasp"][:3, 3], fingertip - 0.05 * DOWN, atol=1e-9)
+    np.testing.assert_allclose(poses["grasp"][:3, 3], fingertip - hand.tool_offset * DOWN, atol=1e-9)
     for text, problem in (("name: x\nstroke: -1\ntool_offset: 0.1\nclosed_turns: 1\n", "stroke"), ("name: x\ngrip: 1\n", "unknown")):
         narrow.write_text(text)
         with pytest.raises(ValueError, match=problem):

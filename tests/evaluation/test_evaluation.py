@@ -1,5 +1,6 @@
 """Evaluation: AP arithmetic, the two scorers against each other, the peers' adapters, the simulated gripper."""
 
+import functools
 import subprocess
 import sys
 from pathlib import Path
@@ -229,7 +230,9 @@ def test_a_diverging_attempt_fails_and_ends_the_scene(tmp_path, gripper, monkeyp
 
     monkeypatch.setattr(simulation, "execute_grasp", explode)
     log = CsvLog(tmp_path / "attempts.csv", ATTEMPT_COLUMNS)
-    simulation.run_scene_layouts(log, "stand-in", _one_grasp_method, gripper, 3, 0, ExperimentConfig(max_attempts=5))
+    config = ExperimentConfig(max_attempts=5)
+    play = functools.partial(simulation.run_scene, _one_grasp_method, gripper, config=config)
+    simulation.run_scene_layouts(log, "stand-in", play, 3, 0, config)
     rows = log.rows()
     assert [(r["attempt"], r["success"], r["scene_done"], r["layout"]) for r in rows] == [("0", "0", "1", "0")]
 
@@ -247,7 +250,9 @@ def test_a_rejected_drop_redraws_the_layout(tmp_path, gripper, monkeypatch):
     monkeypatch.setattr(simulation, "drop_objects", first_drop_fails)
     monkeypatch.setattr(simulation, "execute_grasp", lambda *args, **kwargs: None)  # every grasp misses
     log = CsvLog(tmp_path / "attempts.csv", ATTEMPT_COLUMNS)
-    simulation.run_scene_layouts(log, "stand-in", _one_grasp_method, gripper, 3, 0, ExperimentConfig(max_attempts=2))
+    config = ExperimentConfig(max_attempts=2)
+    play = functools.partial(simulation.run_scene, _one_grasp_method, gripper, config=config)
+    simulation.run_scene_layouts(log, "stand-in", play, 3, 0, config)
     rows = log.rows()
     assert [(r["layout"], r["attempt"], r["scene_done"]) for r in rows] == [("1", "0", "0"), ("1", "1", "1")]
     assert int(rows[0]["placed"]) >= 2

@@ -130,7 +130,7 @@ def test_one_arm_episode_end_to_end_lifts_an_object():
     from model.data.objects import scaled_mesh, usable_objects
     from model.data.render import random_albedos
     from model.data.scenes import TableSimulation, drop_objects
-    from model.evaluation.jaco2_sim import arm_attempt, world_from_arm_base
+    from model.evaluation.jaco2_sim import arm_attempt, service_source, world_from_arm_base
     from model.geometry.camera import D435_NOMINAL
     from model.geometry.frames import invert_transform, look_at
     from service.app import create_app
@@ -148,8 +148,61 @@ def test_one_arm_episode_end_to_end_lifts_an_object():
         scene = lambda: ([scaled_mesh(mug).transform(pose) for pose in simulation.poses()], albedos)  # noqa: E731
         attempts = []
         for _ in range(5):
-            attempts.append(arm_attempt(client, simulation, arm, adapter, stand, D435_NOMINAL[(640, 480)], scene, rng))
+            attempts.append(arm_attempt(service_source(client), simulation, arm, adapter, stand, D435_NOMINAL[(640, 480)], scene, rng))
             if attempts[-1].outcome == "success":
                 break
     assert attempts[-1].outcome == "success", [attempt.outcome for attempt in attempts]
     assert attempts[-1].steps_done == ["open", "pregrasp", "grasp", "close", "lift", "retreat"]
+
+
+def test_the_hand_yaml_is_calibrated_on_the_simulated_hand():
+    from clients.jaco2.adapter import HandConfig
+    from model.evaluation.jaco2_sim import measure_hand
+
+    measured, hand = measure_hand(), HandConfig.load("kg3")
+    assert hand.stroke == pytest.approx(measured.stroke, abs=1e-3)
+    assert hand.tool_offset == pytest.approx(measured.tool_offset, abs=1e-3)
+    depths = np.array(list(measured.contact_depth.values()))
+    assert np.all((depths > 0.055) & (depths < 0.075))  # the tips close 6-7 cm ahead of the tool frame
+
+
+def test_an_arm_driven_into_the_table_has_collided_and_aborts():
+    from model.data.scenes import TableSimulation
+    from model.evaluation.jaco2_sim import world_from_arm_base
+
+    with TableSimulation() as simulation:
+        arm = SimulatedJaco2(simulation.client, world_from_arm_base())
+        free = _grasp_plan([0.3, -0.3, 0.12])  # in the arm's base frame: above the table at world x -0.15
+        SimulationExecutor(arm).execute(free)
+        assert not arm.collided(simulation.table, simulation.bodies)
+        arm.reset(HOME_JOINTS)
+        arm.clear_contacts()
+        into = _grasp_plan([0.3, -0.3, 0.12])
+        for step in into.steps[1:3]:  # pre-grasp and grasp 5 cm below the table top
+            step.goal["pose"]["pose"]["position"]["z"] = -0.05
+        with pytest.raises(ExecutionAborted, match="stalled|not there|reached"):
+            SimulationExecutor(arm).execute(into)
+        assert arm.collided(simulation.table, simulation.bodies)
+
+
+def test_an_arm_scene_writes_a_row_per_attempt_and_resumes(tmp_path):
+    import functools
+
+    from model.evaluation.arm_experiment import ARM_COLUMNS, run_arm_scene
+    from model.evaluation.jaco2_sim import method_source
+    from model.evaluation.methods import make_method
+    from model.evaluation.records import CsvLog
+    from model.evaluation.simulation import ExperimentConfig, run_experiment
+    from model.geometry.gripper import load_gripper
+
+    config = ExperimentConfig(object_counts=(3,), scenes_per_count=1, max_attempts=2)
+    players = {"geometric": functools.partial(run_arm_scene, method_source(make_method("geometric", load_gripper())), config=config)}
+    log = CsvLog(tmp_path / "arm_attempts.csv", ARM_COLUMNS)
+    run_experiment(log, players, config)
+    rows = log.rows()
+    assert 1 <= len(rows) <= 2 and rows[-1]["scene_done"] == "1"
+    outcomes = {"success", "no grasp", "rejected", "aborted", "collision", "slip"}
+    assert all(row["outcome"] in outcomes and float(row["seconds"]) > 0 for row in rows)
+    assert all((row["success"] == "1") == (row["outcome"] == "success") and (row["object"] != "") == (row["success"] == "1") for row in rows)
+    run_experiment(log, players, config)  # finished: nothing is redone
+    assert len(log.rows()) == len(rows)

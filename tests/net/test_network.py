@@ -1,5 +1,6 @@
 import csv
 import json
+import math
 import os
 import subprocess
 import sys
@@ -10,7 +11,7 @@ import pytest
 import torch
 
 from model.net.checkpoint import load_network, save_weights
-from model.net.network import NetworkConfig, SSCLNet, parameter_count
+from model.net.network import NetworkConfig, SSCLNet, closing_bin_angles, closing_reference, parameter_count
 from model.net.pointnet2 import ball_query, farthest_point_sample, interpolate, three_nn
 from model.training.train import TrainConfig, train
 
@@ -157,6 +158,22 @@ def test_approach_bins_choose_one_of_the_fixed_directions_and_condition_the_clos
     assert not torch.allclose(
         network.closing_head(torch.cat([features, chosen], -1)), network.closing_head(torch.cat([features, other], -1))
     )
+
+
+def test_closing_bins_give_a_unit_jaw_line_normal_to_the_chosen_approach():
+    torch.manual_seed(0)
+    network = SSCLNet(NetworkConfig(approach_bins=50, closing_bins=12)).eval()
+    xyz = torch.rand(1, 512, 3) * 0.3 + torch.tensor([0.0, 0.0, 0.6])
+    outputs = network(xyz, torch.rand(1, 512, 6))
+    approach, closing = outputs["approach"], outputs["closing"]
+    assert outputs["closing_logits"].shape == (1, 512, 12)
+    assert torch.allclose((approach * closing).sum(-1), torch.zeros(1, 512), atol=1e-5)
+    assert torch.allclose(closing.norm(dim=-1), torch.ones(1, 512), atol=1e-5)
+    u, w = closing_reference(approach)
+    angle = torch.remainder(torch.atan2((closing * w).sum(-1), (closing * u).sum(-1)), math.pi)
+    assert torch.allclose(angle, closing_bin_angles(12)[outputs["closing_logits"].argmax(-1)], atol=1e-4)
+    with pytest.raises(ValueError, match="approach_bins"):
+        NetworkConfig(closing_bins=12)
 
 
 @pytest.mark.slow

@@ -8,10 +8,12 @@ import torch
 import torch.nn.functional as F
 
 from model.geometry.frames import fibonacci_sphere, random_rotations
+from model.net.network import closing_bin_angles, closing_reference
 from model.training.losses import (
     LossConfig,
     approach_bin_loss,
     candidate_targets,
+    closing_bin_loss,
     decomposed_rotation_loss,
     discriminative_loss,
     grasp_pose_loss,
@@ -269,3 +271,41 @@ def test_binned_rotation_loss_learns_closing_of_the_candidate_nearest_the_chosen
     flipped = _binned_prediction(batch, bins, logits, 1)
     flipped["closing"] = -flipped["closing"]  # the jaw symmetry
     assert grasp_pose_loss(flipped, targets, mask, LossConfig())["rot"].item() == pytest.approx(right["rot"].item(), abs=1e-5)
+
+
+def _jaw_line(approach: torch.Tensor, angle: float) -> torch.Tensor:
+    u, w = closing_reference(approach)
+    return math.cos(angle) * u + math.sin(angle) * w
+
+
+def _confident(count: int, chosen: int) -> torch.Tensor:
+    return torch.full((1, count), -20.0).scatter(1, torch.tensor([[chosen]]), 20.0)
+
+
+def test_closing_bin_loss_accepts_the_bin_of_any_near_candidate_and_is_sign_free():
+    bins, approach = 12, F.normalize(torch.tensor([[0.2, -0.3, 1.0]]), dim=-1)
+    tilted = F.normalize(approach + torch.tensor([[0.5, 0.0, 0.0]]), dim=-1)  # ~25 deg: not counted
+    targets = {
+        "approach": torch.cat([approach, approach, tilted, approach])[None],
+        "closing": torch.stack([_jaw_line(approach, 0.4), -_jaw_line(approach, 2.0), _jaw_line(tilted, 1.2), _jaw_line(approach, 2.9)], 1),
+        "valid": torch.tensor([[True, True, True, False]]),
+    }
+    centres = closing_bin_angles(bins)
+    loss = {int(k): closing_bin_loss(_confident(bins, int(k)), approach, targets, 15.0, 10.0).item() for k in range(bins)}
+    for angle in (0.4, 2.0):  # candidate 1 is stored with the other sign of the same jaw line
+        assert loss[int((centres - angle).abs().argmin())] < 1e-6
+    assert loss[int((centres - 1.2).abs().argmin())] > 10  # its candidate's approach is too far
+    assert loss[int((centres - 2.9).abs().argmin())] > 10  # padding
+    assert sum(value < 1e-6 for value in loss.values()) == 2
+    uniform = closing_bin_loss(torch.zeros(1, bins), approach, targets, 15.0, 10.0).item()
+    assert uniform == pytest.approx(math.log(bins / 2), abs=1e-5)
+
+
+def test_closing_bin_loss_falls_back_to_the_nearest_candidate():
+    approach = torch.tensor([[0.0, 0.0, 1.0]])
+    far = F.normalize(torch.tensor([[1.0, 0.0, 1.0]]), dim=-1)  # 45 deg from the chosen approach
+    targets = {"approach": far[None], "closing": torch.tensor([[[0.0, 1.0, 0.0]]]), "valid": torch.tensor([[True]])}
+    u, w = closing_reference(approach)
+    angle = math.atan2(w[0, 1].item(), u[0, 1].item()) % math.pi
+    best = int((closing_bin_angles(12) - angle).abs().argmin())
+    assert closing_bin_loss(_confident(12, best), approach, targets, 15.0, 10.0).item() < 1e-6

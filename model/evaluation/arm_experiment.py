@@ -1,0 +1,205 @@
+"""The clutter-removal experiment with the simulated Jaco2 arm (issue #13).
+
+    python -m model.evaluation.arm_experiment --out results/arm [--methods sscl,geometric]
+        [--scenes 10] [--minutes M] [--picture docs/evaluation/arm_grasp.png]
+
+The piles, layouts and camera are the floating-gripper experiment's (``model.evaluation.simulation``:
+the same seeds give the same objects, drop and viewpoint), so the two compare scene by scene. The
+arm stands at the table's -x edge (``ARM_BASE_IN_WORLD``); the camera is a static one on a stand
+(T_base_cam).
+
+* ``sscl``: the bundled weights behind the real service, ``python -m service`` started by this
+  command on a free loopback port and asked over HTTP by ``clients.http``, exactly as on a robot.
+* ``geometric``: the learning-free antipodal baseline, called in-process (it is not a service);
+  its grasps go to the same adapter.
+
+An attempt (``jaco2_sim.arm_attempt``): render RGB-D, propose grasps, ``clients.jaco2``'s adapter
+plans the best grasp that passes its checks, the simulation executor runs open, pre-grasp, grasp,
+close, lift 10 cm and retreat with the driver's tolerances, then a 1 s hold. Success: an object's
+lowest point is above 5 cm and it touches the hand. A success removes the object and the arm goes
+home. A scene ends after 15 attempts, when the table is clear, when nothing is proposed or the
+adapter refuses every proposed grasp (the arm can do nothing else there), or when the physics
+diverges. Outcomes: success, no grasp, rejected (the adapter's reason: unreachable, Euler-singular,
+outside the workspace, too close to the table, ...), aborted (the executor: IK, tolerance, stall),
+collision (an aborted or failed attempt in which the arm touched the table, or the pile with more
+than its fingers), slip (executed, nothing held).
+
+Rows go to ``out/arm_attempts.csv`` as they happen; a rerun continues the scenes not finished.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import functools
+import logging
+import os
+import socket
+import subprocess
+import sys
+import time
+from collections import Counter
+from pathlib import Path
+
+import httpx
+import numpy as np
+import pybullet
+
+from clients.http import GraspClient
+from clients.jaco2.adapter import AdapterConfig, Calibration, Jaco2Adapter
+from clients.jaco2.kinematics import HOME_JOINTS
+from model.data.scenes import PhysicsExploded, TableSimulation
+from model.evaluation.jaco2_sim import GraspSource, SimulatedJaco2, arm_attempt, method_source, service_source, world_from_arm_base
+from model.evaluation.methods import make_method
+from model.evaluation.records import CsvLog
+from model.evaluation.simulation import ATTEMPT_COLUMNS, ExperimentConfig, remove_fallen, run_experiment, set_up_pile, summarize_attempts
+from model.geometry.frames import invert_transform
+from model.geometry.gripper import load_gripper
+
+log = logging.getLogger(__name__)
+# The floating experiment's columns, with the outcome and its reason, and the whole attempt's wall time.
+ARM_COLUMNS = [c for c in ATTEMPT_COLUMNS if c not in ("plan_seconds", "scene_done")] + [
+    "outcome",
+    "reason",
+    "collided",
+    "seconds",
+    "scene_done",
+]
+SCENE_ENDING = ("no grasp", "rejected")  # nothing the arm could do with what it was given
+
+
+def run_arm_scene(propose: GraspSource, count: int, seed: int, config: ExperimentConfig, picture: Path | None = None):
+    """Yield one row per attempt of one pile cleared by the arm (the last has scene_done = 1)."""
+    rng = np.random.default_rng(seed)
+    with TableSimulation() as simulation:
+        pile = set_up_pile(simulation, count, rng)
+        arm = SimulatedJaco2(simulation.client, world_from_arm_base())
+        stand = Calibration("fixed", invert_transform(arm.world_from_base) @ pile.camera_pose)
+        adapter = Jaco2Adapter(AdapterConfig(table_height=0.0))
+        for attempt_index in range(config.max_attempts):
+            attempt = arm_attempt(
+                propose, simulation, arm, adapter, stand, pile.intrinsics, functools.partial(pile.meshes_and_albedos, simulation), rng
+            )
+            row = {
+                "attempt": attempt_index,
+                "proposed": attempt.grasps,
+                "success": int(attempt.outcome == "success"),
+                "outcome": attempt.outcome,
+                "reason": attempt.reason.replace(",", ";").replace("\n", " "),
+                "object": pile.placed[attempt.lifted_body][0].name if attempt.lifted_body is not None else "",
+                "placed": len(pile.placed),
+                "collided": int(attempt.collided),
+                "seconds": attempt.seconds,
+            }
+            if attempt.lifted_body is not None:
+                if picture is not None and not picture.exists():
+                    save_picture(simulation, arm, picture)
+                simulation.remove(attempt.lifted_body)
+            arm.reset(HOME_JOINTS)
+            try:
+                simulation.settle(max_seconds=2.0)
+            except PhysicsExploded as error:
+                log.warning("scene %d: attempt %d ended the scene: %s", seed, attempt_index, error)
+                yield {**row, "remaining": len(simulation.bodies), "scene_done": 1}
+                return
+            remove_fallen(simulation)
+            done = attempt.outcome in SCENE_ENDING or not simulation.bodies or attempt_index == config.max_attempts - 1
+            yield {**row, "remaining": len(simulation.bodies), "scene_done": int(done)}
+            if done:
+                return
+
+
+def save_picture(simulation: TableSimulation, arm: SimulatedJaco2, path: Path, size: tuple[int, int] = (640, 480)) -> None:
+    """A rendered frame (PyBullet's software renderer) of the arm holding what it lifted."""
+    from PIL import Image
+
+    target = arm.world_from_base @ arm.tool_pose()
+    view = pybullet.computeViewMatrix([0.55, -0.75, 0.6], target[:3, 3].tolist(), [0, 0, 1], physicsClientId=simulation.client)
+    projection = pybullet.computeProjectionMatrixFOV(50, size[0] / size[1], 0.05, 5.0, physicsClientId=simulation.client)
+    _, _, rgba, _, _ = pybullet.getCameraImage(
+        *size, view, projection, renderer=pybullet.ER_TINY_RENDERER, physicsClientId=simulation.client
+    )
+    path.parent.mkdir(parents=True, exist_ok=True)
+    partial = path.with_suffix(".partial.png")
+    Image.fromarray(np.asarray(rgba, np.uint8).reshape(size[1], size[0], 4)[..., :3]).save(partial)
+    partial.replace(path)
+
+
+def _free_port() -> int:
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return probe.getsockname()[1]
+
+
+@contextlib.contextmanager
+def running_service(ready_seconds: float = 120.0):
+    """``python -m service`` with the bundled weights on a free loopback port; yields its URL and
+    stops it with SIGTERM (its drain) at the end."""
+    port = _free_port()
+    environment = {**os.environ, "SSCL_PORT": str(port), "SSCL_LOG_LEVEL": "WARNING"}
+    process = subprocess.Popen([sys.executable, "-m", "service"], env=environment)
+    url = f"http://127.0.0.1:{port}"
+    try:
+        deadline = time.monotonic() + ready_seconds
+        while True:
+            if process.poll() is not None:
+                raise RuntimeError(f"the service exited with status {process.returncode} before it was ready")
+            with contextlib.suppress(httpx.HTTPError):
+                if httpx.get(f"{url}/readyz", timeout=2).status_code == 200:
+                    break
+            if time.monotonic() > deadline:
+                raise RuntimeError(f"the service was not ready within {ready_seconds:.0f} s")
+            time.sleep(0.5)
+        yield url
+    finally:
+        process.terminate()
+        process.wait(timeout=60)
+
+
+def summarize_arm(rows: list[dict[str, str]]) -> dict[tuple[str, int], dict[str, float]]:
+    """Per (method, object count): the floating experiment's success and completion figures, the
+    share of attempts ending in each outcome and the median wall time per attempt."""
+    table = summarize_attempts(rows)
+    finished = {r["run"] for r in rows if r["scene_done"] == "1"}
+    for key, figures in table.items():
+        mine = [r for r in rows if r["run"] in finished and (r["method"], int(r["objects"])) == key]
+        outcomes = Counter(r["outcome"] for r in mine)
+        figures.update({f"share {outcome}": count / len(mine) for outcome, count in outcomes.items()})
+        figures["median seconds per attempt"] = float(np.median([float(r["seconds"]) for r in mine]))
+    return table
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m model.evaluation.arm_experiment", description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, default=Path("results/arm"))
+    parser.add_argument("--methods", default="sscl,geometric", help="comma-separated: sscl (through the service), geometric")
+    parser.add_argument("--scenes", type=int, default=10, help="scenes per object count")
+    parser.add_argument("--counts", default="5,8,10")
+    parser.add_argument("--minutes", type=float, default=None, help="stop starting scenes after this long; rerun to continue")
+    parser.add_argument("--picture", type=Path, default=None, help="save a frame of the first successful grasp here")
+    args = parser.parse_args(argv)
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s")
+    methods = [name.strip() for name in args.methods.split(",") if name.strip()]
+    unknown = sorted(set(methods) - {"sscl", "geometric"})
+    if unknown:
+        parser.error(f"unknown methods {unknown}; choose from sscl, geometric")
+    config = ExperimentConfig(object_counts=tuple(int(c) for c in args.counts.split(",")), scenes_per_count=args.scenes)
+    deadline = time.monotonic() + 60 * args.minutes if args.minutes else None
+    attempts = CsvLog(args.out / "arm_attempts.csv", ARM_COLUMNS)
+    with contextlib.ExitStack() as stack:
+        sources = {}
+        for name in methods:
+            if name == "sscl":
+                client = stack.enter_context(GraspClient(stack.enter_context(running_service()), timeout=120))
+                sources[name] = service_source(client)
+            else:
+                sources[name] = method_source(make_method(name, load_gripper()))
+        players = {name: functools.partial(run_arm_scene, source, config=config, picture=args.picture) for name, source in sources.items()}
+        run_experiment(attempts, players, config, deadline)
+    for (method, count), figures in summarize_arm(attempts.rows()).items():
+        print(method, count, {name: round(value, 3) for name, value in figures.items()})
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
