@@ -239,7 +239,8 @@ class LimitsAndMetrics:
         route = scope.get("route")
         service = getattr(scope["app"].state, "service", None)
         if service is not None:
-            service.metrics.requests.labels(route.path if route is not None else path, str(status.get("code", 500))).inc()
+            # the route's template, never the raw path: a client sending random paths must not grow the label set
+            service.metrics.requests.labels(route.path if route is not None else "unmatched", str(status.get("code", 500))).inc()
 
 
 def _add_error_handlers(app: FastAPI, settings: Settings) -> None:

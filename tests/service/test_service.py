@@ -191,8 +191,12 @@ def test_every_route_on_a_real_server(weights, view):
         overlay = http.get(f"/scenes/{scene['scene_id']}/overlay.png")
         assert overlay.status_code == 200 and overlay.content[:8] == b"\x89PNG\r\n\x1a\n"
         assert http.get("/scenes/unknown/overlay.png").status_code == 404
+        for index in range(3):
+            assert http.get(f"/no-such-route-{index}").status_code == 404
         metrics = http.get("/metrics").text
         assert 'sscl_requests_total{route="/grasps",status="200"}' in metrics
+        assert 'route="/scenes/{scene_id}/overlay.png",status="404"' in metrics
+        assert 'sscl_requests_total{route="unmatched",status="404"} 3.0' in metrics and "no-such-route" not in metrics
         assert "sscl_stage_seconds_bucket" in metrics and "process_resident_memory_bytes" in metrics
 
 
