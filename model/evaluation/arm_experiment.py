@@ -65,11 +65,14 @@ ARM_COLUMNS = [c for c in ATTEMPT_COLUMNS if c not in ("plan_seconds", "scene_do
     "seconds",
     "scene_done",
 ]
-SCENE_ENDING = ("no grasp", "rejected")  # nothing the arm could do with what it was given
+SCENE_ENDING = ("no grasp", "rejected")  # whole-scene picking: nothing the arm could do with what it was given
 
 
-def run_arm_scene(propose: GraspSource, count: int, seed: int, config: ExperimentConfig, picture: Path | None = None):
-    """Yield one row per attempt of one pile cleared by the arm (the last has scene_done = 1)."""
+def run_arm_scene(
+    propose: GraspSource, count: int, seed: int, config: ExperimentConfig, picture: Path | None = None, pick_target: bool = False
+):
+    """Yield one row per attempt of one pile cleared by the arm (the last has scene_done = 1);
+    with ``pick_target``, each attempt asks for one visible object, drawn at random."""
     rng = np.random.default_rng(seed)
     with TableSimulation() as simulation:
         pile = set_up_pile(simulation, count, rng)
@@ -78,7 +81,15 @@ def run_arm_scene(propose: GraspSource, count: int, seed: int, config: Experimen
         adapter = Jaco2Adapter(AdapterConfig(table_height=0.0))
         for attempt_index in range(config.max_attempts):
             attempt = arm_attempt(
-                propose, simulation, arm, adapter, stand, pile.intrinsics, functools.partial(pile.meshes_and_albedos, simulation), rng
+                propose,
+                simulation,
+                arm,
+                adapter,
+                stand,
+                pile.intrinsics,
+                functools.partial(pile.meshes_and_albedos, simulation),
+                rng,
+                pick_target,
             )
             row = {
                 "attempt": attempt_index,
@@ -90,6 +101,8 @@ def run_arm_scene(propose: GraspSource, count: int, seed: int, config: Experimen
                 "placed": len(pile.placed),
                 "collided": int(attempt.collided),
                 "seconds": attempt.seconds,
+                "target": pile.placed[attempt.target_body][0].name if attempt.target_body is not None else "",
+                "picked_target": int(attempt.target_body is not None and attempt.lifted_body == attempt.target_body),
             }
             if attempt.lifted_body is not None:
                 if picture is not None and not picture.exists():
@@ -103,7 +116,8 @@ def run_arm_scene(propose: GraspSource, count: int, seed: int, config: Experimen
                 yield {**row, "remaining": len(simulation.bodies), "scene_done": 1}
                 return
             remove_fallen(simulation)
-            done = attempt.outcome in SCENE_ENDING or not simulation.bodies or attempt_index == config.max_attempts - 1
+            stuck = attempt.outcome in SCENE_ENDING and not pick_target  # a target-driven attempt asks for another object next
+            done = stuck or not simulation.bodies or attempt_index == config.max_attempts - 1
             yield {**row, "remaining": len(simulation.bodies), "scene_done": int(done)}
             if done:
                 return
@@ -166,6 +180,9 @@ def summarize_arm(rows: list[dict[str, str]]) -> dict[tuple[str, int], dict[str,
         outcomes = Counter(r["outcome"] for r in mine)
         figures.update({f"share {outcome}": count / len(mine) for outcome, count in outcomes.items()})
         figures["median seconds per attempt"] = float(np.median([float(r["seconds"]) for r in mine]))
+        successes = [r for r in mine if r["success"] == "1" and r["target"]]
+        if successes:  # target-driven picking: how often the lifted object was the one asked for
+            figures["target share of successes"] = sum(r["picked_target"] == "1" for r in successes) / len(successes)
     return table
 
 
@@ -177,12 +194,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--counts", default="5,8,10")
     parser.add_argument("--minutes", type=float, default=None, help="stop starting scenes after this long; rerun to continue")
     parser.add_argument("--picture", type=Path, default=None, help="save a frame of the first successful grasp here")
+    parser.add_argument("--target", action="store_true", help="target-driven picking: each attempt asks for one object by a pixel on it")
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s")
     methods = [name.strip() for name in args.methods.split(",") if name.strip()]
     unknown = sorted(set(methods) - {"sscl", "geometric"})
     if unknown:
         parser.error(f"unknown methods {unknown}; choose from sscl, geometric")
+    if args.target and methods != ["sscl"]:
+        parser.error("--target asks the service for an instance: use it with --methods sscl")
     config = ExperimentConfig(object_counts=tuple(int(c) for c in args.counts.split(",")), scenes_per_count=args.scenes)
     deadline = time.monotonic() + 60 * args.minutes if args.minutes else None
     attempts = CsvLog(args.out / "arm_attempts.csv", ARM_COLUMNS)

@@ -377,19 +377,31 @@ LIFTED = 0.05  # m: an object whose lowest point is this far above the table aft
 HOLD_SECONDS = 1.0
 
 
-# What proposes grasps to the arm: the rendered frame (camera pose = T_world_cam) and the camera in
-# the arm's base frame -> grasps as the service answers them. ``service_source`` asks the running
-# service; ``method_source`` wraps an evaluation method (e.g. the antipodal baseline) instead.
-GraspSource = Callable[[Frame, np.ndarray], list[GraspOut]]
+# What proposes grasps to the arm: the rendered frame (camera pose = T_world_cam), the camera in
+# the arm's base frame and, when picking one object, a pixel (u, v) on it -> grasps as the service
+# answers them. ``service_source`` asks the running service; ``method_source`` wraps an evaluation
+# method (e.g. the antipodal baseline, which has no instances: whole scene only) instead.
+GraspSource = Callable[[Frame, np.ndarray, "tuple[int, int] | None"], list[GraspOut]]
 
 
 def service_source(client, options: GraspOptions | None = None) -> GraspSource:
-    """Grasps from the running service over HTTP (``clients.http.GraspClient``), in both frames."""
+    """Grasps from the running service over HTTP (``clients.http.GraspClient``), in both frames:
+    ``POST /grasps``, or ``POST /grasps/0`` naming the target by pixel with the scene in the body.
+    A target pixel on no instance the service found proposes nothing."""
+    from clients.encoding import rgbd_request
+    from clients.http import GraspServiceError
 
-    def propose(frame: Frame, base_from_camera: np.ndarray) -> list[GraspOut]:
-        return client.grasps_rgbd(
-            frame.depth, frame.color, frame.intrinsics, options or GraspOptions(), camera_pose=base_from_camera
-        ).grasps
+    def propose(frame: Frame, base_from_camera: np.ndarray, pixel: tuple[int, int] | None = None) -> list[GraspOut]:
+        request = options or GraspOptions()
+        if pixel is None:
+            return client.grasps_rgbd(frame.depth, frame.color, frame.intrinsics, request, camera_pose=base_from_camera).grasps
+        scene = rgbd_request(frame.depth, frame.color, frame.intrinsics, request, camera_pose=base_from_camera)
+        try:
+            return client.target(pixel=pixel, scene=scene).grasps
+        except GraspServiceError as error:
+            if error.status == 404:
+                return []
+            raise
 
     return propose
 
@@ -397,7 +409,9 @@ def service_source(client, options: GraspOptions | None = None) -> GraspSource:
 def method_source(method: Method, max_grasps: int = 50) -> GraspSource:
     """Grasps from an evaluation method, best first, as the service would send them."""
 
-    def propose(frame: Frame, base_from_camera: np.ndarray) -> list[GraspOut]:
+    def propose(frame: Frame, base_from_camera: np.ndarray, pixel: tuple[int, int] | None = None) -> list[GraspOut]:
+        if pixel is not None:
+            raise ValueError("this method has no instances: it cannot pick a target")
         grasps = method(frame)
         order = np.argsort(-grasps.scores)[:max_grasps]
         return grasp_outs(grasps[order], base_from_camera)
@@ -441,6 +455,17 @@ class ArmAttempt:
     lifted_body: int | None
     collided: bool  # the arm touched the table, or the pile with more than its fingers
     seconds: float
+    target_body: int | None = None  # the object asked for, when picking one
+
+
+def target_pixel(instance: np.ndarray, index: int) -> tuple[int, int] | None:
+    """A pixel (u, v) well inside instance ``index``'s visible mask (the mask pixel nearest the
+    mask's mean), or None when it is not in view."""
+    rows, cols = np.nonzero(instance == index)
+    if len(rows) == 0:
+        return None
+    nearest = int(np.argmin((rows - rows.mean()) ** 2 + (cols - cols.mean()) ** 2))
+    return int(cols[nearest]), int(rows[nearest])
 
 
 def world_from_arm_base() -> np.ndarray:
@@ -458,12 +483,14 @@ def arm_attempt(
     intrinsics,
     meshes_and_albedos,
     rng: np.random.Generator,
+    pick_target: bool = False,
 ) -> ArmAttempt:
     """Render the scene from the calibrated camera (a static one, or on the tool at the arm's
     current pose), ask ``propose`` for grasps, plan with the adapter and execute on the simulated
-    arm, then hold for a second. ``meshes_and_albedos`` gives the objects' world-frame meshes and
-    colours (one row per object plus the table's). The arm itself is not rendered. The arm is left
-    where the plan ended (``arm.reset`` sends it home)."""
+    arm, then hold for a second. ``meshes_and_albedos`` gives the world-frame meshes of
+    ``simulation.bodies`` and their colours (plus the table's). With ``pick_target``, one visible
+    object is drawn by ``rng`` and asked for by a pixel on it. The arm itself is not rendered. The
+    arm is left where the plan ended (``arm.reset`` sends it home)."""
     from model.data.render import render
 
     started = time.perf_counter()
@@ -471,13 +498,23 @@ def arm_attempt(
     world_from_camera = arm.world_from_base @ base_from_camera
     meshes, albedos = meshes_and_albedos()
     view = render(meshes, albedos, intrinsics, world_from_camera, rng)
-    grasps = propose(Frame(view.depth, view.color, intrinsics, world_from_camera), base_from_camera)
+    pixel = target = None
+    if pick_target:
+        visible = [index for index in range(1, len(meshes) + 1) if np.any(view.instance == index)]
+        if visible:
+            index = int(rng.choice(visible))
+            pixel, target = target_pixel(view.instance, index), simulation.bodies[index - 1]
+    grasps = (
+        []
+        if pick_target and pixel is None
+        else propose(Frame(view.depth, view.color, intrinsics, world_from_camera), base_from_camera, pixel)
+    )
 
     def ended(outcome: str, reason: str = "", done: list[str] | None = None, body: int | None = None) -> ArmAttempt:
         collided = arm.collided(simulation.table, simulation.bodies)
         if outcome in ("aborted", "slip") and collided:
             outcome, reason = "collision", f"{outcome}: {reason}".rstrip(": ")
-        return ArmAttempt(len(grasps), outcome, reason, done or [], body, collided, time.perf_counter() - started)
+        return ArmAttempt(len(grasps), outcome, reason, done or [], body, collided, time.perf_counter() - started, target)
 
     arm.clear_contacts()
     if not grasps:

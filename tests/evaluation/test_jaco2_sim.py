@@ -123,9 +123,11 @@ def test_euler_errors_compare_angles_as_the_driver_does():
     assert np.degrees(euler_errors(near, goal)).max() == pytest.approx(np.degrees(2 * np.pi - 6.2), abs=1e-6)
 
 
-def test_one_arm_episode_end_to_end_lifts_an_object():
+@pytest.mark.parametrize("pick_target", [False, True], ids=["whole scene", "target by pixel"])
+def test_one_arm_episode_end_to_end_lifts_an_object(pick_target):
     """Service on loopback -> clients.http -> clients.jaco2 plan -> simulated arm -> a lifted mug
-    (within 5 attempts, as in the clutter experiment's budget of 15 for a pile)."""
+    (within 5 attempts, as in the clutter experiment's budget of 15 for a pile); by pixel, the
+    service's /grasps/0 names the mug."""
     from clients.http import GraspClient
     from model.data.objects import scaled_mesh, usable_objects
     from model.data.render import random_albedos
@@ -148,11 +150,15 @@ def test_one_arm_episode_end_to_end_lifts_an_object():
         scene = lambda: ([scaled_mesh(mug).transform(pose) for pose in simulation.poses()], albedos)  # noqa: E731
         attempts = []
         for _ in range(5):
-            attempts.append(arm_attempt(service_source(client), simulation, arm, adapter, stand, D435_NOMINAL[(640, 480)], scene, rng))
+            attempt = arm_attempt(
+                service_source(client), simulation, arm, adapter, stand, D435_NOMINAL[(640, 480)], scene, rng, pick_target
+            )
+            attempts.append(attempt)
             if attempts[-1].outcome == "success":
                 break
     assert attempts[-1].outcome == "success", [attempt.outcome for attempt in attempts]
     assert attempts[-1].steps_done == ["open", "pregrasp", "grasp", "close", "lift", "retreat"]
+    assert attempts[-1].target_body == (attempts[-1].lifted_body if pick_target else None)
 
 
 def test_the_hand_yaml_is_calibrated_on_the_simulated_hand():
@@ -203,6 +209,8 @@ def test_an_arm_scene_writes_a_row_per_attempt_and_resumes(tmp_path):
     assert 1 <= len(rows) <= 2 and rows[-1]["scene_done"] == "1"
     outcomes = {"success", "no grasp", "rejected", "aborted", "collision", "slip"}
     assert all(row["outcome"] in outcomes and float(row["seconds"]) > 0 for row in rows)
-    assert all((row["success"] == "1") == (row["outcome"] == "success") and (row["object"] != "") == (row["success"] == "1") for row in rows)
+    assert all(
+        (row["success"] == "1") == (row["outcome"] == "success") and (row["object"] != "") == (row["success"] == "1") for row in rows
+    )
     run_experiment(log, players, config)  # finished: nothing is redone
     assert len(log.rows()) == len(rows)
