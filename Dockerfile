@@ -12,7 +12,10 @@ ENV PIP_NO_CACHE_DIR=1 PYTHONDONTWRITEBYTECODE=1 PYTHONUNBUFFERED=1 \
 
 WORKDIR /app
 COPY scripts/install-system-deps.sh scripts/
-RUN scripts/install-system-deps.sh && apt-get clean && rm -rf /var/lib/apt/lists/*
+# Mesa's drivers and the LLVM they link come with libgl1, but the service never opens a GL context
+# (Open3D only links libGL / libEGL): 160 MB the image does not need.
+RUN scripts/install-system-deps.sh && apt-get clean && rm -rf /var/lib/apt/lists/* \
+ && rm -rf /usr/lib/x86_64-linux-gnu/dri /usr/lib/x86_64-linux-gnu/libLLVM-*.so* /usr/lib/x86_64-linux-gnu/libz3.so*
 
 COPY requirements/serve.lock requirements/
 COPY scripts/slim-site-packages.sh scripts/

@@ -115,9 +115,12 @@ exit_code=$(podman inspect --format '{{.State.ExitCode}}' "$NAME")
 say "SIGTERM: exited 0"
 
 size_bytes=$(podman image inspect --format '{{.Size}}' "$IMAGE")
+# The stand-in base (Debian's python3.11 in a venv, with this network's certificates) is not
+# python:3.11-slim: the layers the Dockerfile adds are the part a user's image shares.
+base_bytes=$(podman image inspect --format '{{.Size}}' "$STANDIN")
 total_seconds=$(($(date +%s) - started_at))
-say "image $(numfmt --to=si --suffix=B "$size_bytes"), cold start to ready ${ready_seconds} s, build ${build_seconds} s, all ${total_seconds} s"
+say "image $(numfmt --to=si --suffix=B "$size_bytes") ($(numfmt --to=si --suffix=B $((size_bytes - base_bytes))) above the $(numfmt --to=si --suffix=B "$base_bytes") stand-in base), cold start to ready ${ready_seconds} s, build ${build_seconds} s, all ${total_seconds} s"
 if [ -n "${IMAGE_TEST_REPORT:-}" ]; then
-  printf '{"image_bytes": %s, "ready_seconds": %s, "build_seconds": %s, "total_seconds": %s}\n' \
-    "$size_bytes" "$ready_seconds" "$build_seconds" "$total_seconds" >"$IMAGE_TEST_REPORT"
+  printf '{"image_bytes": %s, "base_bytes": %s, "ready_seconds": %s, "build_seconds": %s, "total_seconds": %s}\n' \
+    "$size_bytes" "$base_bytes" "$ready_seconds" "$build_seconds" "$total_seconds" >"$IMAGE_TEST_REPORT"
 fi

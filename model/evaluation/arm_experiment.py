@@ -6,7 +6,8 @@
 The piles, layouts and camera are the floating-gripper experiment's (``model.evaluation.simulation``:
 the same seeds give the same objects, drop and viewpoint), so the two compare scene by scene. The
 arm stands at the table's -x edge (``ARM_BASE_IN_WORLD``); the camera is a static one on a stand
-(T_base_cam).
+(T_base_cam), or with ``--camera hand`` one on the hand (T_tool_cam), the arm looking down at the
+table from 0.5 m for every capture (``camera_setup``).
 
 * ``sscl``: the bundled weights behind the real service, ``python -m service`` started by this
   command on a free loopback port and asked over HTTP by ``clients.http``, exactly as on a robot.
@@ -47,7 +48,7 @@ import pybullet
 
 from clients.http import GraspClient
 from clients.jaco2.adapter import AdapterConfig, Calibration, Jaco2Adapter
-from clients.jaco2.kinematics import HOME_JOINTS
+from clients.jaco2.kinematics import HOME_JOINTS, inverse_kinematics
 from model.data.scenes import PhysicsExploded, TableSimulation
 from model.evaluation.jaco2_sim import GraspSource, SimulatedJaco2, arm_attempt, method_source, service_source, world_from_arm_base
 from model.evaluation.methods import make_method
@@ -66,18 +67,45 @@ ARM_COLUMNS = [c for c in ATTEMPT_COLUMNS if c not in ("plan_seconds", "scene_do
     "scene_done",
 ]
 SCENE_ENDING = ("no grasp", "rejected")  # whole-scene picking: nothing the arm could do with what it was given
+# Eye-in-hand: a camera beside the hand looking along the approach (tool z), 7 cm off the hand's
+# axis, and the pose the arm takes to look at the table: 0.5 m above its centre, tool z down.
+T_TOOL_CAMERA = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.07], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]])
+LOOK_AT_TABLE = np.array([[0.0, 1.0, 0.0, 0.45], [1.0, 0.0, 0.0, 0.0], [0.0, 0.0, -1.0, 0.5], [0.0, 0.0, 0.0, 1.0]])  # T_base_tool
+
+
+def camera_setup(kind: str, world_from_base: np.ndarray, world_from_stand: np.ndarray) -> tuple[Calibration, np.ndarray]:
+    """The calibration the client is given and the joints the arm rests at between attempts:
+    ``stand``, a static camera at ``world_from_stand`` (T_base_cam), the arm resting at home;
+    ``hand``, the eye-in-hand camera (T_tool_cam), the arm resting at ``LOOK_AT_TABLE``, where
+    every capture is taken (its tool pose goes with it, as ``--tool-pose`` does on a robot)."""
+    if kind == "stand":
+        return Calibration("fixed", invert_transform(world_from_base) @ world_from_stand), HOME_JOINTS
+    if kind == "hand":
+        solution = inverse_kinematics(LOOK_AT_TABLE, seed=HOME_JOINTS)
+        if not solution.success:
+            raise RuntimeError("the arm cannot reach its pose above the table")
+        return Calibration("eye_in_hand", T_TOOL_CAMERA), solution.joints
+    raise ValueError(f"camera must be 'stand' or 'hand', got {kind!r}")
 
 
 def run_arm_scene(
-    propose: GraspSource, count: int, seed: int, config: ExperimentConfig, picture: Path | None = None, pick_target: bool = False
+    propose: GraspSource,
+    count: int,
+    seed: int,
+    config: ExperimentConfig,
+    picture: Path | None = None,
+    pick_target: bool = False,
+    camera: str = "stand",
 ):
     """Yield one row per attempt of one pile cleared by the arm (the last has scene_done = 1);
-    with ``pick_target``, each attempt asks for one visible object, drawn at random."""
+    with ``pick_target``, each attempt asks for one visible object, drawn at random; ``camera``:
+    ``stand`` (the floating experiment's viewpoint) or ``hand`` (``camera_setup``)."""
     rng = np.random.default_rng(seed)
     with TableSimulation() as simulation:
         pile = set_up_pile(simulation, count, rng)
         arm = SimulatedJaco2(simulation.client, world_from_arm_base())
-        stand = Calibration("fixed", invert_transform(arm.world_from_base) @ pile.camera_pose)
+        calibration, rest = camera_setup(camera, arm.world_from_base, pile.camera_pose)
+        arm.reset(rest)
         adapter = Jaco2Adapter(AdapterConfig(table_height=0.0))
         for attempt_index in range(config.max_attempts):
             attempt = arm_attempt(
@@ -85,7 +113,7 @@ def run_arm_scene(
                 simulation,
                 arm,
                 adapter,
-                stand,
+                calibration,
                 pile.intrinsics,
                 functools.partial(pile.meshes_and_albedos, simulation),
                 rng,
@@ -108,7 +136,7 @@ def run_arm_scene(
                 if picture is not None and not picture.exists():
                     save_picture(simulation, arm, picture)
                 simulation.remove(attempt.lifted_body)
-            arm.reset(HOME_JOINTS)
+            arm.reset(rest)
             try:
                 simulation.settle(max_seconds=2.0)
             except PhysicsExploded as error:
@@ -194,6 +222,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--counts", default="5,8,10")
     parser.add_argument("--minutes", type=float, default=None, help="stop starting scenes after this long; rerun to continue")
     parser.add_argument("--picture", type=Path, default=None, help="save a frame of the first successful grasp here")
+    parser.add_argument("--camera", choices=("stand", "hand"), default="stand", help="a static camera, or eye-in-hand")
     parser.add_argument("--target", action="store_true", help="target-driven picking: each attempt asks for one object by a pixel on it")
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s")

@@ -9,7 +9,7 @@ import pybullet
 import pytest
 from scipy.spatial.transform import Rotation
 
-from clients.jaco2.adapter import AdapterConfig, Calibration, Jaco2Adapter
+from clients.jaco2.adapter import AdapterConfig, Jaco2Adapter
 from clients.jaco2.kinematics import HOME_JOINTS, forward_kinematics
 from clients.jaco2.rosbridge import ExecutionAborted
 from clients.schemas import GraspOut
@@ -123,18 +123,21 @@ def test_euler_errors_compare_angles_as_the_driver_does():
     assert np.degrees(euler_errors(near, goal)).max() == pytest.approx(np.degrees(2 * np.pi - 6.2), abs=1e-6)
 
 
-@pytest.mark.parametrize("pick_target", [False, True], ids=["whole scene", "target by pixel"])
-def test_one_arm_episode_end_to_end_lifts_an_object(pick_target):
+@pytest.mark.parametrize(
+    "pick_target, camera", [(False, "stand"), (True, "stand"), (False, "hand")], ids=["whole scene", "target by pixel", "eye in hand"]
+)
+def test_one_arm_episode_end_to_end_lifts_an_object(pick_target, camera):
     """Service on loopback -> clients.http -> clients.jaco2 plan -> simulated arm -> a lifted mug
     (within 5 attempts, as in the clutter experiment's budget of 15 for a pile); by pixel, the
-    service's /grasps/0 names the mug."""
+    service's /grasps/0 names the mug; eye in hand, the capture is taken from the tool."""
     from clients.http import GraspClient
     from model.data.objects import scaled_mesh, usable_objects
     from model.data.render import random_albedos
     from model.data.scenes import TableSimulation, drop_objects
+    from model.evaluation.arm_experiment import camera_setup
     from model.evaluation.jaco2_sim import arm_attempt, service_source, world_from_arm_base
     from model.geometry.camera import D435_NOMINAL
-    from model.geometry.frames import invert_transform, look_at
+    from model.geometry.frames import look_at
     from service.app import create_app
     from service.core import Settings
     from tests.service.service_helpers import ServerThread
@@ -145,13 +148,14 @@ def test_one_arm_episode_end_to_end_lifts_an_object(pick_target):
         drop_objects(simulation, [mug], rng)
         albedos = random_albedos(rng, 1)
         arm = SimulatedJaco2(simulation.client, world_from_arm_base())
-        stand = Calibration("fixed", invert_transform(world_from_arm_base()) @ look_at(np.array([-0.3, 0.35, 0.55]), np.zeros(3)))
+        calibration, rest = camera_setup(camera, arm.world_from_base, look_at(np.array([-0.3, 0.35, 0.55]), np.zeros(3)))
         adapter = Jaco2Adapter(AdapterConfig(table_height=0.0))
         scene = lambda: ([scaled_mesh(mug).transform(pose) for pose in simulation.poses()], albedos)  # noqa: E731
         attempts = []
         for _ in range(5):
+            arm.reset(rest)
             attempt = arm_attempt(
-                service_source(client), simulation, arm, adapter, stand, D435_NOMINAL[(640, 480)], scene, rng, pick_target
+                service_source(client), simulation, arm, adapter, calibration, D435_NOMINAL[(640, 480)], scene, rng, pick_target
             )
             attempts.append(attempt)
             if attempts[-1].outcome == "success":
