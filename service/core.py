@@ -8,6 +8,7 @@ objects; the front ends only translate transports and errors.
 from __future__ import annotations
 
 import asyncio
+import ctypes
 import hashlib
 import hmac
 import json
@@ -164,6 +165,20 @@ class Metrics:
         ProcessCollector(registry=self.registry)  # process_resident_memory_bytes and friends
 
 
+def _heap_trimmer():
+    """glibc's malloc_trim, or nothing where the C library has none (musl)."""
+    trim = getattr(ctypes.CDLL(None), "malloc_trim", None)
+    if trim is None:
+        return lambda: None
+    trim.argtypes, trim.restype = [ctypes.c_size_t], ctypes.c_int
+    return lambda: trim(0)
+
+
+# Each request's arrays and tensors differ in size from the last one's; glibc keeps the freed
+# pages, so without handing them back the resident size creeps up over hours of requests.
+release_free_heap = _heap_trimmer()
+
+
 def scene_hash(request: GraspRequest) -> str:
     """The id of an observation: its decoded files and its other fields, however they were encoded."""
     digest = hashlib.sha256(request.model_dump_json(exclude={"depth", "color", "points"}).encode())
@@ -275,10 +290,12 @@ class GraspService:
                 self._in_flight -= 1
                 self.metrics.queue_depth.set(self._in_flight)
             self._slots.release()
+            release_free_heap()
 
         future = self.executor.submit(function, *args)
+        answer = asyncio.wrap_future(future)  # first, so that the answer does not wait for the heap trim
         future.add_done_callback(release)  # the slot frees when the work ends, even after a timeout
-        return await asyncio.wait_for(asyncio.wrap_future(future), timeout=self.settings.request_timeout_s)
+        return await asyncio.wait_for(answer, timeout=self.settings.request_timeout_s)
 
     # -- scenes -------------------------------------------------------------------------------
     def _remember(self, scene_id: str, scene: CachedScene) -> None:

@@ -53,7 +53,15 @@ from model.data.scenes import PhysicsExploded, TableSimulation
 from model.evaluation.jaco2_sim import GraspSource, SimulatedJaco2, arm_attempt, method_source, service_source, world_from_arm_base
 from model.evaluation.methods import make_method
 from model.evaluation.records import CsvLog
-from model.evaluation.simulation import ATTEMPT_COLUMNS, ExperimentConfig, remove_fallen, run_experiment, set_up_pile, summarize_attempts
+from model.evaluation.simulation import (
+    ATTEMPT_COLUMNS,
+    ExperimentConfig,
+    Pile,
+    remove_fallen,
+    run_experiment,
+    set_up_pile,
+    summarize_attempts,
+)
 from model.geometry.frames import invert_transform
 from model.geometry.gripper import load_gripper
 
@@ -134,7 +142,7 @@ def run_arm_scene(
             }
             if attempt.lifted_body is not None:
                 if picture is not None and not picture.exists():
-                    save_picture(simulation, arm, picture)
+                    save_picture(simulation, arm, pile, picture)
                 simulation.remove(attempt.lifted_body)
             arm.reset(rest)
             try:
@@ -151,16 +159,21 @@ def run_arm_scene(
                 return
 
 
-def save_picture(simulation: TableSimulation, arm: SimulatedJaco2, path: Path, size: tuple[int, int] = (640, 480)) -> None:
+def save_picture(simulation: TableSimulation, arm: SimulatedJaco2, pile: Pile, path: Path, size: tuple[int, int] = (640, 480)) -> None:
     """A rendered frame (PyBullet's software renderer) of the arm holding what it lifted."""
     from PIL import Image
 
+    client = simulation.client
+    for link in range(-1, pybullet.getNumJoints(arm.body, physicsClientId=client)):
+        colour = (0.1, 0.1, 0.1, 1.0) if link in arm.finger_joints else (0.35, 0.37, 0.42, 1.0)
+        pybullet.changeVisualShape(arm.body, link, rgbaColor=colour, physicsClientId=client)
+    pybullet.changeVisualShape(simulation.table, -1, rgbaColor=(*pile.table_albedo[:3], 1.0), physicsClientId=client)
+    for body in simulation.bodies:
+        pybullet.changeVisualShape(body, -1, rgbaColor=(*pile.placed[body][1][:3], 1.0), physicsClientId=client)
     target = arm.world_from_base @ arm.tool_pose()
-    view = pybullet.computeViewMatrix([0.55, -0.75, 0.6], target[:3, 3].tolist(), [0, 0, 1], physicsClientId=simulation.client)
-    projection = pybullet.computeProjectionMatrixFOV(50, size[0] / size[1], 0.05, 5.0, physicsClientId=simulation.client)
-    _, _, rgba, _, _ = pybullet.getCameraImage(
-        *size, view, projection, renderer=pybullet.ER_TINY_RENDERER, physicsClientId=simulation.client
-    )
+    view = pybullet.computeViewMatrix([0.45, -0.6, 0.55], target[:3, 3].tolist(), [0, 0, 1], physicsClientId=client)
+    projection = pybullet.computeProjectionMatrixFOV(55, size[0] / size[1], 0.05, 5.0, physicsClientId=client)
+    _, _, rgba, _, _ = pybullet.getCameraImage(*size, view, projection, renderer=pybullet.ER_TINY_RENDERER, physicsClientId=client)
     path.parent.mkdir(parents=True, exist_ok=True)
     partial = path.with_suffix(".partial.png")
     Image.fromarray(np.asarray(rgba, np.uint8).reshape(size[1], size[0], 4)[..., :3]).save(partial)
