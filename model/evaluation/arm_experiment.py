@@ -53,6 +53,7 @@ from model.data.scenes import PhysicsExploded, TableSimulation
 from model.evaluation.jaco2_sim import GraspSource, SimulatedJaco2, arm_attempt, method_source, service_source, world_from_arm_base
 from model.evaluation.methods import make_method
 from model.evaluation.records import CsvLog
+from model.evaluation.report import PAPER_ROBOT
 from model.evaluation.simulation import (
     ATTEMPT_COLUMNS,
     ExperimentConfig,
@@ -72,6 +73,8 @@ ARM_COLUMNS = [c for c in ATTEMPT_COLUMNS if c not in ("plan_seconds", "scene_do
     "reason",
     "collided",
     "seconds",
+    "target",
+    "picked_target",
     "scene_done",
 ]
 SCENE_ENDING = ("no grasp", "rejected")  # whole-scene picking: nothing the arm could do with what it was given
@@ -227,6 +230,42 @@ def summarize_arm(rows: list[dict[str, str]]) -> dict[tuple[str, int], dict[str,
     return table
 
 
+OUTCOMES = ("success", "no grasp", "rejected", "aborted", "collision", "slip")
+
+
+def arm_report(arm_rows: list[dict[str, str]], floating_rows: list[dict[str, str]], command: str) -> str:
+    """Markdown: the arm's figures beside the floating gripper's on the same piles (by method and
+    object count, ``_target`` / ``_hand`` runs beside their method's), the paper's, and the share of
+    the arm's attempts that ended in each outcome."""
+    arm, floating = summarize_arm(arm_rows), summarize_attempts(floating_rows)
+    lines = [
+        f"Made by `{command}`; the floating gripper's rows are `docs/evaluation/attempts.csv`.",
+        "",
+        "| method | objects | scenes | arm success | arm completion | floating success | floating completion | s per attempt (median) |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for (method, count), figures in sorted(arm.items()):
+        base = floating.get((method.split("_target")[0].split("_hand")[0], count), {})
+        cells = [
+            f"{100 * figures['success_rate']:.1f}%",
+            f"{100 * figures['completion_rate']:.1f}%",
+            f"{100 * base['success_rate']:.1f}%" if base else "-",
+            f"{100 * base['completion_rate']:.1f}%" if base else "-",
+        ]
+        lines.append(
+            f"| {method} | {count} | {figures['scenes']} | " + " | ".join(cells) + f" | {figures['median seconds per attempt']:.1f} |"
+        )
+    for name, (success, completion) in PAPER_ROBOT.items():
+        lines.append(f"| {name} | 5/8/10 | 9 | {success:.1f}% | {completion:.1f}% | | | |")
+    lines += ["", "Share of the arm's attempts by outcome:", "", "| method | objects | " + " | ".join(OUTCOMES) + " | target picked |"]
+    lines.append("|---|---|" + "---|" * (len(OUTCOMES) + 1))
+    for (method, count), figures in sorted(arm.items()):
+        shares = " | ".join(f"{100 * figures.get(f'share {outcome}', 0.0):.0f}%" for outcome in OUTCOMES)
+        target = figures.get("target share of successes")
+        lines.append(f"| {method} | {count} | {shares} | {'' if target is None else f'{100 * target:.0f}% of successes'} |")
+    return "\n".join(lines) + "\n"
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m model.evaluation.arm_experiment", description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=Path("results/arm"))
@@ -236,6 +275,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--minutes", type=float, default=None, help="stop starting scenes after this long; rerun to continue")
     parser.add_argument("--picture", type=Path, default=None, help="save a frame of the first successful grasp here")
     parser.add_argument("--camera", choices=("stand", "hand"), default="stand", help="a static camera, or eye-in-hand")
+    parser.add_argument("--report", type=Path, default=None, help="write the markdown comparison here")
+    parser.add_argument("--floating", type=Path, default=Path("docs/evaluation/attempts.csv"), help="the floating gripper's attempts")
     parser.add_argument("--target", action="store_true", help="target-driven picking: each attempt asks for one object by a pixel on it")
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s")
@@ -260,6 +301,12 @@ def main(argv: list[str] | None = None) -> int:
         run_experiment(attempts, players, config, deadline)
     for (method, count), figures in summarize_arm(attempts.rows()).items():
         print(method, count, {name: round(value, 3) for name, value in figures.items()})
+    if args.report is not None:
+        floating = CsvLog(args.floating, ATTEMPT_COLUMNS).rows() if args.floating.exists() else []
+        command = "python -m model.evaluation.arm_experiment " + " ".join(argv if argv is not None else sys.argv[1:])
+        partial = args.report.with_suffix(".partial")
+        partial.write_text(arm_report(attempts.rows(), floating, command))
+        partial.replace(args.report)
     return 0
 
 

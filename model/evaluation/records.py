@@ -31,9 +31,9 @@ class CsvLog:
             return [row for row in csv.DictReader(stream) if None not in row.values() and len(row) == len(self.columns)]
 
     def append(self, **values) -> None:
-        missing = set(self.columns) - set(values)
-        if missing:
-            raise ValueError(f"{self.path}: row lacks {sorted(missing)}")
+        missing, unknown = set(self.columns) - set(values), set(values) - set(self.columns)
+        if missing or unknown:
+            raise ValueError(f"{self.path}: row lacks {sorted(missing)} / has columns the log does not: {sorted(unknown)}")
         line = ",".join(_cell(values[column]) for column in self.columns) + "\n"
         with open(self.path, "a", newline="") as stream:
             stream.write(line)

@@ -270,6 +270,10 @@ def test_attempt_log_resumes_and_ignores_unfinished_runs(tmp_path):
     assert table[("m", 5)] == {"scenes": 1, "placed": 4, "attempts": 1, "success_rate": 1.0, "completion_rate": 0.25}
     with pytest.raises(ValueError, match="columns"):
         CsvLog(log.path, ["other"])
+    with pytest.raises(ValueError, match="lacks"):
+        log.append(run="c", attempt=0, proposed=1, success=0, **row)
+    with pytest.raises(ValueError, match="the log does not.*'target'"):  # a value with no column is not dropped silently
+        log.append(run="c", attempt=0, proposed=1, success=0, scene_done=1, target="mug", **row)
 
 
 def test_ablation_variants_are_configurations(tmp_path):

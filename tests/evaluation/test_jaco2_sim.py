@@ -218,3 +218,9 @@ def test_an_arm_scene_writes_a_row_per_attempt_and_resumes(tmp_path):
     )
     run_experiment(log, players, config)  # finished: nothing is redone
     assert len(log.rows()) == len(rows)
+    whole_scene = players["geometric"].args[0]
+    any_object = lambda frame, base_from_camera, pixel: whole_scene(frame, base_from_camera, None)  # noqa: E731 - ignores the target
+    run_experiment(log, {"stand-in_target": functools.partial(run_arm_scene, any_object, config=config, pick_target=True)}, config)
+    targeted = [row for row in log.rows() if row["method"] == "stand-in_target"]
+    assert targeted and all(row["target"] != "" for row in targeted)
+    assert all(row["picked_target"] == str(int(row["object"] == row["target"] and row["success"] == "1")) for row in targeted)
