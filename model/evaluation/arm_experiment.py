@@ -280,6 +280,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--target", action="store_true", help="target-driven picking: each attempt asks for one object by a pixel on it")
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s")
+    logging.getLogger("httpx").setLevel(logging.WARNING)  # not a line per request
     methods = [name.strip() for name in args.methods.split(",") if name.strip()]
     unknown = sorted(set(methods) - {"sscl", "geometric"})
     if unknown:
