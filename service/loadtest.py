@@ -9,9 +9,9 @@ target query on the scene it got back, a hostile request and a client that hangs
 answer. Every request has the outcomes it may deliberately get (a 503 with Retry-After under
 load, the named 4xx of a hostile case, a 404 naming ``scene_id`` once the cache has evicted a
 scene); anything else, and every 5xx, is a failure. Reports throughput, p50/p99 latency of the
-200s, the counts per kind and outcome, and the server's resident memory (from /metrics): after
-the first minute, at the end and its peak. Exits 1 on any failure, or when the memory at the end
-is more than 10 % above its value after the first minute (the soak's leak check).
+200s, the counts per kind and outcome, and the server's resident memory (from /metrics, once a
+second): the median of each minute and the peak. Exits 1 on any failure, or when the last
+minute's median is more than 10 % above the second minute's (the soak's leak check).
 """
 
 from __future__ import annotations
@@ -36,7 +36,7 @@ from clients.schemas import GraspOptions
 from model.data.views import load_view, view_paths
 
 SAMPLE = Path(__file__).resolve().parents[1] / "tests" / "data" / "sample"
-SETTLE_SECONDS = 60.0  # the memory reference is taken after this much of the run
+SETTLE_SECONDS = 60.0  # the memory reference is the minute after this much of the run
 MEMORY_GROWTH_LIMIT = 0.10
 
 
@@ -199,20 +199,24 @@ def main(argv: list[str] | None = None) -> int:
         print(f"FAILURES {len(failures)}: {sorted(set(failures))}")
         status = 1
     if memory:
-        settled = [rss for at, rss in memory if at >= min(SETTLE_SECONDS, memory[-1][0])]
-        reference, final, peak = settled[0], memory[-1][1], max(rss for _, rss in memory)
-        growth = final / reference - 1.0
+        # A sample catches whatever is in flight then (up to ~150 MB a request), so the leak check
+        # compares medians of whole minutes: the second minute against the last one.
+        times, rss = np.array([at for at, _ in memory]), np.array([value for _, value in memory])
+        end = times[-1]
+        second_minute = rss[(times >= SETTLE_SECONDS) & (times < 2 * SETTLE_SECONDS)]
+        last_minute = rss[times >= end - SETTLE_SECONDS]
+        minutes = [np.median(rss[(times >= start) & (times < start + SETTLE_SECONDS)]) for start in np.arange(0.0, end, SETTLE_SECONDS)]
         print(
-            f"server RSS after {min(SETTLE_SECONDS, memory[-1][0]):.0f} s {reference / 2**20:.0f} MB, at the end {final / 2**20:.0f} MB ({100 * growth:+.1f} %), peak {peak / 2**20:.0f} MB"
+            "server RSS, median of each minute: "
+            + ", ".join(f"{value / 2**20:.0f}" for value in minutes)
+            + f" MB; peak {rss.max() / 2**20:.0f} MB"
         )
-        times = np.array([at for at, _ in memory])
-        marks = np.arange(SETTLE_SECONDS, times[-1], SETTLE_SECONDS)
-        minutes = [memory[int(np.searchsorted(times, mark))][1] for mark in marks]
-        if len(minutes) > 1:
-            print("server RSS at each minute from the first: " + ", ".join(f"{rss / 2**20:.0f}" for rss in minutes) + " MB")
-        if elapsed >= 2 * SETTLE_SECONDS and growth > MEMORY_GROWTH_LIMIT:
-            print(f"FAILURE: memory grew more than {100 * MEMORY_GROWTH_LIMIT:.0f} % after the first minute")
-            status = 1
+        if elapsed >= 3 * SETTLE_SECONDS and len(second_minute) and len(last_minute):
+            growth = np.median(last_minute) / np.median(second_minute) - 1.0
+            print(f"last minute against the second: {100 * growth:+.1f} %")
+            if growth > MEMORY_GROWTH_LIMIT:
+                print(f"FAILURE: memory grew more than {100 * MEMORY_GROWTH_LIMIT:.0f} % after the first minute")
+                status = 1
     return status
 
 
