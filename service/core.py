@@ -23,12 +23,10 @@ from pathlib import Path
 import numpy as np
 import torch
 from prometheus_client import CollectorRegistry, Counter, Gauge, Histogram, ProcessCollector
-from scipy.spatial.transform import Rotation
 
 from clients.schemas import (
     Box2D,
     Box3D,
-    GraspOut,
     GraspRequest,
     GraspResponse,
     InstanceOut,
@@ -39,6 +37,7 @@ from model.geometry.camera import Intrinsics
 from model.geometry.gripper import gripper_from_metadata, load_gripper
 from model.net.checkpoint import BUNDLED_WEIGHTS, load_network, read_metadata
 from model.net.network import parameter_count
+from model.pipeline.grasp_out import grasp_outs
 from model.pipeline.observation import InvalidObservation, Observation, Workspace
 from model.pipeline.planner import GraspPlanner, OperatingPoint, PlannerOptions, PlanResult
 from service.decoding import DEFAULT_MAX_PIXELS, check_pixels, decode_color, decode_depth, decode_points
@@ -384,30 +383,7 @@ class GraspService:
 
     # -- responses ----------------------------------------------------------------------------
     def response(self, scene_id: str, scene: CachedScene, result: PlanResult) -> GraspResponse:
-        grasps = result.grasps
-        quaternions = Rotation.from_matrix(grasps.rotations).as_quat() if len(grasps) else np.zeros((0, 4))
-        base = scene.camera_pose
-        out = []
-        for index in range(len(grasps)):  # building response objects: one per returned grasp (<= max_grasps)
-            rotation, translation = grasps.rotations[index], grasps.translations[index]
-            entry = dict(
-                instance_id=int(grasps.object_ids[index]),
-                score=float(grasps.scores[index]),
-                collision_free_probability=float(result.collision_free[index]),
-                graspable_probability=float(result.graspable[index]),
-                width=float(grasps.widths[index]),
-                depth=float(grasps.depths[index]),
-                height=float(grasps.heights[index]),
-                translation=tuple(translation.tolist()),
-                rotation=tuple(map(tuple, rotation.tolist())),
-                quaternion=tuple(quaternions[index].tolist()),
-                approach=tuple(rotation[:, 0].tolist()),
-                closing=tuple(rotation[:, 1].tolist()),
-            )
-            if base is not None:
-                entry["translation_base"] = tuple((base[:3, :3] @ translation + base[:3, 3]).tolist())
-                entry["rotation_base"] = tuple(map(tuple, (base[:3, :3] @ rotation).tolist()))
-            out.append(GraspOut(**entry))
+        out = grasp_outs(result.grasps, result.collision_free, result.graspable, scene.camera_pose)
         instances = []
         for instance in result.instances:
             box = None
@@ -427,7 +403,7 @@ class GraspService:
         return GraspResponse(
             scene_id=scene_id,
             model=self.model_info,
-            base_frame_included=base is not None,
+            base_frame_included=scene.camera_pose is not None,
             instances=instances,
             grasps=out,
             reason=result.reason,

@@ -44,7 +44,7 @@ from clients.jaco2.rosbridge import ExecutionAborted
 from clients.schemas import GraspOptions, GraspOut
 from model.evaluation.methods import Frame, Method
 from model.geometry.frames import invert_transform
-from model.geometry.grasp import GraspSet
+from model.pipeline.grasp_out import grasp_outs
 
 LINK_RADIUS = 0.04  # m, the capsules of the arm (the real links are 0.07-0.09 m across)
 LINK_MASS = 0.6  # kg per link; the joints are position-controlled, so masses only shape contacts
@@ -414,34 +414,10 @@ def method_source(method: Method, max_grasps: int = 50) -> GraspSource:
             raise ValueError("this method has no instances: it cannot pick a target")
         grasps = method(frame)
         order = np.argsort(-grasps.scores)[:max_grasps]
-        return grasp_outs(grasps[order], base_from_camera)
+        best = grasps[order]
+        return grasp_outs(best, np.ones(len(best)), base_from_camera=base_from_camera)
 
     return propose
-
-
-def grasp_outs(grasps: GraspSet, base_from_camera: np.ndarray) -> list[GraspOut]:
-    """Camera-frame grasps as the response's ``GraspOut`` rows, base-frame poses included."""
-    base_rotations = base_from_camera[:3, :3] @ grasps.rotations
-    base_translations = grasps.translations @ base_from_camera[:3, :3].T + base_from_camera[:3, 3]
-    quaternions = Rotation.from_matrix(grasps.rotations).as_quat() if len(grasps) else np.zeros((0, 4))
-    return [
-        GraspOut(
-            instance_id=int(grasps.object_ids[i]),
-            score=float(grasps.scores[i]),
-            collision_free_probability=1.0,
-            width=float(grasps.widths[i]),
-            depth=float(grasps.depths[i]),
-            height=float(grasps.heights[i]),
-            translation=tuple(grasps.translations[i].tolist()),
-            rotation=tuple(map(tuple, grasps.rotations[i].tolist())),
-            quaternion=tuple(quaternions[i].tolist()),
-            approach=tuple(grasps.rotations[i][:, 0].tolist()),
-            closing=tuple(grasps.rotations[i][:, 1].tolist()),
-            translation_base=tuple(base_translations[i].tolist()),
-            rotation_base=tuple(map(tuple, base_rotations[i].tolist())),
-        )
-        for i in range(len(grasps))
-    ]
 
 
 @dataclass
