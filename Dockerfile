@@ -1,6 +1,7 @@
-# sscl-grasp service image: CPU torch, Open3D's system libraries, the bundled weights baked in.
-# Installs requirements/serve.lock, the serving pins `make` installs too, so the two cannot drift;
-# nothing for training, evaluation or tests.
+# sscl-grasp service image: CPU torch and the bundled weights baked in. Installs
+# requirements/serve.lock, the serving pins `make` installs too, so the two cannot drift; nothing
+# for training, evaluation or tests. Serving needs no system package beyond the base: Open3D (and
+# the libGL it links) is the data engine's, and torch brings its own OpenMP.
 #   docker build --build-arg TORCH_INDEX_URL=<PyTorch CPU wheel index> -t sscl-grasp .
 #   docker run -p 8000:8000 sscl-grasp
 FROM python:3.11-slim
@@ -11,12 +12,6 @@ ENV PIP_NO_CACHE_DIR=1 PYTHONDONTWRITEBYTECODE=1 PYTHONUNBUFFERED=1 \
     SSCL_HOST=0.0.0.0 SSCL_PORT=8000
 
 WORKDIR /app
-COPY scripts/install-system-deps.sh scripts/
-# Mesa's drivers and the LLVM they link come with libgl1, but the service never opens a GL context
-# (Open3D only links libGL / libEGL): 160 MB the image does not need.
-RUN scripts/install-system-deps.sh && apt-get clean && rm -rf /var/lib/apt/lists/* \
- && rm -rf /usr/lib/x86_64-linux-gnu/dri /usr/lib/x86_64-linux-gnu/libLLVM-*.so* /usr/lib/x86_64-linux-gnu/libz3.so*
-
 COPY requirements/serve.lock requirements/
 COPY scripts/slim-site-packages.sh scripts/
 RUN test -n "$TORCH_INDEX_URL" || (echo "pass --build-arg TORCH_INDEX_URL=<PyTorch CPU wheel index>" >&2; exit 1) \

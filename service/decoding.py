@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import io
 import os
-import tempfile
 
 import numpy as np
-import open3d as o3d
+import plyfile
 from PIL import Image, UnidentifiedImageError
+from pypcd4 import PointCloud
 
 from model.pipeline.observation import InvalidObservation
 
@@ -89,6 +89,41 @@ def decode_color(data: bytes, field: str = "color", max_pixels: int = DEFAULT_MA
     return np.asarray(image.convert("RGB"))
 
 
+def _read_ply(data: bytes, field: str) -> tuple[np.ndarray, np.ndarray | None]:
+    """Vertices (x, y, z and, when present, red, green, blue) of an ASCII or binary PLY."""
+    try:
+        vertices = plyfile.PlyData.read(io.BytesIO(data))["vertex"]
+        names = {prop.name for prop in vertices.properties}
+        if not {"x", "y", "z"} <= names:
+            raise InvalidObservation(field, "PLY vertices need x, y and z properties")
+        points = np.stack([vertices[axis] for axis in "xyz"], axis=1).astype(np.float64)
+        colors = None
+        if {"red", "green", "blue"} <= names:
+            colors = np.stack([vertices[channel] for channel in ("red", "green", "blue")], axis=1).astype(np.float64)
+            if vertices["red"].dtype.kind == "f":  # float colours are 0-1
+                colors *= 255.0
+    except InvalidObservation:
+        raise
+    except Exception:  # plyfile raises several types for malformed files
+        raise InvalidObservation(field, "is not a readable .ply point cloud") from None
+    return points, colors
+
+
+def _read_pcd(data: bytes, field: str) -> tuple[np.ndarray, np.ndarray | None]:
+    """x, y, z and, when present, the packed rgb field of an ASCII, binary or compressed PCD."""
+    try:
+        cloud = PointCloud.from_fileobj(io.BytesIO(data))
+        if not {"x", "y", "z"} <= set(cloud.fields):
+            raise InvalidObservation(field, "PCD fields need x, y and z")
+        points = cloud.numpy(("x", "y", "z")).astype(np.float64)
+        colors = PointCloud.decode_rgb(cloud.numpy(("rgb",))[:, 0]).astype(np.float64) if "rgb" in cloud.fields else None
+    except InvalidObservation:
+        raise
+    except Exception:  # pypcd4 raises several types for malformed files
+        raise InvalidObservation(field, "is not a readable .pcd point cloud") from None
+    return points, colors
+
+
 def decode_points(data: bytes, filename: str = "points.npy", field: str = "points") -> tuple[np.ndarray, np.ndarray | None]:
     """(N, 3) points and optional (N, 3) uint8 colours from .npy, .ply or .pcd bytes."""
     suffix = os.path.splitext(filename)[1].lower() or ".npy"
@@ -98,14 +133,9 @@ def decode_points(data: bytes, filename: str = "points.npy", field: str = "point
             raise InvalidObservation(field, f"must be a numeric (N, 3) or (N, 6) array, got {array.dtype} {array.shape}")
         points, colors = array[:, :3].astype(np.float64), (array[:, 3:] if array.shape[1] == 6 else None)
     elif suffix in (".ply", ".pcd"):
-        with tempfile.NamedTemporaryFile(suffix=suffix) as handle:  # Open3D reads clouds from paths only
-            handle.write(data)
-            handle.flush()
-            cloud = o3d.io.read_point_cloud(handle.name)
-        points = np.asarray(cloud.points)
+        points, colors = (_read_ply if suffix == ".ply" else _read_pcd)(data, field)
         if len(points) == 0:
-            raise InvalidObservation(field, f"is not a readable {suffix} point cloud, or it is empty")
-        colors = np.asarray(cloud.colors) * 255.0 if cloud.has_colors() else None
+            raise InvalidObservation(field, f"is an empty {suffix} point cloud")
     else:
         raise InvalidObservation(field, f"unsupported point cloud format {suffix!r}; use .npy, .ply or .pcd")
     if len(points) > MAX_INPUT_POINTS:

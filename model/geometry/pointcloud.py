@@ -12,7 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import open3d as o3d
+from scipy.spatial import cKDTree
 
 from model.geometry.camera import Intrinsics, backproject
 from model.geometry.frames import transform_points
@@ -63,15 +63,20 @@ def normalized_coordinates(points: np.ndarray) -> np.ndarray:
 
 
 def estimate_normals(points: np.ndarray) -> np.ndarray:
-    """(N, 3) unit surface normals by local plane fits (Open3D), each turned toward the camera at
-    the origin; points without enough neighbours get the direction to the camera."""
-    cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points.astype(np.float64)))
-    cloud.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(radius=NORMAL_RADIUS, max_nn=NORMAL_NEIGHBOURS))
-    normals = np.asarray(cloud.normals)
+    """(N, 3) unit surface normals by local plane fits, each turned toward the camera at the
+    origin; points with fewer than 3 neighbours get the direction to the camera. A plane is fit to
+    each point's ``NORMAL_NEIGHBOURS`` nearest within ``NORMAL_RADIUS`` (Open3D's hybrid search):
+    the normal is its covariance's least eigenvector."""
+    points = np.asarray(points, np.float64)
+    distances, neighbours = cKDTree(points).query(points, k=NORMAL_NEIGHBOURS, distance_upper_bound=NORMAL_RADIUS)
+    found = np.isfinite(distances)  # a missing neighbour has index N and infinite distance
+    count = found.sum(axis=1)
+    gathered = np.vstack([points, np.zeros((1, 3))])[neighbours] * found[..., None]
+    mean = gathered.sum(axis=1) / np.maximum(count, 1)[:, None]
+    centred = (gathered - mean[:, None]) * found[..., None]
+    _, vectors = np.linalg.eigh(np.einsum("nki,nkj->nij", centred, centred))
     towards_camera = -points / np.maximum(np.linalg.norm(points, axis=1, keepdims=True), 1e-9)
-    normals = np.where(
-        np.isfinite(normals).all(axis=1, keepdims=True) & (np.linalg.norm(normals, axis=1, keepdims=True) > 0.5), normals, towards_camera
-    )
+    normals = np.where((count >= 3)[:, None], vectors[:, :, 0], towards_camera)
     flip = np.sum(normals * towards_camera, axis=1) < 0
     normals[flip] *= -1
     return normals.astype(np.float32)

@@ -18,8 +18,8 @@ from __future__ import annotations
 import warnings
 from dataclasses import dataclass
 
+import fpsample
 import numpy as np
-import open3d as o3d
 import torch
 from scipy.spatial import cKDTree
 from torch import nn
@@ -31,22 +31,16 @@ warnings.filterwarnings("ignore", message="Sparse CSR tensor support is in beta 
 def farthest_point_sample(xyz: torch.Tensor, count: int) -> torch.Tensor:
     """(B, N, 3) -> (B, count) indices of farthest-point samples, starting from index 0.
 
-    On the CPU each cloud goes through Open3D's C++ implementation (about 20x faster than a torch
-    loop of ``count`` steps); the point indices ride along in the normals channel, which Open3D
-    copies for the selected points. On CUDA the torch loop is fast enough.
+    On the CPU each cloud goes through fpsample's compiled exact sampler (much faster than a torch
+    loop of ``count`` steps), its indices sorted, as Open3D returned them when it did this job. On
+    CUDA the torch loop is fast enough.
     """
     batch, points, _ = xyz.shape
     if count >= points:
         return torch.arange(points, device=xyz.device).expand(batch, points).contiguous()
     if xyz.device.type == "cpu":
-        index_channel = np.repeat(np.arange(points, dtype=np.float64)[:, None], 3, axis=1)
-        chosen = []
-        for cloud in xyz.double().numpy():
-            legacy = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(cloud))
-            legacy.normals = o3d.utility.Vector3dVector(index_channel)
-            sampled = legacy.farthest_point_down_sample(count)
-            chosen.append(np.asarray(sampled.normals)[:, 0])
-        return torch.from_numpy(np.rint(np.stack(chosen)).astype(np.int64))
+        chosen = [np.sort(fpsample.fps_sampling(cloud, count, start_idx=0)) for cloud in xyz.float().numpy()]
+        return torch.from_numpy(np.stack(chosen).astype(np.int64))
     chosen = torch.zeros(batch, count, dtype=torch.long, device=xyz.device)
     nearest = torch.full((batch, points), float("inf"), device=xyz.device)
     rows = torch.arange(batch, device=xyz.device)
