@@ -33,12 +33,13 @@ def read_metadata(path: str | Path) -> dict:
     return {"network_config": json.loads(header.get("network_config", "{}")), **json.loads(header.get("metadata", "{}"))}
 
 
-def load_network(path: str | Path = BUNDLED_WEIGHTS, device: str | torch.device = "cpu") -> SSCLNet:
-    """The network stored at ``path``, in eval mode on ``device``."""
+def load_network(path: str | Path = BUNDLED_WEIGHTS, device: str | torch.device = "cpu", decoding: dict | None = None) -> SSCLNet:
+    """The network stored at ``path``, in eval mode on ``device``. ``decoding`` overrides network
+    configuration fields that change how outputs are read, not the weights (``choice_radius_deg``)."""
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"weights file {path} does not exist")
-    network = SSCLNet(NetworkConfig.from_dict(read_metadata(path)["network_config"]))
+    network = SSCLNet(NetworkConfig.from_dict({**read_metadata(path)["network_config"], **(decoding or {})}))
     network.load_state_dict(load_file(str(path), device="cpu"))
     return network.to(device).eval()
 

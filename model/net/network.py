@@ -13,7 +13,9 @@ FP[128,128,128], then its heads:
   With ``NetworkConfig.closing_bins`` = B > 0 as well, v_C is a choice too: MLP(131,128,B) logits
   over B angles of the jaw line about the chosen approach (180 deg / B apart, graspnet-baseline
   uses 12), measured from a reference axis that depends on the approach only
-  (``closing_reference``), since a regressed v_C averages a point's several good jaw lines;
+  (``closing_reference``), since a regressed v_C averages a point's several good jaw lines.
+  With ``NetworkConfig.choice_radius_deg`` > 0, each bin is picked by the probability within that
+  angle of it (``choose_bin``) instead of by its own;
 * collision: MLP(128,128,2) logits, class 1 = collision-free.
 
 Neighbours per ball: 32 at every level (PointNet++'s segmentation setting). At 20,000 points a
@@ -55,6 +57,8 @@ class NetworkConfig:
     normals: bool = False  # estimated surface normals as three more input features
     approach_bins: int = 0  # > 0: classify v_A over this many directions instead of regressing it
     closing_bins: int = 0  # > 0 (with approach_bins): classify v_C's angle about v_A over 180 deg
+    # > 0: a bin is chosen by the probability within this angle of it, not by its own (below)
+    choice_radius_deg: float = 0.0
     levels: tuple[LevelSpec, ...] = field(default=ENCODER_LEVELS)
 
     def __post_init__(self) -> None:
@@ -115,6 +119,23 @@ def closing_bin_angles(count: int, device: torch.device | None = None) -> torch.
     return (torch.arange(count, device=device) + 0.5) * (math.pi / count)
 
 
+def neighbourhood(angles: torch.Tensor, radius_deg: float) -> torch.Tensor:
+    """(K, K) 0/1 matrix of the bins within ``radius_deg`` of each other, from their pairwise
+    ``angles`` (radians). Probabilities (..., K) @ it sum each bin's neighbourhood."""
+    return (angles <= math.radians(radius_deg) + 1e-6).float()
+
+
+def choose_bin(logits: torch.Tensor, neighbours: torch.Tensor | None) -> torch.Tensor:
+    """The bin of each row of ``logits`` (..., K): the largest, or, with ``neighbours``, the one
+    whose neighbourhood holds the most probability. The losses reward probability anywhere near a
+    good grasp, so the mass is spread over neighbouring bins, and a lone peak beside a broad mode
+    is the worse pick (on 40 held-out views: 1.1 deg on v_A, 1.1 on v_C; docs/TRAINING.md)."""
+    logits = logits.detach()
+    if neighbours is None:
+        return logits.argmax(-1)
+    return (logits.softmax(-1) @ neighbours).argmax(-1)
+
+
 def head(outputs: int) -> PointMLP:
     """MLP(128, 128, outputs) on per-point 128-d decoder features."""
     return PointMLP([128, 128, 128, outputs], final_activation=False)
@@ -142,6 +163,16 @@ class SSCLNet(nn.Module):
                 self.closing_head = PointMLP([128 + 3, 128, 128, 3], final_activation=False)
             directions = torch.from_numpy(fibonacci_sphere(config.approach_bins)).float()
             self.register_buffer("approach_directions", directions, persistent=False)
+            approach_neighbours = closing_neighbours = None
+            if config.choice_radius_deg > 0:
+                approach_neighbours = neighbourhood(torch.arccos((directions @ directions.T).clamp(-1, 1)), config.choice_radius_deg)
+                if config.closing_bins:
+                    steps = torch.arange(config.closing_bins)
+                    apart = (steps[:, None] - steps[None]).abs()
+                    apart = torch.minimum(apart, config.closing_bins - apart) * (math.pi / config.closing_bins)  # 180 deg periodic
+                    closing_neighbours = neighbourhood(apart, config.choice_radius_deg)
+            self.register_buffer("approach_neighbours", approach_neighbours, persistent=False)
+            self.register_buffer("closing_neighbours", closing_neighbours, persistent=False)
         else:
             self.rotation_head = head(6)
         if config.segmentation:
@@ -188,12 +219,12 @@ class SSCLNet(nn.Module):
             rotation = self.rotation_head(grasp)
             return {"approach": rotation[..., :3], "closing": rotation[..., 3:]}
         logits = self.approach_head(grasp)
-        approach = self.approach_directions[logits.detach().argmax(-1)]
+        approach = self.approach_directions[choose_bin(logits, self.approach_neighbours)]
         conditioned = torch.cat([grasp, approach], dim=-1)
         if not self.config.closing_bins:
             return {"approach_logits": logits, "approach": approach, "closing": self.closing_head(conditioned)}
         closing_logits = self.closing_bin_head(conditioned)
-        angle = closing_bin_angles(self.config.closing_bins, grasp.device)[closing_logits.detach().argmax(-1)]
+        angle = closing_bin_angles(self.config.closing_bins, grasp.device)[choose_bin(closing_logits, self.closing_neighbours)]
         u, w = closing_reference(approach)
         closing = torch.cos(angle)[..., None] * u + torch.sin(angle)[..., None] * w
         return {"approach_logits": logits, "approach": approach, "closing_logits": closing_logits, "closing": closing}

@@ -26,7 +26,7 @@ from torch.utils.data import DataLoader  # noqa: E402
 from model.data.views import view_paths  # noqa: E402
 from model.geometry.gripper import gripper_from_metadata  # noqa: E402
 from model.net.checkpoint import BUNDLED_WEIGHTS, load_network, read_metadata, save_weights  # noqa: E402
-from model.net.network import parameter_count  # noqa: E402
+from model.net.network import SSCLNet, parameter_count  # noqa: E402
 from model.training.dataset import ViewDataset  # noqa: E402
 from model.training.train import validate  # noqa: E402
 
@@ -82,9 +82,9 @@ def figure_table(figures: dict[int, dict[str, float]]) -> list[str]:
     return lines
 
 
-def bundle(weights: Path, operating_point: dict) -> None:
-    """Copy ``weights`` into the package with the calibrated operating point in its metadata."""
-    network = load_network(weights)
+def bundle(weights: Path, network: SSCLNet, operating_point: dict) -> None:
+    """Copy ``weights`` (loaded as ``network``, its decoding included) into the package with the
+    calibrated operating point in its metadata."""
     metadata = read_metadata(weights)
     metadata.pop("network_config")
     gripper = gripper_from_metadata(metadata).as_dict()
@@ -101,13 +101,20 @@ def main(argv: list[str] | None = None) -> int:
         default="python -m model.training.train --config model/config/train_cpu.yaml",
         help="the training command of the run, for the card",
     )
+    parser.add_argument(
+        "--choice-radius-deg",
+        type=float,
+        default=None,
+        help="pick approach and jaw-line bins by the probability within this angle (network.choice_radius_deg); default: as trained",
+    )
     args = parser.parse_args(argv)
     torch.set_num_threads(2)
     out = BUNDLED_WEIGHTS.parent
     out.mkdir(parents=True, exist_ok=True)
     weights = args.run / "weights.safetensors"
     metadata = read_metadata(weights)
-    network = load_network(weights)
+    decoding = {} if args.choice_radius_deg is None else {"choice_radius_deg": args.choice_radius_deg}
+    network = load_network(weights, decoding=decoding)
     paths = view_paths(args.val)[: args.val_views]
     baseline_width = metadata.get("train_width_mean_m") or 0.05
     figures = {
@@ -126,7 +133,7 @@ def main(argv: list[str] | None = None) -> int:
         "graspable_threshold": round(figures[DENSITIES[0]][f"graspable_threshold_at_recall_{OPERATING_RECALL}"], 4),
         "collision_threshold": 0.5,
     }
-    bundle(weights, operating_point)
+    bundle(weights, network, operating_point)
     plot_losses(args.run / "losses.csv", out / "loss_curve.png")
     history = list(csv.DictReader(open(args.run / "validation.csv"))) if (args.run / "validation.csv").exists() else []
     config = metadata.get("train_config", {})
@@ -138,7 +145,9 @@ def main(argv: list[str] | None = None) -> int:
         f"- Recipe (docs/TRAINING.md): {config.get('num_points')} points per view, batch {config.get('batch_size')}, "
         f"decoding {config.get('decode_points') or 'every'} points per view, labels `{config.get('loss', {}).get('labels', 'multi')}`, "
         f"Adam lr {config.get('lr')} (warm-up {config.get('warmup_steps')} steps, flat, cosine from {config.get('decay_start')} of the plan to {config.get('min_lr')}).",
-        f"- Command: `{args.train_command}`, then `python -m model.training.card --run {args.run} --val {args.val} --val-views {args.val_views}`"
+        f"- Command: `{args.train_command}`, then `python -m model.training.card --run {args.run} --val {args.val} --val-views {args.val_views}"
+        + (f" --choice-radius-deg {args.choice_radius_deg:g}" if decoding else "")
+        + "`"
         + (f" (started from `{config['init_weights']}` as it was then)" if config.get("init_weights") else "")
         + ".",
         f"- Steps {metadata.get('steps')} of {metadata.get('planned_steps')} planned, "

@@ -11,7 +11,7 @@ import pytest
 import torch
 
 from model.net.checkpoint import load_network, save_weights
-from model.net.network import NetworkConfig, SSCLNet, closing_bin_angles, closing_reference, parameter_count
+from model.net.network import NetworkConfig, SSCLNet, choose_bin, closing_bin_angles, closing_reference, parameter_count
 from model.net.pointnet2 import ball_query, farthest_point_sample, interpolate, three_nn
 from model.training.train import TrainConfig, train
 
@@ -174,6 +174,36 @@ def test_closing_bins_give_a_unit_jaw_line_normal_to_the_chosen_approach():
     assert torch.allclose(angle, closing_bin_angles(12)[outputs["closing_logits"].argmax(-1)], atol=1e-4)
     with pytest.raises(ValueError, match="approach_bins"):
         NetworkConfig(closing_bins=12)
+
+
+def test_a_bin_is_chosen_by_the_probability_around_it():
+    # a lone peak at bin 0 (0.3) beside a broad mode over bins 2-4 (0.23 each)
+    logits = torch.log(torch.tensor([[0.30, 0.01, 0.23, 0.23, 0.23]]))
+    bins = torch.arange(5.0)
+    neighbours = (bins[:, None] - bins[None]).abs() <= 1
+    assert choose_bin(logits, None).item() == 0
+    assert choose_bin(logits, neighbours.float()).item() == 3
+
+
+def test_choice_radius_sets_each_bins_neighbourhood_and_picks_from_it():
+    torch.manual_seed(0)
+    network = SSCLNet(NetworkConfig(approach_bins=300, closing_bins=12, choice_radius_deg=20.0)).eval()
+    approach_neighbours, closing_neighbours = network.approach_neighbours, network.closing_neighbours
+    angles = torch.rad2deg(torch.arccos((network.approach_directions @ network.approach_directions.T).clamp(-1, 1)))
+    assert torch.equal(approach_neighbours.bool(), angles <= 20.0 + 1e-4)
+    assert 4 <= approach_neighbours.sum(1).median() <= 12  # 300 bins are about 12 deg apart
+    # jaw-line bins 15 deg apart over a periodic 180 deg: each bin, its two neighbours, 0 beside 11
+    assert closing_neighbours[0].nonzero().flatten().tolist() == [0, 1, 11]
+    assert torch.equal(closing_neighbours.sum(1), torch.full((12,), 3.0))
+    xyz = torch.rand(1, 512, 3) * 0.3 + torch.tensor([0.0, 0.0, 0.6])
+    outputs = network(xyz, torch.rand(1, 512, 6))
+    chosen = choose_bin(outputs["approach_logits"], approach_neighbours)
+    assert torch.equal(outputs["approach"], network.approach_directions[chosen])
+    u, w = closing_reference(outputs["approach"])
+    closing = outputs["closing"]
+    angle = torch.remainder(torch.atan2((closing * w).sum(-1), (closing * u).sum(-1)), math.pi)
+    picked = closing_bin_angles(12)[choose_bin(outputs["closing_logits"], closing_neighbours)]
+    assert torch.allclose(angle, picked, atol=1e-4)
 
 
 @pytest.mark.slow
