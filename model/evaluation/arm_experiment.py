@@ -23,7 +23,8 @@ adapter refuses every proposed grasp (the arm can do nothing else there), or whe
 diverges. Outcomes: success, no grasp, rejected (the adapter's reason: unreachable, Euler-singular,
 outside the workspace, too close to the table, ...), aborted (the executor: IK, tolerance, stall),
 collision (an aborted or failed attempt in which the arm touched the table, or the pile with more
-than its fingers), slip (executed, nothing held).
+than its fingers), missed (executed, but the fingers closed on no object), slip (an object was
+between the fingers when they closed, none was held after the lift).
 
 Rows go to ``out/arm_attempts.csv`` as they happen; a rerun continues the scenes not finished.
 """
@@ -50,7 +51,15 @@ from clients.http import GraspClient
 from clients.jaco2.adapter import AdapterConfig, Calibration, Jaco2Adapter
 from clients.jaco2.kinematics import HOME_JOINTS, inverse_kinematics
 from model.data.scenes import PhysicsExploded, TableSimulation
-from model.evaluation.jaco2_sim import GraspSource, SimulatedJaco2, arm_attempt, method_source, service_source, world_from_arm_base
+from model.evaluation.jaco2_sim import (
+    ATTEMPT_OUTCOMES,
+    GraspSource,
+    SimulatedJaco2,
+    arm_attempt,
+    method_source,
+    service_source,
+    world_from_arm_base,
+)
 from model.evaluation.methods import make_method
 from model.evaluation.records import CsvLog
 from model.evaluation.report import PAPER_ROBOT
@@ -71,6 +80,7 @@ log = logging.getLogger(__name__)
 ARM_COLUMNS = [c for c in ATTEMPT_COLUMNS if c not in ("plan_seconds", "scene_done")] + [
     "outcome",
     "reason",
+    "gripped",
     "collided",
     "seconds",
     "target",
@@ -137,6 +147,7 @@ def run_arm_scene(
                 "outcome": attempt.outcome,
                 "reason": attempt.reason.replace(",", ";").replace("\n", " "),
                 "object": pile.placed[attempt.lifted_body][0].name if attempt.lifted_body is not None else "",
+                "gripped": pile.placed[attempt.gripped_body][0].name if attempt.gripped_body is not None else "",
                 "placed": len(pile.placed),
                 "collided": int(attempt.collided),
                 "seconds": attempt.seconds,
@@ -230,9 +241,6 @@ def summarize_arm(rows: list[dict[str, str]]) -> dict[tuple[str, int], dict[str,
     return table
 
 
-OUTCOMES = ("success", "no grasp", "rejected", "aborted", "collision", "slip")
-
-
 def arm_report(arm_rows: list[dict[str, str]], floating_rows: list[dict[str, str]], command: str) -> str:
     """Markdown: the arm's figures beside the floating gripper's on the same piles (by method and
     object count, ``_target`` / ``_hand`` runs beside their method's), the paper's, and the share of
@@ -257,10 +265,15 @@ def arm_report(arm_rows: list[dict[str, str]], floating_rows: list[dict[str, str
         )
     for name, (success, completion) in PAPER_ROBOT.items():
         lines.append(f"| {name} | 5/8/10 | 9 | {success:.1f}% | {completion:.1f}% | | | |")
-    lines += ["", "Share of the arm's attempts by outcome:", "", "| method | objects | " + " | ".join(OUTCOMES) + " | target picked |"]
-    lines.append("|---|---|" + "---|" * (len(OUTCOMES) + 1))
+    lines += [
+        "",
+        "Share of the arm's attempts by outcome:",
+        "",
+        "| method | objects | " + " | ".join(ATTEMPT_OUTCOMES) + " | target picked |",
+    ]
+    lines.append("|---|---|" + "---|" * (len(ATTEMPT_OUTCOMES) + 1))
     for (method, count), figures in sorted(arm.items()):
-        shares = " | ".join(f"{100 * figures.get(f'share {outcome}', 0.0):.0f}%" for outcome in OUTCOMES)
+        shares = " | ".join(f"{100 * figures.get(f'share {outcome}', 0.0):.0f}%" for outcome in ATTEMPT_OUTCOMES)
         target = figures.get("target share of successes")
         lines.append(f"| {method} | {count} | {shares} | {'' if target is None else f'{100 * target:.0f}% of successes'} |")
     return "\n".join(lines) + "\n"

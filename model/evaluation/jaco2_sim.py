@@ -248,6 +248,14 @@ class SimulatedJaco2:
     def clear_contacts(self) -> None:
         self.contacts = set()
 
+    def bodies_between_fingers(self) -> set[int]:
+        """The bodies that finger 1 and at least one of fingers 2 and 3 (its opposite side) touch now."""
+        touching = [
+            {point[2] for point in pybullet.getContactPoints(bodyA=self.body, linkIndexA=joint, physicsClientId=self.client)}
+            for joint in self.finger_joints
+        ]
+        return touching[0] & (touching[1] | touching[2])
+
     def collided(self, table: int, objects: list[int]) -> bool:
         """Whether, since clear_contacts, any link touched the table or the arm above the hand touched
         an object (the hand, palm and fingers, touching the pile is what grasping in clutter is)."""
@@ -340,12 +348,14 @@ class SimulationExecutor:
 
     def __init__(self, arm: SimulatedJaco2, tolerances: DriverTolerances = DriverTolerances()):
         self.arm, self.tolerances = arm, tolerances
+        self.between_fingers_at_close: set[int] = set()  # after the last finger step
 
     def execute(self, plan: Plan) -> list[str]:
         done = []
         for step in plan.steps:
             if step.kind == "fingers":
                 self.arm.close_fingers(turns_to_angle(step.goal["fingers"]["finger1"]))
+                self.between_fingers_at_close = self.arm.bodies_between_fingers()
             else:
                 self._move(step)
             done.append(step.name)
@@ -420,18 +430,25 @@ def method_source(method: Method, max_grasps: int = 50) -> GraspSource:
     return propose
 
 
+# How an attempt ends. "missed": the plan ran but no object was between the fingers when they
+# closed (touched by finger 1 and by finger 2 or 3: the grasp was off, or the approach pushed the
+# object away); "slip": one was, and none was held after the lift, the retreat and the hold.
+ATTEMPT_OUTCOMES = ("success", "no grasp", "rejected", "aborted", "collision", "missed", "slip")
+
+
 @dataclass
 class ArmAttempt:
     """One attempt of the closed loop: render -> grasp source -> adapter -> simulated arm."""
 
     grasps: int  # grasps proposed
-    outcome: str  # "success", "no grasp", "rejected", "aborted", "collision" or "slip"
+    outcome: str  # one of ATTEMPT_OUTCOMES
     reason: str  # for a failure, what the adapter, the executor or the check said
     steps_done: list[str]
     lifted_body: int | None
     collided: bool  # the arm touched the table, or the pile with more than its fingers
     seconds: float
     target_body: int | None = None  # the object asked for, when picking one
+    gripped_body: int | None = None  # the object between the fingers when they closed
 
 
 def target_pixel(instance: np.ndarray, index: int) -> tuple[int, int] | None:
@@ -486,11 +503,17 @@ def arm_attempt(
         else propose(Frame(view.depth, view.color, intrinsics, world_from_camera), base_from_camera, pixel)
     )
 
+    executor = SimulationExecutor(arm)
+
+    def gripped() -> int | None:
+        between = sorted(executor.between_fingers_at_close & set(simulation.bodies))
+        return between[0] if between else None
+
     def ended(outcome: str, reason: str = "", done: list[str] | None = None, body: int | None = None) -> ArmAttempt:
         collided = arm.collided(simulation.table, simulation.bodies)
-        if outcome in ("aborted", "slip") and collided:
+        if outcome in ("aborted", "missed", "slip") and collided:
             outcome, reason = "collision", f"{outcome}: {reason}".rstrip(": ")
-        return ArmAttempt(len(grasps), outcome, reason, done or [], body, collided, time.perf_counter() - started, target)
+        return ArmAttempt(len(grasps), outcome, reason, done or [], body, collided, time.perf_counter() - started, target, gripped())
 
     arm.clear_contacts()
     if not grasps:
@@ -499,7 +522,7 @@ def arm_attempt(
     if plan is None:
         return ended("rejected", rejected[0][1])
     try:
-        done = SimulationExecutor(arm).execute(plan)
+        done = executor.execute(plan)
     except ExecutionAborted as error:
         return ended("aborted", str(error))
     for _ in range(int(HOLD_SECONDS / SimulatedJaco2.TIME_STEP)):
@@ -512,4 +535,6 @@ def arm_attempt(
     ]
     if held:
         return ended("success", "", done, held[0])
-    return ended("slip", "nothing held after the lift", done)
+    if gripped() is None:
+        return ended("missed", "the fingers closed on no object", done)
+    return ended("slip", "held when the fingers closed, not after the lift", done)

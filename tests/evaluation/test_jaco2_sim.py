@@ -13,7 +13,14 @@ from clients.jaco2.adapter import AdapterConfig, Jaco2Adapter
 from clients.jaco2.kinematics import HOME_JOINTS, forward_kinematics
 from clients.jaco2.rosbridge import ExecutionAborted
 from clients.schemas import GraspOut
-from model.evaluation.jaco2_sim import SimulatedJaco2, SimulationExecutor, euler_errors, jaco2_urdf, turns_to_angle
+from model.evaluation.jaco2_sim import (
+    ATTEMPT_OUTCOMES,
+    SimulatedJaco2,
+    SimulationExecutor,
+    euler_errors,
+    jaco2_urdf,
+    turns_to_angle,
+)
 
 REFERENCE = Path(__file__).resolve().parents[3] / "shared" / "reference" / "kinova" / "j2n6s300.urdf"
 ARM_JOINTS = [f"j2n6s300_joint_{index}" for index in range(1, 7)]
@@ -211,8 +218,7 @@ def test_an_arm_scene_writes_a_row_per_attempt_and_resumes(tmp_path):
     run_experiment(log, players, config)
     rows = log.rows()
     assert 1 <= len(rows) <= 2 and rows[-1]["scene_done"] == "1"
-    outcomes = {"success", "no grasp", "rejected", "aborted", "collision", "slip"}
-    assert all(row["outcome"] in outcomes and float(row["seconds"]) > 0 for row in rows)
+    assert all(row["outcome"] in ATTEMPT_OUTCOMES and float(row["seconds"]) > 0 for row in rows)
     assert all(
         (row["success"] == "1") == (row["outcome"] == "success") and (row["object"] != "") == (row["success"] == "1") for row in rows
     )
