@@ -196,13 +196,20 @@ class SSCLNet(nn.Module):
         features = self.segmentation_decoder(geometry, encoded, rows)
         return {"semantic_logits": self.semantic_head(features), "embedding": self.embedding_head(features)}
 
-    def grasp_at(self, geometry: PointGeometry, encoded: list[torch.Tensor], rows: torch.Tensor | None = None) -> dict[str, torch.Tensor]:
-        """Grasp (and collision) outputs at every point, or only at flat ``rows`` into B * N."""
+    def grasp_at(
+        self,
+        geometry: PointGeometry,
+        encoded: list[torch.Tensor],
+        rows: torch.Tensor | None = None,
+        closing_about: torch.Tensor | None = None,
+    ) -> dict[str, torch.Tensor]:
+        """Grasp (and collision) outputs at every point, or only at flat ``rows`` into B * N;
+        ``closing_about``: see ``forward``."""
         grasp = self.grasp_decoder(geometry, encoded, rows)
         values = self.grasp_values_head(grasp)
         outputs = {
             "graspable_logits": self.graspable_head(grasp),
-            **self._rotation(grasp),
+            **self._rotation(grasp, closing_about),
             "width": values[..., 0],
             "depth": values[..., 1],
             "score": values[..., 2],
@@ -211,31 +218,42 @@ class SSCLNet(nn.Module):
             outputs["collision_free_logits"] = self.collision_head(self.collision_decoder(geometry, encoded, rows))
         return outputs
 
-    def _rotation(self, grasp: torch.Tensor) -> dict[str, torch.Tensor]:
+    def _rotation(self, grasp: torch.Tensor, closing_about: torch.Tensor | None = None) -> dict[str, torch.Tensor]:
         """v_A and v_C from the grasp features: regressed, or v_A the best of the approach bins and
-        v_C predicted (regressed or the best angle bin) given it (the same at training and
-        inference: no teacher forcing)."""
+        v_C predicted (regressed or the best angle bin) given it, or given ``closing_about`` where
+        that is a unit vector (training's teacher forcing; it is then returned as well)."""
         if not self.config.approach_bins:
             rotation = self.rotation_head(grasp)
             return {"approach": rotation[..., :3], "closing": rotation[..., 3:]}
         logits = self.approach_head(grasp)
         approach = self.approach_directions[choose_bin(logits, self.approach_neighbours)]
-        conditioned = torch.cat([grasp, approach], dim=-1)
+        about = approach
+        if closing_about is not None:
+            closing_about = closing_about.reshape(approach.shape)
+            about = torch.where(closing_about.norm(dim=-1, keepdim=True) > 0.5, closing_about, approach)
+        conditioned = torch.cat([grasp, about], dim=-1)
+        outputs = {"approach_logits": logits, "approach": approach}
+        if closing_about is not None:
+            outputs["closing_about"] = about
         if not self.config.closing_bins:
-            return {"approach_logits": logits, "approach": approach, "closing": self.closing_head(conditioned)}
+            return {**outputs, "closing": self.closing_head(conditioned)}
         closing_logits = self.closing_bin_head(conditioned)
         angle = closing_bin_angles(self.config.closing_bins, grasp.device)[choose_bin(closing_logits, self.closing_neighbours)]
-        u, w = closing_reference(approach)
+        u, w = closing_reference(about)
         closing = torch.cos(angle)[..., None] * u + torch.sin(angle)[..., None] * w
-        return {"approach_logits": logits, "approach": approach, "closing_logits": closing_logits, "closing": closing}
+        return {**outputs, "closing_logits": closing_logits, "closing": closing}
 
-    def forward(self, xyz: torch.Tensor, features: torch.Tensor, rows: torch.Tensor | None = None) -> dict[str, torch.Tensor]:
+    def forward(
+        self, xyz: torch.Tensor, features: torch.Tensor, rows: torch.Tensor | None = None, closing_about: torch.Tensor | None = None
+    ) -> dict[str, torch.Tensor]:
         """Every output at every point, (B, N, k); or, given ``rows`` (B, R) point indices, at those
         points only, (B, R, k). The encoder and the coarse decoder levels see the whole cloud either
-        way; training decodes a sample of points, since the last level is most of the cost."""
+        way; training decodes a sample of points, since the last level is most of the cost.
+        ``closing_about`` (B, N or R, 3): with approach bins, the approaches to predict v_C about
+        instead of the chosen ones where they are unit vectors (zero elsewhere)."""
         geometry, encoded = self.encode(xyz, features)
         flat = None if rows is None else (rows + torch.arange(len(rows), device=rows.device)[:, None] * xyz.shape[1]).reshape(-1)
-        outputs = self.grasp_at(geometry, encoded, flat)
+        outputs = self.grasp_at(geometry, encoded, flat, closing_about)
         if self.config.segmentation:
             outputs.update(self.segment(geometry, encoded, flat))
         if rows is not None:

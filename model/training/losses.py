@@ -63,6 +63,9 @@ class LossConfig:
     approach_bin_weight: float = 1.0
     closing_bin_radius_deg: float = 10.0  # with closing bins: positives around each jaw line
     closing_bin_weight: float = 1.0
+    # With approach bins: learn v_C about a good approach (a random valid candidate's, snapped to its
+    # bin) instead of the chosen one, which is outside every candidate's 15 deg for most points.
+    closing_teacher: bool = False
     segmentation: bool = True
     collision: bool = True
 
@@ -216,12 +219,25 @@ def closing_bin_loss(
     return positive_bin_loss(logits, positive.any(dim=1))
 
 
+def teacher_approaches(batch: dict[str, torch.Tensor], directions: torch.Tensor, generator: torch.Generator | None = None) -> torch.Tensor:
+    """(B, N, 3): for each point, the approach of one of its valid candidates drawn at random,
+    snapped to the nearest of ``directions`` (V, 3), the bins the network chooses from; zero where
+    a point has no valid candidate."""
+    valid = batch["cand_valid"].bool()
+    weights = valid.float().flatten(0, -2) + 1e-9  # rows without a candidate draw anything; masked below
+    drawn = torch.multinomial(weights, 1, generator=generator).reshape(valid.shape[:-1])
+    approach = batch["cand_approach"].gather(-2, drawn[..., None, None].expand(*drawn.shape, 1, 3))[..., 0, :]
+    snapped = directions[(approach @ directions.T).argmax(-1)]
+    return snapped * valid.any(-1, keepdim=True)
+
+
 def binned_rotation_loss(
     outputs: dict[str, torch.Tensor], targets: dict[str, torch.Tensor], graspable: torch.Tensor, config: LossConfig
 ) -> dict[str, torch.Tensor]:
     """Approach-bin, closing, width, depth and score terms of a network that classifies v_A."""
+    about = outputs.get("closing_about", outputs["approach"])[graspable].unsqueeze(1)  # what v_C was predicted about
     approach, closing = outputs["approach"][graspable].unsqueeze(1), outputs["closing"][graspable].unsqueeze(1)
-    nearness = (targets["approach"] * approach).sum(-1)
+    nearness = (targets["approach"] * about).sum(-1)
     terms = {
         "rot_bins": approach_bin_loss(
             outputs["approach_logits"][graspable], targets["approach"], targets["valid"], config.approach_bin_radius_deg
@@ -229,7 +245,7 @@ def binned_rotation_loss(
     }
     if "closing_logits" in outputs:
         terms["rot_closing_bins"] = closing_bin_loss(
-            outputs["closing_logits"][graspable], approach[:, 0], targets, config.approach_bin_radius_deg, config.closing_bin_radius_deg
+            outputs["closing_logits"][graspable], about[:, 0], targets, config.approach_bin_radius_deg, config.closing_bin_radius_deg
         ).mean()
         terms["rot"] = config.approach_bin_weight * terms["rot_bins"] + config.closing_bin_weight * terms["rot_closing_bins"]
         nearness = nearness + (targets["closing"] * closing).sum(-1).abs()

@@ -39,7 +39,7 @@ from model.net.checkpoint import load_network, load_training_state, save_trainin
 from model.net.network import NetworkConfig, SSCLNet, parameter_count
 from model.storage import atomic_save_json
 from model.training.dataset import AugmentConfig, ViewDataset
-from model.training.losses import LossConfig, head_losses, sscl_loss
+from model.training.losses import LossConfig, head_losses, sscl_loss, teacher_approaches
 from model.training.metrics import ValidationMetrics
 from model.training.schedule import StepSchedule, steps_for_budget
 
@@ -89,7 +89,10 @@ class TrainConfig:
 
     def loss_config(self) -> LossConfig:
         network = self.network_config()
-        return LossConfig(segmentation=network.segmentation, collision=network.collision, **self.loss)
+        loss = LossConfig(segmentation=network.segmentation, collision=network.collision, **self.loss)
+        if loss.closing_teacher and not network.approach_bins:
+            raise ValueError("loss.closing_teacher needs network.approach_bins: v_C is taught about a chosen approach bin")
+        return loss
 
 
 def _collect(sources: list[str]) -> list[Path]:
@@ -258,7 +261,9 @@ def optimize(
         batch = {k: v if k in ("xyz", "features") else at_rows(v, rows) for k, v in batch.items()}
     for group in optimizer.param_groups:
         group["lr"] = rate
-    terms = sscl_loss(model(batch["xyz"], batch["features"], rows), batch, loss_config)
+    network = getattr(model, "module", model)  # under DistributedDataParallel
+    closing_about = teacher_approaches(batch, network.approach_directions) if loss_config.closing_teacher else None
+    terms = sscl_loss(model(batch["xyz"], batch["features"], rows, closing_about=closing_about), batch, loss_config)
     if before_backward is not None:
         before_backward(terms)
     optimizer.zero_grad(set_to_none=True)

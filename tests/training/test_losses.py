@@ -21,6 +21,7 @@ from model.training.losses import (
     rotation_angle,
     rotation_matrices,
     sscl_loss,
+    teacher_approaches,
     weighted_cross_entropy,
 )
 
@@ -309,3 +310,57 @@ def test_closing_bin_loss_falls_back_to_the_nearest_candidate():
     angle = math.atan2(w[0, 1].item(), u[0, 1].item()) % math.pi
     best = int((closing_bin_angles(12) - angle).abs().argmin())
     assert closing_bin_loss(_confident(12, best), approach, targets, 15.0, 10.0).item() < 1e-6
+
+
+def test_teacher_approaches_draw_a_valid_candidate_snapped_to_its_bin():
+    directions = torch.from_numpy(fibonacci_sphere(300)).float()
+    generator = torch.Generator().manual_seed(0)
+    approaches = F.normalize(torch.randn(2, 5, 4, 3, generator=generator), dim=-1)
+    valid = torch.tensor([[True, False, True, False]] * 5 + [[False] * 4] * 5).reshape(2, 5, 4)
+    teacher = teacher_approaches({"cand_approach": approaches, "cand_valid": valid}, directions, generator)
+    assert torch.equal(teacher[1], torch.zeros(5, 3))  # no valid candidate: zero, the network's own choice
+    snapped = directions[(approaches @ directions.T).argmax(-1)]  # (2, 5, 4, 3)
+    for point in range(5):
+        drawn = [k for k in range(4) if torch.equal(teacher[0, point], snapped[0, point, k])]
+        assert drawn and all(valid[0, point, k] for k in drawn)
+    draws = torch.stack(
+        [teacher_approaches({"cand_approach": approaches, "cand_valid": valid}, directions, generator)[0, 0] for _ in range(40)]
+    )
+    assert len(torch.unique(draws, dim=0)) == 2  # both valid candidates are drawn, never the padding
+
+
+def test_closing_is_taught_about_the_given_approach_where_one_is_given():
+    from model.net.network import NetworkConfig, SSCLNet
+
+    torch.manual_seed(0)
+    network = SSCLNet(NetworkConfig(approach_bins=50, closing_bins=12)).eval()
+    xyz = torch.rand(1, 256, 3) * 0.3 + torch.tensor([0.0, 0.0, 0.6])
+    features = torch.rand(1, 256, 6)
+    teacher = torch.zeros(1, 256, 3)
+    teacher[0, :128] = network.approach_directions[7]
+    outputs = network(xyz, features, closing_about=teacher)
+    about = outputs["closing_about"]
+    assert torch.equal(about[0, :128], teacher[0, :128]) and torch.equal(about[0, 128:], outputs["approach"][0, 128:])
+    assert torch.allclose((about * outputs["closing"]).sum(-1), torch.zeros(1, 256), atol=1e-5)
+    assert "closing_about" not in network(xyz, features)
+
+
+def test_the_closing_loss_is_measured_about_the_taught_approach():
+    chosen, taught = torch.tensor([[0.0, 1.0, 0.0]]), F.normalize(torch.tensor([[1.0, 0.0, 1.0]]), dim=-1)
+    bin_index = 1  # 22.5 deg about the taught approach; about the chosen one the same line is at 45
+    jaw_line = _jaw_line(taught, closing_bin_angles(12)[bin_index].item())  # the candidate: about the taught approach
+    targets = {"approach": taught[:, None], "closing": jaw_line[:, None], "valid": torch.ones(1, 1, dtype=bool)}
+    targets.update({name: torch.zeros(1, 1) for name in ("width", "depth", "score")})
+    outputs = {
+        "approach_logits": torch.zeros(1, 1, 300),
+        "approach": chosen[None],
+        "closing_about": taught[None],
+        "closing_logits": _confident(12, bin_index)[None],
+        "closing": jaw_line[None],
+        **{name: torch.zeros(1, 1) for name in ("width", "depth", "score")},
+    }
+    mask = torch.ones(1, 1, dtype=bool)
+    taught_terms = grasp_pose_loss(outputs, targets, mask, LossConfig(closing_teacher=True))
+    untaught = {name: value for name, value in outputs.items() if name != "closing_about"}
+    assert taught_terms["rot_closing_bins"].item() < 1e-6
+    assert grasp_pose_loss(untaught, targets, mask, LossConfig())["rot_closing_bins"].item() > 1.0
