@@ -279,6 +279,18 @@ def arm_report(arm_rows: list[dict[str, str]], floating_rows: list[dict[str, str
     return "\n".join(lines) + "\n"
 
 
+def make_players(
+    sources: dict[str, GraspSource], config: ExperimentConfig, picture: Path | None = None, pick_target: bool = False, camera: str = "stand"
+) -> dict:
+    """One scene player per grasp source, named by the source and the mode (``sscl``,
+    ``sscl_target``, ``geometric_hand``, ...), so the modes' rows stay apart in one CSV."""
+    suffix = ("_target" if pick_target else "") + ("_hand" if camera == "hand" else "")
+    return {
+        name + suffix: functools.partial(run_arm_scene, source, config=config, picture=picture, pick_target=pick_target, camera=camera)
+        for name, source in sources.items()
+    }
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m model.evaluation.arm_experiment", description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=Path("results/arm"))
@@ -311,8 +323,7 @@ def main(argv: list[str] | None = None) -> int:
                 sources[name] = service_source(client)
             else:
                 sources[name] = method_source(make_method(name, load_gripper()))
-        players = {name: functools.partial(run_arm_scene, source, config=config, picture=args.picture) for name, source in sources.items()}
-        run_experiment(attempts, players, config, deadline)
+        run_experiment(attempts, make_players(sources, config, args.picture, args.target, args.camera), config, deadline)
     for (method, count), figures in summarize_arm(attempts.rows()).items():
         print(method, count, {name: round(value, 3) for name, value in figures.items()})
     if args.report is not None:

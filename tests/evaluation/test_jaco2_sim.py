@@ -205,7 +205,7 @@ def test_an_arm_driven_into_the_table_has_collided_and_aborts():
 def test_an_arm_scene_writes_a_row_per_attempt_and_resumes(tmp_path):
     import functools
 
-    from model.evaluation.arm_experiment import ARM_COLUMNS, run_arm_scene
+    from model.evaluation.arm_experiment import ARM_COLUMNS, make_players, run_arm_scene
     from model.evaluation.jaco2_sim import method_source
     from model.evaluation.methods import make_method
     from model.evaluation.records import CsvLog
@@ -222,11 +222,16 @@ def test_an_arm_scene_writes_a_row_per_attempt_and_resumes(tmp_path):
     assert all(
         (row["success"] == "1") == (row["outcome"] == "success") and (row["object"] != "") == (row["success"] == "1") for row in rows
     )
+    assert all(row["gripped"] != "" for row in rows if row["outcome"] == "slip")
+    assert all(row["gripped"] == "" for row in rows if row["outcome"] in ("missed", "no grasp", "rejected"))
     run_experiment(log, players, config)  # finished: nothing is redone
     assert len(log.rows()) == len(rows)
     whole_scene = players["geometric"].args[0]
     any_object = lambda frame, base_from_camera, pixel: whole_scene(frame, base_from_camera, None)  # noqa: E731 - ignores the target
-    run_experiment(log, {"stand-in_target": functools.partial(run_arm_scene, any_object, config=config, pick_target=True)}, config)
+    target_players = make_players({"stand-in": any_object}, config, pick_target=True)  # as --target builds them
+    assert list(target_players) == ["stand-in_target"] and target_players["stand-in_target"].keywords["pick_target"]
+    assert list(make_players({"sscl": any_object}, config, camera="hand")["sscl_hand"].keywords.items())[-1] == ("camera", "hand")
+    run_experiment(log, target_players, config)
     targeted = [row for row in log.rows() if row["method"] == "stand-in_target"]
     assert targeted and all(row["target"] != "" for row in targeted)
     assert all(row["picked_target"] == str(int(row["object"] == row["target"] and row["success"] == "1")) for row in targeted)
