@@ -5,6 +5,8 @@ and the closing error by how far the approach is from every candidate.
     .venv/bin/python scripts/grasp_error_breakdown.py --weights model/weights/sscl.safetensors --views data/seen --count 20
     .venv/bin/python scripts/grasp_error_breakdown.py --weights model/weights/sscl.safetensors --views data/train --count 20
 
+(docs/TRAINING.md quotes it for the weights bundled at b0ca2b4.)
+
 Prints markdown (docs/TRAINING.md quotes it).
 """
 
