@@ -279,6 +279,18 @@ def arm_report(arm_rows: list[dict[str, str]], floating_rows: list[dict[str, str
     return "\n".join(lines) + "\n"
 
 
+def floating_rows(paths: list[Path]) -> list[dict]:
+    """The floating gripper's attempts from several files: each method's from the last file that
+    has it (e.g. #7's report, then a newer run of one method with the weights of the day)."""
+    by_method: dict[str, list[dict]] = {}
+    for path in paths:
+        if not path.exists():
+            raise FileNotFoundError(f"--floating {path} does not exist")
+        rows = CsvLog(path, ATTEMPT_COLUMNS).rows()
+        by_method.update({method: [row for row in rows if row["method"] == method] for method in {row["method"] for row in rows}})
+    return [row for rows in by_method.values() for row in rows]
+
+
 def make_players(
     sources: dict[str, GraspSource], config: ExperimentConfig, picture: Path | None = None, pick_target: bool = False, camera: str = "stand"
 ) -> dict:
@@ -301,7 +313,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--picture", type=Path, default=None, help="save a frame of the first successful grasp here")
     parser.add_argument("--camera", choices=("stand", "hand"), default="stand", help="a static camera, or eye-in-hand")
     parser.add_argument("--report", type=Path, default=None, help="write the markdown comparison here")
-    parser.add_argument("--floating", type=Path, default=Path("docs/evaluation/attempts.csv"), help="the floating gripper's attempts")
+    parser.add_argument(
+        "--floating",
+        type=Path,
+        action="append",
+        help="the floating gripper's attempts (default docs/evaluation/attempts.csv); repeat it: "
+        "each method's rows come from the last file that has that method",
+    )
     parser.add_argument("--target", action="store_true", help="target-driven picking: each attempt asks for one object by a pixel on it")
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s")
@@ -327,7 +345,7 @@ def main(argv: list[str] | None = None) -> int:
     for (method, count), figures in summarize_arm(attempts.rows()).items():
         print(method, count, {name: round(value, 3) for name, value in figures.items()})
     if args.report is not None:
-        floating = CsvLog(args.floating, ATTEMPT_COLUMNS).rows() if args.floating.exists() else []
+        floating = floating_rows(args.floating or [Path("docs/evaluation/attempts.csv")])
         command = "python -m model.evaluation.arm_experiment " + " ".join(argv if argv is not None else sys.argv[1:])
         partial = args.report.with_suffix(".partial")
         partial.write_text(arm_report(attempts.rows(), floating, command))

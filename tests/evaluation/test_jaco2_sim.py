@@ -235,3 +235,22 @@ def test_an_arm_scene_writes_a_row_per_attempt_and_resumes(tmp_path):
     targeted = [row for row in log.rows() if row["method"] == "stand-in_target"]
     assert targeted and all(row["target"] != "" for row in targeted)
     assert all(row["picked_target"] == str(int(row["object"] == row["target"] and row["success"] == "1")) for row in targeted)
+
+
+def test_floating_rows_take_each_method_from_the_last_file_that_has_it(tmp_path):
+    from model.evaluation.arm_experiment import floating_rows
+    from model.evaluation.records import CsvLog
+    from model.evaluation.simulation import ATTEMPT_COLUMNS
+
+    def write(name, rows):
+        log = CsvLog(tmp_path / name, ATTEMPT_COLUMNS)
+        for method, success in rows:
+            log.append(**{**dict.fromkeys(ATTEMPT_COLUMNS, 0), "method": method, "success": success})
+        return tmp_path / name
+
+    old = write("old.csv", [("geometric", 1), ("sscl", 0), ("sscl", 0)])
+    new = write("new.csv", [("sscl", 1)])
+    rows = floating_rows([old, new])
+    assert sorted((row["method"], row["success"]) for row in rows) == [("geometric", "1"), ("sscl", "1")]
+    with pytest.raises(FileNotFoundError, match="missing.csv"):
+        floating_rows([tmp_path / "missing.csv"])
