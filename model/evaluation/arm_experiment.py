@@ -247,7 +247,7 @@ def arm_report(arm_rows: list[dict[str, str]], floating_rows: list[dict[str, str
     the arm's attempts that ended in each outcome."""
     arm, floating = summarize_arm(arm_rows), summarize_attempts(floating_rows)
     lines = [
-        f"Made by `{command}`; the floating gripper's rows are `docs/evaluation/attempts.csv`.",
+        f"Made by `{command}`; the floating gripper's rows are those of its `--floating` files (default `docs/evaluation/attempts.csv`).",
         "",
         "| method | objects | scenes | arm success | arm completion | floating success | floating completion | s per attempt (median) |",
         "|---|---|---|---|---|---|---|---|",
