@@ -22,7 +22,7 @@ from torch.utils.data import DataLoader
 from model.data.views import view_paths
 from model.net.checkpoint import load_network
 from model.training.dataset import ViewDataset
-from model.training.metrics import nearest_candidate_errors
+from model.training.metrics import angle_degrees, nearest_candidate_errors
 
 BANDS = ((0, 10), (10, 15), (15, 20), (20, 30), (30, 60), (60, 181))
 
@@ -41,8 +41,7 @@ def point_errors(weights: Path, views: Path, count: int, points: int) -> dict[st
             candidates = [batch[name][0].numpy()[graspable] for name in ("cand_approach", "cand_closing", "cand_valid")]
             approach = outputs["approach"][0].numpy()[graspable]
             approach_error, closing_error = nearest_candidate_errors(*candidates, approach, outputs["closing"][0].numpy()[graspable])
-            unit = approach / np.maximum(np.linalg.norm(approach, axis=1, keepdims=True), 1e-9)
-            alone = np.degrees(np.arccos(np.clip(np.einsum("gkc,gc->gk", candidates[0], unit), -1, 1)))
+            alone = angle_degrees(candidates[0], approach[:, None], False)
             chunks["approach"].append(approach_error)
             chunks["closing"].append(closing_error)
             chunks["approach_alone"].append(np.where(candidates[2], alone, np.inf).min(axis=1))

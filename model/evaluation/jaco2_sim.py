@@ -535,6 +535,6 @@ def arm_attempt(
     ]
     if held:
         return ended("success", "", done, held[0])
-    if gripped() is None:
-        return ended("missed", "the fingers closed on no object", done)
-    return ended("slip", "held when the fingers closed, not after the lift", done)
+    if executor.between_fingers_at_close & set(simulation.bodies):
+        return ended("slip", "held when the fingers closed, not after the lift", done)
+    return ended("missed", "the fingers closed on no object", done)

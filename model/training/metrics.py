@@ -19,7 +19,7 @@ from sklearn.metrics import adjusted_rand_score, precision_recall_curve
 from model.pipeline.clustering import mean_shift
 
 
-def _angle_degrees(target: np.ndarray, predicted: np.ndarray, symmetric: bool) -> np.ndarray:
+def angle_degrees(target: np.ndarray, predicted: np.ndarray, symmetric: bool) -> np.ndarray:
     unit = predicted / np.maximum(np.linalg.norm(predicted, axis=-1, keepdims=True), 1e-9)
     cosine = np.sum(target * unit, axis=-1)
     if symmetric:
@@ -39,8 +39,8 @@ def nearest_candidate_errors(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Approach and closing errors (degrees) against each point's nearest valid candidate:
     candidates (G, K, 3) with validity (G, K), predictions (G, 3)."""
-    approach_error = _angle_degrees(candidates_approach, approach[:, None], False)
-    closing_error = _angle_degrees(candidates_closing, closing[:, None], True)
+    approach_error = angle_degrees(candidates_approach, approach[:, None], False)
+    closing_error = angle_degrees(candidates_closing, closing[:, None], True)
     nearest = np.where(valid, approach_error + closing_error, np.inf).argmin(axis=1)[:, None]
     return np.take_along_axis(approach_error, nearest, 1)[:, 0], np.take_along_axis(closing_error, nearest, 1)[:, 0]
 
@@ -78,8 +78,8 @@ class ValidationMetrics:
         self.false_positive += int(np.sum(predicted & ~graspable))
         self.false_negative += int(np.sum(~predicted & graspable))
         if graspable.any():
-            self.approach_errors.append(_angle_degrees(labels["approach"][graspable], out["approach"][graspable], False))
-            self.closing_errors.append(_angle_degrees(labels["closing"][graspable], out["closing"][graspable], True))
+            self.approach_errors.append(angle_degrees(labels["approach"][graspable], out["approach"][graspable], False))
+            self.closing_errors.append(angle_degrees(labels["closing"][graspable], out["closing"][graspable], True))
             self.width_errors.append(1000 * np.abs(out["width"][graspable] - labels["width"][graspable]))
             self._add_candidate_errors(out, labels, graspable)
             self.depth_errors.append(1000 * np.abs(out["depth"][graspable] - labels["depth"][graspable]))
@@ -100,8 +100,8 @@ class ValidationMetrics:
         """Nearest-candidate errors of the network and of the trivial predictor, primary-label
         errors of the trivial predictor, and the width baseline."""
         ray_approach, rule_closing = trivial_grasp_axes(labels["xyz"][graspable])
-        self._record("baseline_approach_error_median_deg", _angle_degrees(labels["approach"][graspable], ray_approach, False))
-        self._record("baseline_closing_error_median_deg", _angle_degrees(labels["closing"][graspable], rule_closing, True))
+        self._record("baseline_approach_error_median_deg", angle_degrees(labels["approach"][graspable], ray_approach, False))
+        self._record("baseline_closing_error_median_deg", angle_degrees(labels["closing"][graspable], rule_closing, True))
         self._record("baseline_width_error_mean_mm", 1000 * np.abs(self.baseline_width - labels["width"][graspable]))
         if "cand_valid" not in labels:
             return

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from model.training.metrics import ValidationMetrics, _angle_degrees
+from model.training.metrics import ValidationMetrics, angle_degrees
 
 
 def test_precision_at_recall_picks_the_strictest_threshold_that_reaches_it():
@@ -14,6 +14,6 @@ def test_precision_at_recall_picks_the_strictest_threshold_that_reaches_it():
 
 def test_closing_error_ignores_the_sign_and_approach_error_does_not():
     target = np.array([[1.0, 0.0, 0.0]])
-    assert _angle_degrees(target, -target, symmetric=True)[0] == pytest.approx(0.0)
-    assert _angle_degrees(target, -target, symmetric=False)[0] == pytest.approx(180.0)
-    assert _angle_degrees(target, np.array([[1.0, 1.0, 0.0]]), symmetric=False)[0] == pytest.approx(45.0)
+    assert angle_degrees(target, -target, symmetric=True)[0] == pytest.approx(0.0)
+    assert angle_degrees(target, -target, symmetric=False)[0] == pytest.approx(180.0)
+    assert angle_degrees(target, np.array([[1.0, 1.0, 0.0]]), symmetric=False)[0] == pytest.approx(45.0)
