@@ -125,11 +125,28 @@ def weights_checksum(network: torch.nn.Module) -> str:
     return digest.hexdigest()
 
 
+def with_normal_inputs(initial: dict[str, torch.Tensor], own: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
+    """``initial`` (a network without normal features) for ``own`` (one with them): the layers that
+    read the input features (the first set abstraction, each decoder's last propagation), where
+    the normals are the last three columns, get zero columns for them, so the network starts as
+    the one it came from and learns to use the normals from there."""
+    widened = dict(initial)
+    for name, tensor in initial.items():
+        target = own.get(name)
+        if target is not None and tensor.dim() == 2 and target.shape == (tensor.shape[0], tensor.shape[1] + 3):
+            widened[name] = torch.cat([tensor, tensor.new_zeros(tensor.shape[0], 3)], dim=1)
+    return widened
+
+
 @torch.no_grad()
-def initialize_from(network: torch.nn.Module, initial: dict[str, torch.Tensor], source: str) -> list[str]:
+def initialize_from(network: torch.nn.Module, initial: dict[str, torch.Tensor], source: str, add_normals: bool = False) -> list[str]:
     """Copy the tensors of ``initial`` into ``network`` by name; returns the names left as they
-    were (e.g. a new head). A shared name with another shape is a different network: an error."""
+    were (e.g. a new head). A shared name with another shape is a different network: an error,
+    except, with ``add_normals``, the input layers that gain the normal features
+    (``with_normal_inputs``)."""
     own = network.state_dict()
+    if add_normals:
+        initial = with_normal_inputs(initial, own)
     mismatched = [name for name, tensor in initial.items() if name in own and own[name].shape != tensor.shape]
     if mismatched:
         raise ValueError(f"init_weights {source}: {len(mismatched)} tensors differ in shape from this run's network, e.g. {mismatched[0]}")
@@ -220,7 +237,11 @@ def restore(config: TrainConfig, network: SSCLNet, optimizer: torch.optim.Optimi
     progress = Progress(config.steps)
     if not resume.exists():
         if config.init_weights:
-            fresh = initialize_from(network, load_network(config.init_weights).state_dict(), config.init_weights)
+            initial = load_network(config.init_weights)
+            add_normals = network.config.normals and not initial.config.normals
+            fresh = initialize_from(network, initial.state_dict(), config.init_weights, add_normals)
+            if add_normals and rank == 0:
+                print(f"init_weights: {config.init_weights} has no normal features; they start with zero weights")
             if fresh and rank == 0:
                 heads = ", ".join(sorted({name.split(".")[0] for name in fresh}))
                 print(f"init_weights: {len(fresh)} tensors not in {config.init_weights} start fresh ({heads})")

@@ -13,7 +13,7 @@ import torch
 from model.net.checkpoint import load_network, save_weights
 from model.net.network import NetworkConfig, SSCLNet, choose_bin, closing_bin_angles, closing_reference, parameter_count
 from model.net.pointnet2 import ball_query, farthest_point_sample, interpolate, three_nn
-from model.training.train import TrainConfig, train
+from model.training.train import TrainConfig, initialize_from, train
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -140,9 +140,27 @@ def test_training_can_start_from_a_weights_file_and_refuses_another_network(tmp_
     binned = load_network(tmp_path / "bins" / "weights.safetensors").state_dict()
     assert torch.allclose(started["encoder.0.mlp.0.weight"], binned["encoder.0.mlp.0.weight"], atol=1e-6)
     assert "approach_head.6.weight" in binned and "rotation_head.6.weight" not in binned
-    config.out, config.network = str(tmp_path / "other"), {"normals": True}
+    config.out, config.network = str(tmp_path / "other"), {"approach_bins": 30}
+    config.init_weights = str(tmp_path / "bins" / "weights.safetensors")
     with pytest.raises(ValueError, match="init_weights"):
         train(config)
+
+
+def test_normal_features_added_to_trained_weights_start_ignored(weights):
+    trained = load_network(weights)
+    widened = SSCLNet(NetworkConfig(**{**trained.config.as_dict(), "normals": True, "levels": trained.config.levels}))
+    with pytest.raises(ValueError, match="differ in shape"):
+        initialize_from(widened, trained.state_dict(), "trained")
+    assert initialize_from(widened, trained.state_dict(), "trained", add_normals=True) == []
+    widened.eval()
+    xyz = _cloud(2048)
+    features = torch.rand(2, 2048, 6)
+    before = trained(xyz, features)
+    after = widened(xyz, torch.cat([features, torch.randn(2, 2048, 3)], dim=-1))
+    for name in ("graspable_logits", "approach", "collision_free_logits", "embedding"):
+        if name in before:
+            torch.testing.assert_close(after[name], before[name], atol=1e-4, rtol=1e-4, msg=name)
+    assert widened.encoder[0].mlp[0].weight.shape[1] == trained.encoder[0].mlp[0].weight.shape[1] + 3
 
 
 def test_approach_bins_choose_one_of_the_fixed_directions_and_condition_the_closing():
