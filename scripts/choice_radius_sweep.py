@@ -20,7 +20,12 @@ from model.net.checkpoint import load_network, read_metadata
 from model.training.dataset import ViewDataset
 from model.training.train import validate
 
-FIGURES = ("approach_error_nearest_median_deg", "closing_error_nearest_median_deg", "baseline_approach_error_nearest_median_deg")
+FIGURES = (
+    "approach_error_nearest_median_deg",
+    "closing_error_nearest_median_deg",
+    "baseline_approach_error_nearest_median_deg",
+    "baseline_normal_approach_error_nearest_median_deg",
+)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -34,8 +39,8 @@ def main(argv: list[str] | None = None) -> int:
     torch.set_num_threads(2)
     normals = read_metadata(args.weights)["network_config"].get("normals", False)
     loader = DataLoader(ViewDataset(view_paths(args.val)[: args.views], args.points, normals=normals), batch_size=1)
-    print("| choice radius (deg) | v_A nearest | v_C nearest | camera ray, v_A nearest |")
-    print("|---|---|---|---|")
+    print("| choice radius (deg) | v_A nearest | v_C nearest | camera ray, v_A nearest | normal rule, v_A nearest |")
+    print("|---|---|---|---|---|")
     for radius in (float(text) for text in args.radii.split(",")):
         figures = validate(load_network(args.weights, decoding={"choice_radius_deg": radius}), loader, torch.device("cpu"))
         print(f"| {radius:g} | " + " | ".join(f"{figures[name]:.2f}" for name in FIGURES) + " |")

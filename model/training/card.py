@@ -45,6 +45,11 @@ BASELINES = {
     "closing_error_median_deg": "baseline_closing_error_median_deg",
     "width_error_mean_mm": "baseline_width_error_mean_mm",
 }
+# The stronger rule beside it: approach against the estimated surface normal.
+NORMAL_BASELINES = {
+    "approach_error_nearest_median_deg": "baseline_normal_approach_error_nearest_median_deg",
+    "closing_error_nearest_median_deg": "baseline_normal_closing_error_nearest_median_deg",
+}
 DENSITIES = (20000, 4096)
 OPERATING_RECALL = 0.9  # of the planner's graspable threshold, on the validation views
 
@@ -70,15 +75,22 @@ def plot_losses(losses_csv: Path, out: Path) -> None:
 
 
 def figure_table(figures: dict[int, dict[str, float]]) -> list[str]:
-    """Markdown rows: each figure at every density, the trivial baseline beside it, the target."""
-    header = " | ".join(f"{density:,} points" for density in figures)
-    baseline_header = " | ".join(f"trivial, {density:,}" for density in figures)
-    lines = [f"| figure | {header} | {baseline_header} | target |", "|---|" + "---|" * (2 * len(figures) + 1)]
+    """Markdown rows: each figure at every density, the trivial baselines beside it, the target."""
+
+    def columns(template: str) -> str:
+        return " | ".join(template.format(f"{density:,}") for density in figures)
+
+    def cells(name: str, baselines: dict[str, str]) -> str:
+        return " | ".join(f"{f[baselines[name]]:.3f}" if name in baselines and baselines[name] in f else "" for f in figures.values())
+
+    lines = [
+        f"| figure | {columns('{} points')} | {columns('trivial, {}')} | {columns('normal rule, {}')} | target |",
+        "|---|" + "---|" * (3 * len(figures) + 1),
+    ]
     shown = [name for name in next(iter(figures.values())) if not name.startswith("baseline_")]
     for name in shown:
         values = " | ".join(f"{f[name]:.3f}" for f in figures.values())
-        baselines = " | ".join(f"{f[BASELINES[name]]:.3f}" if name in BASELINES else "" for f in figures.values())
-        lines.append(f"| {name} | {values} | {baselines} | {TARGETS.get(name, '')} |")
+        lines.append(f"| {name} | {values} | {cells(name, BASELINES)} | {cells(name, NORMAL_BASELINES)} | {TARGETS.get(name, '')} |")
     return lines
 
 
@@ -160,7 +172,8 @@ def main(argv: list[str] | None = None) -> int:
         "Measured by the `model.training.card` command above. Angles in degrees, lengths in mm. *Nearest*: against the",
         "point's nearest candidate grasp (docs/DATA.md); otherwise against its primary grasp. The trivial",
         "predictor: approach along the camera ray, closing along the camera x axis made orthogonal to it,",
-        f"width = the training mean ({baseline_width * 1000:.1f} mm).",
+        f"width = the training mean ({baseline_width * 1000:.1f} mm). The normal rule: approach against the",
+        "surface normal estimated from the cloud (into the surface), closing by the same rule.",
         "",
         *figure_table(figures),
     ]

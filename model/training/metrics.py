@@ -7,7 +7,8 @@ Each grasp figure comes three ways: against the primary label (the paper's singl
 the nearest candidate (the one of the point's candidates whose approach + closing error is
 smallest: the network may predict any good grasp), and, beside them, what trivial predictors get
 on the same points: approach along the camera ray through the point, closing along the camera x
-axis made orthogonal to that approach, width = the training mean.
+axis made orthogonal to that approach, width = the training mean; and, for the nearest-candidate
+angles, a stronger rule: approach against the estimated surface normal, closing by the same rule.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ import numpy as np
 import torch
 from sklearn.metrics import adjusted_rand_score, precision_recall_curve
 
+from model.geometry.pointcloud import estimate_normals
 from model.pipeline.clustering import mean_shift
 
 
@@ -27,11 +29,16 @@ def angle_degrees(target: np.ndarray, predicted: np.ndarray, symmetric: bool) ->
     return np.degrees(np.arccos(np.clip(cosine, -1.0, 1.0)))
 
 
-def trivial_grasp_axes(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The trivial predictor: approach along the camera ray, closing along camera x made orthogonal."""
-    approach = points / np.maximum(np.linalg.norm(points, axis=1, keepdims=True), 1e-9)
+def rule_closing(approach: np.ndarray) -> np.ndarray:
+    """The trivial jaw line: the camera x axis made orthogonal to each unit approach."""
     closing = np.array([1.0, 0.0, 0.0]) - approach[:, :1] * approach
-    return approach, closing / np.maximum(np.linalg.norm(closing, axis=1, keepdims=True), 1e-9)
+    return closing / np.maximum(np.linalg.norm(closing, axis=1, keepdims=True), 1e-9)
+
+
+def trivial_grasp_axes(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The trivial predictor: approach along the camera ray, closing by ``rule_closing``."""
+    approach = points / np.maximum(np.linalg.norm(points, axis=1, keepdims=True), 1e-9)
+    return approach, rule_closing(approach)
 
 
 def nearest_candidate_errors(
@@ -99,9 +106,9 @@ class ValidationMetrics:
     def _add_candidate_errors(self, out: dict[str, np.ndarray], labels: dict[str, np.ndarray], graspable: np.ndarray) -> None:
         """Nearest-candidate errors of the network and of the trivial predictor, primary-label
         errors of the trivial predictor, and the width baseline."""
-        ray_approach, rule_closing = trivial_grasp_axes(labels["xyz"][graspable])
+        ray_approach, ray_closing = trivial_grasp_axes(labels["xyz"][graspable])
         self._record("baseline_approach_error_median_deg", angle_degrees(labels["approach"][graspable], ray_approach, False))
-        self._record("baseline_closing_error_median_deg", angle_degrees(labels["closing"][graspable], rule_closing, True))
+        self._record("baseline_closing_error_median_deg", angle_degrees(labels["closing"][graspable], ray_closing, True))
         self._record("baseline_width_error_mean_mm", 1000 * np.abs(self.baseline_width - labels["width"][graspable]))
         if "cand_valid" not in labels:
             return
@@ -109,9 +116,17 @@ class ValidationMetrics:
         approach, closing = nearest_candidate_errors(*candidates, out["approach"][graspable], out["closing"][graspable])
         self._record("approach_error_nearest_median_deg", approach)
         self._record("closing_error_nearest_median_deg", closing)
-        approach, closing = nearest_candidate_errors(*candidates, ray_approach, rule_closing)
+        approach, closing = nearest_candidate_errors(*candidates, ray_approach, ray_closing)
         self._record("baseline_approach_error_nearest_median_deg", approach)
         self._record("baseline_closing_error_nearest_median_deg", closing)
+        # The stronger rule: approach into the surface, against its estimated normal (the network's
+        # own normal features where it has them, else estimated here on the whole cloud).
+        features = labels.get("features")
+        normals = features[:, 6:9] if features is not None and features.shape[1] >= 9 else estimate_normals(labels["xyz"])
+        inward = -normals[graspable]
+        approach, closing = nearest_candidate_errors(*candidates, inward, rule_closing(inward))
+        self._record("baseline_normal_approach_error_nearest_median_deg", approach)
+        self._record("baseline_normal_closing_error_nearest_median_deg", closing)
 
     def precision_at_recall(self, recall: float) -> float:
         """Best precision among the probability thresholds that still reach ``recall``."""

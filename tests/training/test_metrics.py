@@ -17,3 +17,42 @@ def test_closing_error_ignores_the_sign_and_approach_error_does_not():
     assert angle_degrees(target, -target, symmetric=True)[0] == pytest.approx(0.0)
     assert angle_degrees(target, -target, symmetric=False)[0] == pytest.approx(180.0)
     assert angle_degrees(target, np.array([[1.0, 1.0, 0.0]]), symmetric=False)[0] == pytest.approx(45.0)
+
+
+def test_the_normal_rule_is_measured_against_the_candidates():
+    """On a tilted plane whose good grasps approach against its normal, the normal rule is exact
+    and the camera ray is not; the network's figure is measured beside both."""
+    rng = np.random.default_rng(0)
+    normal = np.array([0.0, -np.sin(0.6), -np.cos(0.6)])  # faces the camera, tilted 34 deg
+    tangent = np.cross(normal, [1.0, 0.0, 0.0])
+    tangent /= np.linalg.norm(tangent)
+    grid = rng.uniform(-0.1, 0.1, (4000, 2))
+    xyz = (np.array([0.0, 0.0, 0.6]) + grid[:, :1] * np.array([1.0, 0, 0]) + grid[:, 1:] * tangent).astype(np.float32)
+    count = len(xyz)
+    approach = np.tile(-normal, (count, 1)).astype(np.float32)
+    closing = np.tile([1.0, 0.0, 0.0], (count, 1)).astype(np.float32)
+    labels = {
+        "xyz": xyz,
+        "graspable": np.ones(count, bool),
+        "approach": approach,
+        "closing": closing,
+        "width": np.full(count, 0.05, np.float32),
+        "depth": np.zeros(count, np.float32),
+        "collision": np.zeros(count, bool),
+        "cand_approach": approach[:, None],
+        "cand_closing": closing[:, None],
+        "cand_valid": np.ones((count, 1), bool),
+    }
+    outputs = {
+        "graspable_logits": np.tile([0.0, 1.0], (count, 1)),
+        "approach": np.tile([0.0, 0.0, 1.0], (count, 1)),
+        "closing": closing,
+        "width": np.full(count, 0.05),
+        "depth": np.zeros(count),
+    }
+    metrics = ValidationMetrics()
+    metrics._add_view(outputs, labels)
+    figures = metrics.summary()
+    assert figures["baseline_normal_approach_error_nearest_median_deg"] < 1.0
+    assert figures["baseline_approach_error_nearest_median_deg"] > 20.0
+    assert abs(figures["approach_error_nearest_median_deg"] - np.degrees(0.6)) < 0.5
