@@ -1,8 +1,11 @@
 """How the network's bins are read: validation figures of one weights file at several
-``network.choice_radius_deg`` values (0 = the largest bin), on the same views.
+``network.choice_radius_deg`` values (0 = the largest bin) and, for weights with normal features,
+``network.normal_prior`` values (0 = none), on the same views.
 
     .venv/bin/python scripts/choice_radius_sweep.py --weights runs/finetune_closing_bins/weights.safetensors \
         --val data/seen --views 40 --radii 0,15,20,25,30
+    .venv/bin/python scripts/choice_radius_sweep.py --weights runs/finetune_normals/weights.safetensors \
+        --val data/seen --skip 78 --views 40 --radii 20 --normal-priors 0,1,2,4,8
 
 Prints a markdown table (docs/TRAINING.md quotes it). The weights are not changed.
 """
@@ -33,17 +36,22 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--weights", type=Path, required=True)
     parser.add_argument("--val", type=Path, default=Path("data/seen"))
     parser.add_argument("--views", type=int, default=40)
+    parser.add_argument("--skip", type=int, default=0, help="start after this many views (e.g. the model card's)")
     parser.add_argument("--points", type=int, default=20000)
     parser.add_argument("--radii", default="0,15,20,25,30", help="comma-separated degrees")
+    parser.add_argument("--normal-priors", default="0", help="comma-separated network.normal_prior values")
     args = parser.parse_args(argv)
     torch.set_num_threads(2)
     normals = read_metadata(args.weights)["network_config"].get("normals", False)
-    loader = DataLoader(ViewDataset(view_paths(args.val)[: args.views], args.points, normals=normals), batch_size=1)
-    print("| choice radius (deg) | v_A nearest | v_C nearest | camera ray, v_A nearest | normal rule, v_A nearest |")
-    print("|---|---|---|---|---|")
+    paths = view_paths(args.val)[args.skip : args.skip + args.views]
+    loader = DataLoader(ViewDataset(paths, args.points, normals=normals), batch_size=1)
+    print("| choice radius (deg) | normal prior | v_A nearest | v_C nearest | camera ray, v_A nearest | normal rule, v_A nearest |")
+    print("|---|---|---|---|---|---|")
     for radius in (float(text) for text in args.radii.split(",")):
-        figures = validate(load_network(args.weights, decoding={"choice_radius_deg": radius}), loader, torch.device("cpu"))
-        print(f"| {radius:g} | " + " | ".join(f"{figures[name]:.2f}" for name in FIGURES) + " |")
+        for prior in (float(text) for text in args.normal_priors.split(",")):
+            decoding = {"choice_radius_deg": radius, "normal_prior": prior}
+            figures = validate(load_network(args.weights, decoding=decoding), loader, torch.device("cpu"))
+            print(f"| {radius:g} | {prior:g} | " + " | ".join(f"{figures[name]:.2f}" for name in FIGURES) + " |")
     return 0
 
 

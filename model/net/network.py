@@ -15,7 +15,8 @@ FP[128,128,128], then its heads:
   uses 12), measured from a reference axis that depends on the approach only
   (``closing_reference``), since a regressed v_C averages a point's several good jaw lines.
   With ``NetworkConfig.choice_radius_deg`` > 0, each bin is picked by the probability within that
-  angle of it (``choose_bin``) instead of by its own;
+  angle of it (``choose_bin``) instead of by its own; with ``NetworkConfig.normal_prior`` = k > 0
+  (and normals as inputs), approach bins are picked from the logits plus k cos(bin, -normal);
 * collision: MLP(128,128,2) logits, class 1 = collision-free.
 
 Neighbours per ball: 32 at every level (PointNet++'s segmentation setting). At 20,000 points a
@@ -59,11 +60,17 @@ class NetworkConfig:
     closing_bins: int = 0  # > 0 (with approach_bins): classify v_C's angle about v_A over 180 deg
     # > 0: a bin is chosen by the probability within this angle of it, not by its own (below)
     choice_radius_deg: float = 0.0
+    # > 0 (with normals and approach_bins): approach bins are chosen from the logits plus this
+    # times the cosine to the direction into the surface (against the normal feature): the
+    # network's distribution times a von Mises-Fisher prior about the normal rule
+    normal_prior: float = 0.0
     levels: tuple[LevelSpec, ...] = field(default=ENCODER_LEVELS)
 
     def __post_init__(self) -> None:
         if self.closing_bins and not self.approach_bins:
             raise ValueError("network.closing_bins needs network.approach_bins: the angle is measured about a chosen approach")
+        if self.normal_prior and not (self.normals and self.approach_bins):
+            raise ValueError("network.normal_prior needs network.normals and network.approach_bins: it weighs bins by the normal feature")
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -207,9 +214,13 @@ class SSCLNet(nn.Module):
         ``closing_about``: see ``forward``."""
         grasp = self.grasp_decoder(geometry, encoded, rows)
         values = self.grasp_values_head(grasp)
+        inward = None
+        if self.config.normal_prior:
+            inward = -encoded[0][..., FEATURE_CHANNELS : FEATURE_CHANNELS + 3]
+            inward = inward.reshape(-1, 3)[rows] if rows is not None else inward
         outputs = {
             "graspable_logits": self.graspable_head(grasp),
-            **self._rotation(grasp, closing_about),
+            **self._rotation(grasp, closing_about, inward),
             "width": values[..., 0],
             "depth": values[..., 1],
             "score": values[..., 2],
@@ -218,15 +229,19 @@ class SSCLNet(nn.Module):
             outputs["collision_free_logits"] = self.collision_head(self.collision_decoder(geometry, encoded, rows))
         return outputs
 
-    def _rotation(self, grasp: torch.Tensor, closing_about: torch.Tensor | None = None) -> dict[str, torch.Tensor]:
+    def _rotation(
+        self, grasp: torch.Tensor, closing_about: torch.Tensor | None = None, inward: torch.Tensor | None = None
+    ) -> dict[str, torch.Tensor]:
         """v_A and v_C from the grasp features: regressed, or v_A the best of the approach bins and
         v_C predicted (regressed or the best angle bin) given it, or given ``closing_about`` where
-        that is a unit vector (training's teacher forcing; it is then returned as well)."""
+        that is a unit vector (training's teacher forcing; it is then returned as well).
+        ``inward``: the directions into the surface that ``normal_prior`` weighs the bins by."""
         if not self.config.approach_bins:
             rotation = self.rotation_head(grasp)
             return {"approach": rotation[..., :3], "closing": rotation[..., 3:]}
         logits = self.approach_head(grasp)
-        approach = self.approach_directions[choose_bin(logits, self.approach_neighbours)]
+        weighed = logits if inward is None else logits + self.config.normal_prior * (inward @ self.approach_directions.T)
+        approach = self.approach_directions[choose_bin(weighed, self.approach_neighbours)]
         about = approach
         if closing_about is not None:
             closing_about = closing_about.reshape(approach.shape)

@@ -119,13 +119,23 @@ def main(argv: list[str] | None = None) -> int:
         default=None,
         help="pick approach and jaw-line bins by the probability within this angle (network.choice_radius_deg); default: as trained",
     )
+    parser.add_argument(
+        "--normal-prior",
+        type=float,
+        default=None,
+        help="weigh approach bins towards the surface by this much (network.normal_prior); default: as trained",
+    )
     args = parser.parse_args(argv)
     torch.set_num_threads(2)
     out = BUNDLED_WEIGHTS.parent
     out.mkdir(parents=True, exist_ok=True)
     weights = args.run / "weights.safetensors"
     metadata = read_metadata(weights)
-    decoding = {} if args.choice_radius_deg is None else {"choice_radius_deg": args.choice_radius_deg}
+    decoding = {
+        name: value
+        for name, value in (("choice_radius_deg", args.choice_radius_deg), ("normal_prior", args.normal_prior))
+        if value is not None
+    }
     network = load_network(weights, decoding=decoding)
     paths = view_paths(args.val)[: args.val_views]
     baseline_width = metadata.get("train_width_mean_m") or 0.05
@@ -158,7 +168,8 @@ def main(argv: list[str] | None = None) -> int:
         f"decoding {config.get('decode_points') or 'every'} points per view, labels `{config.get('loss', {}).get('labels', 'multi')}`, "
         f"Adam lr {config.get('lr')} (warm-up {config.get('warmup_steps')} steps, flat, cosine from {config.get('decay_start')} of the plan to {config.get('min_lr')}).",
         f"- Command: `{args.train_command}`, then `python -m model.training.card --run {args.run} --val {args.val} --val-views {args.val_views}"
-        + (f" --choice-radius-deg {args.choice_radius_deg:g}" if decoding else "")
+        + (f" --choice-radius-deg {args.choice_radius_deg:g}" if args.choice_radius_deg is not None else "")
+        + (f" --normal-prior {args.normal_prior:g}" if args.normal_prior is not None else "")
         + "`"
         + (f" (started from `{config['init_weights']}` as it was then)" if config.get("init_weights") else "")
         + ".",

@@ -1,4 +1,5 @@
 import csv
+import dataclasses
 import json
 import math
 import os
@@ -148,7 +149,7 @@ def test_training_can_start_from_a_weights_file_and_refuses_another_network(tmp_
 
 def test_normal_features_added_to_trained_weights_start_ignored(weights):
     trained = load_network(weights)
-    widened = SSCLNet(NetworkConfig(**{**trained.config.as_dict(), "normals": True, "levels": trained.config.levels}))
+    widened = SSCLNet(dataclasses.replace(trained.config, normals=True))
     with pytest.raises(ValueError, match="differ in shape"):
         initialize_from(widened, trained.state_dict(), "trained")
     assert initialize_from(widened, trained.state_dict(), "trained", add_normals=True) == []
@@ -222,6 +223,29 @@ def test_choice_radius_sets_each_bins_neighbourhood_and_picks_from_it():
     angle = torch.remainder(torch.atan2((closing * w).sum(-1), (closing * u).sum(-1)), math.pi)
     picked = closing_bin_angles(12)[choose_bin(outputs["closing_logits"], closing_neighbours)]
     assert torch.allclose(angle, picked, atol=1e-4)
+
+
+def test_the_normal_prior_weighs_approach_bins_towards_the_surface():
+    torch.manual_seed(0)
+    config = NetworkConfig(approach_bins=300, closing_bins=12, normals=True)
+    network = SSCLNet(config).eval()
+    xyz = torch.rand(1, 512, 3) * 0.3 + torch.tensor([0.0, 0.0, 0.6])
+    normals = torch.nn.functional.normalize(torch.randn(1, 512, 3), dim=-1)
+    features = torch.cat([torch.rand(1, 512, 6), normals], dim=-1)
+    plain = network(xyz, features)
+    assert not torch.equal(plain["approach"], network.approach_directions[(-normals @ network.approach_directions.T).argmax(-1)])
+    for prior, rows in ((1e4, None), (1e4, torch.arange(0, 512, 5)[None])):
+        weighed = SSCLNet(dataclasses.replace(config, normal_prior=prior))
+        weighed.load_state_dict(network.state_dict())
+        outputs = weighed.eval()(xyz, features, rows)
+        inward = -normals if rows is None else -normals[:, rows[0]]
+        nearest = network.approach_directions[(inward @ network.approach_directions.T).argmax(-1)]
+        assert torch.equal(outputs["approach"], nearest)  # a strong prior is the normal rule, snapped to a bin
+        torch.testing.assert_close(
+            outputs["approach_logits"], plain["approach_logits"] if rows is None else plain["approach_logits"][:, rows[0]]
+        )
+    with pytest.raises(ValueError, match="normal_prior"):
+        NetworkConfig(approach_bins=300, normal_prior=1.0)
 
 
 @pytest.mark.slow
