@@ -68,13 +68,13 @@ def estimate_normals(points: np.ndarray) -> np.ndarray:
     each point's ``NORMAL_NEIGHBOURS`` nearest within ``NORMAL_RADIUS`` (Open3D's hybrid search):
     the normal is its covariance's least eigenvector."""
     points = np.asarray(points, np.float64)
-    distances, neighbours = cKDTree(points).query(points, k=NORMAL_NEIGHBOURS, distance_upper_bound=NORMAL_RADIUS)
+    distances, neighbours = cKDTree(points).query(points, k=NORMAL_NEIGHBOURS, distance_upper_bound=NORMAL_RADIUS, workers=-1)
     found = np.isfinite(distances)  # a missing neighbour has index N and infinite distance
     count = found.sum(axis=1)
     gathered = np.vstack([points, np.zeros((1, 3))])[neighbours] * found[..., None]
     mean = gathered.sum(axis=1) / np.maximum(count, 1)[:, None]
     centred = (gathered - mean[:, None]) * found[..., None]
-    _, vectors = np.linalg.eigh(np.einsum("nki,nkj->nij", centred, centred))
+    _, vectors = np.linalg.eigh(np.matmul(centred.transpose(0, 2, 1), centred))  # matmul: ~4x einsum's speed here
     towards_camera = -points / np.maximum(np.linalg.norm(points, axis=1, keepdims=True), 1e-9)
     normals = np.where((count >= 3)[:, None], vectors[:, :, 0], towards_camera)
     flip = np.sum(normals * towards_camera, axis=1) < 0

@@ -1,0 +1,34 @@
+import numpy as np
+import open3d as o3d
+
+from model.geometry.pointcloud import NORMAL_NEIGHBOURS, NORMAL_RADIUS, estimate_normals
+
+
+def _scene(seed=0):
+    """A table patch and a box seen from a camera 0.6 m away: planes meeting at edges."""
+    rng = np.random.default_rng(seed)
+    table = np.column_stack([rng.uniform(-0.2, 0.2, 12000), rng.uniform(-0.15, 0.15, 12000), np.full(12000, 0.7)])
+    top = np.column_stack([rng.uniform(-0.05, 0.05, 3000), rng.uniform(-0.04, 0.04, 3000), np.full(3000, 0.62)])
+    side = np.column_stack([np.full(2000, -0.05), rng.uniform(-0.04, 0.04, 2000), rng.uniform(0.62, 0.7, 2000)])
+    return np.vstack([table, top, side]) + rng.normal(0, 0.0005, (17000, 3))
+
+
+def test_normals_match_open3d_hybrid_search_and_face_the_camera():
+    points = _scene()
+    normals = estimate_normals(points)
+    cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
+    cloud.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(radius=NORMAL_RADIUS, max_nn=NORMAL_NEIGHBOURS))
+    cloud.orient_normals_towards_camera_location(np.zeros(3))
+    agreement = np.sum(normals * np.asarray(cloud.normals), axis=1)
+    assert np.percentile(agreement, 1) > 0.999  # same neighbourhoods, same plane fits, same sign
+    np.testing.assert_allclose(np.linalg.norm(normals, axis=1), 1.0, atol=1e-5)
+    assert np.all(np.sum(normals * -points, axis=1) >= 0)
+    table = np.abs(points[:, 2] - 0.7) < 0.002
+    assert np.median(normals[table][:, 2]) < -0.999  # the table faces the camera: -z
+
+
+def test_isolated_points_get_the_direction_to_the_camera():
+    points = np.array([[0.0, 0.0, 0.5], [0.3, 0.0, 0.5], [0.0, 0.3, 0.8]])
+    normals = estimate_normals(points)
+    expected = -points / np.linalg.norm(points, axis=1, keepdims=True)
+    np.testing.assert_allclose(normals, expected, atol=1e-6)
