@@ -13,6 +13,7 @@ Prints a markdown table (docs/TRAINING.md quotes it). The weights are not change
 from __future__ import annotations
 
 import argparse
+import itertools
 from pathlib import Path
 
 import torch
@@ -40,18 +41,24 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--points", type=int, default=20000)
     parser.add_argument("--radii", default="0,15,20,25,30", help="comma-separated degrees")
     parser.add_argument("--normal-priors", default="0", help="comma-separated network.normal_prior values")
+    parser.add_argument("--refine", default="false", help="comma-separated network.refine_approach values (true/false)")
     args = parser.parse_args(argv)
     torch.set_num_threads(2)
     normals = read_metadata(args.weights)["network_config"].get("normals", False)
     paths = view_paths(args.val)[args.skip : args.skip + args.views]
     loader = DataLoader(ViewDataset(paths, args.points, normals=normals), batch_size=1)
-    print("| choice radius (deg) | normal prior | v_A nearest | v_C nearest | camera ray, v_A nearest | normal rule, v_A nearest |")
-    print("|---|---|---|---|---|---|")
-    for radius in (float(text) for text in args.radii.split(",")):
-        for prior in (float(text) for text in args.normal_priors.split(",")):
-            decoding = {"choice_radius_deg": radius, "normal_prior": prior}
-            figures = validate(load_network(args.weights, decoding=decoding), loader, torch.device("cpu"))
-            print(f"| {radius:g} | {prior:g} | " + " | ".join(f"{figures[name]:.2f}" for name in FIGURES) + " |")
+    print(
+        "| choice radius (deg) | normal prior | refined | v_A nearest | v_C nearest | camera ray, v_A nearest | normal rule, v_A nearest |"
+    )
+    print("|---|---|---|---|---|---|---|")
+    for radius, prior, refine in itertools.product(
+        (float(text) for text in args.radii.split(",")),
+        [float(text) for text in args.normal_priors.split(",")],
+        [text.strip().lower() == "true" for text in args.refine.split(",")],
+    ):
+        decoding = {"choice_radius_deg": radius, "normal_prior": prior, "refine_approach": refine}
+        figures = validate(load_network(args.weights, decoding=decoding), loader, torch.device("cpu"))
+        print(f"| {radius:g} | {prior:g} | {'yes' if refine else 'no'} | " + " | ".join(f"{figures[name]:.2f}" for name in FIGURES) + " |")
     return 0
 
 

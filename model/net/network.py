@@ -64,6 +64,9 @@ class NetworkConfig:
     # times the cosine to the direction into the surface (against the normal feature): the
     # network's distribution times a von Mises-Fisher prior about the normal rule
     normal_prior: float = 0.0
+    # with choice_radius_deg: v_A is the probability-weighted mean direction of the chosen bin's
+    # neighbourhood instead of the bin itself (the bins are ~12 deg apart; the mean is not a bin)
+    refine_approach: bool = False
     levels: tuple[LevelSpec, ...] = field(default=ENCODER_LEVELS)
 
     def __post_init__(self) -> None:
@@ -241,7 +244,11 @@ class SSCLNet(nn.Module):
             return {"approach": rotation[..., :3], "closing": rotation[..., 3:]}
         logits = self.approach_head(grasp)
         weighed = logits if inward is None else logits + self.config.normal_prior * (inward @ self.approach_directions.T)
-        approach = self.approach_directions[choose_bin(weighed, self.approach_neighbours)]
+        chosen = choose_bin(weighed, self.approach_neighbours)
+        approach = self.approach_directions[chosen]
+        if self.config.refine_approach and self.approach_neighbours is not None:
+            mass = weighed.detach().softmax(-1) * self.approach_neighbours[chosen]
+            approach = F.normalize(mass @ self.approach_directions, dim=-1)
         about = approach
         if closing_about is not None:
             closing_about = closing_about.reshape(approach.shape)

@@ -225,6 +225,25 @@ def test_choice_radius_sets_each_bins_neighbourhood_and_picks_from_it():
     assert torch.allclose(angle, picked, atol=1e-4)
 
 
+def test_a_refined_approach_is_the_mean_of_the_chosen_neighbourhood():
+    torch.manual_seed(0)
+    config = NetworkConfig(approach_bins=300, closing_bins=12, choice_radius_deg=20.0)
+    network = SSCLNet(config).eval()
+    refined = SSCLNet(dataclasses.replace(config, refine_approach=True))
+    refined.load_state_dict(network.state_dict())
+    xyz = torch.rand(1, 512, 3) * 0.3 + torch.tensor([0.0, 0.0, 0.6])
+    features = torch.rand(1, 512, 6)
+    binned, outputs = network(xyz, features), refined.eval()(xyz, features)
+    approach = outputs["approach"]
+    torch.testing.assert_close(approach.norm(dim=-1), torch.ones(1, 512))
+    assert not torch.allclose(approach, binned["approach"])  # not a bin any more
+    assert torch.all((approach * binned["approach"]).sum(-1) >= math.cos(math.radians(20.0)))  # inside the chosen neighbourhood
+    chosen = choose_bin(binned["approach_logits"], network.approach_neighbours)
+    mass = binned["approach_logits"].softmax(-1) * network.approach_neighbours[chosen]
+    torch.testing.assert_close(approach, torch.nn.functional.normalize(mass @ network.approach_directions, dim=-1))
+    assert torch.allclose((outputs["closing"] * approach).sum(-1), torch.zeros(1, 512), atol=1e-5)  # the jaw line stays normal to it
+
+
 def test_the_normal_prior_weighs_approach_bins_towards_the_surface():
     torch.manual_seed(0)
     config = NetworkConfig(approach_bins=300, closing_bins=12, normals=True)
