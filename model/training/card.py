@@ -125,6 +125,11 @@ def main(argv: list[str] | None = None) -> int:
         default=None,
         help="weigh approach bins towards the surface by this much (network.normal_prior); default: as trained",
     )
+    parser.add_argument(
+        "--refine-approach",
+        action="store_true",
+        help="v_A as the mean direction of the chosen bin's neighbourhood (network.refine_approach)",
+    )
     args = parser.parse_args(argv)
     torch.set_num_threads(2)
     out = BUNDLED_WEIGHTS.parent
@@ -133,7 +138,11 @@ def main(argv: list[str] | None = None) -> int:
     metadata = read_metadata(weights)
     decoding = {
         name: value
-        for name, value in (("choice_radius_deg", args.choice_radius_deg), ("normal_prior", args.normal_prior))
+        for name, value in (
+            ("choice_radius_deg", args.choice_radius_deg),
+            ("normal_prior", args.normal_prior),
+            ("refine_approach", args.refine_approach or None),
+        )
         if value is not None
     }
     network = load_network(weights, decoding=decoding)
@@ -170,6 +179,7 @@ def main(argv: list[str] | None = None) -> int:
         f"- Command: `{args.train_command}`, then `python -m model.training.card --run {args.run} --val {args.val} --val-views {args.val_views}"
         + (f" --choice-radius-deg {args.choice_radius_deg:g}" if args.choice_radius_deg is not None else "")
         + (f" --normal-prior {args.normal_prior:g}" if args.normal_prior is not None else "")
+        + (" --refine-approach" if args.refine_approach else "")
         + "`"
         + (f" (started from `{config['init_weights']}` as it was then)" if config.get("init_weights") else "")
         + ".",
