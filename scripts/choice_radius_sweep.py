@@ -5,7 +5,7 @@
     .venv/bin/python scripts/choice_radius_sweep.py --weights runs/finetune_closing_bins/weights.safetensors \
         --val data/seen --views 40 --radii 0,15,20,25,30
     .venv/bin/python scripts/choice_radius_sweep.py --weights runs/finetune_normals/weights.safetensors \
-        --val data/seen --skip 78 --views 40 --radii 20 --normal-priors 0,1,2,4,8
+        --val data/similar --views 40 --radii 20 --normal-priors 0,2,4,8,16 --refine false,true
 
 Prints a markdown table (docs/TRAINING.md quotes it). The weights are not changed.
 """

@@ -20,6 +20,7 @@ from model.geometry.frames import transform_points
 DEFAULT_NUM_POINTS = 20000
 NORMAL_RADIUS = 0.015  # metres; at most NORMAL_NEIGHBOURS points of the ball fit each plane
 NORMAL_NEIGHBOURS = 24
+NORMAL_FEATURES = slice(6, 9)  # where ``point_features`` puts the normals: after RGB and xyz
 
 
 @dataclass

@@ -37,6 +37,7 @@ import torch.nn.functional as F
 from torch import nn
 
 from model.geometry.frames import fibonacci_sphere
+from model.geometry.pointcloud import NORMAL_FEATURES
 from model.net.pointnet2 import FeaturePropagation, LevelSpec, PointGeometry, PointMLP, SetAbstraction
 
 FEATURE_CHANNELS = 6  # RGB + normalized xyz (+ 3 with NetworkConfig.normals)
@@ -219,7 +220,7 @@ class SSCLNet(nn.Module):
         values = self.grasp_values_head(grasp)
         inward = None
         if self.config.normal_prior:
-            inward = -encoded[0][..., FEATURE_CHANNELS : FEATURE_CHANNELS + 3]
+            inward = -encoded[0][..., NORMAL_FEATURES]
             inward = inward.reshape(-1, 3)[rows] if rows is not None else inward
         outputs = {
             "graspable_logits": self.graspable_head(grasp),

@@ -136,15 +136,17 @@ def main(argv: list[str] | None = None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     weights = args.run / "weights.safetensors"
     metadata = read_metadata(weights)
-    decoding = {
-        name: value
-        for name, value in (
-            ("choice_radius_deg", args.choice_radius_deg),
-            ("normal_prior", args.normal_prior),
-            ("refine_approach", args.refine_approach or None),
+    # (network field, command-line flag, value given): one list for the network and the card's command
+    given = [
+        (name, flag, value)
+        for name, flag, value in (
+            ("choice_radius_deg", "--choice-radius-deg", args.choice_radius_deg),
+            ("normal_prior", "--normal-prior", args.normal_prior),
+            ("refine_approach", "--refine-approach", args.refine_approach or None),
         )
         if value is not None
-    }
+    ]
+    decoding = {name: value for name, _, value in given}
     network = load_network(weights, decoding=decoding)
     paths = view_paths(args.val)[: args.val_views]
     baseline_width = metadata.get("train_width_mean_m") or 0.05
@@ -177,9 +179,7 @@ def main(argv: list[str] | None = None) -> int:
         f"decoding {config.get('decode_points') or 'every'} points per view, labels `{config.get('loss', {}).get('labels', 'multi')}`, "
         f"Adam lr {config.get('lr')} (warm-up {config.get('warmup_steps')} steps, flat, cosine from {config.get('decay_start')} of the plan to {config.get('min_lr')}).",
         f"- Command: `{args.train_command}`, then `python -m model.training.card --run {args.run} --val {args.val} --val-views {args.val_views}"
-        + (f" --choice-radius-deg {args.choice_radius_deg:g}" if args.choice_radius_deg is not None else "")
-        + (f" --normal-prior {args.normal_prior:g}" if args.normal_prior is not None else "")
-        + (" --refine-approach" if args.refine_approach else "")
+        + "".join(f" {flag}" if value is True else f" {flag} {value:g}" for _, flag, value in given)
         + "`"
         + (f" (started from `{config['init_weights']}` as it was then)" if config.get("init_weights") else "")
         + ".",

@@ -17,7 +17,7 @@ import numpy as np
 import torch
 from sklearn.metrics import adjusted_rand_score, precision_recall_curve
 
-from model.geometry.pointcloud import estimate_normals
+from model.geometry.pointcloud import NORMAL_FEATURES, estimate_normals
 from model.pipeline.clustering import mean_shift
 
 
@@ -122,7 +122,8 @@ class ValidationMetrics:
         # The stronger rule: approach into the surface, against its estimated normal (the network's
         # own normal features where it has them, else estimated here on the whole cloud).
         features = labels.get("features")
-        normals = features[:, 6:9] if features is not None and features.shape[1] >= 9 else estimate_normals(labels["xyz"])
+        has_normals = features is not None and features.shape[1] >= NORMAL_FEATURES.stop
+        normals = features[:, NORMAL_FEATURES] if has_normals else estimate_normals(labels["xyz"])
         inward = -normals[graspable]
         approach, closing = nearest_candidate_errors(*candidates, inward, rule_closing(inward))
         self._record("baseline_normal_approach_error_nearest_median_deg", approach)
