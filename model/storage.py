@@ -34,6 +34,12 @@ def atomic_save_npz(path: str | Path, **arrays: np.ndarray) -> None:
         np.savez_compressed(stream, **arrays)
 
 
+def atomic_write_bytes(path: str | Path, payload: bytes) -> None:
+    """Write bytes atomically."""
+    with atomic_target(path) as temporary:
+        Path(temporary).write_bytes(payload)
+
+
 def atomic_save_json(path: str | Path, payload: dict) -> None:
     """Write indented JSON atomically."""
     with atomic_target(path) as temporary:

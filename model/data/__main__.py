@@ -2,11 +2,14 @@
 
 python -m model.data generate --split train --scenes 500 --views 4 --seed 0 --workers 2 --out data/train
 python -m model.data generate ... --shard 0/4        # one of 4 independent parts
+python -m model.data generate --split train_varied --scenes 1500 --views 4 --workers 2 --out data/train_varied
+python -m model.data generate --split wild --scenes 30 --views 2 --out data/wild
 python -m model.data annotate --split train --workers 2
 python -m model.data bench
 python -m model.data sample --out tests/data/sample
 python -m model.data relabel --dir data/train --workers 2     # upgrade views to this format
 python -m model.data label-quality --dir tests/data/sample [--radius 0.005 0.01 --margin 0.1]
+python -m model.data picture --dir data/train_varied --dir data/wild --out docs/data/world_grid.png
 """
 
 from __future__ import annotations
@@ -31,6 +34,7 @@ from model.data.label_quality import label_quality
 from model.data.labels import LabelConfig
 from model.data.objects import SPLITS, get_object, usable_objects
 from model.data.views import load_view, view_paths
+from model.data.world import WorldConfigError
 from model.geometry.gripper import load_gripper
 
 DEFAULT_CACHE = Path("cache/annotations")
@@ -55,8 +59,12 @@ def generate(args: argparse.Namespace) -> int:
         seed=args.seed,
         num_points=args.num_points,
         resolution=args.resolution,
+        world=args.world,
     )
-    generator = SceneGenerator(config, args.out, args.cache)
+    try:
+        generator = SceneGenerator(config, args.out, args.cache)
+    except WorldConfigError as error:
+        raise SystemExit(f"error: {error}") from None
     indices = [i for i in shard_indices(args.scenes, args.shard) if not generator.is_done(i)]
     print(
         f"{args.split}: {len(indices)} scenes to generate into {args.out} "
@@ -190,6 +198,14 @@ def sample(args: argparse.Namespace) -> int:
     return 0
 
 
+def picture(args: argparse.Namespace) -> int:
+    from model.data.picture import view_grid  # matplotlib only for this command
+
+    view_grid(args.dir, args.per_row, args.out)
+    print(f"wrote {args.out}")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m model.data", description=__doc__.splitlines()[0])
     parser.add_argument("--log-level", default="WARNING")
@@ -205,7 +221,8 @@ def main(argv: list[str] | None = None) -> int:
     gen.add_argument("--cache", type=Path, default=DEFAULT_CACHE)
     gen.add_argument("--shard", type=_parse_shard, default=(0, 1), help="I/N: generate part I of N")
     gen.add_argument("--num-points", type=int, default=20000)
-    gen.add_argument("--resolution", choices=sorted(RESOLUTIONS), default="mixed")
+    gen.add_argument("--resolution", choices=sorted(RESOLUTIONS), default="mixed", help="image sizes of the classic world")
+    gen.add_argument("--world", default=None, help="model/config/worlds/<name>.yaml; default: the split's world")
     gen.set_defaults(run=generate)
 
     ann = commands.add_parser("annotate", help="fill the per-object grasp annotation cache")
@@ -240,6 +257,12 @@ def main(argv: list[str] | None = None) -> int:
     smp.add_argument("--out", type=Path, default=Path("tests/data/sample"))
     smp.add_argument("--cache", type=Path, default=DEFAULT_CACHE)
     smp.set_defaults(run=sample)
+
+    pic = commands.add_parser("picture", help="a grid of sample views, one row per directory")
+    pic.add_argument("--dir", type=Path, action="append", required=True)
+    pic.add_argument("--per-row", type=int, default=6)
+    pic.add_argument("--out", type=Path, required=True)
+    pic.set_defaults(run=picture)
 
     args = parser.parse_args(argv)
     logging.basicConfig(level=args.log_level.upper(), format="%(levelname)s %(name)s: %(message)s")

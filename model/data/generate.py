@@ -17,12 +17,14 @@ import numpy as np
 
 from model.data.annotate import AnnotationCache, AnnotationConfig
 from model.data.collision import CollisionMesh
+from model.data.families import RejectedObject
 from model.data.labels import LabelConfig, label_points, scene_grasps_in_camera
-from model.data.objects import ObjectSpec, get_object, scaled_mesh, usable_objects
-from model.data.render import random_albedos, render, sample_viewpoint
+from model.data.objects import SPLIT_WORLDS, ObjectSpec, get_object, o3d_mesh, scaled_mesh, usable_objects
+from model.data.render import random_albedos, random_looks, render, render_world, sample_viewpoint
 from model.data.scenes import PhysicsExploded, build_scene
 from model.data.views import View, load_view_geometry, save_view
-from model.geometry.camera import sample_d435_intrinsics
+from model.data.world import BELOW_SUPPORT, Part, World, WorldConfig, parts_as_arrays, parts_from_arrays, sample_camera_pose, sample_world
+from model.geometry.camera import sample_camera_intrinsics, sample_d435_intrinsics
 from model.geometry.frames import transform_points
 from model.geometry.gripper import GripperGeometry, load_gripper
 from model.geometry.pointcloud import DEFAULT_NUM_POINTS, box_mask, cloud_from_rgbd, sample_indices
@@ -43,9 +45,10 @@ class GenerationConfig:
     views: int = 4
     seed: int = 0
     num_points: int = DEFAULT_NUM_POINTS
-    min_objects: int = 1
-    max_objects: int = 10
-    resolution: str = "mixed"
+    min_objects: int | None = None  # None: the world's ``objects`` range
+    max_objects: int | None = None
+    resolution: str = "mixed"  # the classic world's image sizes; other worlds draw camera models
+    world: str | WorldConfig | None = None  # a world's name or itself; None: the split's (objects.SPLIT_WORLDS)
     annotation: AnnotationConfig = field(default_factory=AnnotationConfig)
     labels: LabelConfig = field(default_factory=LabelConfig)
 
@@ -80,6 +83,8 @@ class SceneGenerator:
         self.out = Path(out)
         self.gripper = gripper or load_gripper()
         self.annotations = AnnotationCache(cache, self.gripper, config.annotation)
+        world = config.world or SPLIT_WORLDS[config.split]
+        self.world = world if isinstance(world, WorldConfig) else WorldConfig.named(world)
 
     @property
     def objects(self) -> tuple[ObjectSpec, ...]:
@@ -104,14 +109,21 @@ class SceneGenerator:
         return manifest
 
     def label(
-        self, points: np.ndarray, instance: np.ndarray, annotations: list, world_meshes: list, poses: np.ndarray, camera_pose: np.ndarray
+        self,
+        points: np.ndarray,
+        instance: np.ndarray,
+        annotations: list,
+        world_meshes: list,
+        poses: np.ndarray,
+        camera_pose: np.ndarray,
+        parts: list[Part] = (),
     ):
-        """Per-point labels of one view (camera-frame points, instance ids, objects in the world)."""
+        """Per-point labels of one view (camera-frame points, instance ids, objects in the world);
+        background ``parts`` that rise above the support are obstacles for every grasp."""
         camera_from_world = np.linalg.inv(camera_pose)
-        collision_meshes = [
-            CollisionMesh(transform_points(camera_from_world, np.asarray(mesh.vertices)), np.asarray(mesh.triangles), i)
-            for i, mesh in enumerate(world_meshes, start=1)
-        ]
+        obstacles = [(np.asarray(m.vertices), np.asarray(m.triangles), i) for i, m in enumerate(world_meshes, start=1)]
+        obstacles += [(m.vertices, m.faces, 0) for m in (part.mesh() for part in parts if part.name not in BELOW_SUPPORT)]
+        collision_meshes = [CollisionMesh(transform_points(camera_from_world, vertices), faces, i) for vertices, faces, i in obstacles]
         grasps = scene_grasps_in_camera(annotations, poses, camera_pose)
         return label_points(points, instance, grasps, self.gripper, collision_meshes, camera_pose, self.config.labels)
 
@@ -122,7 +134,8 @@ class SceneGenerator:
         specs = [get_object(str(name)) for name in view.object_names]
         annotations = [self.annotations.get(spec) for spec in specs]
         world_meshes = [scaled_mesh(spec).transform(pose) for spec, pose in zip(specs, view.object_poses)]
-        view.labels = self.label(view.points, view.labels.instance, annotations, world_meshes, view.object_poses, view.camera_pose)
+        parts = parts_from_arrays(view.part_names, view.part_shapes, view.part_sizes, view.part_poses)
+        view.labels = self.label(view.points, view.labels.instance, annotations, world_meshes, view.object_poses, view.camera_pose, parts)
         return view
 
     def relabel(self, path: Path) -> None:
@@ -130,7 +143,9 @@ class SceneGenerator:
         save_view(path, self.relabelled(path))
 
     def _pick_objects(self, rng: np.random.Generator, manifest: dict) -> list[tuple[ObjectSpec, object]]:
-        count = int(rng.integers(self.config.min_objects, self.config.max_objects + 1))
+        low = self.world.objects[0] if self.config.min_objects is None else self.config.min_objects
+        high = self.world.objects[1] if self.config.max_objects is None else self.config.max_objects
+        count = int(rng.integers(low, high + 1))
         chosen = []
         for object_index in rng.permutation(len(self.objects)):
             if len(chosen) == count:
@@ -138,6 +153,9 @@ class SceneGenerator:
             spec = self.objects[object_index]
             try:
                 grasps = self.annotations.get(spec)
+            except RejectedObject as error:
+                manifest["skipped"].append({"what": spec.name, "reason": f"rejected: {error}"})
+                continue
             except ValueError as error:
                 manifest["skipped"].append({"what": spec.name, "reason": f"unreadable mesh: {error}"})
                 continue
@@ -149,23 +167,30 @@ class SceneGenerator:
 
     def _generate(self, index: int, seed: int, manifest: dict) -> None:
         rng = np.random.default_rng(seed)
+        world = sample_world(self.world, rng)  # the classic world draws nothing: its scenes stay as they were
         chosen = self._pick_objects(rng, manifest)
-        scene = build_scene([spec for spec, _ in chosen], seed)
+        scene = build_scene([spec for spec, _ in chosen], seed, world)
         if not scene.objects:
-            manifest["skipped"].append({"what": "scene", "reason": "every object fell off the table"})
+            manifest["skipped"].append({"what": "scene", "reason": "every object fell off the support"})
             return
         grasps_by_name = {spec.name: grasps for spec, grasps in chosen}
         annotations = [grasps_by_name[spec.name] for spec in scene.objects]
         world_meshes = [scaled_mesh(spec).transform(pose) for spec, pose in zip(scene.objects, scene.poses)]
-        albedos = random_albedos(rng, len(scene.objects))
-        centre = np.array([*scene.poses[:, :2, 3].mean(axis=0), 0.03])
-        for view_index in range(self.config.views):
-            resolution = RESOLUTIONS[self.config.resolution][rng.integers(len(RESOLUTIONS[self.config.resolution]))]
-            intrinsics = sample_d435_intrinsics(rng, resolution)
-            camera_pose = sample_viewpoint(rng, centre)
-            rendering = render(world_meshes, albedos, intrinsics, camera_pose, rng)
+        if self.world.classic:
+            shots = self._classic_shots(rng, scene, world_meshes)
+            parts = []
+        else:
+            shots = self._world_shots(rng, scene, world, world_meshes)
+            parts = world.parts
+        manifest["world"] = {"name": self.world.name, "kind": world.kind, "parts": [part.name for part in parts]}
+        for view_index, (intrinsics, camera_pose, rendering, provenance) in enumerate(shots):
             cloud = cloud_from_rgbd(rendering.depth, rendering.color, intrinsics)
-            inside = box_mask(cloud.points, WORKSPACE_LOWER, WORKSPACE_UPPER, camera_pose)
+            # The classic views keep their table box; elsewhere the cloud is what the service sees (0.1-2 m).
+            inside = (
+                box_mask(cloud.points, WORKSPACE_LOWER, WORKSPACE_UPPER, camera_pose)
+                if self.world.classic
+                else np.ones(len(cloud.points), bool)
+            )
             instance = rendering.instance.reshape(-1)[cloud.pixels]
             if not np.any(inside & (instance > 0)):
                 manifest["skipped"].append({"what": f"view {view_index}", "reason": "no visible object"})
@@ -173,7 +198,7 @@ class SceneGenerator:
             kept = np.flatnonzero(inside)
             kept = kept[sample_indices(len(kept), self.config.num_points, rng)]
             points, instance = cloud.points[kept], instance[kept]
-            labels = self.label(points, instance, annotations, world_meshes, scene.poses, camera_pose)
+            labels = self.label(points, instance, annotations, world_meshes, scene.poses, camera_pose, parts)
             view = View(
                 points=points,
                 colors=cloud.colors[kept],
@@ -191,6 +216,33 @@ class SceneGenerator:
                 scene_index=index,
                 scene_seed=seed,
                 view_index=view_index,
+                world=self.world.name,
+                **provenance,
+                **parts_as_arrays(parts),
             )
             save_view(view_path(self.out, index, view_index), view)
             manifest["views"].append(view_path(self.out, index, view_index).name)
+
+    def _classic_shots(self, rng: np.random.Generator, scene, world_meshes: list):
+        """The classic world's views, drawn in the first engine's order (so its seeds give its views)."""
+        albedos = random_albedos(rng, len(scene.objects))
+        centre = np.array([*scene.poses[:, :2, 3].mean(axis=0), 0.03])
+        sizes = RESOLUTIONS[self.config.resolution]
+        for _ in range(self.config.views):
+            intrinsics = sample_d435_intrinsics(rng, sizes[rng.integers(len(sizes))])
+            camera_pose = sample_viewpoint(rng, centre)
+            yield intrinsics, camera_pose, render(world_meshes, albedos, intrinsics, camera_pose, rng), {}
+
+    def _world_shots(self, rng: np.random.Generator, scene, world: World, world_meshes: list):
+        """Views of a drawn world: a camera model, pose, sensor and colour choice per view."""
+        config = self.world
+        looks = random_looks(rng, len(scene.objects), len(world.parts), config.textured_object_share)
+        background = [o3d_mesh(part.mesh()) for part in world.parts]
+        for _ in range(self.config.views):
+            camera_model = config.cameras[rng.integers(len(config.cameras))]
+            intrinsics = sample_camera_intrinsics(rng, camera_model)
+            camera_pose = sample_camera_pose(config, rng, scene.poses[:, :3, 3], world.camera_side)
+            sensor = config.sensors[rng.integers(len(config.sensors))]
+            has_color = bool(rng.random() >= config.no_color_share)
+            rendering = render_world(world_meshes, background, looks, intrinsics, camera_pose, rng, sensor, has_color)
+            yield intrinsics, camera_pose, rendering, {"sensor": sensor, "camera_model": camera_model, "has_color": has_color}

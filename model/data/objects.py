@@ -6,7 +6,11 @@ Splits are fixed here and documented in docs/DATA.md:
 * ``seen``: the train objects, in test scenes built from other seeds;
 * ``similar``: random_urdfs 700-999, never used for training;
 * ``novel``: named objects (mug, duck, teddy, lego, jenga, domino, torus, toys ...) whose shape
-  families are absent from training.
+  families are absent from training;
+* ``train_varied`` / ``val_varied``: the train blobs plus the procedural training families
+  (``model.data.families``), in the varied world;
+* ``wild``: the held-out procedural families and the named meshes of no trained family, in the
+  wild world (out of domain, never trained on).
 
 Each object gets one random scale, drawn from a hash of its name, so that its thinnest extent fits
 the 0.10 m gripper; the scale is part of the object's identity and is stored with every view.
@@ -25,9 +29,24 @@ import open3d as o3d
 import pybullet_data
 import trimesh
 
+from model.data.families import HELD_OUT_FAMILIES, TRAIN_FAMILIES, family_mesh_file, parse_family_name
+
 log = logging.getLogger(__name__)
 
-SPLITS = ("train", "seen", "similar", "novel")
+SPLITS = ("train", "seen", "similar", "novel", "train_varied", "val_varied", "wild")
+# The world each split is made in (model/config/worlds/<name>.yaml); ``--world`` overrides it.
+SPLIT_WORLDS = {
+    "train": "classic",
+    "seen": "classic",
+    "similar": "classic",
+    "novel": "classic",
+    "train_varied": "varied",
+    "val_varied": "varied",
+    "wild": "wild",
+}
+FAMILY_INSTANCES = 80  # procedural objects per training family (names <family>000-079)
+WILD_FAMILY_INSTANCES = 60
+FAMILY_MESH_DIR = Path("cache/families")
 TRAIN_BLOBS = range(0, 700)
 SIMILAR_BLOBS = range(700, 1000)
 # Named meshes of pybullet_data: name -> (visual mesh, URDF mesh scale xyz, physics mesh or None).
@@ -49,6 +68,9 @@ NOVEL_OBJECTS = {
     "bunny": ("bunny.obj", (1.0, 1.0, 1.0), None),
     "stone": ("stone.obj", (1.0, 1.0, 1.0), None),
 }
+# The shape family of each named mesh: a mesh whose family is trained on (a cube is a box) stays out of wild.
+NAMED_FAMILIES = {"mug": "mug", "jenga": "box", "domino": "box", "toy_cube": "box", "toy_cylinder": "can", "sphere": "fruit"}
+WILD_NAMED = tuple(name for name in NOVEL_OBJECTS if NAMED_FAMILIES.get(name, name) not in TRAIN_FAMILIES)
 BLOB_URDF_SCALE = 0.015  # every random_urdfs/NNN.urdf declares this mesh scale
 # Thinnest extent after scaling, in metres: leaves room for the 0.10 m gripper plus clearance.
 MIN_EXTENT_RANGE = (0.025, 0.07)
@@ -92,6 +114,8 @@ def load_mesh(path: Path) -> trimesh.Trimesh:
     trimesh, not Open3D, reads the files: Open3D drops all but the first object of the
     multi-object OBJ files that pybullet_data ships (the mug, for one).
     """
+    if not Path(path).is_file() and parse_family_name(Path(path).stem) is not None:
+        family_mesh_file(Path(path).stem, Path(path).parent)  # made on first use; RejectedObject says why not
     if not Path(path).is_file():
         raise ValueError(f"{path}: mesh file missing")
     try:
@@ -122,7 +146,21 @@ def split_object_names(split: str) -> list[str]:
         return [f"blob{i:03d}" for i in TRAIN_BLOBS]
     if split == "similar":
         return [f"blob{i:03d}" for i in SIMILAR_BLOBS]
-    return list(NOVEL_OBJECTS)
+    if split == "novel":
+        return list(NOVEL_OBJECTS)
+    if split == "wild":
+        return [f"{family}{i:03d}" for family in HELD_OUT_FAMILIES for i in range(WILD_FAMILY_INSTANCES)] + list(WILD_NAMED)
+    return [f"blob{i:03d}" for i in TRAIN_BLOBS] + [f"{family}{i:03d}" for family in TRAIN_FAMILIES for i in range(FAMILY_INSTANCES)]
+
+
+def object_family(name: str) -> str:
+    """The shape family of a catalogue object: blob, a procedural family, or a named mesh's."""
+    parsed = parse_family_name(name)
+    if parsed is not None:
+        return parsed[0]
+    if name.startswith("blob"):
+        return "blob"
+    return NAMED_FAMILIES.get(name, name)
 
 
 @lru_cache(maxsize=2048)
@@ -136,18 +174,25 @@ def get_object(name: str) -> ObjectSpec:
     if name in NOVEL_OBJECTS:
         visual, urdf_scale, physics = NOVEL_OBJECTS[name]
         return _make_spec(name, root / visual, urdf_scale, root / physics if physics else None)
+    if parse_family_name(name) is not None:  # the mesh is made (and checked) when first loaded
+        path = FAMILY_MESH_DIR.resolve() / f"{name}.obj"
+        return ObjectSpec(name, path, path, (1.0, 1.0, 1.0))
     raise KeyError(f"unknown object {name!r}")
+
+
+def o3d_mesh(mesh: trimesh.Trimesh, scale=(1.0, 1.0, 1.0)) -> o3d.geometry.TriangleMesh:
+    """A trimesh mesh, scaled per axis, as an Open3D mesh with triangle normals (for ray casting)."""
+    result = o3d.geometry.TriangleMesh(
+        o3d.utility.Vector3dVector(np.asarray(mesh.vertices) * np.asarray(scale)),
+        o3d.utility.Vector3iVector(np.asarray(mesh.faces, dtype=np.int32)),
+    )
+    result.compute_triangle_normals()
+    return result
 
 
 def scaled_mesh(spec: ObjectSpec) -> o3d.geometry.TriangleMesh:
     """The visual mesh in the object frame, in metres, as an Open3D mesh with triangle normals."""
-    source = load_mesh(spec.visual_mesh)
-    mesh = o3d.geometry.TriangleMesh(
-        o3d.utility.Vector3dVector(source.vertices * np.asarray(spec.scale)),
-        o3d.utility.Vector3iVector(np.asarray(source.faces, dtype=np.int32)),
-    )
-    mesh.compute_triangle_normals()
-    return mesh
+    return o3d_mesh(load_mesh(spec.visual_mesh), spec.scale)
 
 
 @cache

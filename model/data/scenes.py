@@ -15,6 +15,7 @@ import pybullet
 from scipy.spatial.transform import Rotation
 
 from model.data.objects import ObjectSpec, load_mesh
+from model.data.world import Part, World, classic_world
 from model.geometry.frames import make_transform, random_rotations
 
 log = logging.getLogger(__name__)
@@ -37,18 +38,21 @@ class Scene:
 
 
 class TableSimulation:
-    """One PyBullet DIRECT client with the table loaded; use as a context manager."""
+    """One PyBullet DIRECT client with the table, or a world's static parts, loaded; use as a context manager."""
 
-    def __init__(self, friction: float = 0.8):
+    def __init__(self, friction: float = 0.8, parts: list[Part] | None = None):
         self.client = pybullet.connect(pybullet.DIRECT)
         pybullet.setGravity(0, 0, -9.81, physicsClientId=self.client)
         pybullet.setTimeStep(TIME_STEP, physicsClientId=self.client)
         self.friction = friction
-        table = pybullet.createCollisionShape(
-            pybullet.GEOM_BOX, halfExtents=[TABLE_HALF_SIZE, TABLE_HALF_SIZE, 0.02], physicsClientId=self.client
-        )
-        self.table = pybullet.createMultiBody(0, table, basePosition=[0, 0, -0.02], physicsClientId=self.client)
-        pybullet.changeDynamics(self.table, -1, lateralFriction=friction, physicsClientId=self.client)
+        if parts is None:
+            table = pybullet.createCollisionShape(
+                pybullet.GEOM_BOX, halfExtents=[TABLE_HALF_SIZE, TABLE_HALF_SIZE, 0.02], physicsClientId=self.client
+            )
+            self.table = pybullet.createMultiBody(0, table, basePosition=[0, 0, -0.02], physicsClientId=self.client)
+            pybullet.changeDynamics(self.table, -1, lateralFriction=friction, physicsClientId=self.client)
+        for part in parts or []:
+            self.add_static(part)
         self.bodies: list[int] = []
         self.centres: list[np.ndarray] = []
 
@@ -57,6 +61,24 @@ class TableSimulation:
 
     def __exit__(self, *exc) -> None:
         pybullet.disconnect(self.client)
+
+    def add_static(self, part: Part) -> int:
+        """A fixed box or cylinder of the background."""
+        if part.shape == "box":
+            shape = pybullet.createCollisionShape(pybullet.GEOM_BOX, halfExtents=[s / 2 for s in part.size], physicsClientId=self.client)
+        else:
+            shape = pybullet.createCollisionShape(
+                pybullet.GEOM_CYLINDER, radius=part.size[0], height=part.size[2], physicsClientId=self.client
+            )
+        body = pybullet.createMultiBody(
+            0,
+            shape,
+            basePosition=list(part.pose[:3, 3]),
+            baseOrientation=list(Rotation.from_matrix(part.pose[:3, :3]).as_quat()),
+            physicsClientId=self.client,
+        )
+        pybullet.changeDynamics(body, -1, lateralFriction=self.friction, physicsClientId=self.client)
+        return body
 
     def add_object(self, spec: ObjectSpec, position: np.ndarray, rotation: np.ndarray, mass: float = 0.1) -> int:
         """Add a dynamic body whose centre of mass is its mesh's bounding-box centre."""
@@ -135,14 +157,18 @@ class TableSimulation:
         return False
 
 
-def drop_objects(simulation: TableSimulation, objects: list[ObjectSpec], rng: np.random.Generator, drop_area: float = 0.12) -> np.ndarray:
-    """Drop ``objects`` one by one into ``simulation`` and let them settle; True per object left on the table.
+def drop_objects(
+    simulation: TableSimulation, objects: list[ObjectSpec], rng: np.random.Generator, world: World | None = None
+) -> np.ndarray:
+    """Drop ``objects`` one by one into ``simulation`` over the world's drop area (the classic
+    table's by default) and let them settle; True per object left on the support.
 
     Raises PhysicsExploded when the simulation diverges or never comes to rest.
     """
+    world = world or classic_world()
     rotations = random_rotations(rng, len(objects))
     for spec, rotation in zip(objects, rotations):
-        position = np.array([*rng.uniform(-drop_area, drop_area, 2), 0.0])
+        position = np.array([*(world.drop_centre + rng.uniform(-world.drop_half, world.drop_half, 2)), 0.0])
         # Start just above everything placed so far, so that no two bodies start interpenetrating.
         radius = np.linalg.norm(load_mesh(spec.physics_mesh).extents * np.asarray(spec.scale)) / 2
         position[2] = simulation.top_height() + radius + 0.01
@@ -151,14 +177,13 @@ def drop_objects(simulation: TableSimulation, objects: list[ObjectSpec], rng: np
         simulation.check_sane()
     if not simulation.settle():
         raise PhysicsExploded("objects did not come to rest")
-    poses = simulation.poses()
-    return np.all(np.abs(poses[:, :2, 3]) < TABLE_HALF_SIZE - 0.02, axis=1) & (poses[:, 2, 3] > -0.05)
+    return world.on_support(simulation.poses()[:, :3, 3])
 
 
-def build_scene(objects: list[ObjectSpec], seed: int, drop_area: float = 0.12) -> Scene:
-    """A settled scene of ``objects``; those that roll off the table are left out of it."""
-    with TableSimulation() as simulation:
-        on_table = drop_objects(simulation, objects, np.random.default_rng(seed), drop_area)
+def build_scene(objects: list[ObjectSpec], seed: int, world: World) -> Scene:
+    """A settled scene of ``objects`` in ``world``; those that roll off the support are left out of it."""
+    with TableSimulation(parts=None if world.config.classic else world.parts) as simulation:
+        on_table = drop_objects(simulation, objects, np.random.default_rng(seed), world)
         poses = simulation.poses()
     for spec in np.array(objects, dtype=object)[~on_table]:
         log.info("scene %d: %s fell off the table and is left out", seed, spec.name)

@@ -7,7 +7,7 @@ Files are read with ``allow_pickle=False``: a view file can never run code.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 import numpy as np
@@ -42,6 +42,16 @@ class View:
     scene_index: int
     scene_seed: int
     view_index: int
+    # Provenance of the world (absent from files of the classic engine: these defaults).
+    world: str = "classic"
+    sensor: str = "classic"
+    camera_model: str = "d435"
+    has_color: bool = True
+    # The background parts (model.data.world.Part), one row each; the classic table is implicit.
+    part_names: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype="<U16"))
+    part_shapes: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype="<U16"))
+    part_sizes: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    part_poses: np.ndarray = field(default_factory=lambda: np.zeros((0, 4, 4)))
 
     @property
     def depth_metres(self) -> np.ndarray:
@@ -83,9 +93,13 @@ def _read_view(path: str | Path, with_labels: bool) -> View:
             labels = PointLabels.from_arrays(stored)
         else:
             labels = empty_labels(stored["label_instance"])
-        values = {f.name: stored[f.name] for f in fields(View) if f.name not in ("labels", "intrinsics")}
+        values = {f.name: stored[f.name] for f in fields(View) if f.name not in ("labels", "intrinsics") and f.name in stored}
         intrinsics = Intrinsics.from_array(stored["intrinsics"])
-    values["split"] = str(values["split"])
+    for name in ("split", "world", "sensor", "camera_model"):
+        if name in values:
+            values[name] = str(values[name])
+    if "has_color" in values:
+        values["has_color"] = bool(values["has_color"])
     for name in ("scene_index", "scene_seed", "view_index"):
         values[name] = int(values[name])
     return View(labels=labels, intrinsics=intrinsics, **values)

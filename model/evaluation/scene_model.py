@@ -18,6 +18,7 @@ import open3d as o3d
 from model.data.objects import get_object, scaled_mesh
 from model.data.scenes import TABLE_HALF_SIZE
 from model.data.views import View
+from model.data.world import Part, parts_from_arrays
 from model.geometry.frames import invert_transform, transform_points
 from model.storage import atomic_save_npz, atomic_target
 
@@ -35,7 +36,7 @@ class SceneModel:
     meshes: list[o3d.geometry.TriangleMesh]  # object frame (metres)
     poses: np.ndarray  # (K, 4, 4) object frame -> camera frame
     model_points: list[np.ndarray]  # object frame, voxel-sampled
-    table_points: np.ndarray  # camera frame
+    table_points: np.ndarray  # camera frame: the support and every background part near the objects
 
     @classmethod
     def from_view(cls, view: View) -> SceneModel:
@@ -43,7 +44,11 @@ class SceneModel:
         camera_from_world = invert_transform(view.camera_pose)
         poses = np.einsum("ij,kjl->kil", camera_from_world, view.object_poses)
         meshes = [object_mesh(name) for name in names]
-        table = table_points(TABLE_HALF_SIZE, TABLE_GRID, TABLE_THICKNESS)
+        if len(view.part_names):
+            parts = parts_from_arrays(view.part_names, view.part_shapes, view.part_sizes, view.part_poses)
+            table = background_points(parts, view.object_poses[:, :3, 3], TABLE_GRID, TABLE_THICKNESS)
+        else:
+            table = table_points(TABLE_HALF_SIZE, TABLE_GRID, TABLE_THICKNESS)
         return cls(names, meshes, poses, [model_points(name) for name in names], transform_points(camera_from_world, table))
 
     def camera_meshes(self) -> list[o3d.geometry.TriangleMesh]:
@@ -72,6 +77,27 @@ def table_points(half_size: float, grid: float, thickness: float) -> np.ndarray:
     xy = np.arange(-half_size, half_size + 1e-9, grid)
     z = np.arange(-thickness, 1e-9, grid)
     return np.stack(np.meshgrid(xy, xy, z, indexing="ij"), axis=-1).reshape(-1, 3)
+
+
+def background_points(parts: list[Part], object_positions: np.ndarray, grid: float, thickness: float, reach: float = 0.35) -> np.ndarray:
+    """Grid points of the parts (world frame) within ``thickness`` of their surfaces, near the objects'
+    area (``reach``): the obstacles a gripper meets there, like GraspNet's table slab."""
+    lower = np.asarray(object_positions)[:, :2].min(axis=0) - reach
+    upper = np.asarray(object_positions)[:, :2].max(axis=0) + reach
+    clouds = []
+    for part in parts:
+        if part.name == "floor":  # 0.6-0.9 m under the support: no grasp reaches it
+            continue
+        half = np.array(part.size) / 2 if part.shape == "box" else np.array([part.size[0], part.size[0], part.size[2] / 2])
+        axes = [np.arange(-h, h + 1e-9, grid) if 2 * h > grid else np.zeros(1) for h in half]
+        local = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+        inside = half - np.abs(local)  # depth below each pair of faces
+        if part.shape == "cylinder":
+            inside[:, 0] = inside[:, 1] = part.size[0] - np.hypot(local[:, 0], local[:, 1])
+        local = local[(inside.min(axis=1) >= -1e-9) & (inside.min(axis=1) <= thickness)]
+        world = transform_points(part.pose, local)
+        clouds.append(world[np.all((world[:, :2] >= lower) & (world[:, :2] <= upper), axis=1)])
+    return np.concatenate(clouds) if clouds else np.zeros((0, 3))
 
 
 def sdf_resolution(mesh: o3d.geometry.TriangleMesh, cells: int = SDF_CELLS) -> float:

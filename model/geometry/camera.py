@@ -50,16 +50,22 @@ class Intrinsics:
         return np.array([self.fx, self.fy, self.cx, self.cy, self.width, self.height], dtype=np.float64)
 
 
-# Intel RealSense D435 colour stream intrinsics (typical factory values) at its two common modes.
-D435_NOMINAL = {
-    (640, 480): Intrinsics(615.0, 615.0, 320.0, 240.0, 640, 480),
-    (1280, 720): Intrinsics(922.5, 922.5, 640.0, 360.0, 1280, 720),
+# Depth cameras as a robot carries them, depth aligned to the colour stream (nominal factory-like values;
+# docs/DATA.md lists them). "random" draws a pinhole of 50-90 degrees horizontal field of view.
+CAMERA_MODELS = {
+    "d435_1280x720": Intrinsics(922.5, 922.5, 640.0, 360.0, 1280, 720),
+    "d435_640x480": Intrinsics(615.0, 615.0, 320.0, 240.0, 640, 480),
+    "d415_1280x720": Intrinsics(935.0, 935.0, 640.0, 360.0, 1280, 720),
+    "d415_640x480": Intrinsics(605.0, 605.0, 320.0, 240.0, 640, 480),
+    "azure_kinect_nfov": Intrinsics(504.0, 504.0, 320.0, 288.0, 640, 576),
+    "random": Intrinsics(600.0, 600.0, 320.0, 240.0, 640, 480),  # placeholder: drawn by sample_camera_intrinsics
 }
+RANDOM_FOV_DEG = (50.0, 90.0)
+D435_NOMINAL = {(640, 480): CAMERA_MODELS["d435_640x480"], (1280, 720): CAMERA_MODELS["d435_1280x720"]}
 
 
-def sample_d435_intrinsics(rng: np.random.Generator, resolution: tuple[int, int] = (640, 480)) -> Intrinsics:
-    """Intrinsics drawn around a D435 at ``resolution`` (focal +-3 %, principal point +-2 %)."""
-    nominal = D435_NOMINAL[tuple(resolution)]
+def _jittered(nominal: Intrinsics, rng: np.random.Generator) -> Intrinsics:
+    """One unit of a camera model: focal +-3 %, aspect +-0.5 %, principal point +-2 %."""
     focal = nominal.fx * rng.uniform(0.97, 1.03)
     return Intrinsics(
         fx=focal,
@@ -69,6 +75,23 @@ def sample_d435_intrinsics(rng: np.random.Generator, resolution: tuple[int, int]
         width=nominal.width,
         height=nominal.height,
     )
+
+
+def sample_d435_intrinsics(rng: np.random.Generator, resolution: tuple[int, int] = (640, 480)) -> Intrinsics:
+    """Intrinsics drawn around a D435 at ``resolution`` (the classic world's camera)."""
+    return _jittered(D435_NOMINAL[tuple(resolution)], rng)
+
+
+def sample_camera_intrinsics(rng: np.random.Generator, model: str) -> Intrinsics:
+    """Intrinsics of one unit of camera ``model``; for "random", a field of view in RANDOM_FOV_DEG
+    at 640x480 or 1280x720."""
+    if model not in CAMERA_MODELS:
+        raise ValueError(f"camera: unknown model {model!r}; choose from {sorted(CAMERA_MODELS)}")
+    if model == "random":
+        width, height = ((640, 480), (1280, 720))[rng.integers(2)]
+        focal = width / 2 / np.tan(np.radians(rng.uniform(*RANDOM_FOV_DEG)) / 2)
+        return Intrinsics(focal, focal, width / 2, height / 2, width, height)
+    return _jittered(CAMERA_MODELS[model], rng)
 
 
 def pixel_grid(intrinsics: Intrinsics) -> tuple[np.ndarray, np.ndarray]:

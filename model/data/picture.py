@@ -1,0 +1,41 @@
+"""A picture of sample views (docs/DATA.md): per view its colour image, its depth and its labels
+(objects coloured by instance, background grey), one row per directory."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from model.data.views import load_view, view_paths  # noqa: E402
+
+
+def view_grid(directories: list[Path], per_row: int, out: Path) -> None:
+    """Write a grid of ``per_row`` views from each directory (every k-th file, so scenes differ)."""
+    figure, axes = plt.subplots(len(directories) * 2, per_row, figsize=(2.6 * per_row, 4.2 * len(directories)), squeeze=False)
+    for row, directory in enumerate(directories):
+        paths = view_paths(directory)
+        if not paths:
+            raise SystemExit(f"no view files under {directory}")
+        chosen = [paths[i] for i in np.linspace(0, len(paths) - 1, per_row).astype(int)]
+        for column, path in enumerate(chosen):
+            view = load_view(path)
+            top, bottom = axes[2 * row, column], axes[2 * row + 1, column]
+            top.imshow(view.color_image)
+            top.set_title(f"{Path(directory).name}: {view.sensor}, {view.camera_model}", fontsize=7)
+            depth = np.where(view.depth_image > 0, view.depth_image / 1000.0, np.nan)
+            bottom.imshow(depth, cmap="viridis")
+            mask = np.full(view.depth_image.size, np.nan)
+            mask[view.pixels[view.labels.semantic > 0]] = 1.0
+            bottom.imshow(mask.reshape(view.depth_image.shape), cmap="autumn", alpha=0.6, vmin=0, vmax=1)
+            bottom.set_title("depth; object points in yellow", fontsize=7)
+            for axis in (top, bottom):
+                axis.set_axis_off()
+    figure.tight_layout()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    figure.savefig(out, dpi=80)
+    plt.close(figure)

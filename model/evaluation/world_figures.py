@@ -1,0 +1,121 @@
+"""Where grasps land in a world with backgrounds, and what the network calls "object" there.
+
+Two figures per view, beside the AP of the same evaluation folder (the predictions it saved):
+
+* ``top50_on_object``: the share of a method's 50 best grasps (by its score) that have at least one
+  object point of the view's full-resolution, noiseless-mask cloud between the jaws: a grasp on the
+  table, a bin wall or the pedestal has none;
+* ``background_as_object``: for sscl, the share of support and background points of the network's
+  sampled cloud that its segmentation head labels object.
+
+    python -m model.evaluation --out results/wild --data data --splits wild --methods sscl,geometric,contact_graspnet --stages ap
+    python -m model.evaluation.world_figures --out results/wild --data data --splits wild
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+from pathlib import Path
+
+import numpy as np
+
+from model.data.views import View, load_view
+from model.evaluation.benchmark import ViewSet, prediction_path, select_views
+from model.evaluation.methods import Frame
+from model.evaluation.records import CsvLog
+from model.geometry.boxes import points_in_gripper
+from model.geometry.grasp import GraspSet
+from model.geometry.gripper import GripperGeometry, load_gripper
+from model.net.checkpoint import BUNDLED_WEIGHTS, load_network
+from model.pipeline.planner import PlannerOptions, prepare_cloud, run_network
+
+log = logging.getLogger(__name__)
+TOP_K = 50
+COLUMNS = ["method", "split", "view", "grasps", "top50_on_object", "background_as_object"]
+
+
+def object_points(view: View) -> np.ndarray:
+    """The view's observed points (camera frame) whose pixel shows an object in the noiseless mask."""
+    observation = Frame.from_view(view).observation()
+    return observation.points[view.instance_image.reshape(-1)[observation.pixels] > 0]
+
+
+def on_object_share(grasps: GraspSet, points: np.ndarray, gripper: GripperGeometry, top_k: int = TOP_K) -> float:
+    """Share of the ``top_k`` best grasps with at least one of ``points`` in their closing region."""
+    if len(grasps) == 0:
+        return float("nan")
+    best = grasps[np.argsort(-grasps.scores, kind="stable")[:top_k]]
+    if len(points) == 0:
+        return 0.0
+    _, inside = points_in_gripper(best, gripper, points)
+    return float(np.mean(inside > 0))
+
+
+def background_as_object(network, view: View, seed: int = 0) -> float:
+    """Share of the network's sampled support/background points that it labels object."""
+    observation = Frame.from_view(view).observation()
+    cloud, features = prepare_cloud(observation, PlannerOptions(seed=seed), np.random.default_rng(seed), network.config.normals)
+    output = run_network(network, [cloud], [features], next(network.parameters()).device)[0]
+    background = view.instance_image.reshape(-1)[cloud.pixels] == 0
+    return float(np.mean(output.foreground[background])) if background.any() else float("nan")
+
+
+def measure(out: Path, view_sets: list[ViewSet], methods: list[str], gripper: GripperGeometry, weights: Path = BUNDLED_WEIGHTS) -> list[dict]:
+    """One row per (method, view) with a saved prediction, appended to ``<out>/world_figures.csv`` (resumes)."""
+    table = CsvLog(out / "world_figures.csv", COLUMNS)
+    done = {(r["method"], r["split"], r["view"]) for r in table.rows()}
+    network = load_network(weights) if "sscl" in methods else None
+    for views in view_sets:
+        for path in views.paths:
+            pending = [m for m in methods if (m, views.split, path.stem) not in done and prediction_path(out, m, views.split, path).exists()]
+            if not pending:
+                continue
+            view = load_view(path)
+            points = object_points(view)
+            for method in pending:
+                grasps = GraspSet.from_graspnet_array(np.load(prediction_path(out, method, views.split, path), allow_pickle=False))
+                background = background_as_object(network, view) if method == "sscl" else float("nan")
+                table.append(
+                    method=method,
+                    split=views.split,
+                    view=path.stem,
+                    grasps=len(grasps),
+                    top50_on_object=on_object_share(grasps, points, gripper),
+                    background_as_object=background,
+                )
+    return table.rows()
+
+
+def summary(rows: list[dict]) -> list[str]:
+    """Markdown lines: per method and split, the mean of each figure over views (NaN views left out)."""
+    lines = ["| method | split | views | best 50 on an object | background labelled object |", "|---|---|---|---|---|"]
+    keys = sorted({(r["method"], r["split"]) for r in rows})
+    for method, split in keys:
+        chosen = [r for r in rows if (r["method"], r["split"]) == (method, split)]
+        on_object = np.nanmean([float(r["top50_on_object"]) for r in chosen])
+        background = [float(r["background_as_object"]) for r in chosen]
+        shown = f"{100 * np.nanmean(background):.1f} %" if np.isfinite(background).any() else "-"
+        lines.append(f"| {method} | {split} | {len(chosen)} | {100 * on_object:.1f} % | {shown} |")
+    return lines
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m model.evaluation.world_figures", description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, required=True, help="an evaluation folder whose AP stage saved predictions")
+    parser.add_argument("--data", type=Path, default=Path("data"))
+    parser.add_argument("--splits", default="wild")
+    parser.add_argument("--scenes", type=int, default=30)
+    parser.add_argument("--views-per-scene", type=int, default=2)
+    parser.add_argument("--methods", default="sscl,geometric,contact_graspnet")
+    parser.add_argument("--weights", type=Path, default=BUNDLED_WEIGHTS)
+    args = parser.parse_args(argv)
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(message)s")
+    view_sets = [select_views(args.data / s, s, args.scenes, args.views_per_scene) for s in args.splits.split(",") if s]
+    rows = measure(args.out, view_sets, [m for m in args.methods.split(",") if m], load_gripper(), args.weights)
+    print("\n".join(summary(rows)))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

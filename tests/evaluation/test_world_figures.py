@@ -1,0 +1,37 @@
+"""The world figures: grasps on an object or beside it, and background labelled object."""
+
+import numpy as np
+
+from model.evaluation.world_figures import background_as_object, object_points, on_object_share, summary
+from model.geometry.grasp import GraspSet
+from model.net.checkpoint import load_network
+
+
+def _grasps(centres, scores):
+    approach, closing = np.array([0.0, 0.0, 1.0]), np.array([1.0, 0.0, 0.0])
+    rotation = np.stack([approach, closing, np.cross(approach, closing)], axis=-1)
+    count = len(centres)
+    return GraspSet(np.asarray(centres, float), np.stack([rotation] * count), 0.06, 0.02, 0.02, np.asarray(scores, float), -1)
+
+
+def test_a_grasp_counts_only_with_an_object_point_between_its_jaws(gripper):
+    rng = np.random.default_rng(0)
+    box = rng.uniform(-0.015, 0.015, (500, 3)) + [0.0, 0.0, 0.5]
+    grasps = _grasps([[0.0, 0.0, 0.5], [0.3, 0.0, 0.5], [0.0, 0.3, 0.5]], [0.9, 0.8, 0.1])
+    assert on_object_share(grasps, box, gripper) == np.float64(1 / 3)
+    assert on_object_share(grasps, box, gripper, top_k=1) == 1.0  # the best one is on the box
+    assert on_object_share(grasps[np.array([1, 2])], box, gripper) == 0.0
+    assert np.isnan(on_object_share(GraspSet.empty(), box, gripper))
+
+
+def test_figures_of_a_sample_view(view, weights):
+    points = object_points(view)
+    assert 0 < len(points) < len(view.depth_image.reshape(-1))
+    share = background_as_object(load_network(weights), view)
+    assert 0.0 <= share <= 1.0
+    rows = [
+        {"method": "sscl", "split": "seen", "view": "a", "top50_on_object": "0.5", "background_as_object": str(share)},
+        {"method": "geometric", "split": "seen", "view": "a", "top50_on_object": "1.0", "background_as_object": "nan"},
+    ]
+    table = "\n".join(summary(rows))
+    assert "| geometric | seen | 1 | 100.0 % | - |" in table and "| sscl | seen | 1 | 50.0 % |" in table
