@@ -6,7 +6,8 @@
 
 Results are the service's own pydantic models. 503 answers are retried after their Retry-After
 (bounded); a 4xx raises ``GraspServiceError`` carrying the server's field and message; timeouts
-raise ``GraspServiceTimeout``.
+raise ``GraspServiceTimeout``, and a service that cannot be reached (refused, unknown host)
+``GraspServiceUnreachable``; both are ``GraspServiceError`` subclasses with status 0.
 """
 
 from __future__ import annotations
@@ -44,6 +45,18 @@ class GraspServiceError(RuntimeError):
 class GraspServiceTimeout(GraspServiceError):
     def __init__(self, message: str):
         super().__init__(0, {"field": "timeout", "problem": message})
+
+
+class GraspServiceUnreachable(GraspServiceError):
+    def __init__(self, message: str):
+        super().__init__(0, {"field": "server", "problem": message})
+
+
+def _transport_error(error: httpx.TransportError, url: str) -> GraspServiceError:
+    """The typed error of a request that got no answer."""
+    if isinstance(error, httpx.TimeoutException):
+        return GraspServiceTimeout(f"no answer from {url} within the timeout")
+    return GraspServiceUnreachable(f"cannot reach {url} ({error or type(error).__name__})")
 
 
 @dataclass(frozen=True)
@@ -118,8 +131,8 @@ class GraspClient:
         while True:
             try:
                 response = self.http.post(path, json=body)
-            except httpx.TimeoutException as error:
-                raise GraspServiceTimeout(f"no answer from {self.http.base_url}{path} within the timeout") from error
+            except httpx.TransportError as error:
+                raise _transport_error(error, f"{self.http.base_url}{path}") from error
             wait = self.retry.delay(response, attempt)
             if wait is None:
                 return _parse(response, GraspResponse)
@@ -174,8 +187,8 @@ class AsyncGraspClient:
         while True:
             try:
                 response = await self.http.post(path, json=body)
-            except httpx.TimeoutException as error:
-                raise GraspServiceTimeout(f"no answer from {self.http.base_url}{path} within the timeout") from error
+            except httpx.TransportError as error:
+                raise _transport_error(error, f"{self.http.base_url}{path}") from error
             wait = self.retry.delay(response, attempt)
             if wait is None:
                 return _parse(response, GraspResponse)

@@ -28,6 +28,8 @@ from clients.schemas import GraspOut
 
 ROBOTS = {"j2n6s300": 3, "j2n6s200": 2, "j2s7s300": 3}  # robot type -> finger count
 HANDS = {"kg3": Path(__file__).with_name("kg3.yaml")}
+# Plausible ranges of a Jaco2 hand's fields: (low, high], metres and Kinova finger turns.
+HAND_RANGES = {"stroke": (0.0, 0.3), "tool_offset": (0.0, 0.3), "closed_turns": (0.0, 10000.0)}
 
 
 @dataclass(frozen=True)
@@ -40,9 +42,10 @@ class HandConfig:
     closed_turns: float  # Kinova finger position when closed (0 = open)
 
     def __post_init__(self) -> None:
-        for name in ("stroke", "tool_offset", "closed_turns"):
-            if not getattr(self, name) > 0:
-                raise ValueError(f"hand {name} must be positive, got {getattr(self, name)}")
+        for name, (low, high) in HAND_RANGES.items():
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not low < value <= high:
+                raise ValueError(f"hand {name} must be a number in ({low}, {high}], got {value!r}")
 
     @classmethod
     def load(cls, name_or_path: str | Path = "kg3") -> HandConfig:
@@ -51,9 +54,14 @@ class HandConfig:
         if not path.is_file():
             raise ValueError(f"hand {name_or_path!r} is neither one of {sorted(HANDS)} nor a YAML file")
         values = yaml.safe_load(path.read_text()) or {}
+        if not isinstance(values, dict):
+            raise ValueError(f"{path}: a hand YAML must be a mapping of fields")
         unknown = set(values) - set(cls.__dataclass_fields__)
         if unknown:
             raise ValueError(f"{path}: unknown hand fields {sorted(unknown)}")
+        missing = set(cls.__dataclass_fields__) - set(values)
+        if missing:
+            raise ValueError(f"{path}: missing hand fields {sorted(missing)}")
         return cls(**values)
 
 
@@ -66,16 +74,24 @@ class Calibration:
 
     @classmethod
     def from_yaml(cls, path: str | Path) -> Calibration:
-        values = yaml.safe_load(Path(path).read_text())
+        return cls.from_dict(yaml.safe_load(Path(path).read_text()), str(path))
+
+    @classmethod
+    def from_dict(cls, values, source: str = "calibration") -> Calibration:
+        if not isinstance(values, dict):
+            raise ValueError(f"{source}: needs T_tool_cam, T_base_cam or an easy_handeye 'transformation'")
         if "T_tool_cam" in values:
             return cls("eye_in_hand", _matrix(values["T_tool_cam"], "T_tool_cam"))
         if "T_base_cam" in values:
             return cls("fixed", _matrix(values["T_base_cam"], "T_base_cam"))
         if "transformation" in values:  # easy_handeye's eye-in-hand output
             t = values["transformation"]
+            keys = ("x", "y", "z", "qx", "qy", "qz", "qw")
+            if not isinstance(t, dict) or set(keys) - set(t):
+                raise ValueError(f"transformation needs the fields {list(keys)}")
             rotation = Rotation.from_quat([t["qx"], t["qy"], t["qz"], t["qw"]]).as_matrix()
             return cls("eye_in_hand", _pose(rotation, [t["x"], t["y"], t["z"]]))
-        raise ValueError(f"{path}: needs T_tool_cam, T_base_cam or an easy_handeye 'transformation'")
+        raise ValueError(f"{source}: needs T_tool_cam, T_base_cam or an easy_handeye 'transformation'")
 
     def base_from_camera(self, tool_pose: np.ndarray | None = None) -> np.ndarray:
         if self.mode == "fixed":
@@ -92,12 +108,22 @@ def _pose(rotation, translation) -> np.ndarray:
 
 
 def _matrix(values, name: str) -> np.ndarray:
-    matrix = np.asarray(values, dtype=float)
-    if matrix.shape != (4, 4) or not np.allclose(matrix[3], [0, 0, 0, 1]):
-        raise ValueError(f"{name} must be a 4x4 homogeneous transform")
+    """A rigid transform, checked as the service checks ``camera_pose``."""
+    try:
+        matrix = np.asarray(values, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a 4x4 matrix of numbers") from None
+    if matrix.shape != (4, 4):
+        raise ValueError(f"{name} must be a 4x4 homogeneous transform, got shape {matrix.shape}")
+    if not np.all(np.isfinite(matrix)):
+        raise ValueError(f"{name} holds NaN or inf")
+    if not np.allclose(matrix[3], [0, 0, 0, 1]):
+        raise ValueError(f"{name}'s last row must be 0 0 0 1, got {matrix[3].tolist()}")
     rotation = matrix[:3, :3]
-    if not np.allclose(rotation.T @ rotation, np.eye(3), atol=1e-4) or np.linalg.det(rotation) < 0:
-        raise ValueError(f"{name} rotation is not a proper rotation")
+    if not np.allclose(rotation.T @ rotation, np.eye(3), atol=1e-4):
+        raise ValueError(f"{name}'s rotation is not orthonormal (not a rigid transform)")
+    if np.linalg.det(rotation) < 0:
+        raise ValueError(f"{name}'s rotation has determinant -1 (a reflection, not a rotation)")
     return matrix
 
 
@@ -128,6 +154,11 @@ class AdapterConfig:
         if path is None:
             return cls()
         values = yaml.safe_load(Path(path).read_text()) or {}
+        if not isinstance(values, dict):
+            raise ValueError(f"{path}: an adapter YAML must be a mapping of fields")
+        unknown = set(values) - set(cls.__dataclass_fields__)
+        if unknown:
+            raise ValueError(f"{path}: unknown adapter fields {sorted(unknown)}; known: {sorted(cls.__dataclass_fields__)}")
         if "hand" in values:
             values["hand"] = HandConfig.load(values["hand"])
         return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in values.items()})

@@ -8,6 +8,7 @@ state is re-sent if the fingers were last commanded elsewhere, so they never ope
 from __future__ import annotations
 
 import logging
+import socket
 from urllib.parse import urlparse
 
 from clients.jaco2.adapter import Plan, Step
@@ -22,6 +23,10 @@ class ExecutionAborted(RuntimeError):
         self.step = step
 
 
+class RobotUnavailable(RuntimeError):
+    """rosbridge cannot be reached, or roslibpy is not installed."""
+
+
 class RosbridgeExecutor:
     def __init__(self, url: str, timeout: float = 30.0):
         parsed = urlparse(url)
@@ -29,13 +34,31 @@ class RosbridgeExecutor:
             raise ValueError(f"rosbridge URL must look like ws://HOST:9090, got {url!r}")
         self.host, self.port, self.timeout = parsed.hostname, parsed.port or 9090, timeout
 
+    @property
+    def url(self) -> str:
+        return f"ws://{self.host}:{self.port}"
+
+    def check_reachable(self) -> None:
+        """Raise RobotUnavailable unless something accepts connections at the rosbridge address."""
+        try:
+            with socket.create_connection((self.host, self.port), timeout=min(self.timeout, 5.0)):
+                pass
+        except OSError as error:
+            raise RobotUnavailable(f"rosbridge {self.url}: unreachable ({error.strerror or error}); is rosbridge_server running?") from None
+
     def execute(self, plan: Plan) -> list[str]:
         """Run every step in order; returns the names of the steps that succeeded."""
-        import roslibpy  # optional dependency: only the executor needs it
-        from roslibpy.ros1.actionlib import ActionClient, Goal  # kinova-ros is ROS 1 actionlib
+        try:
+            import roslibpy  # optional dependency: only the executor needs it
+            from roslibpy.ros1.actionlib import ActionClient, Goal  # kinova-ros is ROS 1 actionlib
+        except ImportError:
+            raise RobotUnavailable("roslibpy is not installed: pip install './clients[robot]'") from None
 
         ros = roslibpy.Ros(host=self.host, port=self.port)
-        ros.run(timeout=self.timeout)
+        try:
+            ros.run(timeout=self.timeout)
+        except Exception as error:  # roslibpy raises its own RosTimeoutError, among others
+            raise RobotUnavailable(f"rosbridge {self.url}: no connection within {self.timeout} s ({error})") from None
         clients: dict[str, ActionClient] = {}
         done: list[str] = []
         fingers = None  # the finger goal last commanded

@@ -259,7 +259,7 @@ def test_cli_dry_run_against_a_real_server(tmp_path, sample_paths, capsys):
         plan = json_module.loads(out)
         assert [step["name"] for step in plan["steps"]] == ["open", "pregrasp", "grasp", "close", "lift", "retreat"]
     else:
-        assert code == 1 and "no grasp passed the checks" in err
+        assert code == 5 and "no grasp passed the safety checks" in err
 
 
 def test_the_service_base_frame_pose_is_used_when_it_came_with_the_grasp():
