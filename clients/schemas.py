@@ -113,6 +113,13 @@ class GraspOptions(Strict):
     )
     num_points: int = Field(20000, ge=1024, le=MAX_POINTS_OPTION)
     recheck: bool = Field(True, description="exact point-in-gripper re-check of the final grasps")
+    guard_min_points: int | None = Field(
+        None,
+        ge=0,
+        le=1000,
+        description="observed points off the support plane a grasp must hold between its jaws (the support guard); 0: no guard; "
+        "default: the planner's",
+    )
 
 
 class GraspRequest(Strict):
@@ -199,6 +206,15 @@ class GraspOut(Strict):
     rotation_base: Matrix3 | None = None
 
 
+class SupportPlaneOut(Strict):
+    normal: Vector3 = Field(description="unit normal toward the camera, camera frame")
+    offset: float = Field(description="the plane is normal . x = offset, metres")
+    source: Literal["camera_pose", "ransac", "none"] = Field(
+        description="camera_pose: along the base's +z from camera_pose; ransac: fit to the cloud; none: no dominant plane"
+    )
+    inlier_share: float = Field(description="share of the observed points within 1 cm of the plane")
+
+
 class ModelInfo(Strict):
     name: str
     version: str
@@ -220,6 +236,8 @@ class GraspResponse(Strict):
         False, description="no grasp passed the model's thresholds; these are the best below them (each passed the gripper re-check)"
     )
     timings_ms: dict[str, float]
+    support_plane: SupportPlaneOut | None = Field(None, description="the observation's dominant support, camera frame")
+    guard_dropped: int = Field(0, description="candidates the support guard removed (no observed object points between the jaws)")
 
 
 class ErrorDetail(Strict):

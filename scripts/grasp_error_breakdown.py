@@ -32,7 +32,7 @@ def point_errors(weights: Path, views: Path, count: int, points: int) -> dict[st
     sum smallest, as the model card measures them) and the approach error to the nearest candidate
     approach alone."""
     network = load_network(weights)
-    dataset = ViewDataset(view_paths(views)[:count], points, normals=network.config.normals)
+    dataset = ViewDataset(view_paths(views)[:count], points, normals=network.config.normals, height=network.config.height)
     chunks: dict[str, list[np.ndarray]] = {"approach": [], "closing": [], "approach_alone": []}
     with torch.no_grad():
         for batch in DataLoader(dataset, batch_size=1):

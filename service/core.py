@@ -31,10 +31,12 @@ from clients.schemas import (
     GraspResponse,
     InstanceOut,
     ModelInfo,
+    SupportPlaneOut,
     TargetRequest,
 )
 from model.geometry.camera import Intrinsics
 from model.geometry.gripper import gripper_from_metadata, load_gripper
+from model.geometry.support import camera_up
 from model.net.checkpoint import BUNDLED_WEIGHTS, load_network, read_metadata
 from model.net.network import parameter_count
 from model.pipeline.grasp_out import grasp_outs
@@ -202,6 +204,8 @@ def _to_options(request: GraspRequest) -> PlannerOptions:
         max_grasps_per_instance=options.max_grasps_per_instance,
         max_grasps=options.max_grasps,
         recheck=options.recheck,
+        **({} if options.guard_min_points is None else {"guard_min_points": options.guard_min_points}),
+        up=None if request.camera_pose is None else tuple(camera_up(np.asarray(request.camera_pose)).tolist()),
     )
 
 
@@ -351,7 +355,8 @@ class GraspService:
             scene_id, scene = target.scene_id, self.cached(target.scene_id)
         instance = self._resolve_instance(scene, instance, target)
         options = replace(scene.options, target_instance=instance)
-        result = await self._run(self.planner.finish, scene.result.cloud, scene.result.network_output, options)
+        cached = scene.result
+        result = await self._run(self.planner.finish, cached.cloud, cached.network_output, options, None, None, cached.support)
         return self.response(scene_id, scene, result)
 
     def _resolve_instance(self, scene: CachedScene, instance: int | None, target: TargetRequest) -> int:
@@ -409,6 +414,13 @@ class GraspService:
             reason=result.reason,
             below_operating_point=result.below_operating_point,
             timings_ms={k: round(v, 2) for k, v in result.timings.items()},
+            support_plane=SupportPlaneOut(
+                normal=tuple(result.support.normal.tolist()),
+                offset=result.support.offset,
+                source=result.support.source,
+                inlier_share=round(result.support.inlier_share, 4),
+            ),
+            guard_dropped=result.guard_dropped,
         )
 
     def overlay_png(self, scene_id: str) -> bytes:

@@ -62,6 +62,15 @@ def response_to_proto(response: GraspResponse) -> grasp_pb2.GraspResponse:
         reason=response.reason or "",
         below_operating_point=response.below_operating_point,
         timings_ms=response.timings_ms,
+        guard_dropped=response.guard_dropped,
+        support_plane=None
+        if response.support_plane is None
+        else grasp_pb2.SupportPlane(
+            normal=response.support_plane.normal,
+            offset=response.support_plane.offset,
+            source=response.support_plane.source,
+            inlier_share=response.support_plane.inlier_share,
+        ),
         instances=[
             grasp_pb2.Instance(id=i.id, point_count=i.point_count, centroid=i.centroid, bbox_lower=i.bbox.lower, bbox_upper=i.bbox.upper)
             for i in response.instances

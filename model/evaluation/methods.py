@@ -25,7 +25,7 @@ from model.geometry.grasp import GraspSet
 from model.geometry.gripper import GripperGeometry
 from model.net.checkpoint import BUNDLED_WEIGHTS, load_network, read_metadata
 from model.pipeline.observation import Observation
-from model.pipeline.planner import GraspPlanner, OperatingPoint, PlannerOptions, prepare_cloud, run_network
+from model.pipeline.planner import GraspPlanner, OperatingPoint, PlannerOptions, run_network
 from model.training.metrics import trivial_grasp_axes
 
 METHODS = ("sscl", "sscl_camera_ray", "geometric", "contact_graspnet")
@@ -63,13 +63,13 @@ def make_method(name: str, gripper: GripperGeometry, weights: Path = BUNDLED_WEI
         width = metadata.get("train_width_mean_m") or 0.05
 
         def camera_ray(frame: Frame) -> GraspSet:
-            cloud, features = prepare_cloud(
-                frame.observation(), options, np.random.default_rng(options.seed), planner.network.config.normals
-            )
+            observation, rng = frame.observation(), np.random.default_rng(options.seed)
+            support = planner.support(observation, options, rng)
+            cloud, features = planner.prepare(observation, options, rng, support)
             output = run_network(planner.network, [cloud], [features], planner.device)[0]
             approach, closing = trivial_grasp_axes(cloud.points)
             output = replace(output, approach=approach, closing=closing, width=np.full_like(output.width, width))
-            return planner.finish(cloud, output, options).grasps
+            return planner.finish(cloud, output, options, support=support).grasps
 
         return camera_ray
     if name == "geometric":

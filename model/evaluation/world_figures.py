@@ -10,6 +10,10 @@ Two figures per view, beside the AP of the same evaluation folder (the predictio
 
     python -m model.evaluation --out results/wild --data data --splits wild --methods sscl,geometric,contact_graspnet --stages ap
     python -m model.evaluation.world_figures --out results/wild --data data --splits wild
+    python -m model.evaluation.world_figures --out results/wild --data data --splits wild --guard-sweep 0,1,3,5,10,20
+
+``--guard-sweep`` calibrates the planner's support guard: at each threshold, the share of grasps
+with no object between the jaws that it removes and of grasps on objects (thin ones too) it keeps.
 """
 
 from __future__ import annotations
@@ -24,11 +28,11 @@ from model.data.views import View, load_view
 from model.evaluation.benchmark import ViewSet, prediction_path, select_views
 from model.evaluation.methods import Frame
 from model.evaluation.records import CsvLog
-from model.geometry.boxes import points_in_gripper
+from model.geometry.boxes import points_in_gripper, points_in_gripper_local
 from model.geometry.grasp import GraspSet
 from model.geometry.gripper import GripperGeometry, load_gripper
 from model.net.checkpoint import BUNDLED_WEIGHTS, load_network
-from model.pipeline.planner import PlannerOptions, prepare_cloud, run_network
+from model.pipeline.planner import GraspPlanner, PlannerOptions, run_network
 
 log = logging.getLogger(__name__)
 TOP_K = 50
@@ -52,30 +56,34 @@ def on_object_share(grasps: GraspSet, points: np.ndarray, gripper: GripperGeomet
     return float(np.mean(inside > 0))
 
 
-def background_as_object(network, view: View, seed: int = 0) -> float:
+def background_as_object(planner: GraspPlanner, view: View, seed: int = 0) -> float:
     """Share of the network's sampled support/background points that it labels object."""
-    observation = Frame.from_view(view).observation()
-    cloud, features = prepare_cloud(observation, PlannerOptions(seed=seed), np.random.default_rng(seed), network.config.normals)
-    output = run_network(network, [cloud], [features], next(network.parameters()).device)[0]
+    observation, options, rng = Frame.from_view(view).observation(), PlannerOptions(seed=seed), np.random.default_rng(seed)
+    cloud, features = planner.prepare(observation, options, rng, planner.support(observation, options, rng))
+    output = run_network(planner.network, [cloud], [features], planner.device)[0]
     background = view.instance_image.reshape(-1)[cloud.pixels] == 0
     return float(np.mean(output.foreground[background])) if background.any() else float("nan")
 
 
-def measure(out: Path, view_sets: list[ViewSet], methods: list[str], gripper: GripperGeometry, weights: Path = BUNDLED_WEIGHTS) -> list[dict]:
+def measure(
+    out: Path, view_sets: list[ViewSet], methods: list[str], gripper: GripperGeometry, weights: Path = BUNDLED_WEIGHTS
+) -> list[dict]:
     """One row per (method, view) with a saved prediction, appended to ``<out>/world_figures.csv`` (resumes)."""
     table = CsvLog(out / "world_figures.csv", COLUMNS)
     done = {(r["method"], r["split"], r["view"]) for r in table.rows()}
-    network = load_network(weights) if "sscl" in methods else None
+    planner = GraspPlanner(load_network(weights), gripper) if "sscl" in methods else None
     for views in view_sets:
         for path in views.paths:
-            pending = [m for m in methods if (m, views.split, path.stem) not in done and prediction_path(out, m, views.split, path).exists()]
+            pending = [
+                m for m in methods if (m, views.split, path.stem) not in done and prediction_path(out, m, views.split, path).exists()
+            ]
             if not pending:
                 continue
             view = load_view(path)
             points = object_points(view)
             for method in pending:
                 grasps = GraspSet.from_graspnet_array(np.load(prediction_path(out, method, views.split, path), allow_pickle=False))
-                background = background_as_object(network, view) if method == "sscl" else float("nan")
+                background = background_as_object(planner, view) if method == "sscl" else float("nan")
                 table.append(
                     method=method,
                     split=views.split,
@@ -85,6 +93,38 @@ def measure(out: Path, view_sets: list[ViewSet], methods: list[str], gripper: Gr
                     background_as_object=background,
                 )
     return table.rows()
+
+
+def guard_sweep(planner: GraspPlanner, paths: list[Path], thresholds: list[int], seed: int = 0) -> list[dict]:
+    """What the support guard would do at each threshold, on the planner's grasps with the guard off:
+    the share of grasps with no object between the jaws that it removes, and of grasps on an object
+    (all of them, and the narrow ones, at most 3 cm wide: thin objects) that it keeps."""
+    held, on_object, narrow = [], [], []
+    for path in paths:
+        view = load_view(path)
+        observation = Frame.from_view(view).observation()
+        result = planner.plan(observation, PlannerOptions(max_grasps=100, guard_min_points=0, seed=seed))
+        if len(result.grasps) == 0:
+            continue
+        off_support = result.cloud.points[~result.support.on_support(result.cloud.points)]
+        held.append(points_in_gripper_local(result.grasps, planner.gripper, off_support, planner.reach)[1])
+        on_object.append(points_in_gripper(result.grasps, planner.gripper, object_points(view))[1] > 0)
+        narrow.append(result.grasps.widths <= 0.03)
+    held, on_object, narrow = np.concatenate(held), np.concatenate(on_object), np.concatenate(narrow)
+    rows = []
+    for threshold in thresholds:
+        kept = held >= threshold
+        rows.append(
+            {
+                "min_points": threshold,
+                "grasps": len(held),
+                "off_object": int(np.sum(~on_object)),
+                "off_object_removed": float(np.mean(~kept[~on_object])) if (~on_object).any() else float("nan"),
+                "on_object_kept": float(np.mean(kept[on_object])) if on_object.any() else float("nan"),
+                "narrow_on_object_kept": float(np.mean(kept[on_object & narrow])) if (on_object & narrow).any() else float("nan"),
+            }
+        )
+    return rows
 
 
 def summary(rows: list[dict]) -> list[str]:
@@ -109,9 +149,22 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--views-per-scene", type=int, default=2)
     parser.add_argument("--methods", default="sscl,geometric,contact_graspnet")
     parser.add_argument("--weights", type=Path, default=BUNDLED_WEIGHTS)
+    parser.add_argument("--guard-sweep", default=None, help="comma-separated guard thresholds: print what each would remove and keep")
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(message)s")
     view_sets = [select_views(args.data / s, s, args.scenes, args.views_per_scene) for s in args.splits.split(",") if s]
+    if args.guard_sweep:
+        planner = GraspPlanner(load_network(args.weights), load_gripper())
+        paths = [path for views in view_sets for path in views.paths]
+        print(f"support guard on {len(paths)} views (the planner's 100 best grasps per view, guard off)")
+        print("| min points | grasps | off an object | of those removed | on an object kept | narrow (<= 3 cm) on an object kept |")
+        print("|---|---|---|---|---|---|")
+        for row in guard_sweep(planner, paths, [int(t) for t in args.guard_sweep.split(",")]):
+            print(
+                f"| {row['min_points']} | {row['grasps']} | {row['off_object']} | {100 * row['off_object_removed']:.1f} % "
+                f"| {100 * row['on_object_kept']:.1f} % | {100 * row['narrow_on_object_kept']:.1f} % |"
+            )
+        return 0
     rows = measure(args.out, view_sets, [m for m in args.methods.split(",") if m], load_gripper(), args.weights)
     print("\n".join(summary(rows)))
     return 0

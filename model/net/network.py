@@ -40,7 +40,7 @@ from model.geometry.frames import fibonacci_sphere
 from model.geometry.pointcloud import NORMAL_FEATURES
 from model.net.pointnet2 import FeaturePropagation, LevelSpec, PointGeometry, PointMLP, SetAbstraction
 
-FEATURE_CHANNELS = 6  # RGB + normalized xyz (+ 3 with NetworkConfig.normals)
+FEATURE_CHANNELS = 6  # RGB + normalized xyz (+ 3 with NetworkConfig.normals, + 1 with NetworkConfig.height)
 EMBEDDING_DIM = 16
 
 ENCODER_LEVELS = (
@@ -57,6 +57,7 @@ class NetworkConfig:
     segmentation: bool = True
     collision: bool = True
     normals: bool = False  # estimated surface normals as three more input features
+    height: bool = False  # each point's signed height above the support plane (model.geometry.support), one more, last
     approach_bins: int = 0  # > 0: classify v_A over this many directions instead of regressing it
     closing_bins: int = 0  # > 0 (with approach_bins): classify v_C's angle about v_A over 180 deg
     # > 0: a bin is chosen by the probability within this angle of it, not by its own (below)
@@ -158,7 +159,7 @@ class SSCLNet(nn.Module):
     def __init__(self, config: NetworkConfig = NetworkConfig()):
         super().__init__()
         self.config = config
-        channels = [FEATURE_CHANNELS + 3 * config.normals]
+        channels = [FEATURE_CHANNELS + 3 * config.normals + config.height]
         encoder = []
         for level in config.levels:
             encoder.append(SetAbstraction(level, channels[-1]))

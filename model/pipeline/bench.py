@@ -24,7 +24,7 @@ from model.net.checkpoint import BUNDLED_WEIGHTS, load_network
 from model.net.network import SSCLNet
 from model.pipeline.nms import pose_nms, pose_nms_reference
 from model.pipeline.observation import Observation
-from model.pipeline.planner import GraspPlanner, PlannerOptions, group_instances, prepare_cloud, run_network, select_grasps
+from model.pipeline.planner import GraspPlanner, PlannerOptions, group_instances, run_network, select_grasps
 
 SAMPLE = Path(__file__).resolve().parents[2] / "tests" / "data" / "sample"
 
@@ -66,7 +66,8 @@ def main(argv: list[str] | None = None) -> int:
             grasp_counts.append(len(result.grasps))
     # The paper's way on the same outputs: scikit-learn MeanShift + the loop NMS, against ours.
     for observation in observations:
-        cloud, features = prepare_cloud(observation, options, np.random.default_rng(0), network.config.normals)
+        rng = np.random.default_rng(0)
+        cloud, features = planner.prepare(observation, options, rng, planner.support(observation, options, rng))
         output = run_network(network, [cloud], [features], planner.device)[0]
         started = time.perf_counter()
         labels = group_instances(output, options.bandwidth)
@@ -79,7 +80,7 @@ def main(argv: list[str] | None = None) -> int:
         pose_nms_reference(candidates, options.nms_distance, options.nms_angle)
         theirs.append(1000 * (time.perf_counter() - started))
 
-    for stage in ("prepare", "forward", "cluster", "nms", "recheck", "total", "wall (RGB-D in -> grasps out)"):
+    for stage in ("support", "prepare", "forward", "cluster", "nms", "recheck", "total", "wall (RGB-D in -> grasps out)"):
         print(f"{stage:32s} {_stats(timings[stage])}")
     print(f"{'cluster + NMS, ours':32s} {_stats(ours)}")
     print(f"{'cluster + NMS, sklearn + loop':32s} {_stats(theirs)}")

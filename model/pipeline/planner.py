@@ -16,7 +16,11 @@ Stages (each a small function with arrays in and out, timed in ``result.timings`
 5. ``pose_nms`` per instance (Algorithm 1), then the best ``max_grasps`` overall (optionally capped
    per instance);
 6. optionally ``points_in_gripper_local``: an exact re-check of the final grasps against the observed
-   cloud with the gripper's geometry.
+   cloud with the gripper's geometry;
+7. the support guard: a grasp is kept only when at least ``guard_min_points`` observed points off
+   the support plane (``model.geometry.support``, estimated once per observation before stage 1)
+   lie between its jaws, so that no grasp closes on a bare table, wall or bin floor. It backs the
+   network's segmentation; it does not replace it.
 
 Objects are visible but no grasp passes the thresholds and the re-check: the planner then ranks
 every point of a found instance the same way, so a client gets the best the network has (flagged
@@ -41,12 +45,16 @@ from model.geometry.frames import canonicalize_closing, grasp_rotation
 from model.geometry.grasp import GraspSet
 from model.geometry.gripper import GripperGeometry
 from model.geometry.pointcloud import DEFAULT_NUM_POINTS, Cloud, box_mask, point_features, sample_indices
+from model.geometry.support import NO_SUPPORT, SupportPlane, estimate_support_plane, height_feature
 from model.net.network import SSCLNet, fuse_for_inference
 from model.pipeline.clustering import mean_shift
 from model.pipeline.nms import pose_nms
 from model.pipeline.observation import InvalidObservation, Observation, Workspace
 
 MAX_RECHECKED = 1000  # candidates the exact gripper re-check tries at most, best first
+# Observed off-support points a grasp must hold between its jaws (the guard); chosen on wild views:
+# docs/EVALUATION.md, "The support guard".
+GUARD_MIN_POINTS = 5
 
 
 @dataclass(frozen=True)
@@ -76,6 +84,8 @@ class PlannerOptions:
     target_instance: int | None = None
     recheck: bool = True
     min_inner_points: int = 5  # a re-checked grasp must hold at least this many observed points
+    guard_min_points: int = GUARD_MIN_POINTS  # ... this many of them off the support plane (0: no guard)
+    up: tuple[float, float, float] | None = None  # camera-frame "up" (from T_base_cam): the support plane along it
     nms_distance: float = 0.01
     nms_angle: float = float(np.radians(30.0))
     bandwidth: float = 1.0
@@ -104,6 +114,8 @@ class PlanResult:
     network_output: NetworkOutput  # kept so that target queries can re-select without a forward
     reason: str | None = None  # why there is no grasp, when there is none
     below_operating_point: bool = False  # nothing passed the thresholds: these are the best below them
+    support: SupportPlane = NO_SUPPORT  # the observation's dominant support plane, camera frame
+    guard_dropped: int = 0  # re-checked candidates the support guard removed
 
 
 @dataclass
@@ -123,10 +135,10 @@ class NetworkOutput:
 
 
 def prepare_cloud(
-    observation: Observation, options: PlannerOptions, rng: np.random.Generator, normals: bool = False
+    observation: Observation, options: PlannerOptions, rng: np.random.Generator, normals: bool = False, support: SupportPlane | None = None
 ) -> tuple[Cloud, np.ndarray]:
     """Workspace crop and sampling to N_p; returns the sampled cloud and its network features
-    (with normal features when the network takes them)."""
+    (with normal features when the network takes them, and the height above ``support`` if given)."""
     keep = np.ones(len(observation.points), dtype=bool)
     if options.workspace is not None:
         keep = box_mask(observation.points, options.workspace.lower, options.workspace.upper, options.workspace.frame_from_camera)
@@ -135,7 +147,10 @@ def prepare_cloud(
     kept = np.flatnonzero(keep)
     chosen = kept[sample_indices(len(kept), options.num_points, rng)]
     cloud = Cloud(observation.points[chosen].astype(np.float32), observation.colors[chosen], observation.pixels[chosen])
-    return cloud, point_features(cloud.points, cloud.colors, normals)
+    features = point_features(cloud.points, cloud.colors, normals)
+    if support is not None:
+        features = np.concatenate([features, height_feature(support.heights(cloud.points))], axis=1)
+    return cloud, features
 
 
 def _positive_probability(logits: torch.Tensor) -> np.ndarray:
@@ -252,6 +267,13 @@ def top_k(grasps: GraspSet, per_instance: int | None, overall: int) -> np.ndarra
     return order[ranks < per_instance][:overall]
 
 
+def support_guard(grasps: GraspSet, gripper: GripperGeometry, off_support: np.ndarray, min_points: int, reach: float) -> np.ndarray:
+    """True for grasps holding at least ``min_points`` of the observed off-support points between
+    their jaws: a grasp closing on a bare table, wall or bin floor holds none."""
+    _, held = points_in_gripper_local(grasps, gripper, off_support, reach)
+    return held >= min_points
+
+
 def describe_instances(cloud: Cloud, labels: np.ndarray) -> list[Instance]:
     instances = []
     for instance in range(1, int(labels.max(initial=0)) + 1):  # one entry per instance, a handful
@@ -285,7 +307,19 @@ class GraspPlanner:
         self.gripper = gripper
         self.device = torch.device(device)
         # The farthest any part of the gripper gets from its grasp point: crops the re-check cloud.
-        self._reach = float(gripper.bounding_radius(np.array([gripper.max_width]), np.array([gripper.max_depth]))[0])
+        self.reach = float(gripper.bounding_radius(np.array([gripper.max_width]), np.array([gripper.max_depth]))[0])
+
+    @staticmethod
+    def support(observation: Observation, options: PlannerOptions, rng: np.random.Generator) -> SupportPlane:
+        """The observation's support plane: along ``options.up`` when the camera pose gave it, else by RANSAC."""
+        return estimate_support_plane(observation.points, None if options.up is None else np.asarray(options.up, np.float64), rng)
+
+    def prepare(
+        self, observation: Observation, options: PlannerOptions, rng: np.random.Generator, support: SupportPlane
+    ) -> tuple[Cloud, np.ndarray]:
+        """The network's sampled cloud and its features, as this network reads them."""
+        config = self.network.config
+        return prepare_cloud(observation, options, rng, config.normals, support if config.height else None)
 
     def plan(self, observation: Observation, options: PlannerOptions = PlannerOptions()) -> PlanResult:
         return self.plan_batch([observation], options)[0]
@@ -294,20 +328,29 @@ class GraspPlanner:
         """Plan several observations with one batched forward pass."""
         started = time.perf_counter()
         rng = np.random.default_rng(options.seed)
-        prepared = [prepare_cloud(observation, options, rng, self.network.config.normals) for observation in observations]
-        prepare_ms = 1000 * (time.perf_counter() - started) / len(observations)
+        supports = [self.support(observation, options, rng) for observation in observations]
+        support_ms = 1000 * (time.perf_counter() - started) / len(observations)
+        clock = time.perf_counter()
+        prepared = [self.prepare(observation, options, rng, support) for observation, support in zip(observations, supports)]
+        prepare_ms = 1000 * (time.perf_counter() - clock) / len(observations)
         forward_started = time.perf_counter()
         outputs = run_network(self.network, [c for c, _ in prepared], [f for _, f in prepared], self.device)
         forward_ms = 1000 * (time.perf_counter() - forward_started) / len(observations)
         return [
-            self.finish(cloud, output, options, {"prepare": prepare_ms, "forward": forward_ms}, started)
-            for (cloud, _), output in zip(prepared, outputs)
+            self.finish(cloud, output, options, {"support": support_ms, "prepare": prepare_ms, "forward": forward_ms}, started, support)
+            for (cloud, _), output, support in zip(prepared, outputs, supports)
         ]
 
     def finish(
-        self, cloud: Cloud, output: NetworkOutput, options: PlannerOptions, timings: dict | None = None, started: float | None = None
+        self,
+        cloud: Cloud,
+        output: NetworkOutput,
+        options: PlannerOptions,
+        timings: dict | None = None,
+        started: float | None = None,
+        support: SupportPlane = NO_SUPPORT,
     ) -> PlanResult:
-        """Stages 3-6 on a network output: also how a target query re-selects on a cached scene."""
+        """Stages 3-7 on a network output: also how a target query re-selects on a cached scene."""
         timings = dict(timings or {})
         started = time.perf_counter() if started is None else started
         clock = time.perf_counter()
@@ -317,10 +360,13 @@ class GraspPlanner:
             self.operating_point.graspable_threshold if options.graspable_threshold is None else options.graspable_threshold,
             self.operating_point.collision_threshold if options.collision_threshold is None else options.collision_threshold,
         )
-        grasps, collision_free, graspable = self._select(cloud, output, labels, options, thresholds, timings)
+        off_support = ~support.on_support(cloud.points)
+        grasps, collision_free, graspable, dropped = self._select(cloud, output, labels, options, thresholds, timings, off_support)
         below = False
         if len(grasps) == 0 and (labels > 0).any():
-            grasps, collision_free, graspable = self._select(cloud, output, labels, options, OperatingPoint(0.0, 0.0), timings)
+            grasps, collision_free, graspable, dropped = self._select(
+                cloud, output, labels, options, OperatingPoint(0.0, 0.0), timings, off_support
+            )
             below = len(grasps) > 0
         instances = describe_instances(cloud, labels)
         timings["total"] = 1000 * (time.perf_counter() - started)
@@ -330,34 +376,52 @@ class GraspPlanner:
                 reason = "no object found in the cloud"
             elif options.target_instance is not None and options.target_instance not in {i.id for i in instances}:
                 reason = f"instance {options.target_instance} not found"
+            elif dropped:
+                reason = f"the support guard dropped every candidate ({dropped}): none holds object points between its jaws"
             else:
                 reason = "no candidate grasp passes the gripper re-check"
-        return PlanResult(grasps, collision_free, graspable, instances, timings, cloud, labels, output, reason, below)
+        return PlanResult(grasps, collision_free, graspable, instances, timings, cloud, labels, output, reason, below, support, dropped)
 
     def _select(
-        self, cloud: Cloud, output: NetworkOutput, labels: np.ndarray, options: PlannerOptions, thresholds: OperatingPoint, timings: dict
-    ) -> tuple[GraspSet, np.ndarray, np.ndarray]:
-        """Stages 4-6: the final grasps, their collision-free and graspable probabilities."""
+        self,
+        cloud: Cloud,
+        output: NetworkOutput,
+        labels: np.ndarray,
+        options: PlannerOptions,
+        thresholds: OperatingPoint,
+        timings: dict,
+        off_support: np.ndarray,
+    ) -> tuple[GraspSet, np.ndarray, np.ndarray, int]:
+        """Stages 4-7: the final grasps, their collision-free and graspable probabilities, and how
+        many candidates the support guard dropped."""
         clock = time.perf_counter()
         candidates, collision_free, graspable = select_grasps(cloud, output, labels, self.gripper, options, thresholds)
         survivors = pose_nms(candidates, options.nms_distance, options.nms_angle)
         grasps, collision_free, graspable = candidates[survivors], collision_free[survivors], graspable[survivors]
         timings["nms"] = 1000 * (time.perf_counter() - clock)
         clock = time.perf_counter()
+        dropped = 0
         if options.recheck and len(grasps):
             # The exact test is (grasps x points), so it runs on the ranked candidates in chunks of
             # twice the grasps asked for, each against the points near it, until enough pass or
             # MAX_RECHECKED have been tried.
             ranked = top_k(grasps, None, MAX_RECHECKED)
+            guarded = options.guard_min_points > 0 and not off_support.all()
+            object_points = cloud.points[off_support]
             passed: list[np.ndarray] = []
             for start in range(0, len(ranked), 2 * options.max_grasps):
                 chunk = ranked[start : start + 2 * options.max_grasps]
-                collides, inner = points_in_gripper_local(grasps[chunk], self.gripper, cloud.points, self._reach)
-                passed.append(chunk[~collides & (inner >= options.min_inner_points)])
+                collides, inner = points_in_gripper_local(grasps[chunk], self.gripper, cloud.points, self.reach)
+                fits = chunk[~collides & (inner >= options.min_inner_points)]
+                if guarded and len(fits):
+                    kept = support_guard(grasps[fits], self.gripper, object_points, options.guard_min_points, self.reach)
+                    dropped += int(np.sum(~kept))
+                    fits = fits[kept]
+                passed.append(fits)
                 if sum(map(len, passed)) >= options.max_grasps and options.max_grasps_per_instance is None:
                     break
             valid = np.concatenate(passed)
             grasps, collision_free, graspable = grasps[valid], collision_free[valid], graspable[valid]
         best = top_k(grasps, options.max_grasps_per_instance, options.max_grasps)
         timings["recheck"] = 1000 * (time.perf_counter() - clock)
-        return grasps[best], collision_free[best], graspable[best]
+        return grasps[best], collision_free[best], graspable[best], dropped

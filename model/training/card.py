@@ -153,7 +153,7 @@ def main(argv: list[str] | None = None) -> int:
     figures = {
         density: validate(
             network,
-            DataLoader(ViewDataset(paths, density, normals=network.config.normals), batch_size=1),
+            DataLoader(ViewDataset(paths, density, normals=network.config.normals, height=network.config.height), batch_size=1),
             torch.device("cpu"),
             baseline_width,
         )

@@ -25,6 +25,7 @@ from model.data.labels import CandidateTable
 from model.data.views import check_format
 from model.geometry.frames import canonicalize_closing, grasp_rotation
 from model.geometry.pointcloud import point_features, sample_indices
+from model.geometry.support import estimate_support_plane, height_feature
 
 LABEL_KEYS = ("semantic", "instance", "graspable", "collision", "approach", "closing", "width", "depth", "score")
 PER_POINT_KEYS = ("points", "colors", *LABEL_KEYS, "candidates")
@@ -89,11 +90,17 @@ def augment(arrays: dict[str, np.ndarray], config: AugmentConfig, rng: np.random
         arrays["colors"] = np.clip(arrays["colors"] * gain + offset, 0, 255).astype(np.uint8)
 
 
-def to_sample(arrays: dict[str, np.ndarray], normals: bool = False) -> dict[str, torch.Tensor]:
-    """Tensors for the network (``normals``: with normal features) and the losses."""
+def to_sample(arrays: dict[str, np.ndarray], normals: bool = False, height: bool = False, seed: int = 0) -> dict[str, torch.Tensor]:
+    """Tensors for the network (``normals``: with normal features; ``height``: with the height above
+    the support plane, estimated from the cloud by RANSAC as the planner does without a camera
+    pose) and the losses."""
+    features = point_features(arrays["points"], arrays["colors"], normals)
+    if height:
+        support = estimate_support_plane(arrays["points"], rng=np.random.default_rng(seed))
+        features = np.concatenate([features, height_feature(support.heights(arrays["points"]))], axis=1)
     sample = {
         "xyz": torch.from_numpy(np.ascontiguousarray(arrays["points"], dtype=np.float32)),
-        "features": torch.from_numpy(point_features(arrays["points"], arrays["colors"], normals)),
+        "features": torch.from_numpy(features),
     }
     for key in LABEL_KEYS:
         value = np.ascontiguousarray(arrays[key])
@@ -130,6 +137,7 @@ class ViewDataset(Dataset):
         seed: int = 0,
         decode_points: int | None = None,
         normals: bool = False,
+        height: bool = False,
     ):
         if not paths:
             raise ValueError("no view files given")
@@ -139,6 +147,7 @@ class ViewDataset(Dataset):
         self.seed = seed
         self.decode_points = decode_points
         self.normals = normals
+        self.height = height
         self.epoch = 0
 
     def set_epoch(self, epoch: int) -> None:
@@ -156,7 +165,7 @@ class ViewDataset(Dataset):
             arrays[key] = arrays[key][keep]
         if self.augmentation is not None:
             augment(arrays, self.augmentation, rng)
-        sample = to_sample(arrays, self.normals)
+        sample = to_sample(arrays, self.normals, self.height, seed=index)
         if self.decode_points:
             sample["rows"] = torch.from_numpy(decoding_rows(arrays["instance"], self.decode_points, rng))
         return sample

@@ -125,28 +125,36 @@ def weights_checksum(network: torch.nn.Module) -> str:
     return digest.hexdigest()
 
 
-def with_normal_inputs(initial: dict[str, torch.Tensor], own: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
-    """``initial`` (a network without normal features) for ``own`` (one with them): the layers that
-    read the input features (the first set abstraction, each decoder's last propagation), where
-    the normals are the last three columns, get zero columns for them, so the network starts as
-    the one it came from and learns to use the normals from there."""
+def with_new_inputs(initial: dict[str, torch.Tensor], own: dict[str, torch.Tensor], added: int) -> dict[str, torch.Tensor]:
+    """``initial`` (a network without the newest ``added`` input features) for ``own`` (one with
+    them): the layers that read the input features (the first set abstraction, each decoder's last
+    propagation), where new features are the last columns, get zero columns for them, so the
+    network starts as the one it came from and learns to use them from there."""
     widened = dict(initial)
     for name, tensor in initial.items():
         target = own.get(name)
-        if target is not None and tensor.dim() == 2 and target.shape == (tensor.shape[0], tensor.shape[1] + 3):
-            widened[name] = torch.cat([tensor, tensor.new_zeros(tensor.shape[0], 3)], dim=1)
+        if added and target is not None and tensor.dim() == 2 and target.shape == (tensor.shape[0], tensor.shape[1] + added):
+            widened[name] = torch.cat([tensor, tensor.new_zeros(tensor.shape[0], added)], dim=1)
     return widened
 
 
+def added_inputs(network: NetworkConfig, initial: NetworkConfig) -> int:
+    """Input features ``network`` reads that ``initial`` did not: normals (3), then the height (1).
+    Only features appended at the end can be added; a network that drops one is another network."""
+    if (initial.normals and not network.normals) or (initial.height and not network.height):
+        raise ValueError("init_weights: the run's network reads fewer input features than the weights it starts from")
+    if initial.height and not initial.normals and network.normals:
+        raise ValueError("init_weights: normals cannot be added after a height feature (the columns would not line up)")
+    return 3 * (network.normals and not initial.normals) + (network.height and not initial.height)
+
+
 @torch.no_grad()
-def initialize_from(network: torch.nn.Module, initial: dict[str, torch.Tensor], source: str, add_normals: bool = False) -> list[str]:
+def initialize_from(network: torch.nn.Module, initial: dict[str, torch.Tensor], source: str, added: int = 0) -> list[str]:
     """Copy the tensors of ``initial`` into ``network`` by name; returns the names left as they
     were (e.g. a new head). A shared name with another shape is a different network: an error,
-    except, with ``add_normals``, the input layers that gain the normal features
-    (``with_normal_inputs``)."""
+    except the input layers that gain ``added`` feature columns (``with_new_inputs``)."""
     own = network.state_dict()
-    if add_normals:
-        initial = with_normal_inputs(initial, own)
+    initial = with_new_inputs(initial, own, added)
     mismatched = [name for name, tensor in initial.items() if name in own and own[name].shape != tensor.shape]
     if mismatched:
         raise ValueError(f"init_weights {source}: {len(mismatched)} tensors differ in shape from this run's network, e.g. {mismatched[0]}")
@@ -198,9 +206,10 @@ def make_loaders(
     config: TrainConfig, rank: int, world: int
 ) -> tuple[ViewDataset, DistributedSampler | None, DataLoader, DataLoader | None]:
     """The training set, its (distributed) sampler and loader, and the validation loader on rank 0."""
-    normals = config.network_config().normals
+    network = config.network_config()
+    normals, height = network.normals, network.height
     train_set = ViewDataset(
-        _collect(config.train), config.num_points, AugmentConfig(**config.augment), config.seed, config.decode_points, normals
+        _collect(config.train), config.num_points, AugmentConfig(**config.augment), config.seed, config.decode_points, normals, height
     )
     sampler = DistributedSampler(train_set, world, rank, shuffle=True, seed=config.seed) if world > 1 else None
     loader = DataLoader(
@@ -215,7 +224,7 @@ def make_loaders(
     )
     val_loader = None
     if config.val and rank == 0:
-        val_set = ViewDataset(_collect(config.val)[: config.val_views], config.val_num_points, normals=normals)
+        val_set = ViewDataset(_collect(config.val)[: config.val_views], config.val_num_points, normals=normals, height=height)
         val_loader = DataLoader(val_set, batch_size=1, num_workers=config.workers)
     return train_set, sampler, loader, val_loader
 
@@ -238,10 +247,10 @@ def restore(config: TrainConfig, network: SSCLNet, optimizer: torch.optim.Optimi
     if not resume.exists():
         if config.init_weights:
             initial = load_network(config.init_weights)
-            add_normals = network.config.normals and not initial.config.normals
-            fresh = initialize_from(network, initial.state_dict(), config.init_weights, add_normals)
-            if add_normals and rank == 0:
-                print(f"init_weights: {config.init_weights} has no normal features; they start with zero weights")
+            added = added_inputs(network.config, initial.config)
+            fresh = initialize_from(network, initial.state_dict(), config.init_weights, added)
+            if added and rank == 0:
+                print(f"init_weights: {config.init_weights} reads {added} input features fewer; they start with zero weights")
             if fresh and rank == 0:
                 heads = ", ".join(sorted({name.split(".")[0] for name in fresh}))
                 print(f"init_weights: {len(fresh)} tensors not in {config.init_weights} start fresh ({heads})")

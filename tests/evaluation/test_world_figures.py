@@ -5,6 +5,7 @@ import numpy as np
 from model.evaluation.world_figures import background_as_object, object_points, on_object_share, summary
 from model.geometry.grasp import GraspSet
 from model.net.checkpoint import load_network
+from model.pipeline.planner import GraspPlanner
 
 
 def _grasps(centres, scores):
@@ -24,10 +25,10 @@ def test_a_grasp_counts_only_with_an_object_point_between_its_jaws(gripper):
     assert np.isnan(on_object_share(GraspSet.empty(), box, gripper))
 
 
-def test_figures_of_a_sample_view(view, weights):
+def test_figures_of_a_sample_view(view, weights, gripper):
     points = object_points(view)
     assert 0 < len(points) < len(view.depth_image.reshape(-1))
-    share = background_as_object(load_network(weights), view)
+    share = background_as_object(GraspPlanner(load_network(weights), gripper), view)
     assert 0.0 <= share <= 1.0
     rows = [
         {"method": "sscl", "split": "seen", "view": "a", "top50_on_object": "0.5", "background_as_object": str(share)},

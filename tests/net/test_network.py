@@ -14,7 +14,7 @@ import torch
 from model.net.checkpoint import load_network, save_weights
 from model.net.network import NetworkConfig, SSCLNet, choose_bin, closing_bin_angles, closing_reference, parameter_count
 from model.net.pointnet2 import ball_query, farthest_point_sample, interpolate, three_nn
-from model.training.train import TrainConfig, initialize_from, train
+from model.training.train import TrainConfig, added_inputs, initialize_from, train
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -152,7 +152,7 @@ def test_normal_features_added_to_trained_weights_start_ignored(weights):
     widened = SSCLNet(dataclasses.replace(trained.config, normals=True))
     with pytest.raises(ValueError, match="differ in shape"):
         initialize_from(widened, trained.state_dict(), "trained")
-    assert initialize_from(widened, trained.state_dict(), "trained", add_normals=True) == []
+    assert initialize_from(widened, trained.state_dict(), "trained", added_inputs(widened.config, trained.config)) == []
     widened.eval()
     xyz = _cloud(2048)
     features = torch.rand(2, 2048, 6)
@@ -162,6 +162,15 @@ def test_normal_features_added_to_trained_weights_start_ignored(weights):
         if name in before:
             torch.testing.assert_close(after[name], before[name], atol=1e-4, rtol=1e-4, msg=name)
     assert widened.encoder[0].mlp[0].weight.shape[1] == trained.encoder[0].mlp[0].weight.shape[1] + 3
+    # The height above the support, one more column after the normals, starts ignored the same way.
+    tallest = SSCLNet(dataclasses.replace(trained.config, normals=True, height=True))
+    assert added_inputs(tallest.config, trained.config) == 4 and added_inputs(tallest.config, widened.config) == 1
+    assert initialize_from(tallest, widened.state_dict(), "widened", 1) == []
+    tallest.eval()
+    higher = tallest(xyz, torch.cat([features, torch.randn(2, 2048, 3), torch.rand(2, 2048, 1)], dim=-1))
+    torch.testing.assert_close(higher["graspable_logits"], before["graspable_logits"], atol=1e-4, rtol=1e-4)
+    with pytest.raises(ValueError, match="fewer input features"):
+        added_inputs(trained.config, tallest.config)
 
 
 def test_approach_bins_choose_one_of_the_fixed_directions_and_condition_the_closing():

@@ -105,7 +105,7 @@ def test_pipeline_runs_on_rgbd_and_is_deterministic(random_planner, sample_view)
     options = PlannerOptions(num_points=4096, graspable_threshold=0.0, collision_threshold=0.0, recheck=False)
     first = random_planner.plan(observation, options)
     second = random_planner.plan(observation, options)
-    assert set(first.timings) == {"prepare", "forward", "cluster", "nms", "recheck", "total"}
+    assert set(first.timings) == {"support", "prepare", "forward", "cluster", "nms", "recheck", "total"}
     np.testing.assert_array_equal(first.grasps.to_graspnet_array(), second.grasps.to_graspnet_array())
     assert first.grasps.to_graspnet_array().shape[1] == 17
     assert len(first.cloud.points) == 4096

@@ -233,6 +233,7 @@ def test_grpc_detect_and_target_over_loopback(weights, view):
                 stub = grasp_pb2_grpc.GraspsStub(channel)
                 response = await stub.DetectGrasps(request)
                 assert response.scene_id and response.model_name == "sscl" and "forward" in response.timings_ms
+                assert response.support_plane.source in ("ransac", "none") and len(response.support_plane.normal) == 3
                 as_json = {"depth": b64(request.depth), "color": b64(request.color), "intrinsics": k,
                            "options": {"num_points": 2048, "collision_threshold": 0.0}}  # fmt: skip
                 assert response.scene_id == scene_hash(GraspRequest.model_validate_json(json.dumps(as_json)))  # one id, any encoding
@@ -249,6 +250,39 @@ def test_grpc_detect_and_target_over_loopback(weights, view):
             service.close()
 
     asyncio.run(scenario())
+
+
+def test_the_support_plane_and_the_guard_in_the_response(client, view):
+    """The plane comes back in the camera frame (along camera_pose's up when given), with its
+    timing; the guard's count and its option go through JSON and multipart alike."""
+    body = rgbd_body(view, camera_pose=view.camera_pose.tolist())
+    result = client.post("/grasps", json=body).json()
+    plane = result["support_plane"]
+    world_up = view.camera_pose[:3, :3].T @ np.array([0.0, 0.0, 1.0])  # the sample's world is z-up, table top at z = 0
+    assert plane["source"] == "camera_pose" and np.allclose(plane["normal"], world_up, atol=1e-6)
+    table = float(world_up @ (view.camera_pose[:3, :3].T @ -view.camera_pose[:3, 3]))
+    assert plane["offset"] == pytest.approx(table, abs=0.01) and plane["inlier_share"] > 0.2
+    assert "support" in result["timings_ms"] and result["guard_dropped"] >= 0
+    fitted = client.post("/grasps", json=rgbd_body(view)).json()["support_plane"]
+    assert fitted["source"] == "ransac" and np.dot(fitted["normal"], world_up) > 0.99
+    off = rgbd_body(view, num_points=2048)
+    off["options"]["guard_min_points"] = 0
+    assert client.post("/grasps", json=off).json()["guard_dropped"] == 0
+    files = {"depth": ("depth.png", png_bytes(view.depth_image), "image/png")}
+    form = {"intrinsics": json.dumps(off["intrinsics"]), "options": json.dumps({"num_points": 2048, "guard_min_points": 0})}
+    assert client.post("/grasps", files=files, data=form).json()["guard_dropped"] == 0
+    bad = rgbd_body(view)
+    bad["options"]["guard_min_points"] = -1
+    response = client.post("/grasps", json=bad)
+    assert response.status_code == 422 and "guard_min_points" in _detail(response)
+
+
+def test_an_uncoloured_point_cloud_is_served(client, view):
+    body = {"points": b64(npy_bytes(view.points.astype(np.float32))), "options": {"num_points": 2048}}
+    response = client.post("/grasps", json=body)
+    assert response.status_code == 200, response.text
+    result = response.json()
+    assert result["support_plane"]["source"] in ("ransac", "none") and isinstance(result["grasps"], list)
 
 
 @pytest.fixture(scope="module")
