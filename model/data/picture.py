@@ -1,5 +1,5 @@
-"""A picture of sample views (docs/DATA.md): per view its colour image, its depth and its labels
-(objects coloured by instance, background grey), one row per directory."""
+"""A picture of sample views (docs/DATA.md): per view its colour image, and its measured depth with
+the objects' pixels over it (everything else is background), two rows per directory."""
 
 from __future__ import annotations
 
@@ -9,6 +9,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib.colors import ListedColormap  # noqa: E402
 import numpy as np  # noqa: E402
 
 from model.data.views import load_view, view_paths  # noqa: E402
@@ -27,15 +28,14 @@ def view_grid(directories: list[Path], per_row: int, out: Path) -> None:
             top, bottom = axes[2 * row, column], axes[2 * row + 1, column]
             top.imshow(view.color_image)
             top.set_title(f"{Path(directory).name}: {view.sensor}, {view.camera_model}", fontsize=7)
-            depth = np.where(view.depth_image > 0, view.depth_image / 1000.0, np.nan)
-            bottom.imshow(depth, cmap="viridis")
-            mask = np.full(view.depth_image.size, np.nan)
-            mask[view.pixels[view.labels.semantic > 0]] = 1.0
-            bottom.imshow(mask.reshape(view.depth_image.shape), cmap="autumn", alpha=0.6, vmin=0, vmax=1)
-            bottom.set_title("depth; object points in yellow", fontsize=7)
+            depth = view.depth_image / 1000.0
+            bottom.imshow(depth, cmap="gray")
+            mask = np.where(view.instance_image > 0, 1.0, np.nan)
+            bottom.imshow(mask, cmap=ListedColormap(["red"]), vmin=0, vmax=1, alpha=0.7)
+            bottom.set_title("depth (grey, black = missing); objects (red)", fontsize=7)
             for axis in (top, bottom):
                 axis.set_axis_off()
     figure.tight_layout()
     out.parent.mkdir(parents=True, exist_ok=True)
-    figure.savefig(out, dpi=80)
+    figure.savefig(out, dpi=64)
     plt.close(figure)
