@@ -237,7 +237,32 @@ class GraspResponse(Strict):
     )
     timings_ms: dict[str, float]
     support_plane: SupportPlaneOut | None = Field(None, description="the observation's dominant support, camera frame")
+    viewer: str | None = Field(None, description="path of this scene's 3-D viewer page on this service (GET, same token)")
     guard_dropped: int = Field(0, description="candidates the support guard removed (no observed object points between the jaws)")
+
+
+class ViewerGrasp(GraspOut):
+    index: int = Field(description="rank in the scene's response, 0 = best")
+    boxes: list[list[Vector3]] = Field(
+        description="the gripper as the re-check sees it: left finger, right finger, palm; 8 corners each, camera frame, "
+        "corner k at the (x, y, z) signs of bits 2, 1, 0 of k along the box's axes"
+    )
+
+
+class ViewerData(Strict):
+    """GET /scenes/{scene_id}/viewer.json: what the 3-D viewer draws, for any tool to read."""
+
+    format: Literal["sscl-viewer/1"] = "sscl-viewer/1"
+    scene_id: str
+    frame: Literal["camera"] = "camera"
+    point_count: int
+    point_budget: int = Field(description="at most this many points are sent (uniformly subsampled)")
+    observed_points: int = Field(description="points of the scene's network cloud before subsampling")
+    points: list[float] = Field(description="x, y, z of each point, flat, metres rounded to 0.1 mm")
+    colors: list[int] | None = Field(description="r, g, b of each point, flat; null when the observation had no colour")
+    support_plane: SupportPlaneOut | None
+    instances: list[int]
+    grasps: list[ViewerGrasp]
 
 
 class ErrorDetail(Strict):

@@ -17,15 +17,16 @@ from typing import Annotated
 import numpy as np
 from fastapi import APIRouter, Depends, FastAPI, Path, Query, Request
 from fastapi.exceptions import RequestValidationError
-from fastapi.responses import JSONResponse, Response
+from fastapi.responses import HTMLResponse, JSONResponse, Response
 from prometheus_client import CONTENT_TYPE_LATEST, generate_latest
 from pydantic import ValidationError
 from starlette.datastructures import Headers, UploadFile
 
-from clients.schemas import ErrorResponse, GraspRequest, GraspResponse, ModelInfo, TargetRequest
+from clients.schemas import ErrorResponse, GraspRequest, GraspResponse, ModelInfo, TargetRequest, ViewerData
 from model.pipeline.observation import InvalidObservation
 from service.core import GraspService, NotFound, ServiceBusy, Settings
 from service.decoding import TooLarge, decode_points
+from service.viewer import viewer_page
 
 log = logging.getLogger("service")
 
@@ -187,6 +188,28 @@ async def overlay(scene_id: str, service: Service):
     return Response(service.overlay_png(scene_id), media_type="image/png")
 
 
+@router.get(
+    "/scenes/{scene_id}/viewer",
+    response_class=HTMLResponse,
+    responses={404: {"model": ErrorResponse}},
+    summary="A 3-D viewer of the scene: its cloud, each grasp's gripper, the support plane (served here, works offline)",
+)
+async def viewer(scene_id: str, service: Service):
+    service.cached(scene_id)  # 404 naming scene_id before any page is sent
+    return HTMLResponse(viewer_page(scene_id))
+
+
+@router.get(
+    "/scenes/{scene_id}/viewer.json",
+    response_model=ViewerData,
+    responses={404: {"model": ErrorResponse}},
+    summary="What the viewer draws: points (at most 20,000), grasps with their gripper boxes, the support plane",
+)
+async def viewer_json(scene_id: str, service: Service):
+    return await service.viewer(scene_id)
+
+
+
 def _lifespan(settings: Settings, service: GraspService | None):
     """Load (or take) the service and warm it up before serving; the gRPC server beside it if asked."""
 
@@ -229,8 +252,10 @@ class LimitsAndMetrics:
             await send(message)
 
         if path != "/healthz" and not self.settings.authorized(headers.get("authorization")):
-            problem = "send 'Authorization: Bearer <token>' with the service's SSCL_API_TOKEN"
-            await _error(401, "authorization", problem, {"WWW-Authenticate": "Bearer"})(scope, receive, recording_send)
+            problem = "send 'Authorization: Bearer <token>' with the service's SSCL_API_TOKEN (a browser: the token as the password)"
+            # The viewer is opened by a browser, which can send Basic credentials (the token as password) when challenged.
+            challenge = {"WWW-Authenticate": 'Basic realm="sscl-grasp"' if "/viewer" in path else "Bearer"}
+            await _error(401, "authorization", problem, challenge)(scope, receive, recording_send)
         elif length is not None and length.isdigit() and int(length) > self.settings.max_body_bytes:
             problem = f"{length} bytes exceeds the {self.settings.max_body_bytes}-byte limit"
             await _error(413, "body", problem)(scope, receive, recording_send)

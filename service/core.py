@@ -8,6 +8,7 @@ objects; the front ends only translate transports and errors.
 from __future__ import annotations
 
 import asyncio
+import base64
 import ctypes
 import hashlib
 import hmac
@@ -31,8 +32,8 @@ from clients.schemas import (
     GraspResponse,
     InstanceOut,
     ModelInfo,
-    SupportPlaneOut,
     TargetRequest,
+    ViewerData,
 )
 from model.geometry.camera import Intrinsics
 from model.geometry.gripper import gripper_from_metadata, load_gripper
@@ -43,6 +44,7 @@ from model.pipeline.grasp_out import grasp_outs
 from model.pipeline.observation import InvalidObservation, Observation, Workspace
 from model.pipeline.planner import GraspPlanner, OperatingPoint, PlannerOptions, PlanResult
 from service.decoding import DEFAULT_MAX_PIXELS, check_pixels, decode_color, decode_depth, decode_points
+from service.viewer import support_plane_out, viewer_data
 
 log = logging.getLogger("service")
 
@@ -87,10 +89,18 @@ class Settings:
     gripper: str = ""  # a named gripper YAML (or a path); it must be the one the weights were trained for
 
     def authorized(self, authorization: str | None) -> bool:
-        """Whether an Authorization header (or gRPC metadata) value passes; constant-time."""
+        """Whether an Authorization header (or gRPC metadata) value passes; constant-time. The
+        token goes as "Bearer <token>", or as the password of HTTP Basic credentials (any user
+        name), which is what a browser can send when it opens the viewer page."""
         if not self.api_token:
             return True
-        return hmac.compare_digest((authorization or "").encode(), f"Bearer {self.api_token}".encode())
+        value = (authorization or "").strip()
+        if value[:6].lower() == "basic ":
+            try:
+                value = "Bearer " + base64.b64decode(value[6:], validate=True).decode().partition(":")[2]
+            except (ValueError, UnicodeDecodeError):
+                return False
+        return hmac.compare_digest(value.encode(), f"Bearer {self.api_token}".encode())
 
     @classmethod
     def from_env(cls, environ: dict | None = None) -> Settings:
@@ -414,14 +424,14 @@ class GraspService:
             reason=result.reason,
             below_operating_point=result.below_operating_point,
             timings_ms={k: round(v, 2) for k, v in result.timings.items()},
-            support_plane=SupportPlaneOut(
-                normal=tuple(result.support.normal.tolist()),
-                offset=result.support.offset,
-                source=result.support.source,
-                inlier_share=round(result.support.inlier_share, 4),
-            ),
+            support_plane=support_plane_out(result.support),
             guard_dropped=result.guard_dropped,
+            viewer=f"/scenes/{scene_id}/viewer",
         )
+
+    async def viewer(self, scene_id: str) -> ViewerData:
+        """The viewer's data of a cached scene (404 naming scene_id when it is not cached)."""
+        return await self._run(viewer_data, scene_id, self.cached(scene_id), self.gripper)
 
     def overlay_png(self, scene_id: str) -> bytes:
         from service.overlay import draw_grasps
