@@ -113,6 +113,10 @@ class GraspOptions(Strict):
     )
     num_points: int = Field(20000, ge=1024, le=MAX_POINTS_OPTION)
     recheck: bool = Field(True, description="exact point-in-gripper re-check of the final grasps")
+    refine: bool = Field(
+        False,
+        description="fit each candidate to the observed surface before the re-check (turns, tilts, centring, width, depth); needs recheck",
+    )
     guard_min_points: int | None = Field(
         None,
         ge=0,
@@ -204,6 +208,13 @@ class GraspOut(Strict):
     closing: Vector3
     translation_base: Vector3 | None = None
     rotation_base: Matrix3 | None = None
+    refined: bool | None = Field(None, description="fitted to the observed surface (options.refine); false: its closing region was empty")
+    contacts: tuple[Vector3 | None, Vector3 | None] | None = Field(
+        None, description="the fitted contact patches' centres, camera frame (refined grasps); null for a side the camera did not see"
+    )
+    quality: float | None = Field(
+        None, description="the fit's antipodal figure in [0, 1]: how squarely both contact patches face the closing axis (refined grasps)"
+    )
 
 
 class SupportPlaneOut(Strict):

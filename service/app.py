@@ -209,7 +209,6 @@ async def viewer_json(scene_id: str, service: Service):
     return await service.viewer(scene_id)
 
 
-
 def _lifespan(settings: Settings, service: GraspService | None):
     """Load (or take) the service and warm it up before serving; the gRPC server beside it if asked."""
 

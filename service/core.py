@@ -214,6 +214,7 @@ def _to_options(request: GraspRequest) -> PlannerOptions:
         max_grasps_per_instance=options.max_grasps_per_instance,
         max_grasps=options.max_grasps,
         recheck=options.recheck,
+        refine=options.refine,
         **({} if options.guard_min_points is None else {"guard_min_points": options.guard_min_points}),
         up=None if request.camera_pose is None else tuple(camera_up(np.asarray(request.camera_pose)).tolist()),
     )
@@ -398,7 +399,9 @@ class GraspService:
 
     # -- responses ----------------------------------------------------------------------------
     def response(self, scene_id: str, scene: CachedScene, result: PlanResult) -> GraspResponse:
-        out = grasp_outs(result.grasps, result.collision_free, result.graspable, scene.camera_pose)
+        out = grasp_outs(
+            result.grasps, result.collision_free, result.graspable, scene.camera_pose, result.refined, result.contacts, result.quality
+        )
         instances = []
         for instance in result.instances:
             box = None

@@ -89,6 +89,9 @@ def response_to_proto(response: GraspResponse) -> grasp_pb2.GraspResponse:
                 quaternion=g.quaternion,
                 translation_base=g.translation_base or [],
                 rotation_base=[value for row in g.rotation_base for value in row] if g.rotation_base else [],
+                refined=g.refined,
+                contacts=[value for point in g.contacts for value in (point or (float("nan"),) * 3)] if g.contacts else [],
+                quality=g.quality,
             )
             for g in response.grasps
         ],

@@ -46,7 +46,7 @@ def viewer_data(scene_id: str, scene, gripper: GripperGeometry) -> ViewerData:
     has_colour = not np.all(colours == GREY)  # a missing colour arrives as the service's grey
     grasps = result.grasps
     corners = box_corners(grasps, gripper) if len(grasps) else np.zeros((0, 3, 8, 3))
-    outs = grasp_outs(grasps, result.collision_free, result.graspable, scene.camera_pose)
+    outs = grasp_outs(grasps, result.collision_free, result.graspable, scene.camera_pose, result.refined, result.contacts, result.quality)
     return ViewerData(
         scene_id=scene_id,
         point_count=len(keep),
@@ -56,9 +56,7 @@ def viewer_data(scene_id: str, scene, gripper: GripperGeometry) -> ViewerData:
         colors=colours.reshape(-1).astype(int).tolist() if has_colour else None,
         support_plane=support_plane_out(result.support),
         instances=[instance.id for instance in result.instances],
-        grasps=[
-            ViewerGrasp(**out.model_dump(), index=index, boxes=np.round(corners[index], 5).tolist()) for index, out in enumerate(outs)
-        ],
+        grasps=[ViewerGrasp(**out.model_dump(), index=index, boxes=np.round(corners[index], 5).tolist()) for index, out in enumerate(outs)],
     )
 
 

@@ -27,7 +27,7 @@ REPO = Path(__file__).resolve().parents[2]
 SAMPLE = REPO / "tests" / "data" / "sample"
 SMOKE_CONFIG = REPO / "tests" / "training" / "smoke_train.yaml"
 # Seconds per view or attempt on this 2-core machine (measured; used only for the estimate).
-PREDICT_SECONDS = {"sscl": 0.6, "sscl_camera_ray": 0.6, "geometric": 2.5, "contact_graspnet": 6.0}
+PREDICT_SECONDS = {"sscl": 0.6, "sscl_refined": 0.65, "sscl_camera_ray": 0.6, "geometric": 2.5, "contact_graspnet": 6.0}
 SCORE_SECONDS = {"graspnet": 6.0, "fast": 0.3}
 TRAIN_STEP_SECONDS = 1.45
 ATTEMPTS_PER_SCENE, PHYSICS_SECONDS = 6, 2.5

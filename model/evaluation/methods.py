@@ -4,7 +4,8 @@ A ``Frame`` is what a robot's camera gives: RGB-D, intrinsics and the camera pos
 frame (Contact-GraspNet needs the pose; the others ignore it). ``make_method`` builds each by name,
 so the AP benchmark and the simulated robot call exactly the same thing.
 
-``sscl_camera_ray`` is the trivial baseline of the grasp head: the SSCL pipeline (same points,
+``sscl_refined`` is the same pipeline with the refinement against the observed surface
+(``model.pipeline.refine``). ``sscl_camera_ray`` is the trivial baseline of the grasp head: the SSCL pipeline (same points,
 instances, graspable and collision probabilities, NMS and re-check) with every rotation and width
 replaced by the trivial predictor of ``model.training.metrics`` (approach along the camera ray, closing
 along camera x, the training-mean width). SSCL beats it only where its grasp head has learned.
@@ -28,7 +29,7 @@ from model.pipeline.observation import Observation
 from model.pipeline.planner import GraspPlanner, OperatingPoint, PlannerOptions, run_network
 from model.training.metrics import trivial_grasp_axes
 
-METHODS = ("sscl", "sscl_camera_ray", "geometric", "contact_graspnet")
+METHODS = ("sscl", "sscl_refined", "sscl_camera_ray", "geometric", "contact_graspnet")
 
 
 @dataclass
@@ -50,11 +51,11 @@ Method = Callable[[Frame], GraspSet]
 
 
 def make_method(name: str, gripper: GripperGeometry, weights: Path = BUNDLED_WEIGHTS, seed: int = 0) -> Method:
-    if name == "sscl":
+    if name in ("sscl", "sscl_refined"):
         planner = GraspPlanner(load_network(weights), gripper, operating_point=OperatingPoint.from_metadata(read_metadata(weights)))
         # More grasps than the service's default, so that the evaluation's own NMS and top-k do the
-        # cut; the weights' calibrated operating point.
-        options = PlannerOptions(max_grasps=100, seed=seed)
+        # cut; the weights' calibrated operating point; sscl_refined fits each grasp to the observed surface.
+        options = PlannerOptions(max_grasps=100, seed=seed, refine=name == "sscl_refined")
         return lambda frame: planner.plan(frame.observation(), options).grasps
     if name == "sscl_camera_ray":
         metadata = read_metadata(weights)

@@ -11,10 +11,16 @@ from model.geometry.grasp import GraspSet
 
 
 def grasp_outs(
-    grasps: GraspSet, collision_free: np.ndarray, graspable: np.ndarray | None = None, base_from_camera: np.ndarray | None = None
+    grasps: GraspSet,
+    collision_free: np.ndarray,
+    graspable: np.ndarray | None = None,
+    base_from_camera: np.ndarray | None = None,
+    refined: np.ndarray | None = None,
+    contacts: np.ndarray | None = None,
+    quality: np.ndarray | None = None,
 ) -> list[GraspOut]:
     """Camera-frame ``grasps`` with their probabilities; base-frame poses too when
-    ``base_from_camera`` (T_base_cam) is given."""
+    ``base_from_camera`` (T_base_cam) is given; the refinement's fit when it ran (``refined``)."""
     quaternions = Rotation.from_matrix(grasps.rotations).as_quat() if len(grasps) else np.zeros((0, 4))
     if base_from_camera is not None:
         base_rotations = base_from_camera[:3, :3] @ grasps.rotations
@@ -36,6 +42,11 @@ def grasp_outs(
             approach=tuple(rotation[:, 0].tolist()),
             closing=tuple(rotation[:, 1].tolist()),
         )
+        if refined is not None:
+            entry["refined"] = bool(refined[index])
+            if refined[index]:
+                entry["contacts"] = tuple(None if np.isnan(point).any() else tuple(point.tolist()) for point in contacts[index])
+                entry["quality"] = float(quality[index])
         if base_from_camera is not None:
             entry["translation_base"] = tuple(base_translations[index].tolist())
             entry["rotation_base"] = tuple(map(tuple, base_rotations[index].tolist()))

@@ -44,12 +44,13 @@ from model.geometry.boxes import points_in_gripper_local
 from model.geometry.frames import canonicalize_closing, grasp_rotation
 from model.geometry.grasp import GraspSet
 from model.geometry.gripper import GripperGeometry
-from model.geometry.pointcloud import DEFAULT_NUM_POINTS, Cloud, box_mask, point_features, sample_indices
+from model.geometry.pointcloud import DEFAULT_NUM_POINTS, NORMAL_FEATURES, Cloud, box_mask, estimate_normals, point_features, sample_indices
 from model.geometry.support import NO_SUPPORT, SupportPlane, estimate_support_plane, height_feature
 from model.net.network import SSCLNet, fuse_for_inference
 from model.pipeline.clustering import mean_shift
 from model.pipeline.nms import pose_nms
 from model.pipeline.observation import InvalidObservation, Observation, Workspace
+from model.pipeline.refine import refine_grasps
 
 MAX_RECHECKED = 1000  # candidates the exact gripper re-check tries at most, best first
 # Observed off-support points a grasp must hold between its jaws (the guard); chosen on wild views:
@@ -85,6 +86,7 @@ class PlannerOptions:
     recheck: bool = True
     min_inner_points: int = 5  # a re-checked grasp must hold at least this many observed points
     guard_min_points: int = GUARD_MIN_POINTS  # ... this many of them off the support plane (0: no guard)
+    refine: bool = False  # fit each re-checked candidate to the observed surface (model.pipeline.refine)
     up: tuple[float, float, float] | None = None  # camera-frame "up" (from T_base_cam): the support plane along it
     nms_distance: float = 0.01
     nms_angle: float = float(np.radians(30.0))
@@ -116,6 +118,47 @@ class PlanResult:
     below_operating_point: bool = False  # nothing passed the thresholds: these are the best below them
     support: SupportPlane = NO_SUPPORT  # the observation's dominant support plane, camera frame
     guard_dropped: int = 0  # re-checked candidates the support guard removed
+    refined: np.ndarray | None = None  # (K,) bool: fitted to the observed surface (None: refinement off)
+    contacts: np.ndarray | None = None  # (K, 2, 3) the fitted contact patches' centres, NaN where not fitted
+    quality: np.ndarray | None = None  # (K,) the fit's antipodal figure in [0, 1], NaN where not fitted
+
+
+@dataclass
+class Selection:
+    """Grasps with their per-grasp figures, indexed together."""
+
+    grasps: GraspSet
+    collision_free: np.ndarray
+    graspable: np.ndarray
+    refined: np.ndarray | None = None
+    contacts: np.ndarray | None = None
+    quality: np.ndarray | None = None
+
+    @classmethod
+    def unrefined(cls, grasps: GraspSet, collision_free: np.ndarray, graspable: np.ndarray) -> Selection:
+        return cls(grasps, collision_free, graspable)
+
+    def __len__(self) -> int:
+        return len(self.grasps)
+
+    def __getitem__(self, index) -> Selection:
+        pick = [None if value is None else value[index] for value in (self.refined, self.contacts, self.quality)]
+        return Selection(self.grasps[index], self.collision_free[index], self.graspable[index], *pick)
+
+    @classmethod
+    def concatenate(cls, parts: list[Selection]) -> Selection:
+        def joined(name: str):
+            values = [getattr(part, name) for part in parts]
+            return None if any(v is None for v in values) else np.concatenate(values)
+
+        return cls(
+            GraspSet.concatenate([p.grasps for p in parts]),
+            joined("collision_free"),
+            joined("graspable"),
+            joined("refined"),
+            joined("contacts"),
+            joined("quality"),
+        )
 
 
 @dataclass
@@ -336,9 +379,11 @@ class GraspPlanner:
         forward_started = time.perf_counter()
         outputs = run_network(self.network, [c for c, _ in prepared], [f for _, f in prepared], self.device)
         forward_ms = 1000 * (time.perf_counter() - forward_started) / len(observations)
+        normals = [features[:, NORMAL_FEATURES] if self.network.config.normals else None for _, features in prepared]
+        timings = {"support": support_ms, "prepare": prepare_ms, "forward": forward_ms}
         return [
-            self.finish(cloud, output, options, {"support": support_ms, "prepare": prepare_ms, "forward": forward_ms}, started, support)
-            for (cloud, _), output, support in zip(prepared, outputs, supports)
+            self.finish(cloud, output, options, timings, started, support, normal)
+            for (cloud, _), output, support, normal in zip(prepared, outputs, supports, normals)
         ]
 
     def finish(
@@ -349,8 +394,10 @@ class GraspPlanner:
         timings: dict | None = None,
         started: float | None = None,
         support: SupportPlane = NO_SUPPORT,
+        normals: np.ndarray | None = None,
     ) -> PlanResult:
-        """Stages 3-7 on a network output: also how a target query re-selects on a cached scene."""
+        """Stages 3-7 on a network output: also how a target query re-selects on a cached scene.
+        ``normals`` (of the cloud's points) serve the refinement; None: estimated when needed."""
         timings = dict(timings or {})
         started = time.perf_counter() if started is None else started
         clock = time.perf_counter()
@@ -361,13 +408,12 @@ class GraspPlanner:
             self.operating_point.collision_threshold if options.collision_threshold is None else options.collision_threshold,
         )
         off_support = ~support.on_support(cloud.points)
-        grasps, collision_free, graspable, dropped = self._select(cloud, output, labels, options, thresholds, timings, off_support)
+        selection, dropped = self._select(cloud, output, labels, options, thresholds, timings, off_support, normals)
         below = False
-        if len(grasps) == 0 and (labels > 0).any():
-            grasps, collision_free, graspable, dropped = self._select(
-                cloud, output, labels, options, OperatingPoint(0.0, 0.0), timings, off_support
-            )
-            below = len(grasps) > 0
+        if len(selection) == 0 and (labels > 0).any():
+            selection, dropped = self._select(cloud, output, labels, options, OperatingPoint(0.0, 0.0), timings, off_support, normals)
+            below = len(selection) > 0
+        grasps = selection.grasps
         instances = describe_instances(cloud, labels)
         timings["total"] = 1000 * (time.perf_counter() - started)
         reason = None
@@ -380,7 +426,23 @@ class GraspPlanner:
                 reason = f"the support guard dropped every candidate ({dropped}): none holds object points between its jaws"
             else:
                 reason = "no candidate grasp passes the gripper re-check"
-        return PlanResult(grasps, collision_free, graspable, instances, timings, cloud, labels, output, reason, below, support, dropped)
+        return PlanResult(
+            grasps,
+            selection.collision_free,
+            selection.graspable,
+            instances,
+            timings,
+            cloud,
+            labels,
+            output,
+            reason,
+            below,
+            support,
+            dropped,
+            selection.refined,
+            selection.contacts,
+            selection.quality,
+        )
 
     def _select(
         self,
@@ -391,8 +453,9 @@ class GraspPlanner:
         thresholds: OperatingPoint,
         timings: dict,
         off_support: np.ndarray,
-    ) -> tuple[GraspSet, np.ndarray, np.ndarray, int]:
-        """Stages 4-7: the final grasps, their collision-free and graspable probabilities, and how
+        normals: np.ndarray | None = None,
+    ) -> tuple[Selection, int]:
+        """Stages 4-7: the final grasps with their probabilities (and fits, when refined), and how
         many candidates the support guard dropped."""
         clock = time.perf_counter()
         candidates, collision_free, graspable = select_grasps(cloud, output, labels, self.gripper, options, thresholds)
@@ -400,28 +463,46 @@ class GraspPlanner:
         grasps, collision_free, graspable = candidates[survivors], collision_free[survivors], graspable[survivors]
         timings["nms"] = 1000 * (time.perf_counter() - clock)
         clock = time.perf_counter()
-        dropped = 0
+        selection = Selection.unrefined(grasps, collision_free, graspable)
+        dropped, refine_seconds = 0, 0.0
         if options.recheck and len(grasps):
             # The exact test is (grasps x points), so it runs on the ranked candidates in chunks of
             # twice the grasps asked for, each against the points near it, until enough pass or
-            # MAX_RECHECKED have been tried.
+            # MAX_RECHECKED have been tried; refinement, when asked for, fits each chunk first.
             ranked = top_k(grasps, None, MAX_RECHECKED)
             guarded = options.guard_min_points > 0 and not off_support.all()
             object_points = cloud.points[off_support]
-            passed: list[np.ndarray] = []
+            if options.refine and normals is None:
+                refine_started = time.perf_counter()
+                normals = estimate_normals(cloud.points)
+                refine_seconds += time.perf_counter() - refine_started
+            passed: list[Selection] = []
             for start in range(0, len(ranked), 2 * options.max_grasps):
-                chunk = ranked[start : start + 2 * options.max_grasps]
-                collides, inner = points_in_gripper_local(grasps[chunk], self.gripper, cloud.points, self.reach)
-                fits = chunk[~collides & (inner >= options.min_inner_points)]
-                if guarded and len(fits):
-                    kept = support_guard(grasps[fits], self.gripper, object_points, options.guard_min_points, self.reach)
+                chunk = selection[ranked[start : start + 2 * options.max_grasps]]
+                if options.refine:
+                    refine_started = time.perf_counter()
+                    fitted = refine_grasps(chunk.grasps, cloud.points, normals, self.gripper)
+                    chunk = Selection(
+                        fitted.grasps,
+                        chunk.collision_free[fitted.kept],
+                        chunk.graspable[fitted.kept],
+                        fitted.refined,
+                        fitted.contacts,
+                        fitted.quality,
+                    )
+                    refine_seconds += time.perf_counter() - refine_started
+                collides, inner = points_in_gripper_local(chunk.grasps, self.gripper, cloud.points, self.reach)
+                chunk = chunk[~collides & (inner >= options.min_inner_points)]
+                if guarded and len(chunk):
+                    kept = support_guard(chunk.grasps, self.gripper, object_points, options.guard_min_points, self.reach)
                     dropped += int(np.sum(~kept))
-                    fits = fits[kept]
-                passed.append(fits)
+                    chunk = chunk[kept]
+                passed.append(chunk)
                 if sum(map(len, passed)) >= options.max_grasps and options.max_grasps_per_instance is None:
                     break
-            valid = np.concatenate(passed)
-            grasps, collision_free, graspable = grasps[valid], collision_free[valid], graspable[valid]
-        best = top_k(grasps, options.max_grasps_per_instance, options.max_grasps)
-        timings["recheck"] = 1000 * (time.perf_counter() - clock)
-        return grasps[best], collision_free[best], graspable[best], dropped
+            selection = Selection.concatenate(passed)
+        best = top_k(selection.grasps, options.max_grasps_per_instance, options.max_grasps)
+        timings["recheck"] = 1000 * (time.perf_counter() - clock - refine_seconds)
+        if options.refine:
+            timings["refine"] = timings.get("refine", 0.0) + 1000 * refine_seconds
+        return selection[best], dropped

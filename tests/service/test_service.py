@@ -277,6 +277,49 @@ def test_the_support_plane_and_the_guard_in_the_response(client, view):
     assert response.status_code == 422 and "guard_min_points" in _detail(response)
 
 
+def test_refinement_through_json_multipart_and_grpc(client, weights, view):
+    """options.refine: each grasp carries whether it was fitted, its contacts and its quality, and
+    the stage its timing; the same option through every encoding."""
+    body = rgbd_body(view)
+    body["options"]["refine"] = True
+    result = client.post("/grasps", json=body).json()
+    assert "refine" in result["timings_ms"]
+    plain = client.post("/grasps", json=rgbd_body(view)).json()
+    assert "refine" not in plain["timings_ms"] and all(g["refined"] is None for g in plain["grasps"])
+    for grasp in result["grasps"]:
+        assert grasp["refined"] in (True, False)
+        if grasp["refined"]:
+            seen = [point for point in grasp["contacts"] if point is not None]
+            assert 0.0 <= grasp["quality"] <= 1.0 and len(grasp["contacts"]) == 2
+            assert seen or grasp["quality"] == 0.0, "no patch facing a jaw: the fit has no antipodal support"
+            assert all(np.linalg.norm(np.subtract(point, grasp["translation"])) < 0.1 for point in seen)
+        else:
+            assert grasp["quality"] is None and grasp["contacts"] is None
+    files = {"depth": ("depth.png", png_bytes(view.depth_image), "image/png")}
+    form = {"intrinsics": json.dumps(body["intrinsics"]), "options": json.dumps(body["options"])}
+    assert "refine" in client.post("/grasps", files=files, data=form).json()["timings_ms"]
+
+    async def over_grpc():
+        service = GraspService(Settings(weights=weights))
+        service.warm_up()
+        server, port = await start_grpc_server(service, "127.0.0.1", 0)
+        request = grasp_pb2.GraspRequest(
+            depth=png_bytes(view.depth_image), intrinsics=grasp_pb2.Intrinsics(**intrinsics_json(view)),
+            options=grasp_pb2.Options(num_points=2048, refine=True),
+        )  # fmt: skip
+        try:
+            async with grpc.aio.insecure_channel(f"127.0.0.1:{port}") as channel:
+                response = await grasp_pb2_grpc.GraspsStub(channel).DetectGrasps(request)
+        finally:
+            await server.stop(0)
+            service.close()
+        return response
+
+    response = asyncio.run(over_grpc())
+    assert "refine" in response.timings_ms
+    assert all(g.HasField("refined") and (len(g.contacts) == 6) == g.refined for g in response.grasps)
+
+
 def test_an_uncoloured_point_cloud_is_served(client, view):
     body = {"points": b64(npy_bytes(view.points.astype(np.float32))), "options": {"num_points": 2048}}
     response = client.post("/grasps", json=body)

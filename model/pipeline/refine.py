@@ -1,0 +1,145 @@
+"""Refinement of grasps against the observed surface: the network says where and roughly how,
+geometry finishes the pose. Vectorized over (grasps x candidate poses x nearby points).
+
+For each grasp, every pose of a small neighbourhood (turns about the approach, tilts of it, all
+within the network's bin resolution) is fitted to the observed points in its closing slab: the
+jaws are re-centred on them along the closing axis, the width is their extent plus clearance and
+the depth reaches past the contacts. A pose is scored by an antipodal criterion, the alignment of
+the two contact patches' normals with the closing axis, minus a small cost for leaving the
+network's pose (its prior); a pose whose fingers or palm would enter the cloud is not a
+candidate. A grasp whose closing slab holds no point in any pose is left as it was and marked
+unrefined; one whose every non-empty pose collides is dropped.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial import cKDTree
+from scipy.spatial.transform import Rotation
+
+from model.geometry.grasp import GraspSet
+from model.geometry.gripper import GripperGeometry
+
+
+@dataclass(frozen=True)
+class RefineConfig:
+    turns_deg: tuple[float, ...] = (-12.0, -6.0, 0.0, 6.0, 12.0)  # about the approach
+    tilt_deg: float = 8.0  # of the approach, either way about the closing or the height axis (or none)
+    clearance: float = 0.012  # width = contact extent + this (6 mm a side)
+    contact_band: float = 0.003  # points this close to a jaw's extreme form its contact patch
+    depth_past_contact: float = 0.01
+    neighbours: int = 1024  # nearest points searched per grasp: a 9 cm disc at 4 points per cm^2 (20,000 points over 0.5 m^2)
+    slab_points: int = 256  # of those, the ones nearest the gripper's volume that every pose is fitted to
+    prior: float = 0.0005  # objective cost per degree away from the network's pose: breaks ties, yields to a better fit
+
+
+@dataclass
+class Refined:
+    grasps: GraspSet  # refined poses (unrefined grasps as they came); dropped ones removed
+    kept: np.ndarray  # (G,) bool: which input grasps remain, in order
+    refined: np.ndarray  # (K,) bool per remaining grasp: False = empty closing slab, left as it was
+    contacts: np.ndarray  # (K, 2, 3) the two contact patches' centres, NaN where unrefined or that side was not seen
+    quality: np.ndarray  # (K,) antipodal figure in [0, 1] (mean |normal . closing| over the contact patches seen), NaN where unrefined
+
+
+def pose_offsets(config: RefineConfig) -> tuple[np.ndarray, np.ndarray]:
+    """(P, 3, 3) rotations in the grasp frame (x approach, y closing, z height): each turn about the
+    approach, with no tilt or one of four; and each one's angle from the network's pose (deg)."""
+    tilts = [(0.0, 0.0), (config.tilt_deg, 0.0), (-config.tilt_deg, 0.0), (0.0, config.tilt_deg), (0.0, -config.tilt_deg)]
+    turns = Rotation.from_rotvec(np.radians(np.outer(config.turns_deg, [1.0, 0.0, 0.0])))
+    tilted = Rotation.from_rotvec(np.radians([[0.0, a, b] for a, b in tilts]))
+    combined = [tilt * turn for turn in turns for tilt in tilted]  # turn about the approach, then tilt it
+    rotations = np.stack([r.as_matrix() for r in combined])
+    return rotations, np.degrees(np.array([r.magnitude() for r in combined]))
+
+
+def _masked_mean(values: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    """Mean of ``values`` (..., K, 3) over the points ``mask`` (..., K) selects."""
+    count = mask.sum(axis=-1, keepdims=True)
+    return (values * mask[..., None]).sum(axis=-2) / np.maximum(count, 1)
+
+
+def refine_grasps(
+    grasps: GraspSet, points: np.ndarray, normals: np.ndarray, gripper: GripperGeometry, config: RefineConfig = RefineConfig()
+) -> Refined:
+    count = len(grasps)
+    if count == 0:
+        return Refined(grasps, np.zeros(0, bool), np.zeros(0, bool), np.zeros((0, 2, 3)), np.zeros(0))
+    points, normals = np.asarray(points, np.float64), np.asarray(normals, np.float64)
+    reach = float(gripper.bounding_radius(np.array([gripper.max_width]), np.array([gripper.max_depth]))[0])
+    k = min(config.neighbours, len(points))
+    _, index = cKDTree(points).query(grasps.translations, k=k, distance_upper_bound=reach)
+    index = index.reshape(count, k)
+    # Keep, per grasp, the points in a loose box around the gripper's widest volume (a few hundred):
+    # every pose is then fitted to those only.
+    found = index < len(points)
+    near = np.vstack([points, np.zeros((1, 3))])[index]
+    frame = np.einsum("gji,gkj->gki", grasps.rotations, near - grasps.translations[:, None])
+    margin = 0.015
+    loose = found & (frame[..., 0] > -gripper.base_depth - gripper.finger_width - margin) & (frame[..., 0] < gripper.max_depth + margin)
+    loose &= (np.abs(frame[..., 1]) < gripper.max_width / 2 + gripper.finger_width + margin) & (np.abs(frame[..., 2]) < gripper.height / 2 + margin)
+    keep = min(config.slab_points, k)
+    order = np.argsort(~loose, axis=1, kind="stable")[:, :keep]  # the loose-box points first, nearest first
+    index = np.where(np.take_along_axis(loose, order, 1), np.take_along_axis(index, order, 1), len(points))
+    valid = index < len(points)
+    padded = np.vstack([points, np.zeros((1, 3))]).astype(np.float32)[index]  # (G, K, 3)
+    padded_normals = np.vstack([normals, np.zeros((1, 3))]).astype(np.float32)[index]
+    offsets, offset_deg = pose_offsets(config)
+    rotations = np.einsum("gij,pjk->gpik", grasps.rotations, offsets)  # (G, P, 3, 3), columns: approach, closing, height
+    relative = (padded - grasps.translations[:, None]).astype(np.float32)
+    local = np.einsum("gpji,gkj->gpki", rotations.astype(np.float32), relative)  # (G, P, K, 3)
+    x, y, z = local[..., 0], local[..., 1], local[..., 2]
+    slab = valid[:, None] & (np.abs(z) < gripper.height / 2) & (x > -gripper.base_depth) & (x < grasps.depths[:, None, None])
+    slab &= np.abs(y) <= gripper.max_width / 2
+    occupied = slab.any(axis=-1)  # (G, P)
+    low = np.where(slab, y, np.inf).min(axis=-1)
+    high = np.where(slab, y, -np.inf).max(axis=-1)
+    shift = np.where(occupied, (low + high) / 2, 0.0)
+    width = np.clip(np.where(occupied, high - low, 0.0) + config.clearance, 0.0, gripper.max_width)
+    closing = rotations[..., 1].astype(np.float32)  # (G, P, 3)
+    # A contact patch: the points near a jaw's extreme whose surface faces that jaw (|n . closing| > 0.5);
+    # the edge of a top face there is not where the finger touches.
+    alignment = np.abs(np.einsum("gkd,gpd->gpk", padded_normals, closing))
+    facing = alignment > 0.5
+    left = slab & (y <= low[..., None] + config.contact_band) & facing
+    right = slab & (y >= high[..., None] - config.contact_band) & facing
+    # A single view often sees one side only: the figure is the mean over the patches that were seen.
+    sides = left.any(axis=-1).astype(np.float32) + right.any(axis=-1)
+    left_fit = (alignment * left).sum(-1) / np.maximum(left.sum(-1), 1)
+    right_fit = (alignment * right).sum(-1) / np.maximum(right.sum(-1), 1)
+    antipodal = (left_fit + right_fit) / np.maximum(sides, 1)
+    contact_x = np.where(left | right, x, -np.inf).max(axis=-1)
+    depth = np.clip(contact_x + config.depth_past_contact, gripper.min_depth, gripper.max_depth)
+    # The re-centred gripper's fingers and palm against the nearby cloud.
+    centred = y - shift[..., None]
+    half = width[..., None] / 2
+    tall = valid[:, None] & (np.abs(z) < gripper.height / 2)
+    finger = (x > -gripper.base_depth) & (x < depth[..., None]) & (np.abs(centred) > half) & (np.abs(centred) < half + gripper.finger_width)
+    palm = (x > -gripper.base_depth - gripper.finger_width) & (x < -gripper.base_depth) & (np.abs(centred) < half + gripper.finger_width)
+    collides = np.any(tall & (finger | palm), axis=-1)
+    objective = np.where(occupied & ~collides, antipodal - config.prior * offset_deg[None], -np.inf)
+    best = np.argmax(objective, axis=1)
+    rows = np.arange(count)
+    chosen_ok = np.isfinite(objective[rows, best])
+    empty = ~occupied.any(axis=1)  # nothing between the jaws in any pose: left as it was
+    kept = chosen_ok | empty
+    refined = chosen_ok
+    pose = rotations[rows, best]
+    translations = grasps.translations + pose[:, :, 1] * shift[rows, best][:, None]
+    out = GraspSet(
+        translations=np.where(refined[:, None], translations, grasps.translations),
+        rotations=np.where(refined[:, None, None], pose, grasps.rotations),
+        widths=np.where(refined, width[rows, best], grasps.widths),
+        depths=np.where(refined, depth[rows, best], grasps.depths),
+        heights=grasps.heights,
+        scores=grasps.scores,
+        object_ids=grasps.object_ids,
+    )
+    chosen_left, chosen_right = left[rows, best], right[rows, best]
+    patches = np.stack([_masked_mean(padded, chosen_left), _masked_mean(padded, chosen_right)], axis=1).astype(np.float64)
+    seen = np.stack([chosen_left.any(-1), chosen_right.any(-1)], axis=1)  # a side the camera did not see has no patch
+    contacts = np.where((refined[:, None] & seen)[..., None], patches, np.nan)
+    quality = np.where(refined, antipodal[rows, best], np.nan)
+    return Refined(out[kept], kept, refined[kept], contacts[kept], quality[kept])

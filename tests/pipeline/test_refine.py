@@ -1,0 +1,76 @@
+"""Refinement against the observed surface, on hand-made clouds."""
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from model.geometry.grasp import GraspSet
+from model.pipeline.refine import RefineConfig, refine_grasps
+
+RNG = np.random.default_rng(0)
+APPROACH, CLOSING = np.array([0.0, 0.0, 1.0]), np.array([1.0, 0.0, 0.0])  # camera looking down +z at a table
+
+
+def grasp_at(centre, closing=CLOSING, width=0.06, depth=0.02) -> GraspSet:
+    rotation = np.stack([APPROACH, closing, np.cross(APPROACH, closing)], axis=-1)
+    return GraspSet(np.asarray(centre, float)[None], rotation[None], width, depth, 0.02, 0.9, 1)
+
+
+def box_surface(lower, upper, count=1200):
+    """Points on a box's faces (about 4 per cm^2 on small boxes, as a 20,000-point view of a table), with outward normals."""
+    lower, upper = np.asarray(lower, float), np.asarray(upper, float)
+    points, normals = [], []
+    for axis in range(3):
+        for side, value in ((-1, lower[axis]), (1, upper[axis])):
+            face = RNG.uniform(lower, upper, (count // 6, 3))
+            face[:, axis] = value
+            normal = np.zeros((count // 6, 3))
+            normal[:, axis] = side
+            points.append(face)
+            normals.append(normal)
+    return np.concatenate(points), np.concatenate(normals)
+
+
+def test_a_box_offset_from_the_jaw_centre_is_recentred(gripper):
+    # A 3 cm box whose centre is 1.5 cm along the closing axis from the grasp point.
+    points, normals = box_surface([0.0, -0.04, 0.49], [0.03, 0.04, 0.6])
+    result = refine_grasps(grasp_at([0.0, 0.0, 0.5]), points, normals, gripper)
+    assert result.kept.tolist() == [True] and result.refined.tolist() == [True]
+    refined = result.grasps
+    closing = refined.rotations[0][:, 1]
+    assert abs(np.dot(refined.translations[0] - [0.015, 0.0, 0.5], closing)) < 0.002, "centred between the faces"
+    assert refined.widths[0] == pytest.approx(0.03 + RefineConfig().clearance, abs=0.004)
+    assert result.quality[0] > 0.95
+    np.testing.assert_allclose(np.sort(result.contacts[0][:, 0]), [0.0, 0.03], atol=0.004)
+
+
+def test_a_tilted_slab_turns_the_closing_axis_onto_its_normals(gripper):
+    # A 2 cm slab standing on the table, turned 12 degrees about the approach from the grasp's closing axis.
+    turn = Rotation.from_rotvec(np.radians(12.0) * APPROACH).as_matrix()
+    points, normals = box_surface([-0.01, -0.05, 0.49], [0.01, 0.05, 0.6])
+    points, normals = (points - [0, 0, 0.5]) @ turn.T + [0, 0, 0.5], normals @ turn.T
+    result = refine_grasps(grasp_at([0.0, 0.0, 0.5]), points, normals, gripper)
+    closing = result.grasps.rotations[0][:, 1]
+    assert np.degrees(np.arccos(min(1.0, abs(closing @ turn[:, 0])))) < 3.0, "the jaws close along the slab's normal"
+    assert np.degrees(np.arccos(abs(CLOSING @ turn[:, 0]))) == pytest.approx(12.0)  # where the network's grasp closed
+    assert result.quality[0] > 0.95
+
+
+def test_a_grasp_whose_refined_pose_collides_is_dropped(gripper):
+    # An object wider than the gripper opens: whatever the pose, the fingers land inside it.
+    points, normals = box_surface([-0.07, -0.07, 0.49], [0.07, 0.07, 0.6], 4000)
+    small, small_normals = box_surface([0.3, -0.02, 0.49], [0.33, 0.02, 0.6])
+    grasps = GraspSet.concatenate([grasp_at([0.0, 0.0, 0.5]), grasp_at([0.315, 0.0, 0.5])])
+    result = refine_grasps(grasps, np.concatenate([points, small]), np.concatenate([normals, small_normals]), gripper)
+    assert result.kept.tolist() == [False, True] and len(result.grasps) == 1
+
+
+def test_an_empty_closing_region_leaves_the_grasp_unchanged_and_marks_it(gripper):
+    points, normals = box_surface([0.3, -0.02, 0.49], [0.33, 0.02, 0.6])
+    original = grasp_at([-0.3, 0.0, 0.5])
+    result = refine_grasps(original, points, normals, gripper)
+    assert result.kept.tolist() == [True] and result.refined.tolist() == [False]
+    np.testing.assert_array_equal(result.grasps.translations, original.translations)
+    np.testing.assert_array_equal(result.grasps.rotations, original.rotations)
+    assert np.isnan(result.quality[0]) and np.isnan(result.contacts[0]).all()
+    assert len(refine_grasps(GraspSet.empty(), points, normals, gripper).grasps) == 0
