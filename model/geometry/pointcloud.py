@@ -71,8 +71,57 @@ def estimate_normals(points: np.ndarray) -> np.ndarray:
     points = np.asarray(points, np.float64)
     distances, neighbours = cKDTree(points).query(points, k=NORMAL_NEIGHBOURS, distance_upper_bound=NORMAL_RADIUS, workers=-1)
     found = np.isfinite(distances)  # a missing neighbour has index N and infinite distance
+    gathered = np.vstack([points, np.zeros((1, 3))])[neighbours]
+    return _plane_normals(points, gathered, found)
+
+
+GRID_HALF_WINDOW = 2  # image-grid normals sample a 5 x 5 window (as many points as the k-d tree's), strided to span NORMAL_RADIUS
+
+
+def grid_normals(depth_points: np.ndarray, depth_pixels: np.ndarray, intrinsics: Intrinsics, query: np.ndarray) -> np.ndarray:
+    """Normals of the points ``depth_points[query]`` of an organized cloud (one point per pixel of a
+    depth image, ``depth_pixels`` their flat indices): the neighbours are pixels of the image, not a
+    k-d tree query. Each normal is the cross product of the differences between the pixels a stride
+    left and right, and above and below (the stride spans ``NORMAL_RADIUS`` at the point's depth);
+    where one of those four is missing or across a depth edge, a plane is fit to a strided 5 x 5
+    window instead (the k-d tree path's fit)."""
+    width, height = intrinsics.width, intrinsics.height
+    depth_points = np.asarray(depth_points, np.float32)
+    grid = np.zeros((height * width + 1, 3), np.float32)  # the last row: outside the image or no depth
+    valid = np.zeros(height * width + 1, bool)
+    grid[depth_pixels], valid[depth_pixels] = depth_points, True
+    centres = depth_points[query]
+    rows, cols = np.divmod(depth_pixels[query], width)
+    stride = np.clip(np.round(NORMAL_RADIUS * intrinsics.fx / np.maximum(centres[:, 2], 1e-3) / GRID_HALF_WINDOW), 1, 16).astype(np.int64)
+
+    def neighbours(offset_rows: np.ndarray, offset_cols: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        r = rows[:, None] + offset_rows[None] * stride[:, None]
+        c = cols[:, None] + offset_cols[None] * stride[:, None]
+        flat = np.where((r >= 0) & (r < height) & (c >= 0) & (c < width), r * width + c, height * width)
+        gathered = grid[flat]
+        close = np.sum((gathered - centres[:, None]) ** 2, axis=-1) <= (2 * NORMAL_RADIUS) ** 2
+        return gathered, valid[flat] & close
+
+    cross, usable = neighbours(np.array([0, 0, -1, 1]) * GRID_HALF_WINDOW, np.array([-1, 1, 0, 0]) * GRID_HALF_WINDOW)
+    normals = np.cross(cross[:, 1] - cross[:, 0], cross[:, 3] - cross[:, 2])
+    length = np.linalg.norm(normals, axis=1, keepdims=True)
+    simple = usable.all(axis=1) & (length[:, 0] > 1e-12)
+    normals = normals / np.maximum(length, 1e-12)
+    towards_camera = -centres / np.maximum(np.linalg.norm(centres, axis=1, keepdims=True), 1e-9)
+    normals[np.sum(normals * towards_camera, axis=1) < 0] *= -1
+    hard = np.flatnonzero(~simple)
+    if len(hard):
+        steps = np.arange(-GRID_HALF_WINDOW, GRID_HALF_WINDOW + 1)
+        rows, cols, stride, centres = rows[hard], cols[hard], stride[hard], centres[hard]
+        window, found = neighbours(np.repeat(steps, len(steps)), np.tile(steps, len(steps)))
+        normals[hard] = _plane_normals(centres, window, found)
+    return normals.astype(np.float32)
+
+
+def _plane_normals(points: np.ndarray, gathered: np.ndarray, found: np.ndarray) -> np.ndarray:
+    """Least-eigenvector normals of each point's ``found`` neighbours (N, K, 3), turned toward the camera."""
     count = found.sum(axis=1)
-    gathered = np.vstack([points, np.zeros((1, 3))])[neighbours] * found[..., None]
+    gathered = gathered * found[..., None]
     mean = gathered.sum(axis=1) / np.maximum(count, 1)[:, None]
     centred = (gathered - mean[:, None]) * found[..., None]
     _, vectors = np.linalg.eigh(np.matmul(centred.transpose(0, 2, 1), centred))  # matmul: ~4x einsum's speed here
@@ -83,9 +132,12 @@ def estimate_normals(points: np.ndarray) -> np.ndarray:
     return normals.astype(np.float32)
 
 
-def point_features(points: np.ndarray, colors: np.ndarray, normals: bool = False) -> np.ndarray:
-    """(N, 6) per-point features: RGB in [0, 1] then normalized coordinates; (N, 9) with normals."""
+def point_features(points: np.ndarray, colors: np.ndarray, normals: bool | np.ndarray = False) -> np.ndarray:
+    """(N, 6) per-point features: RGB in [0, 1] then normalized coordinates; (N, 9) with normals,
+    estimated here from ``points`` (True) or given as an (N, 3) array (e.g. ``grid_normals``)."""
     parts = [colors.astype(np.float32) / 255.0, normalized_coordinates(points)]
-    if normals:
+    if isinstance(normals, np.ndarray):
+        parts.append(normals.astype(np.float32))
+    elif normals:
         parts.append(estimate_normals(points))
     return np.concatenate(parts, axis=1)

@@ -44,7 +44,16 @@ from model.geometry.boxes import points_in_gripper_local
 from model.geometry.frames import canonicalize_closing, grasp_rotation
 from model.geometry.grasp import GraspSet
 from model.geometry.gripper import GripperGeometry
-from model.geometry.pointcloud import DEFAULT_NUM_POINTS, NORMAL_FEATURES, Cloud, box_mask, estimate_normals, point_features, sample_indices
+from model.geometry.pointcloud import (
+    DEFAULT_NUM_POINTS,
+    NORMAL_FEATURES,
+    Cloud,
+    box_mask,
+    estimate_normals,
+    grid_normals,
+    point_features,
+    sample_indices,
+)
 from model.geometry.support import NO_SUPPORT, SupportPlane, estimate_support_plane, height_feature
 from model.net.network import SSCLNet, fuse_for_inference
 from model.pipeline.clustering import mean_shift
@@ -87,6 +96,7 @@ class PlannerOptions:
     min_inner_points: int = 5  # a re-checked grasp must hold at least this many observed points
     guard_min_points: int = GUARD_MIN_POINTS  # ... this many of them off the support plane (0: no guard)
     refine: bool = False  # fit each re-checked candidate to the observed surface (model.pipeline.refine)
+    grid_normals: bool = False  # normals of RGB-D input from the image grid (pointcloud.grid_normals), not a k-d tree
     up: tuple[float, float, float] | None = None  # camera-frame "up" (from T_base_cam): the support plane along it
     nms_distance: float = 0.01
     nms_angle: float = float(np.radians(30.0))
@@ -190,6 +200,9 @@ def prepare_cloud(
     kept = np.flatnonzero(keep)
     chosen = kept[sample_indices(len(kept), options.num_points, rng)]
     cloud = Cloud(observation.points[chosen].astype(np.float32), observation.colors[chosen], observation.pixels[chosen])
+    if normals and options.grid_normals and observation.intrinsics is not None:
+        # An organized cloud: each normal from its pixel's neighbours in the depth image, not a k-d tree query.
+        normals = grid_normals(observation.points, observation.pixels, observation.intrinsics, chosen)
     features = point_features(cloud.points, cloud.colors, normals)
     if support is not None:
         features = np.concatenate([features, height_feature(support.heights(cloud.points))], axis=1)

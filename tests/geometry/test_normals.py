@@ -32,3 +32,36 @@ def test_isolated_points_get_the_direction_to_the_camera():
     normals = estimate_normals(points)
     expected = -points / np.linalg.norm(points, axis=1, keepdims=True)
     np.testing.assert_allclose(normals, expected, atol=1e-6)
+
+
+def test_image_grid_normals_agree_with_the_k_d_tree_ones_on_a_rendered_view(view):
+    """Normals from the depth image's grid (organized clouds) against the k-d tree path on the
+    committed sample view: the median angle between them stays under 10 degrees."""
+    from model.geometry.pointcloud import estimate_normals, grid_normals, sample_indices
+    from model.pipeline.observation import Observation
+
+    observation = Observation.from_rgbd(view.depth_metres, view.color_image, view.intrinsics)
+    chosen = sample_indices(len(observation.points), 20000, np.random.default_rng(0))
+    from_grid = grid_normals(observation.points, observation.pixels, view.intrinsics, chosen)
+    from_tree = estimate_normals(observation.points[chosen])
+    assert np.allclose(np.linalg.norm(from_grid, axis=1), 1.0, atol=1e-4)
+    assert np.all(np.sum(from_grid * -observation.points[chosen], axis=1) >= 0), "turned toward the camera"
+    angles = np.degrees(np.arccos(np.clip(np.abs(np.sum(from_grid * from_tree, axis=1)), 0, 1)))
+    assert np.median(angles) < 10.0
+
+
+def test_image_grid_normals_of_a_tilted_plane():
+    from model.geometry.camera import Intrinsics, backproject
+    from model.geometry.pointcloud import grid_normals
+
+    intrinsics = Intrinsics(600.0, 600.0, 320.0, 240.0, 640, 480)
+    normal = np.array([0.0, -np.sin(np.radians(30)), -np.cos(np.radians(30))])  # a table seen 30 degrees from above
+    u, v = np.meshgrid(np.arange(640.0), np.arange(480.0))
+    rays = np.stack([(u - 320) / 600, (v - 240) / 600, np.ones_like(u)], -1)
+    depth = -0.7 / (rays @ normal)  # the plane normal . x = 0.7 * ... through (0, 0, 0.7 / cos 30)
+    points = backproject(depth, intrinsics).reshape(-1, 3)
+    pixels = np.arange(len(points))
+    keep = np.random.default_rng(1).choice(len(points), 5000, replace=False)
+    keep[0] = 0  # a corner pixel: some neighbours fall outside the image
+    normals = grid_normals(points, pixels, intrinsics, keep)
+    assert np.degrees(np.arccos(np.clip(normals @ normal, -1, 1))).max() < 1.0
