@@ -104,7 +104,8 @@ def main(argv: list[str] | None = None) -> int:
     for views in view_sets if {"ap", "ablation"} & set(stages) else []:
         if not views.paths:
             raise SystemExit(f"no views for split {views.split!r} under {args.data / views.split}: generate them first (README)")
-    scorers = [args.scorer] + [s for s in benchmark.SCORERS if s != args.scorer]
+    # The fast scorer always runs (it is cheap); graspnetAPI's only when it is the main one.
+    scorers = [args.scorer] + [s for s in benchmark.SCORERS if s != args.scorer and s == "fast"]
     if "ablation" not in stages:
         args.ablation_steps = 0
     if "simulation" not in stages:

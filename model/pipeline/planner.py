@@ -494,7 +494,8 @@ class GraspPlanner:
                 chunk = selection[ranked[start : start + 2 * options.max_grasps]]
                 if options.refine:
                     refine_started = time.perf_counter()
-                    fitted = refine_grasps(chunk.grasps, cloud.points, normals, self.gripper)
+                    # Fitted to the points off the support: a table between the fingertips is not a contact.
+                    fitted = refine_grasps(chunk.grasps, object_points, normals[off_support], self.gripper)
                     chunk = Selection(
                         fitted.grasps,
                         chunk.collision_free[fitted.kept],

@@ -1,14 +1,16 @@
 """Refinement of grasps against the observed surface: the network says where and roughly how,
 geometry finishes the pose. Vectorized over (grasps x candidate poses x nearby points).
 
-For each grasp, every pose of a small neighbourhood (turns about the approach, tilts of it, all
-within the network's bin resolution) is fitted to the observed points in its closing slab: the
-jaws are re-centred on them along the closing axis, the width is their extent plus clearance and
-the depth reaches past the contacts. A pose is scored by an antipodal criterion, the alignment of
-the two contact patches' normals with the closing axis, minus a small cost for leaving the
-network's pose (its prior); a pose whose fingers or palm would enter the cloud is not a
-candidate. A grasp whose closing slab holds no point in any pose is left as it was and marked
-unrefined; one whose every non-empty pose collides is dropped.
+For each grasp, every pose of a small neighbourhood (turns about the approach and tilts of it,
+within the network's bin resolution; ``RefineConfig``) is fitted to the observed points between
+its jaws: the jaws slide along the closing axis, and open wider, only as far as needed to hold
+every observed point with clearance (a single view rarely sees the far side, so the fit never
+narrows the network's opening), and the depth can follow the contacts. A pose is scored by an
+antipodal criterion, how squarely the contact patches (the points near each jaw whose surface
+faces it) face the closing axis, minus a small cost for leaving the network's pose (its prior); a
+pose whose fingers or palm would enter the cloud is not a candidate. A grasp with no point between
+its jaws in any pose is left as it was and marked unrefined; one whose every non-empty pose
+collides is dropped. The defaults are what won on held-out views: the slide and widening alone.
 """
 
 from __future__ import annotations
@@ -25,11 +27,16 @@ from model.geometry.gripper import GripperGeometry
 
 @dataclass(frozen=True)
 class RefineConfig:
-    turns_deg: tuple[float, ...] = (-12.0, -6.0, 0.0, 6.0, 12.0)  # about the approach
-    tilt_deg: float = 8.0  # of the approach, either way about the closing or the height axis (or none)
+    # The pose search: turns about the approach and tilts of it. Off by default: on 30 seen views it
+    # lowered AP in every setting tried (docs/EVALUATION.md, "Refinement"); the fit then slides and
+    # widens the jaws only.
+    turns_deg: tuple[float, ...] = (0.0,)  # e.g. (-12, -6, 0, 6, 12)
+    tilt_deg: float = 0.0  # e.g. 8: either way about the closing or the height axis (or none)
     clearance: float = 0.012  # width = contact extent + this (6 mm a side)
+    width_margin: float = 0.01  # the fit sees the points within the network's opening plus this a side
     contact_band: float = 0.003  # points this close to a jaw's extreme form its contact patch
     depth_past_contact: float = 0.01
+    fit_depth: bool = False  # depth from the contacts (lowered AP: off); False: the network's
     neighbours: int = 1024  # nearest points searched per grasp: a 9 cm disc at 4 points per cm^2 (20,000 points over 0.5 m^2)
     slab_points: int = 256  # of those, the ones nearest the gripper's volume that every pose is fitted to
     prior: float = 0.0005  # objective cost per degree away from the network's pose: breaks ties, yields to a better fit
@@ -47,7 +54,7 @@ class Refined:
 def pose_offsets(config: RefineConfig) -> tuple[np.ndarray, np.ndarray]:
     """(P, 3, 3) rotations in the grasp frame (x approach, y closing, z height): each turn about the
     approach, with no tilt or one of four; and each one's angle from the network's pose (deg)."""
-    tilts = [(0.0, 0.0), (config.tilt_deg, 0.0), (-config.tilt_deg, 0.0), (0.0, config.tilt_deg), (0.0, -config.tilt_deg)]
+    tilts = [(0.0, 0.0)] + ([(config.tilt_deg, 0.0), (-config.tilt_deg, 0.0), (0.0, config.tilt_deg), (0.0, -config.tilt_deg)] if config.tilt_deg else [])
     turns = Rotation.from_rotvec(np.radians(np.outer(config.turns_deg, [1.0, 0.0, 0.0])))
     tilted = Rotation.from_rotvec(np.radians([[0.0, a, b] for a, b in tilts]))
     combined = [tilt * turn for turn in turns for tilt in tilted]  # turn about the approach, then tilt it
@@ -92,12 +99,19 @@ def refine_grasps(
     local = np.einsum("gpji,gkj->gpki", rotations.astype(np.float32), relative)  # (G, P, K, 3)
     x, y, z = local[..., 0], local[..., 1], local[..., 2]
     slab = valid[:, None] & (np.abs(z) < gripper.height / 2) & (x > -gripper.base_depth) & (x < grasps.depths[:, None, None])
-    slab &= np.abs(y) <= gripper.max_width / 2
+    # Between the network's jaws (plus a margin), not the widest opening: a neighbour beside the object must not pull the fit.
+    slab &= np.abs(y) <= np.minimum(gripper.max_width, grasps.widths + 2 * config.width_margin)[:, None, None] / 2
     occupied = slab.any(axis=-1)  # (G, P)
     low = np.where(slab, y, np.inf).min(axis=-1)
     high = np.where(slab, y, -np.inf).max(axis=-1)
-    shift = np.where(occupied, (low + high) / 2, 0.0)
-    width = np.clip(np.where(occupied, high - low, 0.0) + config.clearance, 0.0, gripper.max_width)
+    # The least correction that puts every observed point between the jaws with the clearance: a
+    # single view rarely sees an object's far side, so the fit never narrows the network's opening;
+    # it widens it, or slides the jaws along the closing axis, only as far as the points demand.
+    needed = np.where(occupied, high - low, 0.0) + config.clearance
+    width = np.clip(np.maximum(grasps.widths[:, None], needed), 0.0, gripper.max_width)
+    lowest_shift, highest_shift = high + config.clearance / 2 - width / 2, low - config.clearance / 2 + width / 2
+    shift = np.where(lowest_shift <= highest_shift, np.clip(0.0, lowest_shift, highest_shift), (low + high) / 2)
+    shift = np.where(occupied, shift, 0.0)
     closing = rotations[..., 1].astype(np.float32)  # (G, P, 3)
     # A contact patch: the points near a jaw's extreme whose surface faces that jaw (|n . closing| > 0.5);
     # the edge of a top face there is not where the finger touches.
@@ -112,6 +126,8 @@ def refine_grasps(
     antipodal = (left_fit + right_fit) / np.maximum(sides, 1)
     contact_x = np.where(left | right, x, -np.inf).max(axis=-1)
     depth = np.clip(contact_x + config.depth_past_contact, gripper.min_depth, gripper.max_depth)
+    if not config.fit_depth:
+        depth = np.broadcast_to(grasps.depths[:, None], depth.shape)
     # The re-centred gripper's fingers and palm against the nearby cloud.
     centred = y - shift[..., None]
     half = width[..., None] / 2

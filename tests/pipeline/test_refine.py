@@ -31,17 +31,26 @@ def box_surface(lower, upper, count=1200):
     return np.concatenate(points), np.concatenate(normals)
 
 
-def test_a_box_offset_from_the_jaw_centre_is_recentred(gripper):
-    # A 3 cm box whose centre is 1.5 cm along the closing axis from the grasp point.
-    points, normals = box_surface([0.0, -0.04, 0.49], [0.03, 0.04, 0.6])
+def test_a_box_under_a_jaw_is_moved_between_the_jaws(gripper):
+    # A 2.3 cm box from 1.5 to 3.8 cm along the closing axis: the network's 6 cm jaws (+-3 cm) sit on it.
+    points, normals = box_surface([0.015, -0.04, 0.49], [0.038, 0.04, 0.6])
     result = refine_grasps(grasp_at([0.0, 0.0, 0.5]), points, normals, gripper)
     assert result.kept.tolist() == [True] and result.refined.tolist() == [True]
     refined = result.grasps
-    closing = refined.rotations[0][:, 1]
-    assert abs(np.dot(refined.translations[0] - [0.015, 0.0, 0.5], closing)) < 0.002, "centred between the faces"
-    assert refined.widths[0] == pytest.approx(0.03 + RefineConfig().clearance, abs=0.004)
+    centre, half = refined.translations[0][0], refined.widths[0] / 2
+    clearance = RefineConfig().clearance / 2
+    assert centre - half <= 0.015 - clearance + 1e-3 and centre + half >= 0.038 + clearance - 1e-3, "the box is between the jaws"
+    assert refined.widths[0] == pytest.approx(0.06), "the network's opening was wide enough: it is kept"
+    assert centre == pytest.approx(0.038 + clearance - 0.03, abs=0.002), "slid only as far as needed"
     assert result.quality[0] > 0.95
-    np.testing.assert_allclose(np.sort(result.contacts[0][:, 0]), [0.0, 0.03], atol=0.004)
+    np.testing.assert_allclose(np.sort(result.contacts[0][:, 0]), [0.015, 0.038], atol=0.004)
+
+
+def test_a_box_wider_than_the_opening_widens_it(gripper):
+    points, normals = box_surface([-0.04, -0.04, 0.49], [0.04, 0.04, 0.6])
+    result = refine_grasps(grasp_at([0.005, 0.0, 0.5], width=0.07), points, normals, gripper)
+    assert result.grasps.widths[0] == pytest.approx(0.08 + RefineConfig().clearance, abs=0.003)
+    assert result.grasps.translations[0][0] == pytest.approx(0.0, abs=0.003)
 
 
 def test_a_tilted_slab_turns_the_closing_axis_onto_its_normals(gripper):
@@ -49,7 +58,8 @@ def test_a_tilted_slab_turns_the_closing_axis_onto_its_normals(gripper):
     turn = Rotation.from_rotvec(np.radians(12.0) * APPROACH).as_matrix()
     points, normals = box_surface([-0.01, -0.05, 0.49], [0.01, 0.05, 0.6])
     points, normals = (points - [0, 0, 0.5]) @ turn.T + [0, 0, 0.5], normals @ turn.T
-    result = refine_grasps(grasp_at([0.0, 0.0, 0.5]), points, normals, gripper)
+    search = RefineConfig(turns_deg=(-12.0, -6.0, 0.0, 6.0, 12.0), tilt_deg=8.0)  # the pose search, off by default
+    result = refine_grasps(grasp_at([0.0, 0.0, 0.5]), points, normals, gripper, search)
     closing = result.grasps.rotations[0][:, 1]
     assert np.degrees(np.arccos(min(1.0, abs(closing @ turn[:, 0])))) < 3.0, "the jaws close along the slab's normal"
     assert np.degrees(np.arccos(abs(CLOSING @ turn[:, 0]))) == pytest.approx(12.0)  # where the network's grasp closed
@@ -61,8 +71,9 @@ def test_a_grasp_whose_refined_pose_collides_is_dropped(gripper):
     points, normals = box_surface([-0.07, -0.07, 0.49], [0.07, 0.07, 0.6], 4000)
     small, small_normals = box_surface([0.3, -0.02, 0.49], [0.33, 0.02, 0.6])
     grasps = GraspSet.concatenate([grasp_at([0.0, 0.0, 0.5]), grasp_at([0.315, 0.0, 0.5])])
-    result = refine_grasps(grasps, np.concatenate([points, small]), np.concatenate([normals, small_normals]), gripper)
-    assert result.kept.tolist() == [False, True] and len(result.grasps) == 1
+    for config in (RefineConfig(), RefineConfig(turns_deg=(-6.0, 0.0, 6.0), tilt_deg=8.0)):
+        result = refine_grasps(grasps, np.concatenate([points, small]), np.concatenate([normals, small_normals]), gripper, config)
+        assert result.kept.tolist() == [False, True] and len(result.grasps) == 1
 
 
 def test_an_empty_closing_region_leaves_the_grasp_unchanged_and_marks_it(gripper):
