@@ -59,7 +59,7 @@ from model.net.network import SSCLNet, fuse_for_inference
 from model.pipeline.clustering import mean_shift
 from model.pipeline.nms import pose_nms
 from model.pipeline.observation import InvalidObservation, Observation, Workspace
-from model.pipeline.refine import refine_grasps
+from model.pipeline.refine import RefineConfig, refine_grasps
 
 MAX_RECHECKED = 1000  # candidates the exact gripper re-check tries at most, best first
 # Observed off-support points a grasp must hold between its jaws (the guard); chosen on wild views:
@@ -355,8 +355,10 @@ class GraspPlanner:
         device: str | torch.device = "cpu",
         fuse: bool = True,
         operating_point: OperatingPoint = OperatingPoint(),
+        refine_config: RefineConfig | None = None,
     ):
         self.operating_point = operating_point
+        self.refine_config = refine_config or RefineConfig()  # how options.refine fits grasps (model.pipeline.refine)
         # Batch norms folded into the linear layers before them: same outputs, a faster forward (a test compares).
         network = fuse_for_inference(copy.deepcopy(network)) if fuse else network.eval()
         self.network = network.to(device)
@@ -495,7 +497,7 @@ class GraspPlanner:
                 if options.refine:
                     refine_started = time.perf_counter()
                     # Fitted to the points off the support: a table between the fingertips is not a contact.
-                    fitted = refine_grasps(chunk.grasps, object_points, normals[off_support], self.gripper)
+                    fitted = refine_grasps(chunk.grasps, object_points, normals[off_support], self.gripper, self.refine_config)
                     chunk = Selection(
                         fitted.grasps,
                         chunk.collision_free[fitted.kept],

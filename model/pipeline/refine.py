@@ -102,8 +102,8 @@ def refine_grasps(
     # Between the network's jaws (plus a margin), not the widest opening: a neighbour beside the object must not pull the fit.
     slab &= np.abs(y) <= np.minimum(gripper.max_width, grasps.widths + 2 * config.width_margin)[:, None, None] / 2
     occupied = slab.any(axis=-1)  # (G, P)
-    low = np.where(slab, y, np.inf).min(axis=-1)
-    high = np.where(slab, y, -np.inf).max(axis=-1)
+    low = np.where(occupied, np.where(slab, y, np.inf).min(axis=-1), 0.0)  # 0 where nothing is between the jaws
+    high = np.where(occupied, np.where(slab, y, -np.inf).max(axis=-1), 0.0)
     # The least correction that puts every observed point between the jaws with the clearance: a
     # single view rarely sees an object's far side, so the fit never narrows the network's opening;
     # it widens it, or slides the jaws along the closing axis, only as far as the points demand.

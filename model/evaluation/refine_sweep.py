@@ -1,0 +1,61 @@
+"""Which refinement settings help: the bundled weights with each ``RefineConfig`` variant on the
+same views, scored by the fast scorer, one run (docs/EVALUATION.md, "Refinement").
+
+    python -m model.evaluation.refine_sweep --out results/refine_sweep --split seen --scenes 15
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+from pathlib import Path
+
+from model.evaluation import benchmark
+from model.evaluation.ap import summarize
+from model.geometry.gripper import load_gripper
+from model.net.checkpoint import BUNDLED_WEIGHTS, load_network, read_metadata
+from model.pipeline.planner import GraspPlanner, OperatingPoint, PlannerOptions
+from model.pipeline.refine import RefineConfig
+
+SEARCH = {"turns_deg": (-12.0, -6.0, 0.0, 6.0, 12.0), "tilt_deg": 8.0}
+VARIANTS = {
+    "off": None,
+    "slide": RefineConfig(),
+    "slide_depth": RefineConfig(fit_depth=True),
+    "slide_search": RefineConfig(**SEARCH),
+    "slide_search_strong_prior": RefineConfig(**SEARCH, prior=0.01),
+    "slide_small_search": RefineConfig(turns_deg=(-6.0, 0.0, 6.0), tilt_deg=4.0, prior=0.005),
+}
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m model.evaluation.refine_sweep", description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, required=True)
+    parser.add_argument("--data", type=Path, default=Path("data"))
+    parser.add_argument("--split", default="seen")
+    parser.add_argument("--scenes", type=int, default=15)
+    parser.add_argument("--views-per-scene", type=int, default=2)
+    parser.add_argument("--weights", type=Path, default=BUNDLED_WEIGHTS)
+    args = parser.parse_args(argv)
+    logging.basicConfig(level=logging.WARNING)
+    network, gripper = load_network(args.weights), load_gripper()
+    point = OperatingPoint.from_metadata(read_metadata(args.weights))
+
+    def method(config: RefineConfig | None):
+        planner = GraspPlanner(network, gripper, operating_point=point, refine_config=config or RefineConfig())
+        options = PlannerOptions(max_grasps=100, refine=config is not None)
+        return lambda frame: planner.plan(frame.observation(), options).grasps
+
+    methods = {name: method(config) for name, config in VARIANTS.items()}
+    views = [benchmark.select_views(args.data / args.split, args.split, args.scenes, args.views_per_scene)]
+    benchmark.predict(args.out, views, methods)
+    benchmark.score(args.out, views, list(methods), "fast", 2)
+    print(f"| refinement ({args.split}, {len(views[0].paths)} views, fast scorer) | AP | AP0.8 | AP0.4 |\n|---|---|---|---|")
+    for name in methods:
+        summary = summarize(benchmark.load_precisions(args.out, "fast", name, args.split))
+        print(f"| {name} | {summary['AP']:.2f} | {summary['AP0.8']:.2f} | {summary['AP0.4']:.2f} |")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
