@@ -150,9 +150,19 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--methods", default="sscl,geometric,contact_graspnet")
     parser.add_argument("--weights", type=Path, default=BUNDLED_WEIGHTS)
     parser.add_argument("--guard-sweep", default=None, help="comma-separated guard thresholds: print what each would remove and keep")
+    parser.add_argument(
+        "--background-only", action="store_true", help="only the share of background labelled object, for --weights (no predictions needed)"
+    )
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(message)s")
     view_sets = [select_views(args.data / s, s, args.scenes, args.views_per_scene) for s in args.splits.split(",") if s]
+    if args.background_only:
+        planner = GraspPlanner(load_network(args.weights), load_gripper())
+        shares = [background_as_object(planner, load_view(path)) for views in view_sets for path in views.paths]
+        print(
+            f"{args.weights}: support and background points labelled object, mean over {len(shares)} views: {100 * np.nanmean(shares):.1f} %"
+        )
+        return 0
     if args.guard_sweep:
         planner = GraspPlanner(load_network(args.weights), load_gripper())
         paths = [path for views in view_sets for path in views.paths]
