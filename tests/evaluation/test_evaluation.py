@@ -298,6 +298,7 @@ def test_small_evaluation_writes_the_report(tmp_path):
     assert f"python -m model.evaluation --small --out {tmp_path}  # started" in report
     for section in (
         "| sscl |",
+        "| sscl_refined |",
         "| sscl_camera_ray |",
         "| geometric |",
         "| contact_graspnet |",
@@ -308,7 +309,7 @@ def test_small_evaluation_writes_the_report(tmp_path):
         assert section in report
     assert (tmp_path / "precision_graspnet.png").stat().st_size > 1000
     rows = CsvLog(tmp_path / "attempts.csv", ATTEMPT_COLUMNS).rows()
-    methods = {"sscl", "sscl_camera_ray", "geometric", "contact_graspnet"}
+    methods = {"sscl", "sscl_refined", "sscl_camera_ray", "geometric", "contact_graspnet"}
     assert {r["method"] for r in rows} == methods
     timings = CsvLog(tmp_path / "timing.csv", ["method", "split", "view", "seconds"]).rows()
     assert {r["method"] for r in timings} == methods
