@@ -93,16 +93,8 @@ def grid_normals(depth_points: np.ndarray, depth_pixels: np.ndarray, intrinsics:
     centres = depth_points[query]
     rows, cols = np.divmod(depth_pixels[query], width)
     stride = np.clip(np.round(NORMAL_RADIUS * intrinsics.fx / np.maximum(centres[:, 2], 1e-3) / GRID_HALF_WINDOW), 1, 16).astype(np.int64)
-
-    def neighbours(offset_rows: np.ndarray, offset_cols: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        r = rows[:, None] + offset_rows[None] * stride[:, None]
-        c = cols[:, None] + offset_cols[None] * stride[:, None]
-        flat = np.where((r >= 0) & (r < height) & (c >= 0) & (c < width), r * width + c, height * width)
-        gathered = grid[flat]
-        close = np.sum((gathered - centres[:, None]) ** 2, axis=-1) <= (2 * NORMAL_RADIUS) ** 2
-        return gathered, valid[flat] & close
-
-    cross, usable = neighbours(np.array([0, 0, -1, 1]) * GRID_HALF_WINDOW, np.array([-1, 1, 0, 0]) * GRID_HALF_WINDOW)
+    reach = np.array([0, 0, -1, 1]) * GRID_HALF_WINDOW, np.array([-1, 1, 0, 0]) * GRID_HALF_WINDOW
+    cross, usable = _grid_neighbours(grid, valid, width, height, rows, cols, stride, centres, *reach)
     normals = np.cross(cross[:, 1] - cross[:, 0], cross[:, 3] - cross[:, 2])
     length = np.linalg.norm(normals, axis=1, keepdims=True)
     simple = usable.all(axis=1) & (length[:, 0] > 1e-12)
@@ -112,10 +104,21 @@ def grid_normals(depth_points: np.ndarray, depth_pixels: np.ndarray, intrinsics:
     hard = np.flatnonzero(~simple)
     if len(hard):
         steps = np.arange(-GRID_HALF_WINDOW, GRID_HALF_WINDOW + 1)
-        rows, cols, stride, centres = rows[hard], cols[hard], stride[hard], centres[hard]
-        window, found = neighbours(np.repeat(steps, len(steps)), np.tile(steps, len(steps)))
-        normals[hard] = _plane_normals(centres, window, found)
+        window = np.repeat(steps, len(steps)), np.tile(steps, len(steps))
+        gathered, found = _grid_neighbours(grid, valid, width, height, rows[hard], cols[hard], stride[hard], centres[hard], *window)
+        normals[hard] = _plane_normals(centres[hard], gathered, found)
     return normals.astype(np.float32)
+
+
+def _grid_neighbours(grid, valid, width, height, rows, cols, stride, centres, offset_rows, offset_cols):
+    """Each point's pixels at the given offsets (times its stride): their points (Q, K, 3), and
+    whether each has depth within 2 x NORMAL_RADIUS of the point (not across a depth edge)."""
+    r = rows[:, None] + offset_rows[None] * stride[:, None]
+    c = cols[:, None] + offset_cols[None] * stride[:, None]
+    flat = np.where((r >= 0) & (r < height) & (c >= 0) & (c < width), r * width + c, height * width)
+    gathered = grid[flat]
+    close = np.sum((gathered - centres[:, None]) ** 2, axis=-1) <= (2 * NORMAL_RADIUS) ** 2
+    return gathered, valid[flat] & close
 
 
 def _plane_normals(points: np.ndarray, gathered: np.ndarray, found: np.ndarray) -> np.ndarray:

@@ -144,10 +144,6 @@ class Selection:
     contacts: np.ndarray | None = None
     quality: np.ndarray | None = None
 
-    @classmethod
-    def unrefined(cls, grasps: GraspSet, collision_free: np.ndarray, graspable: np.ndarray) -> Selection:
-        return cls(grasps, collision_free, graspable)
-
     def __len__(self) -> int:
         return len(self.grasps)
 
@@ -478,7 +474,7 @@ class GraspPlanner:
         grasps, collision_free, graspable = candidates[survivors], collision_free[survivors], graspable[survivors]
         timings["nms"] = 1000 * (time.perf_counter() - clock)
         clock = time.perf_counter()
-        selection = Selection.unrefined(grasps, collision_free, graspable)
+        selection = Selection(grasps, collision_free, graspable)
         dropped, refine_seconds = 0, 0.0
         if options.recheck and len(grasps):
             # The exact test is (grasps x points), so it runs on the ranked candidates in chunks of
