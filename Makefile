@@ -51,9 +51,9 @@ grpc-stubs: $(STAMP)
 bench-data: $(STAMP)
 	$(PY) -m model.data bench
 
-# Rebuild the committed sample views under tests/data/sample (deterministic).
+# Rebuild the committed sample views under model/data/sample (deterministic).
 sample: $(STAMP)
-	$(PY) -m model.data sample --out tests/data/sample
+	$(PY) -m model.data sample --out model/data/sample
 
 # The whole evaluation (issue #7): AP vs peers, ablations, simulated robot; report in results/eval.
 evaluate: $(STAMP)

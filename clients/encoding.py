@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import base64
 import io
+import json
 from typing import Protocol
 
 import numpy as np
@@ -50,15 +51,8 @@ def intrinsics_schema(intrinsics: PinholeIntrinsics, depth_scale: float | None =
     """The request's intrinsics; a ``CameraIntrinsics`` keeps its own depth scale unless one is given."""
     if depth_scale is None:
         depth_scale = getattr(intrinsics, "depth_scale", 1000.0)
-    return CameraIntrinsics(
-        fx=intrinsics.fx,
-        fy=intrinsics.fy,
-        cx=intrinsics.cx,
-        cy=intrinsics.cy,
-        width=intrinsics.width,
-        height=intrinsics.height,
-        depth_scale=depth_scale,
-    )
+    pinhole = {name: getattr(intrinsics, name) for name in PinholeIntrinsics.__annotations__}
+    return CameraIntrinsics(**pinhole, depth_scale=depth_scale)
 
 
 def rgbd_request(
@@ -80,6 +74,15 @@ def rgbd_request(
         workspace=workspace,
         options=options or GraspOptions(),
     )
+
+
+def pointcloud2_request(message: dict | bytes, options: GraspOptions | None = None, **fields) -> GraspRequest:
+    """A ``sensor_msgs/PointCloud2`` as it comes: the dict rosbridge (roslibpy) delivers, ``data`` in
+    base64, or the ROS 1 serialized bytes (rosbag, rospy's ``serialize``). The service reads the
+    fields, byte order and row layout of the message itself."""
+    if isinstance(message, dict):
+        return GraspRequest(points=json.dumps(message).encode(), points_format="pointcloud2_json", options=options or GraspOptions(), **fields)
+    return GraspRequest(points=bytes(message), points_format="pointcloud2", options=options or GraspOptions(), **fields)
 
 
 def cloud_request(points: np.ndarray, colors: np.ndarray | None = None, options: GraspOptions | None = None, **fields) -> GraspRequest:

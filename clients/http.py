@@ -21,7 +21,7 @@ import httpx
 import numpy as np
 from PIL import Image
 
-from clients.encoding import PinholeIntrinsics, cloud_request, rgbd_request
+from clients.encoding import PinholeIntrinsics, cloud_request, pointcloud2_request, rgbd_request
 from clients.schemas import GraspOptions, GraspRequest, GraspResponse, ModelInfo, TargetRequest, WorkspaceBox
 
 
@@ -105,6 +105,10 @@ class _Requests:
         return cloud_request(points, colors, options, **fields).model_dump(exclude_none=True)
 
     @staticmethod
+    def pointcloud2(message, options=None, **fields) -> dict:
+        return pointcloud2_request(message, options, **fields).model_dump(exclude_none=True)
+
+    @staticmethod
     def target(instance, scene_id, pixel, point, scene: GraspRequest | None) -> tuple[str, dict]:
         body = TargetRequest(scene_id=scene_id, pixel=pixel, point=point, scene=scene).model_dump(exclude_none=True)
         return f"/grasps/{instance or 0}", body
@@ -139,6 +143,10 @@ class GraspClient:
             time.sleep(wait)
             attempt += 1
 
+    def grasps(self, request: GraspRequest) -> GraspResponse:
+        """``POST /grasps`` with a request built by ``clients.encoding`` (or by hand)."""
+        return self._post("/grasps", request.model_dump(exclude_none=True))
+
     def grasps_rgbd(
         self,
         depth: np.ndarray,
@@ -158,6 +166,10 @@ class GraspClient:
         self, points: np.ndarray, colors: np.ndarray | None = None, options: GraspOptions | None = None, **fields
     ) -> GraspResponse:
         return self._post("/grasps", _Requests.cloud(points, colors, options, **fields))
+
+    def grasps_pointcloud2(self, message: dict | bytes, options: GraspOptions | None = None, **fields) -> GraspResponse:
+        """Grasps on a ``sensor_msgs/PointCloud2``: rosbridge's dict or the ROS 1 serialized bytes."""
+        return self._post("/grasps", _Requests.pointcloud2(message, options, **fields))
 
     def target(
         self, instance: int | None = None, scene_id: str | None = None, pixel=None, point=None, scene: GraspRequest | None = None
@@ -202,6 +214,9 @@ class AsyncGraspClient:
 
     async def grasps_cloud(self, points, colors=None, options=None, **fields) -> GraspResponse:
         return await self._post("/grasps", _Requests.cloud(points, colors, options, **fields))
+
+    async def grasps_pointcloud2(self, message: dict | bytes, options=None, **fields) -> GraspResponse:
+        return await self._post("/grasps", _Requests.pointcloud2(message, options, **fields))
 
     async def target(self, instance=None, scene_id=None, pixel=None, point=None, scene=None) -> GraspResponse:
         return await self._post(*_Requests.target(instance, scene_id, pixel, point, scene))

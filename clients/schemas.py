@@ -49,6 +49,9 @@ Blob = Annotated[
     PlainSerializer(lambda data: base64.b64encode(data).decode(), return_type=str),
     WithJsonSchema({"type": "string"}),
 ]
+# The encodings the service decodes (service.decoding.DEPTH_FORMATS / POINT_FORMATS; a test keeps them equal).
+PointsFormat = Literal["npy", "ply", "pcd", "pointcloud2", "pointcloud2_json"]
+DepthFormat = Literal["png", "npy"]
 
 
 def rigid_transform_problem(matrix) -> str | None:
@@ -132,7 +135,13 @@ class GraspRequest(Strict):
     depth: Blob | None = Field(None, description="base64 16-bit PNG (depth_scale units) or float32 .npy (metres)")
     color: Blob | None = Field(None, description="base64 PNG or JPEG, same size as depth")
     intrinsics: CameraIntrinsics | None = None
-    points: Blob | None = Field(None, description="base64 .npy (N, 3) float, or (N, 6) with RGB 0-255 in the last three columns")
+    points: Blob | None = Field(None, description="base64 point cloud in points_format")
+    points_format: PointsFormat | None = Field(
+        None,
+        description="npy (default): (N, 3) float or (N, 6) with RGB 0-255; ply; pcd; pointcloud2: a ROS 1 serialized "
+        "sensor_msgs/PointCloud2; pointcloud2_json: the message as rosbridge's JSON (data in base64)",
+    )
+    depth_format: DepthFormat | None = Field(None, description="png or npy; default: told by the file's first bytes")
     camera_pose: Matrix4 | None = Field(None, description="T_base_cam: camera -> robot base, row-major 4x4")
     workspace: WorkspaceBox | None = None
     options: GraspOptions = Field(default_factory=GraspOptions)
@@ -143,6 +152,10 @@ class GraspRequest(Strict):
             raise ValueError("give exactly one of depth (with intrinsics) or points")
         if self.depth is not None and self.intrinsics is None:
             raise ValueError("intrinsics are required with depth")
+        if self.points_format is not None and self.points is None:
+            raise ValueError("points_format names the format of points, which is missing")
+        if self.depth_format is not None and self.depth is None:
+            raise ValueError("depth_format names the format of depth, which is missing")
         if self.workspace is not None and self.workspace.frame == "base" and self.camera_pose is None:
             raise ValueError("workspace.frame 'base' needs camera_pose")
         return self

@@ -33,7 +33,7 @@ def main() -> None:
     parser.add_argument("--runs", type=int, default=5)
     args = parser.parse_args()
     torch.set_num_threads(2)
-    view = load_view(view_paths("tests/data/sample")[0])
+    view = load_view(view_paths("model/data/sample")[0])
     eager = fuse_for_inference(load_network(args.weights))
     cloud, features = prepare_cloud(
         Observation.from_points(view.points, view.colors), PlannerOptions(), np.random.default_rng(0), eager.config.normals

@@ -12,18 +12,16 @@ size, with every point and with ``--decode-points`` decoded.
 import argparse
 import statistics
 import time
-from pathlib import Path
 
 import torch
 from torch.utils.data import default_collate
 
+from model import SAMPLE_VIEWS
 from model.data.views import view_paths
 from model.net.network import SSCLNet, parameter_count
 from model.training.dataset import ViewDataset
 from model.training.losses import LossConfig, sscl_loss
 from model.training.train import at_rows
-
-SAMPLE = Path(__file__).resolve().parents[1] / "tests" / "data" / "sample"
 
 
 def training_step(network: SSCLNet, optimizer: torch.optim.Optimizer, batch: dict, decode: bool) -> None:
@@ -81,7 +79,7 @@ def main() -> None:
 
     network.train()
     optimizer = torch.optim.Adam(network.parameters(), lr=1e-4)
-    paths = view_paths(SAMPLE)
+    paths = view_paths(SAMPLE_VIEWS)
     dataset = ViewDataset([paths[i % len(paths)] for i in range(args.train_batch)], args.train_points, decode_points=args.decode_points)
     batch = default_collate([dataset[i] for i in range(args.train_batch)])
     steps: dict[bool, list[float]] = {False: [], True: []}

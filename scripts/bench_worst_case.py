@@ -30,7 +30,7 @@ from service.decoding import MAX_INPUT_POINTS
 case = sys.argv[1]
 rng = np.random.default_rng(0)
 if case == "sample view":
-    view = load_view(sorted(__import__("pathlib").Path("tests/data/sample").glob("*.npz"))[0])
+    view = load_view(sorted(__import__("pathlib").Path("model/data/sample").glob("*.npz"))[0])
     request = rgbd_request(view.depth_image, view.color_image, view.intrinsics, GraspOptions())
 elif case == "3840x2160 RGB-D":
     height, width = 2160, 3840

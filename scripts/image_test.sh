@@ -99,10 +99,11 @@ from pathlib import Path
 
 from clients.http import GraspClient
 from clients.schemas import GraspOptions
+from model import SAMPLE_VIEWS
 from model.data.views import load_view
 
 port, root = int(sys.argv[1]), Path(sys.argv[2])
-view = load_view(sorted((root / "tests" / "data" / "sample").glob("scene_*_view_*.npz"))[0])
+view = load_view(sorted(SAMPLE_VIEWS.glob("scene_*_view_*.npz"))[0])
 with GraspClient(f"http://127.0.0.1:{port}", token="image-test") as client:
     result = client.grasps_rgbd(view.depth_image, view.color_image, view.intrinsics, GraspOptions())
 assert result.grasps and result.instances, "no grasps came back"

@@ -14,9 +14,9 @@ from pathlib import Path
 
 import torch
 
-from model.evaluation import benchmark
-from model.evaluation.ap import summarize
-from model.evaluation.methods import make_method
+from model.evaluation.ap import benchmark
+from model.evaluation.ap.precision import summarize
+from model.evaluation.peers import make_method
 from model.geometry.gripper import load_gripper
 
 

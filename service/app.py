@@ -11,6 +11,7 @@ import asyncio
 import io
 import json
 import logging
+import os
 from contextlib import asynccontextmanager
 from typing import Annotated
 
@@ -25,7 +26,7 @@ from starlette.datastructures import Headers, UploadFile
 from clients.schemas import ErrorResponse, GraspRequest, GraspResponse, ModelInfo, TargetRequest, ViewerData
 from model.pipeline.observation import InvalidObservation
 from service.core import GraspService, NotFound, ServiceBusy, Settings
-from service.decoding import TooLarge, decode_points
+from service.decoding import POINT_FORMATS, TooLarge, format_from_filename
 from service.viewer import viewer_page
 
 log = logging.getLogger("service")
@@ -35,7 +36,9 @@ MULTIPART_SCHEMA = {
     "properties": {
         "depth": {"type": "string", "format": "binary", "description": "depth.png (16-bit) or depth.npy (float metres)"},
         "color": {"type": "string", "format": "binary", "description": "color.png or color.jpg"},
-        "points": {"type": "string", "format": "binary", "description": "points.ply, points.pcd or points.npy"},
+        "points": {"type": "string", "format": "binary", "description": "a point cloud in points_format (or named by the file's suffix)"},
+        "points_format": {"type": "string", "description": "one of " + ", ".join(POINT_FORMATS) + "; default: the file's suffix, else npy"},
+        "depth_format": {"type": "string", "description": "png or npy; default: told by the file's first bytes"},
         "intrinsics": {"type": "string", "description": "CameraIntrinsics as JSON"},
         "camera_pose": {"type": "string", "description": "4x4 T_base_cam as JSON"},
         "workspace": {"type": "string", "description": "WorkspaceBox as JSON"},
@@ -87,14 +90,16 @@ async def parse_grasp_request(request: Request) -> GraspRequest:
         for name in ("depth", "color", "points"):
             upload = await _read_upload(form, name)
             if upload is not None:
-                data, filename = upload
-                if name == "points" and not filename.lower().endswith(".npy"):
-                    points, colors = decode_points(data, filename)
-                    stacked = np.column_stack([points, colors]) if colors is not None else points
-                    buffer = io.BytesIO()
-                    np.save(buffer, stacked)
-                    data = buffer.getvalue()
-                fields[name] = data
+                fields[name] = upload[0]  # as sent: decoded once, later, by the format's decoder
+                if name == "points" and "points_format" not in form:
+                    fields["points_format"] = format_from_filename(upload[1], POINT_FORMATS)
+                    if fields["points_format"] is None and os.path.splitext(upload[1])[1]:
+                        raise InvalidObservation(
+                            "points_format", f"the file name {upload[1]!r} names no known format; send points_format ({', '.join(POINT_FORMATS)})"
+                        )
+        for name in ("points_format", "depth_format"):
+            if name in form:
+                fields[name] = str(form[name])
         for name in ("intrinsics", "camera_pose", "workspace", "options"):
             upload = await _read_upload(form, name)
             if upload is not None:

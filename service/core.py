@@ -40,10 +40,10 @@ from model.geometry.gripper import gripper_from_metadata, load_gripper
 from model.geometry.support import camera_up
 from model.net.checkpoint import BUNDLED_WEIGHTS, load_network, read_metadata
 from model.net.network import parameter_count
-from model.pipeline.grasp_out import grasp_outs
 from model.pipeline.observation import InvalidObservation, Observation, Workspace
 from model.pipeline.planner import GraspPlanner, OperatingPoint, PlannerOptions, PlanResult
 from service.decoding import DEFAULT_MAX_PIXELS, check_pixels, decode_color, decode_depth, decode_points
+from service.grasp_out import grasp_outs
 from service.viewer import support_plane_out, viewer_data
 
 log = logging.getLogger("service")
@@ -223,12 +223,12 @@ def _to_options(request: GraspRequest) -> PlannerOptions:
 def decode_observation(request: GraspRequest, max_pixels: int = DEFAULT_MAX_PIXELS) -> tuple[Observation, np.ndarray | None]:
     """The request's observation and its colour image (None for point clouds)."""
     if request.points is not None:
-        points, colors = decode_points(request.points)
+        points, colors = decode_points(request.points, request.points_format or "npy")
         return Observation.from_points(points, colors), None
     k = request.intrinsics
-    intrinsics = Intrinsics(k.fx, k.fy, k.cx, k.cy, k.width, k.height)
+    intrinsics = Intrinsics(**k.model_dump(exclude={"depth_scale"}))  # the wire's pinhole fields are the core's
     check_pixels("intrinsics", k.width, k.height, max_pixels)
-    depth = decode_depth(request.depth, k.depth_scale, max_pixels=max_pixels)
+    depth = decode_depth(request.depth, k.depth_scale, request.depth_format, max_pixels=max_pixels)
     if request.color is not None:
         color = decode_color(request.color, max_pixels=max_pixels)
     else:

@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import io
 import os
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import plyfile
@@ -11,6 +14,7 @@ from PIL import Image, UnidentifiedImageError
 from pypcd4 import PointCloud
 
 from model.pipeline.observation import InvalidObservation
+from service.pointcloud2 import decode_pointcloud2, parse_ros1, parse_rosbridge_json
 
 MAX_INPUT_POINTS = 2_000_000  # a 1920 x 1080 cloud fits; larger is refused (413) before loading when the header says so
 # 3840 x 2160: a 4K colour stream (the largest of the common RGB-D cameras; 1280 x 720 fits 9 times).
@@ -61,23 +65,24 @@ def _open_image(data: bytes, field: str, kinds: str, max_pixels: int) -> Image.I
     return image
 
 
-def decode_depth(data: bytes, depth_scale: float, field: str = "depth", max_pixels: int = DEFAULT_MAX_PIXELS) -> np.ndarray:
-    """A 16-bit PNG in ``depth_scale`` units per metre, or a float .npy in metres -> float32 metres."""
-    if data[:6] == b"\x93NUMPY":
-        array = _npy(field, data)
-        if array.dtype not in (np.float32, np.float64):
-            raise InvalidObservation(field, f".npy depth must be float32 or float64 metres, got {array.dtype}")
-        if array.ndim != 2:
-            raise InvalidObservation(field, f".npy depth must be a 2-D image, got shape {array.shape}")
-        check_pixels(field, array.shape[1], array.shape[0], max_pixels)
-        return array.astype(np.float32)
-    image = _open_image(data, field, "PNG or .npy", max_pixels)
+def _png_depth(data: bytes, depth_scale: float, field: str, max_pixels: int) -> np.ndarray:
+    image = _open_image(data, field, "16-bit PNG", max_pixels)
     if image.format != "PNG" or image.mode not in ("I;16", "I;16B", "I"):
         raise InvalidObservation(field, f"must be a 16-bit single-channel PNG, got {image.format} mode {image.mode}")
     array = np.asarray(image)
     if image.mode == "I" and (array.min() < 0 or array.max() > 65535):
         raise InvalidObservation(field, "PNG values outside the 16-bit range")
     return (array.astype(np.float32) / depth_scale).astype(np.float32)
+
+
+def _npy_depth(data: bytes, depth_scale: float, field: str, max_pixels: int) -> np.ndarray:
+    array = _npy(field, data)
+    if array.dtype not in (np.float32, np.float64):
+        raise InvalidObservation(field, f".npy depth must be float32 or float64 metres, got {array.dtype}")
+    if array.ndim != 2:
+        raise InvalidObservation(field, f".npy depth must be a 2-D image, got shape {array.shape}")
+    check_pixels(field, array.shape[1], array.shape[0], max_pixels)
+    return array.astype(np.float32)
 
 
 def decode_color(data: bytes, field: str = "color", max_pixels: int = DEFAULT_MAX_PIXELS) -> np.ndarray:
@@ -124,20 +129,78 @@ def _read_pcd(data: bytes, field: str) -> tuple[np.ndarray, np.ndarray | None]:
     return points, colors
 
 
-def decode_points(data: bytes, filename: str = "points.npy", field: str = "points") -> tuple[np.ndarray, np.ndarray | None]:
-    """(N, 3) points and optional (N, 3) uint8 colours from .npy, .ply or .pcd bytes."""
-    suffix = os.path.splitext(filename)[1].lower() or ".npy"
-    if suffix == ".npy" or data[:6] == b"\x93NUMPY":
-        array = _npy(field, data, MAX_INPUT_POINTS)
-        if array.ndim != 2 or array.shape[1] not in (3, 6) or not np.issubdtype(array.dtype, np.number):
-            raise InvalidObservation(field, f"must be a numeric (N, 3) or (N, 6) array, got {array.dtype} {array.shape}")
-        points, colors = array[:, :3].astype(np.float64), (array[:, 3:] if array.shape[1] == 6 else None)
-    elif suffix in (".ply", ".pcd"):
-        points, colors = (_read_ply if suffix == ".ply" else _read_pcd)(data, field)
-        if len(points) == 0:
-            raise InvalidObservation(field, f"is an empty {suffix} point cloud")
-    else:
-        raise InvalidObservation(field, f"unsupported point cloud format {suffix!r}; use .npy, .ply or .pcd")
+def _npy_points(data: bytes, field: str) -> tuple[np.ndarray, np.ndarray | None]:
+    array = _npy(field, data, MAX_INPUT_POINTS)
+    if array.ndim != 2 or array.shape[1] not in (3, 6) or not np.issubdtype(array.dtype, np.number):
+        raise InvalidObservation(field, f"must be a numeric (N, 3) or (N, 6) array, got {array.dtype} {array.shape}")
+    return array[:, :3].astype(np.float64), (array[:, 3:] if array.shape[1] == 6 else None)
+
+
+@dataclass(frozen=True)
+class InputFormat:
+    """One way an observation's bytes can come: JSON, multipart and gRPC all decode through these."""
+
+    name: str  # the value of the request's ``points_format`` / ``depth_format``
+    suffixes: tuple[str, ...]  # a multipart upload's file name names the format when the field is absent
+    decode: Callable[..., Any]
+    description: str
+
+
+def _formats(*entries: InputFormat) -> dict[str, InputFormat]:
+    return {entry.name: entry for entry in entries}
+
+
+# Depth images: decode(data, depth_scale, field, max_pixels) -> (H, W) float32 metres.
+DEPTH_FORMATS = _formats(
+    InputFormat("png", (".png",), _png_depth, "16-bit single-channel PNG in depth_scale units per metre"),
+    InputFormat("npy", (".npy",), _npy_depth, "float32/float64 .npy (H, W) in metres"),
+)
+# Point clouds: decode(data, field) -> (N, 3) points and optional (N, 3) colours 0-255.
+POINT_FORMATS = _formats(
+    InputFormat("npy", (".npy",), _npy_points, ".npy (N, 3) float, or (N, 6) with RGB 0-255 in the last three columns"),
+    InputFormat("ply", (".ply",), _read_ply, "PLY (ASCII or binary) with optional red, green, blue"),
+    InputFormat("pcd", (".pcd",), _read_pcd, "PCD (ASCII, binary or compressed) with an optional packed rgb"),
+    InputFormat(
+        "pointcloud2",
+        (".pointcloud2",),
+        lambda data, field: decode_pointcloud2(parse_ros1(data, field), field),
+        "sensor_msgs/PointCloud2 in the ROS 1 serialization (organized or not, either byte order)",
+    ),
+    InputFormat(
+        "pointcloud2_json",
+        (".json",),
+        lambda data, field: decode_pointcloud2(parse_rosbridge_json(data, field), field),
+        "sensor_msgs/PointCloud2 as the JSON rosbridge sends (data in base64)",
+    ),
+)
+
+
+def format_from_filename(filename: str | None, formats: dict[str, InputFormat]) -> str | None:
+    """The format a multipart file's name names by its suffix, if any."""
+    suffix = os.path.splitext(filename or "")[1].lower()
+    return next((entry.name for entry in formats.values() if suffix in entry.suffixes), None)
+
+
+def _format(formats: dict[str, InputFormat], name: str, field: str) -> InputFormat:
+    if name not in formats:
+        raise InvalidObservation(f"{field}_format", f"unknown format {name!r}; use one of {', '.join(formats)}")
+    return formats[name]
+
+
+def decode_depth(
+    data: bytes, depth_scale: float, depth_format: str | None = None, field: str = "depth", max_pixels: int = DEFAULT_MAX_PIXELS
+) -> np.ndarray:
+    """Depth bytes -> float32 metres; without ``depth_format``, a .npy is told from a PNG by its magic bytes."""
+    if depth_format is None:
+        depth_format = "npy" if data[:6] == b"\x93NUMPY" else "png"
+    return _format(DEPTH_FORMATS, depth_format, field).decode(data, depth_scale, field, max_pixels)
+
+
+def decode_points(data: bytes, points_format: str = "npy", field: str = "points") -> tuple[np.ndarray, np.ndarray | None]:
+    """(N, 3) points and optional (N, 3) uint8 colours from bytes of one of ``POINT_FORMATS``."""
+    points, colors = _format(POINT_FORMATS, points_format, field).decode(data, field)
+    if len(points) == 0:
+        raise InvalidObservation(field, f"is an empty point cloud ({points_format})")
     if len(points) > MAX_INPUT_POINTS:
         raise TooLarge(field, f"has {len(points)} points; at most {MAX_INPUT_POINTS} are accepted")
     if colors is not None:

@@ -27,17 +27,20 @@ from service.grpc_gen import grasp_pb2, grasp_pb2_grpc
 log = logging.getLogger("service.grpc")
 
 
+def _fields(message) -> dict:
+    """A message's fields by name, as the schema names them: every plain scalar (proto3 has no
+    "unset" for those, so 0 is sent as 0) and each ``optional`` one only when it was set."""
+    return {f.name: getattr(message, f.name) for f in message.DESCRIPTOR.fields if not f.has_presence or message.HasField(f.name)}
+
+
 def request_from_proto(message: grasp_pb2.GraspRequest) -> GraspRequest:
     fields: dict = {}
-    for name in ("depth", "color", "points"):
-        data = getattr(message, name)
-        if data:
-            fields[name] = data
+    for name in ("depth", "color", "points", "points_format", "depth_format"):
+        value = getattr(message, name)
+        if value:
+            fields[name] = value
     if message.HasField("intrinsics"):
-        k = message.intrinsics
-        fields["intrinsics"] = {"fx": k.fx, "fy": k.fy, "cx": k.cx, "cy": k.cy, "width": k.width, "height": k.height}
-        if k.HasField("depth_scale"):
-            fields["intrinsics"]["depth_scale"] = k.depth_scale
+        fields["intrinsics"] = _fields(message.intrinsics)
     if message.camera_pose:
         if len(message.camera_pose) != 16:
             raise InvalidObservation("camera_pose", f"needs 16 values (row-major 4x4), got {len(message.camera_pose)}")
@@ -50,7 +53,7 @@ def request_from_proto(message: grasp_pb2.GraspRequest) -> GraspRequest:
             "frame": message.workspace.frame or "camera",
         }
     if message.HasField("options"):
-        fields["options"] = {f.name: value for f, value in message.options.ListFields()}
+        fields["options"] = _fields(message.options)
     return GraspRequest.model_validate(fields)
 
 

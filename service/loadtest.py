@@ -25,7 +25,6 @@ import threading
 import time
 from collections import Counter
 from dataclasses import dataclass
-from pathlib import Path
 
 import httpx
 import numpy as np
@@ -33,9 +32,9 @@ from PIL import Image
 
 from clients.encoding import rgbd_request
 from clients.schemas import GraspOptions
-from model.data.views import load_view, view_paths
+from model import SAMPLE_VIEWS
+from model.geometry.camera import Intrinsics
 
-SAMPLE = Path(__file__).resolve().parents[1] / "tests" / "data" / "sample"
 SETTLE_SECONDS = 60.0  # the memory reference is the minute after this much of the run
 MEMORY_GROWTH_LIMIT = 0.10
 
@@ -52,9 +51,11 @@ class HostileCase:
 
 def _bodies(num_points: int) -> list[dict]:
     bodies = []
-    for path in view_paths(SAMPLE):
-        view = load_view(path)
-        request = rgbd_request(view.depth_image, view.color_image, view.intrinsics, GraspOptions(num_points=num_points))
+    # The view files' images and intrinsics only, read with numpy: the load test needs no data engine.
+    for path in sorted(SAMPLE_VIEWS.glob("scene_*_view_*.npz")):
+        with np.load(path, allow_pickle=False) as view:
+            depth, color, intrinsics = view["depth_image"], view["color_image"], Intrinsics.from_array(view["intrinsics"])
+        request = rgbd_request(depth, color, intrinsics, GraspOptions(num_points=num_points))
         bodies.append(request.model_dump(mode="json", exclude_none=True))
     return bodies
 

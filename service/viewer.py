@@ -22,7 +22,7 @@ import numpy as np
 from clients.schemas import SupportPlaneOut, ViewerData, ViewerGrasp
 from model.geometry.boxes import box_corners
 from model.geometry.gripper import GripperGeometry
-from model.pipeline.grasp_out import grasp_outs
+from service.grasp_out import grasp_outs
 
 VIEWER_POINTS = 20000
 MAX_VIEWER_BYTES = 3_000_000

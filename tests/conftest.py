@@ -1,12 +1,10 @@
-from pathlib import Path
 
 import numpy as np
 import open3d as o3d
 import pytest
 
+from model import SAMPLE_VIEWS
 from model.geometry.gripper import load_gripper
-
-SAMPLE_DIR = Path(__file__).parent / "data" / "sample"
 
 
 @pytest.fixture(scope="session")
@@ -16,8 +14,8 @@ def gripper():
 
 @pytest.fixture(scope="session")
 def sample_paths():
-    paths = sorted(SAMPLE_DIR.glob("scene_*_view_*.npz"))
-    assert paths, f"committed sample missing under {SAMPLE_DIR} (make sample)"
+    paths = sorted(SAMPLE_VIEWS.glob("scene_*_view_*.npz"))
+    assert paths, f"committed sample missing under {SAMPLE_VIEWS} (make sample)"
     return paths
 
 

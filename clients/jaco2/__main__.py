@@ -3,6 +3,9 @@
     python -m clients.jaco2 --server http://HOST:8000 --color c.png --depth d.png --intrinsics k.json \\
         --calib handeye.yaml [--tool-pose pose.json] [--instance N | --pixel U,V] [--config adapter.yaml] \\
         [--dry-run | --rosbridge ws://HOST:9090] [--json] [--verbose]
+    python -m clients.jaco2 --server http://HOST:8000 --cloud-topic /camera/depth/color/points \\
+        --camera-rosbridge ws://HOST:9090 --calib handeye.yaml [...]     # the camera's PointCloud2, as it is
+    python -m clients.jaco2 --server http://HOST:8000 --cloud scan.ply --calib handeye.yaml [...]
 
 Prints the plan (JSON) on stdout, or with --json one object holding the chosen grasp, the plan and
 the rejection counts. ``k.json`` holds fx, fy, cx, cy, width, height; ``pose.json`` the tool pose at
@@ -22,15 +25,19 @@ import sys
 import traceback
 from collections import Counter
 from pathlib import Path
+from typing import get_args
 from urllib.parse import urlparse
 
 from pydantic import ValidationError
 
+from clients.encoding import pointcloud2_request, rgbd_request
 from clients.http import GraspClient, GraspServiceError, GraspServiceTimeout, GraspServiceUnreachable
 from clients.jaco2.adapter import Jaco2Adapter
 from clients.jaco2.inputs import (
     InputError,
+    cloud_format,
     read_calibration,
+    read_cloud,
     read_color,
     read_config,
     read_depth,
@@ -39,8 +46,9 @@ from clients.jaco2.inputs import (
     read_tool_pose,
 )
 from clients.jaco2.rosbridge import ExecutionAborted, RobotUnavailable, RosbridgeExecutor
-from clients.schemas import GraspOptions
+from clients.schemas import GraspOptions, GraspRequest, PointsFormat
 
+CLOUD_FORMATS = get_args(PointsFormat)
 OK, BAD_INPUT, UNREACHABLE, REFUSED, NO_GRASP, ROBOT = 0, 2, 3, 4, 5, 6
 EXIT_CODES = {
     OK: "a plan was made (and executed, with --rosbridge)",
@@ -86,9 +94,18 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
     )
     parser.add_argument("--server", required=True, help="the service's URL, http://HOST:8000")
     parser.add_argument("--token", default=os.environ.get("SSCL_API_TOKEN"), help="the service's bearer token (default: $SSCL_API_TOKEN)")
-    parser.add_argument("--color", type=Path, required=True)
-    parser.add_argument("--depth", type=Path, required=True, help="16-bit PNG (mm) or .npy (uint16 mm or float m)")
-    parser.add_argument("--intrinsics", type=Path, required=True)
+    parser.add_argument("--color", type=Path, help="the colour image (with --depth and --intrinsics)")
+    parser.add_argument("--depth", type=Path, help="16-bit PNG (mm) or .npy (uint16 mm or float m)")
+    parser.add_argument("--intrinsics", type=Path)
+    cloud = parser.add_mutually_exclusive_group()
+    cloud.add_argument("--cloud", type=Path, help="a camera-frame point cloud file instead of RGB-D (format: --cloud-format)")
+    cloud.add_argument("--cloud-topic", help="take one sensor_msgs/PointCloud2 from this topic through rosbridge instead of RGB-D")
+    parser.add_argument(
+        "--cloud-format",
+        choices=CLOUD_FORMATS,
+        help="--cloud's format; default: its suffix (.npy, .ply, .pcd, .pointcloud2: ROS 1 bytes, .json: rosbridge's JSON)",
+    )
+    parser.add_argument("--camera-rosbridge", help="ws://HOST:9090 that publishes --cloud-topic (default: --rosbridge)")
     parser.add_argument("--calib", type=Path, required=True, help="YAML: T_base_cam, T_tool_cam or easy_handeye's transformation")
     parser.add_argument("--tool-pose", type=Path)
     parser.add_argument("--config", type=Path, help="adapter YAML (robot type, hand, workspace, table)")
@@ -115,6 +132,40 @@ def _pixel(text: str) -> tuple[int, int]:
     return u, v
 
 
+def _rows(matrix) -> tuple:
+    return tuple(map(tuple, matrix.tolist()))
+
+
+def read_observation(args: argparse.Namespace) -> GraspRequest:
+    """The request's observation: RGB-D files, a cloud file, or one PointCloud2 from rosbridge."""
+    rgbd = [name for name in ("color", "depth", "intrinsics") if getattr(args, name) is not None]
+    if args.cloud is None and args.cloud_topic is None:
+        missing = [f"--{name}" for name in ("color", "depth", "intrinsics") if name not in rgbd]
+        if missing:
+            raise CommandError(BAD_INPUT, f"give --color, --depth and --intrinsics, or --cloud / --cloud-topic; missing {', '.join(missing)}")
+        intrinsics = read_intrinsics(args.intrinsics)
+        depth, warning = read_depth(args.depth, intrinsics)
+        if warning:
+            print(f"warning: {warning}", file=sys.stderr)
+        return rgbd_request(depth, read_color(args.color, intrinsics), intrinsics)
+    if rgbd:
+        raise CommandError(BAD_INPUT, f"--{rgbd[0]} is for RGB-D input; a cloud input replaces --color, --depth and --intrinsics")
+    if args.pixel is not None:
+        raise CommandError(BAD_INPUT, "--pixel names an image pixel; a point cloud has no image: use --instance")
+    if args.cloud is not None:
+        return GraspRequest(points=read_cloud(args.cloud), points_format=cloud_format(args.cloud, args.cloud_format))
+    url = args.camera_rosbridge or args.rosbridge
+    if url is None:
+        raise CommandError(BAD_INPUT, "--cloud-topic needs --camera-rosbridge (or --rosbridge) to read it from")
+    try:
+        message = RosbridgeExecutor(url, timeout=args.robot_timeout).receive_pointcloud2(args.cloud_topic)
+    except ValueError as error:
+        raise CommandError(BAD_INPUT, f"--camera-rosbridge: {error}") from None
+    except RobotUnavailable as error:
+        raise CommandError(ROBOT, str(error)) from None
+    return pointcloud2_request(message)
+
+
 def run(args: argparse.Namespace) -> int:
     if urlparse(args.server).scheme not in ("http", "https") or not urlparse(args.server).hostname:
         raise CommandError(BAD_INPUT, f"--server must look like http://HOST:8000, got {args.server!r}")
@@ -128,11 +179,7 @@ def run(args: argparse.Namespace) -> int:
         base_from_camera = calibration.base_from_camera(read_tool_pose(args.tool_pose))
     except ValueError as error:  # an eye-in-hand calibration without --tool-pose
         raise CommandError(BAD_INPUT, f"calibration {args.calib}: {error}") from None
-    intrinsics = read_intrinsics(args.intrinsics)
-    depth, warning = read_depth(args.depth, intrinsics)
-    if warning:
-        print(f"warning: {warning}", file=sys.stderr)
-    color = read_color(args.color, intrinsics)
+    observation = read_observation(args)
     executor = None
     if args.rosbridge:  # before asking for grasps: an unreachable robot fails fast, nothing half done
         try:
@@ -149,7 +196,7 @@ def run(args: argparse.Namespace) -> int:
         raise CommandError(BAD_INPUT, f"--num-points: {error.errors()[0]['msg']}") from None
     with GraspClient(args.server, token=args.token) as client:
         try:
-            result = client.grasps_rgbd(depth, color, intrinsics, options, camera_pose=base_from_camera)
+            result = client.grasps(observation.model_copy(update={"options": options, "camera_pose": _rows(base_from_camera)}))
             if args.instance is not None or args.pixel is not None:
                 result = client.target(instance=args.instance, pixel=args.pixel, scene_id=result.scene_id)
         except GraspServiceError as error:

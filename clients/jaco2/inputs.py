@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import get_args
 
 import numpy as np
 import yaml
@@ -17,7 +18,7 @@ from pydantic import ValidationError
 
 from clients.jaco2.adapter import AdapterConfig, Calibration, HandConfig, _matrix
 from clients.jaco2.kinematics import rotation_from_kinova_euler
-from clients.schemas import CameraIntrinsics
+from clients.schemas import CameraIntrinsics, PointsFormat
 
 PLAUSIBLE_DEPTH_M = (0.1, 3.0)  # a median outside this usually means a wrong depth scale
 
@@ -146,6 +147,32 @@ def read_color(path: Path, intrinsics: CameraIntrinsics) -> np.ndarray:
     color = np.asarray(_image(path, "colour").convert("RGB"))
     _check_size(color, intrinsics, path, "colour")
     return color
+
+
+def read_cloud(path: Path) -> bytes:
+    """A point cloud file's bytes, sent as they are (the service decodes and checks them)."""
+    try:
+        data = Path(path).read_bytes()
+    except FileNotFoundError:
+        raise InputError(f"cloud {path}: no such file") from None
+    except IsADirectoryError:
+        raise InputError(f"cloud {path}: is a folder, not a file") from None
+    except OSError as error:
+        raise InputError(f"cloud {path}: cannot be read ({error})") from None
+    if not data:
+        raise InputError(f"cloud {path}: is empty")
+    return data
+
+
+def cloud_format(path: Path, named: str | None) -> str:
+    """--cloud-format, or the format the file's suffix names (.json: rosbridge's PointCloud2 JSON)."""
+    if named is not None:
+        return named
+    suffix = Path(path).suffix.lower().lstrip(".")
+    by_suffix = {"json": "pointcloud2_json", **{name: name for name in get_args(PointsFormat)}}
+    if suffix not in by_suffix:
+        raise InputError(f"cloud {path}: the suffix names no format; pass --cloud-format ({', '.join(get_args(PointsFormat))})")
+    return by_suffix[suffix]
 
 
 def read_hand(name_or_path: str) -> HandConfig:

@@ -1,4 +1,5 @@
-"""Execute a plan on the robot through rosbridge (roslibpy, the optional ``robot`` extra).
+"""Execute a plan on the robot through rosbridge (roslibpy, the optional ``robot`` extra), and take
+the camera's point cloud from it.
 
 Each step is a kinova-ros actionlib goal; the executor waits for its result and aborts the plan on
 a failure or a timeout (cancelling the goal in flight). Before an arm goal, the step's finger
@@ -9,6 +10,7 @@ from __future__ import annotations
 
 import logging
 import socket
+import threading
 from urllib.parse import urlparse
 
 from clients.jaco2.adapter import Plan, Step
@@ -46,19 +48,44 @@ class RosbridgeExecutor:
         except OSError as error:
             raise RobotUnavailable(f"rosbridge {self.url}: unreachable ({error.strerror or error}); is rosbridge_server running?") from None
 
-    def execute(self, plan: Plan) -> list[str]:
-        """Run every step in order; returns the names of the steps that succeeded."""
+    def _connect(self):
         try:
-            import roslibpy  # optional dependency: only the executor needs it
-            from roslibpy.ros1.actionlib import ActionClient, Goal  # kinova-ros is ROS 1 actionlib
+            import roslibpy  # optional dependency: only rosbridge's users need it
         except ImportError:
             raise RobotUnavailable("roslibpy is not installed: pip install './clients[robot]'") from None
-
         ros = roslibpy.Ros(host=self.host, port=self.port)
         try:
             ros.run(timeout=self.timeout)
         except Exception as error:  # roslibpy raises its own RosTimeoutError, among others
             raise RobotUnavailable(f"rosbridge {self.url}: no connection within {self.timeout} s ({error})") from None
+        return roslibpy, ros
+
+    def receive_pointcloud2(self, topic: str) -> dict:
+        """One ``sensor_msgs/PointCloud2`` from ``topic`` as rosbridge sends it (``data`` in base64),
+        ready for ``GraspClient.grasps_pointcloud2``; RobotUnavailable when none comes in time."""
+        roslibpy, ros = self._connect()
+        received: list[dict] = []
+        arrived = threading.Event()
+
+        def keep(message: dict) -> None:
+            if not received:
+                received.append(message)
+                arrived.set()
+
+        subscription = roslibpy.Topic(ros, topic, "sensor_msgs/PointCloud2", queue_length=1)
+        try:
+            subscription.subscribe(keep)
+            if not arrived.wait(self.timeout):
+                raise RobotUnavailable(f"rosbridge {self.url}: no PointCloud2 on {topic} within {self.timeout} s; is the camera publishing?")
+        finally:
+            subscription.unsubscribe()
+            ros.close()
+        return received[0]
+
+    def execute(self, plan: Plan) -> list[str]:
+        """Run every step in order; returns the names of the steps that succeeded."""
+        roslibpy, ros = self._connect()
+        from roslibpy.ros1.actionlib import ActionClient, Goal  # kinova-ros is ROS 1 actionlib
         clients: dict[str, ActionClient] = {}
         done: list[str] = []
         fingers = None  # the finger goal last commanded

@@ -1,8 +1,8 @@
 # The single-view overfit check (issue #15): one view, no augmentation, a batch of 4 subsamples
 # of it, validated on 4 other subsamples of it in eval mode (running batch-norm statistics):
 #   python -m model.training.train --config model/config/overfit.yaml --out runs/overfit [--set loss.labels=single]
-train: [tests/data/sample/scene_000000_view_00.npz, tests/data/sample/scene_000000_view_00.npz, tests/data/sample/scene_000000_view_00.npz, tests/data/sample/scene_000000_view_00.npz]
-val: [tests/data/sample/scene_000000_view_00.npz, tests/data/sample/scene_000000_view_00.npz, tests/data/sample/scene_000000_view_00.npz, tests/data/sample/scene_000000_view_00.npz]
+train: [model/data/sample/scene_000000_view_00.npz, model/data/sample/scene_000000_view_00.npz, model/data/sample/scene_000000_view_00.npz, model/data/sample/scene_000000_view_00.npz]
+val: [model/data/sample/scene_000000_view_00.npz, model/data/sample/scene_000000_view_00.npz, model/data/sample/scene_000000_view_00.npz, model/data/sample/scene_000000_view_00.npz]
 val_views: 4
 val_every: 50
 out: runs/overfit

@@ -6,9 +6,9 @@ python -m model.data generate --split train_varied --scenes 1500 --views 4 --wor
 python -m model.data generate --split wild --scenes 30 --views 2 --out data/wild
 python -m model.data annotate --split train --workers 2
 python -m model.data bench
-python -m model.data sample --out tests/data/sample
+python -m model.data sample --out model/data/sample
 python -m model.data relabel --dir data/train --workers 2     # upgrade views to this format
-python -m model.data label-quality --dir tests/data/sample [--radius 0.005 0.01 --margin 0.1]
+python -m model.data label-quality --dir model/data/sample [--radius 0.005 0.01 --margin 0.1]
 python -m model.data picture --dir data/train_varied --dir data/wild --out docs/data/world_grid.png
 """
 
@@ -35,7 +35,7 @@ from model.data.labels import LabelConfig
 from model.data.objects import SPLITS, get_object, usable_objects
 from model.data.views import load_view, view_paths
 from model.data.world import WorldConfigError
-from model.geometry.gripper import load_gripper
+from model.geometry.gripper import add_gripper_option
 
 DEFAULT_CACHE = Path("cache/annotations")
 log = logging.getLogger("model.data")
@@ -62,7 +62,7 @@ def generate(args: argparse.Namespace) -> int:
         world=args.world,
     )
     try:
-        generator = SceneGenerator(config, args.out, args.cache)
+        generator = SceneGenerator(config, args.out, args.cache, args.gripper)
     except WorldConfigError as error:
         raise SystemExit(f"error: {error}") from None
     indices = [i for i in shard_indices(args.scenes, args.shard) if not generator.is_done(i)]
@@ -93,7 +93,7 @@ def generate(args: argparse.Namespace) -> int:
 def annotate(args: argparse.Namespace) -> int:
     names = [spec.name for spec in usable_objects(args.split)][: args.limit]
     counts, seconds = [], []
-    cache = AnnotationCache(args.cache, load_gripper())
+    cache = AnnotationCache(args.cache, args.gripper)
     with multiprocessing.get_context("spawn").Pool(args.workers) as pool:
         jobs = pool.imap_unordered(partial(annotate_object, cache), names)
         for _name, count, elapsed in tqdm(jobs, total=len(names), unit="object"):
@@ -110,7 +110,7 @@ def annotate(args: argparse.Namespace) -> int:
 def relabel(args: argparse.Namespace) -> int:
     """Recompute the labels of existing view files in place, after a change of the labelling rule."""
     paths = view_paths(args.dir)
-    generator = SceneGenerator(GenerationConfig(split="train", scenes=0), args.dir, args.cache)
+    generator = SceneGenerator(GenerationConfig(split="train", scenes=0), args.dir, args.cache, args.gripper)
     with multiprocessing.get_context("spawn").Pool(args.workers) as pool:
         for _ in tqdm(pool.imap_unordered(generator.relabel, paths), total=len(paths), unit="view"):
             pass
@@ -135,7 +135,7 @@ def label_quality_table(args: argparse.Namespace) -> int:
         settings = [None]
     rows = []
     for setting in settings:
-        generator = SceneGenerator(GenerationConfig(split="train", scenes=0, labels=setting or LabelConfig()), args.dir, args.cache)
+        generator = SceneGenerator(GenerationConfig(split="train", scenes=0, labels=setting or LabelConfig()), args.dir, args.cache, args.gripper)
         views = [generator.relabelled(path) if setting else load_view(path) for path in paths]
         figures = [label_quality(view.points, view.labels) for view in views]
         row = {
@@ -157,7 +157,7 @@ def label_quality_table(args: argparse.Namespace) -> int:
 def bench(args: argparse.Namespace) -> int:
     """Seconds per object annotation (fresh cache) and per view (annotations cached), one process."""
     with tempfile.TemporaryDirectory() as scratch:
-        cache = AnnotationCache(Path(scratch) / "cache", load_gripper())
+        cache = AnnotationCache(Path(scratch) / "cache", args.gripper)
         per_object, counts = [], []
         for name in [f"blob{i:03d}" for i in range(0, 700, 700 // args.objects)][: args.objects]:
             started = time.perf_counter()
@@ -168,10 +168,10 @@ def bench(args: argparse.Namespace) -> int:
             f"{np.mean(counts):.0f} grasps/object mean"
         )
         config = GenerationConfig(split="train", scenes=args.scenes, views=args.views, resolution="640x480")
-        generator = SceneGenerator(config, Path(scratch) / "warm", Path(scratch) / "cache")
+        generator = SceneGenerator(config, Path(scratch) / "warm", Path(scratch) / "cache", args.gripper)
         for index in range(args.scenes):  # first pass fills the annotation cache
             generator.generate(index)
-        timed = SceneGenerator(config, Path(scratch) / "timed", Path(scratch) / "cache")
+        timed = SceneGenerator(config, Path(scratch) / "timed", Path(scratch) / "cache", args.gripper)
         per_view = []
         for index in range(args.scenes):
             started = time.perf_counter()
@@ -186,11 +186,11 @@ def bench(args: argparse.Namespace) -> int:
 
 
 def sample(args: argparse.Namespace) -> int:
-    """The small committed sample under tests/: a fixed test scene of the seen split, 3 views."""
+    """The small committed sample (model.SAMPLE_VIEWS): a fixed test scene of the seen split, 3 views."""
     out = Path(args.out)
     with tempfile.TemporaryDirectory() as scratch:
         config = GenerationConfig(split="seen", scenes=1, views=3, seed=2026, resolution="640x480", min_objects=6)
-        manifest = SceneGenerator(config, scratch, args.cache).generate(0)
+        manifest = SceneGenerator(config, scratch, args.cache, args.gripper).generate(0)
         out.mkdir(parents=True, exist_ok=True)
         for name in manifest["views"]:
             shutil.copy(Path(scratch) / name, out / name)
@@ -210,8 +210,11 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m model.data", description=__doc__.splitlines()[0])
     parser.add_argument("--log-level", default="WARNING")
     commands = parser.add_subparsers(dest="command", required=True)
+    # Labels are made for one gripper; the annotation cache keeps each gripper's apart.
+    labelled = argparse.ArgumentParser(add_help=False)
+    add_gripper_option(labelled, "the gripper to label grasps for")
 
-    gen = commands.add_parser("generate", help="generate labelled views of one split")
+    gen = commands.add_parser("generate", help="generate labelled views of one split", parents=[labelled])
     gen.add_argument("--split", choices=SPLITS, required=True)
     gen.add_argument("--scenes", type=int, required=True)
     gen.add_argument("--views", type=int, default=4)
@@ -225,20 +228,20 @@ def main(argv: list[str] | None = None) -> int:
     gen.add_argument("--world", default=None, help="model/config/worlds/<name>.yaml; default: the split's world")
     gen.set_defaults(run=generate)
 
-    ann = commands.add_parser("annotate", help="fill the per-object grasp annotation cache")
+    ann = commands.add_parser("annotate", help="fill the per-object grasp annotation cache", parents=[labelled])
     ann.add_argument("--split", choices=SPLITS, required=True)
     ann.add_argument("--workers", type=int, default=1)
     ann.add_argument("--limit", type=int, default=None)
     ann.add_argument("--cache", type=Path, default=DEFAULT_CACHE)
     ann.set_defaults(run=annotate)
 
-    rel = commands.add_parser("relabel", help="recompute the labels of existing views in place")
+    rel = commands.add_parser("relabel", help="recompute the labels of existing views in place", parents=[labelled])
     rel.add_argument("--dir", type=Path, required=True)
     rel.add_argument("--workers", type=int, default=1)
     rel.add_argument("--cache", type=Path, default=DEFAULT_CACHE)
     rel.set_defaults(run=relabel)
 
-    qual = commands.add_parser("label-quality", help="how smooth and coherent the labels of some views are")
+    qual = commands.add_parser("label-quality", help="how smooth and coherent the labels of some views are", parents=[labelled])
     qual.add_argument("--dir", type=Path, required=True)
     qual.add_argument("--views", type=int, default=16)
     qual.add_argument("--cache", type=Path, default=DEFAULT_CACHE)
@@ -247,14 +250,14 @@ def main(argv: list[str] | None = None) -> int:
     qual.add_argument("--candidates", type=int, nargs="*", help="... and these K")
     qual.set_defaults(run=label_quality_table)
 
-    ben = commands.add_parser("bench", help="seconds per object annotation and per view")
+    ben = commands.add_parser("bench", help="seconds per object annotation and per view", parents=[labelled])
     ben.add_argument("--objects", type=int, default=10)
     ben.add_argument("--scenes", type=int, default=5)
     ben.add_argument("--views", type=int, default=4)
     ben.set_defaults(run=bench)
 
-    smp = commands.add_parser("sample", help="regenerate the committed sample views")
-    smp.add_argument("--out", type=Path, default=Path("tests/data/sample"))
+    smp = commands.add_parser("sample", help="regenerate the committed sample views", parents=[labelled])
+    smp.add_argument("--out", type=Path, default=Path("model/data/sample"))
     smp.add_argument("--cache", type=Path, default=DEFAULT_CACHE)
     smp.set_defaults(run=sample)
 

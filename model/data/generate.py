@@ -99,7 +99,7 @@ class SceneGenerator:
             return json.loads(manifest_path(self.out, index).read_text())
         self.out.mkdir(parents=True, exist_ok=True)
         seed = scene_seed(self.config.split, self.config.seed, index)
-        manifest = {"scene_index": index, "scene_seed": seed, "views": [], "skipped": []}
+        manifest = {"scene_index": index, "scene_seed": seed, "gripper": self.gripper.name, "views": [], "skipped": []}
         try:
             self._generate(index, seed, manifest)
         except PhysicsExploded as error:

@@ -16,18 +16,17 @@ import sys
 import time
 from pathlib import Path
 
-from model.evaluation import ablation, benchmark, simulation
-from model.evaluation.methods import METHODS, make_method
+from model import SAMPLE_VIEWS
+from model.evaluation import ablation
+from model.evaluation.ap import benchmark
+from model.evaluation.peers import METHODS, PEERS, make_method
 from model.evaluation.records import CsvLog, append_json_line, read_json_lines
 from model.evaluation.report import write_report
-from model.geometry.gripper import load_gripper
+from model.evaluation.robot import simulation
+from model.geometry.gripper import add_gripper_option
 
 log = logging.getLogger("model.evaluation")
-REPO = Path(__file__).resolve().parents[2]
-SAMPLE = REPO / "tests" / "data" / "sample"
-SMOKE_CONFIG = REPO / "tests" / "training" / "smoke_train.yaml"
-# Seconds per view or attempt on this 2-core machine (measured; used only for the estimate).
-PREDICT_SECONDS = {"sscl": 0.6, "sscl_refined": 0.65, "sscl_camera_ray": 0.6, "geometric": 2.5, "contact_graspnet": 6.0}
+SMOKE_CONFIG = Path(__file__).resolve().parents[1] / "config" / "smoke_train.yaml"
 SCORE_SECONDS = {"graspnet": 6.0, "fast": 0.3}
 TRAIN_STEP_SECONDS = 1.45
 ATTEMPTS_PER_SCENE, PHYSICS_SECONDS = 6, 2.5
@@ -48,6 +47,7 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
         "--scorer", choices=benchmark.SCORERS, default="graspnet", help="scorer of the main table (the fast one always runs too)"
     )
     parser.add_argument("--workers", type=int, default=2)
+    add_gripper_option(parser, "the gripper the methods plan for (graspnetAPI's scorer keeps its own)")
     parser.add_argument("--ablation-steps", type=int, default=300, help="training budget of every ablation variant (0: skip)")
     parser.add_argument("--ablation-scenes", type=int, default=30, help="scenes per split (1 view each) to score ablations on")
     parser.add_argument("--sim-scenes", type=int, default=10, help="simulated scenes per object count (0: skip)")
@@ -65,13 +65,13 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
 def estimate_seconds(
     views: int, methods: list[str], scorers: list[str], workers: int, ablation_views: int, timed_views: int, args
 ) -> float:
-    predict = (views + timed_views) * sum(PREDICT_SECONDS[m] for m in methods)
+    predict = (views + timed_views) * sum(PEERS[m].seconds_per_view for m in methods)
     score = views * len(methods) * sum(SCORE_SECONDS[s] for s in scorers) / workers
     ablations = len(ablation.VARIANTS) * (
-        args.ablation_steps * TRAIN_STEP_SECONDS + ablation_views * (PREDICT_SECONDS["sscl"] + SCORE_SECONDS["fast"])
+        args.ablation_steps * TRAIN_STEP_SECONDS + ablation_views * (PEERS["sscl"].seconds_per_view + SCORE_SECONDS["fast"])
     )
     scenes = args.sim_scenes * len(simulation.ExperimentConfig().object_counts)
-    sim = scenes * sum(ATTEMPTS_PER_SCENE * (PREDICT_SECONDS[m] + PHYSICS_SECONDS) for m in methods)
+    sim = scenes * sum(ATTEMPTS_PER_SCENE * (PEERS[m].seconds_per_view + PHYSICS_SECONDS) for m in methods)
     if args.sim_minutes is not None:
         sim = min(sim, 60 * args.sim_minutes)
     return predict + score + ablations + sim
@@ -91,8 +91,8 @@ def main(argv: list[str] | None = None) -> int:
             f"--stages: unknown {sorted(set(stages) - set(STAGES))}; choose from {list(STAGES)} or 'report' (only rewrite the report)"
         )
     if args.small:
-        splits, view_sets = ["seen"], [benchmark.ViewSet("seen", tuple(sorted(SAMPLE.glob("scene_*_view_*.npz")))[:2])]
-        ablation_sets, train_dirs, base_config = view_sets, [str(SAMPLE)], SMOKE_CONFIG
+        splits, view_sets = ["seen"], [benchmark.ViewSet("seen", tuple(sorted(SAMPLE_VIEWS.glob("scene_*_view_*.npz")))[:2])]
+        ablation_sets, train_dirs, base_config = view_sets, [str(SAMPLE_VIEWS)], SMOKE_CONFIG
         args.ablation_steps, args.sim_scenes = min(args.ablation_steps, 2), min(args.sim_scenes, 1)
         sim_config = simulation.ExperimentConfig(object_counts=(5,), scenes_per_count=args.sim_scenes, max_attempts=2)
     else:
@@ -121,7 +121,7 @@ def main(argv: list[str] | None = None) -> int:
         flush=True,
     )
     started, started_at = time.monotonic(), time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
-    gripper = load_gripper()
+    gripper = args.gripper
     predictors = {name: make_method(name, gripper) for name in methods}
     if "ap" in stages:
         benchmark.predict(out, view_sets, predictors)

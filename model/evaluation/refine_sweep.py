@@ -10,9 +10,9 @@ import argparse
 import logging
 from pathlib import Path
 
-from model.evaluation import benchmark
-from model.evaluation.ap import summarize
-from model.geometry.gripper import load_gripper
+from model.evaluation.ap import benchmark
+from model.evaluation.ap.precision import summarize
+from model.geometry.gripper import add_gripper_option
 from model.net.checkpoint import BUNDLED_WEIGHTS, load_network, read_metadata
 from model.pipeline.planner import GraspPlanner, OperatingPoint, PlannerOptions
 from model.pipeline.refine import RefineConfig
@@ -36,9 +36,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--scenes", type=int, default=15)
     parser.add_argument("--views-per-scene", type=int, default=2)
     parser.add_argument("--weights", type=Path, default=BUNDLED_WEIGHTS)
+    add_gripper_option(parser, "the gripper the planner checks grasps with")
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.WARNING)
-    network, gripper = load_network(args.weights), load_gripper()
+    network, gripper = load_network(args.weights), args.gripper
     point = OperatingPoint.from_metadata(read_metadata(args.weights))
 
     def method(config: RefineConfig | None):

@@ -11,10 +11,10 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from model.evaluation.ap import summarize  # noqa: E402
-from model.evaluation.benchmark import PREDICTION_COLUMNS, SCORE_COLUMNS, TIMING_COLUMNS, load_precisions  # noqa: E402
+from model.evaluation.ap.benchmark import PREDICTION_COLUMNS, SCORE_COLUMNS, TIMING_COLUMNS, load_precisions  # noqa: E402
+from model.evaluation.ap.precision import summarize  # noqa: E402
 from model.evaluation.records import CsvLog  # noqa: E402
-from model.evaluation.simulation import ATTEMPT_COLUMNS, summarize_attempts  # noqa: E402
+from model.evaluation.robot.simulation import ATTEMPT_COLUMNS, summarize_attempts  # noqa: E402
 from model.storage import atomic_target  # noqa: E402
 
 # The paper's numbers (GraspNet-1Billion, RealSense; Tables I-IV of Li et al. 2021): a different benchmark.

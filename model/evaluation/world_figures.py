@@ -25,12 +25,12 @@ from pathlib import Path
 import numpy as np
 
 from model.data.views import View, load_view
-from model.evaluation.benchmark import ViewSet, prediction_path, select_views
-from model.evaluation.methods import Frame
+from model.evaluation.ap.benchmark import ViewSet, prediction_path, select_views
+from model.evaluation.peers import Frame
 from model.evaluation.records import CsvLog
 from model.geometry.boxes import points_in_gripper, points_in_gripper_local
 from model.geometry.grasp import GraspSet
-from model.geometry.gripper import GripperGeometry, load_gripper
+from model.geometry.gripper import GripperGeometry, add_gripper_option
 from model.net.checkpoint import BUNDLED_WEIGHTS, load_network
 from model.pipeline.planner import GraspPlanner, PlannerOptions, run_network
 
@@ -149,6 +149,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--views-per-scene", type=int, default=2)
     parser.add_argument("--methods", default="sscl,geometric,contact_graspnet")
     parser.add_argument("--weights", type=Path, default=BUNDLED_WEIGHTS)
+    add_gripper_option(parser, "the gripper the planner checks grasps with")
     parser.add_argument("--guard-sweep", default=None, help="comma-separated guard thresholds: print what each would remove and keep")
     parser.add_argument(
         "--background-only", action="store_true", help="only the share of background labelled object, for --weights (no predictions needed)"
@@ -157,14 +158,14 @@ def main(argv: list[str] | None = None) -> int:
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(message)s")
     view_sets = [select_views(args.data / s, s, args.scenes, args.views_per_scene) for s in args.splits.split(",") if s]
     if args.background_only:
-        planner = GraspPlanner(load_network(args.weights), load_gripper())
+        planner = GraspPlanner(load_network(args.weights), args.gripper)
         shares = [background_as_object(planner, load_view(path)) for views in view_sets for path in views.paths]
         print(
             f"{args.weights}: support and background points labelled object, mean over {len(shares)} views: {100 * np.nanmean(shares):.1f} %"
         )
         return 0
     if args.guard_sweep:
-        planner = GraspPlanner(load_network(args.weights), load_gripper())
+        planner = GraspPlanner(load_network(args.weights), args.gripper)
         paths = [path for views in view_sets for path in views.paths]
         print(f"support guard on {len(paths)} views (the planner's 100 best grasps per view, guard off)")
         print("| min points | grasps | off an object | of those removed | on an object kept | narrow (<= 3 cm) on an object kept |")
@@ -175,7 +176,7 @@ def main(argv: list[str] | None = None) -> int:
                 f"| {100 * row['on_object_kept']:.1f} % | {100 * row['narrow_on_object_kept']:.1f} % |"
             )
         return 0
-    rows = measure(args.out, view_sets, [m for m in args.methods.split(",") if m], load_gripper(), args.weights)
+    rows = measure(args.out, view_sets, [m for m in args.methods.split(",") if m], args.gripper, args.weights)
     print("\n".join(summary(rows)))
     return 0
 

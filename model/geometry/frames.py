@@ -112,3 +112,11 @@ def is_proper_rotation(rotations: np.ndarray, atol: float = 1e-6) -> np.ndarray:
     gram = np.swapaxes(rotations, -1, -2) @ rotations
     orthonormal = np.all(np.abs(gram - np.eye(3)) < atol, axis=(-1, -2))
     return orthonormal & (np.abs(np.linalg.det(rotations) - 1.0) < atol)
+
+
+def graspnet_from_z_approach(rotations: np.ndarray) -> np.ndarray:
+    """(..., 3, 3) gripper frames with z = approach and x = closing (Contact-GraspNet's, Franka's,
+    the Jaco2 tool's) -> GraspNet rotations; a cyclic column permutation, so still proper.
+    ``clients.conventions`` holds the robot side's pair of this (the client ships without model/);
+    tests/geometry/test_frames.py checks that the two agree."""
+    return np.asarray(rotations)[..., :, [2, 0, 1]]

@@ -11,15 +11,16 @@ all of them ``height`` tall along z. The volume between the fingers is the closi
 
 from __future__ import annotations
 
+import argparse
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
 import yaml
 
-CONFIG_DIR = Path(__file__).resolve().parents[1] / "config"
-DEFAULT_GRIPPER = "graspnet"  # model/config/gripper_<name>.yaml
-DEFAULT_GRIPPER_PATH = CONFIG_DIR / f"gripper_{DEFAULT_GRIPPER}.yaml"
+GRIPPER_DIR = Path(__file__).resolve().parents[1] / "config" / "grippers"
+DEFAULT_GRIPPER = "graspnet"  # model/config/grippers/<name>.yaml
+DEFAULT_GRIPPER_PATH = GRIPPER_DIR / f"{DEFAULT_GRIPPER}.yaml"
 
 
 @dataclass(frozen=True)
@@ -84,18 +85,33 @@ class GripperGeometry:
 
 
 def gripper_names() -> list[str]:
-    return sorted(path.stem.removeprefix("gripper_") for path in CONFIG_DIR.glob("gripper_*.yaml"))
+    return sorted(path.stem for path in GRIPPER_DIR.glob("*.yaml"))
 
 
 def load_gripper(name_or_path: str | Path | None = None) -> GripperGeometry:
-    """A named gripper (``model/config/gripper_<name>.yaml``) or a YAML file; the GraspNet
+    """A named gripper (``model/config/grippers/<name>.yaml``) or a YAML file; the GraspNet
     evaluation gripper by default."""
     name_or_path = name_or_path or DEFAULT_GRIPPER
-    named = CONFIG_DIR / f"gripper_{name_or_path}.yaml"
+    named = GRIPPER_DIR / f"{name_or_path}.yaml"
     path = named if named.is_file() else Path(name_or_path)
     if not path.is_file():
         raise ValueError(f"gripper {str(name_or_path)!r} is neither one of {gripper_names()} nor a YAML file")
     return GripperGeometry.from_yaml(path)
+
+
+def gripper_argument(value: str) -> GripperGeometry:
+    """``type=`` of the CLIs' ``--gripper`` option: a named gripper or a YAML file, refused by name."""
+    try:
+        return load_gripper(value)
+    except (ValueError, TypeError) as error:  # a YAML with missing or bad fields
+        raise argparse.ArgumentTypeError(str(error)) from None
+
+
+def add_gripper_option(parser: argparse.ArgumentParser, what: str) -> None:
+    """The CLIs' ``--gripper``: ``args.gripper`` is a ``GripperGeometry``, the default one unless named."""
+    parser.add_argument(
+        "--gripper", type=gripper_argument, default=DEFAULT_GRIPPER, help=f"{what}: a named gripper ({', '.join(gripper_names())}) or a YAML file"
+    )
 
 
 def gripper_from_metadata(metadata: dict) -> GripperGeometry:

@@ -18,15 +18,14 @@ import numpy as np
 import torch
 from sklearn.cluster import MeanShift
 
+from model import SAMPLE_VIEWS
 from model.data.views import load_view, view_paths
-from model.geometry.gripper import load_gripper
-from model.net.checkpoint import BUNDLED_WEIGHTS, load_network
+from model.geometry.gripper import gripper_from_metadata, load_gripper
+from model.net.checkpoint import BUNDLED_WEIGHTS, load_network, read_metadata
 from model.net.network import SSCLNet
 from model.pipeline.nms import pose_nms, pose_nms_reference
 from model.pipeline.observation import Observation
 from model.pipeline.planner import GraspPlanner, PlannerOptions, group_instances, run_network, select_grasps
-
-SAMPLE = Path(__file__).resolve().parents[2] / "tests" / "data" / "sample"
 
 
 def _stats(values: list[float]) -> str:
@@ -36,17 +35,17 @@ def _stats(values: list[float]) -> str:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m model.pipeline.bench", description=__doc__.splitlines()[0])
     parser.add_argument("--weights", type=Path, default=BUNDLED_WEIGHTS)
-    parser.add_argument("--views", type=Path, default=SAMPLE)
+    parser.add_argument("--views", type=Path, default=SAMPLE_VIEWS)
     parser.add_argument("--runs", type=int, default=5)
     parser.add_argument("--points", type=int, default=20000)
     parser.add_argument("--threads", type=int, default=2)
     args = parser.parse_args(argv)
     torch.set_num_threads(args.threads)
     if args.weights.is_file():
-        network, label = load_network(args.weights), str(args.weights)
+        network, label, gripper = load_network(args.weights), str(args.weights), gripper_from_metadata(read_metadata(args.weights))
     else:
-        network, label = SSCLNet().eval(), "untrained weights (no checkpoint found)"
-    planner = GraspPlanner(network, load_gripper())
+        network, label, gripper = SSCLNet().eval(), "untrained weights (no checkpoint found)", load_gripper()
+    planner = GraspPlanner(network, gripper)
     options = PlannerOptions(num_points=args.points)
     views = [load_view(path) for path in view_paths(args.views)]
     observations = [Observation.from_rgbd(v.depth_metres, v.color_image, v.intrinsics) for v in views]

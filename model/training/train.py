@@ -436,6 +436,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--max-steps", type=int, help="stop after this many more steps (resumable)")
     parser.add_argument("--time-limit-minutes", type=float, help="end this chunk after so many minutes (resumable)")
     parser.add_argument("--budget-minutes", type=float, help="plan the schedule's steps to fill this much training time")
+    parser.add_argument("--gripper", help="the gripper the views were labelled for: a name or a YAML file (default: the config's)")
     parser.add_argument(
         "--set",
         action="append",
@@ -449,12 +450,17 @@ def main(argv: list[str] | None = None) -> int:
         "max_steps": args.max_steps,
         "time_limit_minutes": args.time_limit_minutes,
         "budget_minutes": args.budget_minutes,
+        "gripper": args.gripper,
     }
     config = TrainConfig.from_yaml(args.config, overrides)
     if args.budget_minutes is not None:  # the budget replaces the config's planned steps
         config.steps = None
     for item in args.set:
         apply_override(config, item)
+    try:
+        load_gripper(config.gripper)
+    except (ValueError, TypeError) as error:
+        parser.error(f"--gripper: {error}")
     np.random.seed(config.seed)
     train(config)
     return 0

@@ -1,7 +1,8 @@
 """A small rosbridge v2 protocol peer on loopback that plays kinova-ros action servers.
 
 It answers the JSON operations roslibpy sends (advertise, subscribe, publish, unsubscribe,
-unadvertise), publishes an empty status so action clients connect, records every goal published
+unadvertise), publishes a PointCloud2 to a subscriber of a topic in ``clouds`` (a camera),
+publishes an empty status so action clients connect, records every goal published
 on ``<action>/goal`` and answers it with a status and a result: SUCCEEDED, or ABORTED for actions
 listed in ``fail``, or nothing at all for actions in ``silent`` (to exercise timeouts).
 """
@@ -18,8 +19,8 @@ SUCCEEDED, ABORTED = 3, 4
 
 
 class RosbridgePeer:
-    def __init__(self, fail: tuple[str, ...] = (), silent: tuple[str, ...] = ()):
-        self.fail, self.silent = fail, silent
+    def __init__(self, fail: tuple[str, ...] = (), silent: tuple[str, ...] = (), clouds: dict[str, dict] | None = None):
+        self.fail, self.silent, self.clouds = fail, silent, clouds or {}
         self.goals: list[tuple[str, dict]] = []  # (action server, goal message)
         self.operations: list[dict] = []
         self.port = None
@@ -43,7 +44,9 @@ class RosbridgePeer:
             message = json.loads(text)
             self.operations.append(message)
             op, topic = message.get("op"), message.get("topic", "")
-            if op == "subscribe" and topic.endswith("/status"):
+            if op == "subscribe" and topic in self.clouds:  # a camera: one message per subscriber
+                await socket.send(json.dumps({"op": "publish", "topic": topic, "msg": self.clouds[topic]}))
+            elif op == "subscribe" and topic.endswith("/status"):
                 await socket.send(json.dumps({"op": "publish", "topic": topic, "msg": {"header": {}, "status_list": []}}))
             elif op == "publish" and topic.endswith("/goal"):
                 server = topic[: -len("/goal")]

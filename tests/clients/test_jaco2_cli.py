@@ -34,9 +34,11 @@ def files(tmp_path_factory, sample_paths):
     return folder
 
 
-def run(files: Path, *extra: str, server: str | None = None, env: dict | None = None, replace: dict | None = None):
-    """Run the command in a subprocess with the sample files, some of them replaced."""
-    paths = {"--color": files / "c.png", "--depth": files / "d.png", "--intrinsics": files / "k.json", "--calib": files / "calib.yaml"}
+def run(files: Path, *extra: str, server: str | None = None, env: dict | None = None, replace: dict | None = None, rgbd: bool = True):
+    """Run the command in a subprocess with the sample files, some of them replaced (``rgbd=False``:
+    the calibration only, for a cloud input)."""
+    paths = {"--color": files / "c.png", "--depth": files / "d.png", "--intrinsics": files / "k.json"} if rgbd else {}
+    paths["--calib"] = files / "calib.yaml"
     paths.update(replace or {})
     argv = [sys.executable, "-m", "clients.jaco2", "--server", server or f"http://127.0.0.1:{free_port()}", "--num-points", "2048"]
     for flag, path in paths.items():
@@ -166,3 +168,52 @@ def test_json_output_of_a_plan(files, server):
     if code == 0:
         assert [step["name"] for step in result["plan"]["steps"]] == ["open", "pregrasp", "grasp", "close", "lift", "retreat"]
         assert result["grasp"]["score"] > 0 and result["executed"] == []
+
+
+def _cloud_message(sample_paths) -> dict:
+    """The sample view's points as the PointCloud2 dict rosbridge delivers (data in base64)."""
+    from model.data.views import load_view
+    from tests.service.test_pointcloud2 import message, rosbridge_json
+
+    view = load_view(sample_paths[0])
+    return json.loads(rosbridge_json(message(view.points, view.colors)))
+
+
+def test_the_camera_pointcloud2_from_rosbridge_is_planned_on(files, server, sample_paths):
+    from tests.clients.rosbridge_peer import RosbridgePeer
+
+    topic = "/camera/depth/color/points"
+    with RosbridgePeer(clouds={topic: _cloud_message(sample_paths)}) as peer:
+        url = f"ws://127.0.0.1:{peer.port}"
+        code, out, err = run(files, "--cloud-topic", topic, "--camera-rosbridge", url, "--json", server=server, env={"SSCL_API_TOKEN": "s3cret"}, rgbd=False)
+        assert code in (0, NO_GRASP), err
+        assert json.loads(out)["proposed"] >= 0
+        assert any(op.get("op") == "subscribe" and op.get("topic") == topic for op in peer.operations)
+        code, _, err = run(files, "--cloud-topic", "/nothing/here", "--camera-rosbridge", url, "--robot-timeout", "2", server=server, rgbd=False)
+        assert_one_line(code, err, ROBOT, "no PointCloud2 on /nothing/here")
+
+
+def test_a_cloud_file_goes_in_the_format_its_suffix_or_flag_names(files, server, sample_paths, tmp_path):
+    scan = _write(tmp_path, "scan.json", json.dumps(_cloud_message(sample_paths)))
+    code, out, err = run(files, "--cloud", str(scan), "--json", server=server, env={"SSCL_API_TOKEN": "s3cret"}, rgbd=False)
+    assert code in (0, NO_GRASP), err
+    odd = _write(tmp_path, "scan.xyz", "1 2 3")
+    code, _, err = run(files, "--cloud", str(odd), server=server, rgbd=False)
+    assert_one_line(code, err, BAD_INPUT, "scan.xyz", "--cloud-format")
+    code, _, err = run(files, "--cloud", str(odd), "--cloud-format", "ply", server=server, env={"SSCL_API_TOKEN": "s3cret"}, rgbd=False)
+    assert_one_line(code, err, REFUSED, "HTTP 422", "points")
+
+
+@pytest.mark.parametrize(
+    "extra,words",
+    [
+        (["--cloud", "scan.ply", "--pixel", "3,4"], "--pixel"),
+        (["--cloud-topic", "/points"], "--camera-rosbridge"),
+        ([], "missing --color, --depth, --intrinsics"),
+    ],
+)
+def test_cloud_and_rgbd_inputs_are_checked_before_any_request(files, extra, words):
+    code, _, err = run(files, *extra, rgbd=False)
+    assert_one_line(code, err, BAD_INPUT, words)
+    code, _, err = run(files, "--cloud", "scan.ply")  # with the RGB-D files too
+    assert_one_line(code, err, BAD_INPUT, "--color is for RGB-D input")

@@ -14,15 +14,16 @@ from model.data.objects import get_object
 from model.data.render import render
 from model.data.scenes import PhysicsExploded, TableSimulation
 from model.data.views import load_view
-from model.evaluation import ablation, simulation
-from model.evaluation.ap import FRICTIONS, precision_at_k, summarize
-from model.evaluation.contact_graspnet import PointNetConv, global_max_pool, knn_interpolate, radius
-from model.evaluation.geometric import antipodal_grasps
-from model.evaluation.graspnet_adapter import _import_graspnet_api, graspnet_eval_view
+from model.evaluation import ablation
+from model.evaluation.ap.graspnet_adapter import _import_graspnet_api, graspnet_eval_view
+from model.evaluation.ap.precision import FRICTIONS, precision_at_k, summarize
+from model.evaluation.ap.scene_model import SceneModel, export_dexnet_model, object_mesh
+from model.evaluation.ap.scorer import cached_sdf, label_grasps, quadratic_zero_crossing, sdf_jaw_contact, select_for_evaluation
+from model.evaluation.peers.contact_graspnet import PointNetConv, global_max_pool, knn_interpolate, radius
+from model.evaluation.peers.geometric import antipodal_grasps
 from model.evaluation.records import CsvLog
-from model.evaluation.scene_model import SceneModel, export_dexnet_model, object_mesh
-from model.evaluation.scorer import cached_sdf, label_grasps, quadratic_zero_crossing, sdf_jaw_contact, select_for_evaluation
-from model.evaluation.simulation import ATTEMPT_COLUMNS, ExperimentConfig, SimulatedGripper, execute_grasp, summarize_attempts
+from model.evaluation.robot import simulation
+from model.evaluation.robot.simulation import ATTEMPT_COLUMNS, ExperimentConfig, SimulatedGripper, execute_grasp, summarize_attempts
 from model.geometry.camera import D435_NOMINAL
 from model.geometry.frames import grasp_rotation, is_proper_rotation, look_at
 from model.geometry.grasp import GraspSet
@@ -79,7 +80,7 @@ def test_jaw_contacts_match_dexnet_line_search(sample_paths):
     _import_graspnet_api()
     from graspnetAPI.utils.dexnet.grasping.grasp import ParallelJawPtGrasp3D
 
-    from model.evaluation.graspnet_adapter import _dexnet_model
+    from model.evaluation.ap.graspnet_adapter import _dexnet_model
 
     scene = SceneModel.from_view(load_view(sample_paths[0]))
     radii = [np.linalg.norm(mesh.get_max_bound() - mesh.get_min_bound()) / 2 for mesh in scene.meshes]
@@ -191,7 +192,7 @@ def test_contact_graspnet_frame_conversion_keeps_the_physical_grasp():
 
 
 def test_contact_graspnet_runs_on_the_cpu_with_its_checkpoint(gripper, sample_paths):
-    from model.evaluation.contact_graspnet import ContactGraspNet
+    from model.evaluation.peers.contact_graspnet import ContactGraspNet
 
     view = load_view(sample_paths[0])
     grasps = ContactGraspNet(gripper).predict(view.points, view.camera_pose)
@@ -314,3 +315,16 @@ def test_small_evaluation_writes_the_report(tmp_path):
     timings = CsvLog(tmp_path / "timing.csv", ["method", "split", "view", "seconds"]).rows()
     assert {r["method"] for r in timings} == methods
     assert "from the timing stage" in report
+
+
+def test_every_peer_resolves_to_a_builder_and_an_unknown_one_is_named(gripper):
+    import importlib
+
+    from model.evaluation.peers import PEERS, make_method
+
+    for entry in PEERS.values():
+        module, function = entry.builder.split(":")
+        assert callable(getattr(importlib.import_module(module), function)), entry.name
+        assert entry.seconds_per_view > 0
+    with pytest.raises(ValueError, match="unknown method 'gpd'; choose from sscl, .*geometric"):
+        make_method("gpd", gripper)

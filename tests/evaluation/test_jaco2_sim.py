@@ -13,7 +13,7 @@ from clients.jaco2.adapter import AdapterConfig, Jaco2Adapter
 from clients.jaco2.kinematics import HOME_JOINTS, forward_kinematics
 from clients.jaco2.rosbridge import ExecutionAborted
 from clients.schemas import GraspOut
-from model.evaluation.jaco2_sim import (
+from tools.robot.jaco2_sim import (
     ATTEMPT_OUTCOMES,
     SimulatedJaco2,
     SimulationExecutor,
@@ -141,13 +141,13 @@ def test_one_arm_episode_end_to_end_lifts_an_object(pick_target, camera):
     from model.data.objects import scaled_mesh, usable_objects
     from model.data.render import random_albedos
     from model.data.scenes import TableSimulation, drop_objects
-    from model.evaluation.arm_experiment import camera_setup
-    from model.evaluation.jaco2_sim import arm_attempt, service_source, world_from_arm_base
     from model.geometry.camera import D435_NOMINAL
     from model.geometry.frames import look_at
     from service.app import create_app
     from service.core import Settings
     from tests.service.service_helpers import ServerThread
+    from tools.robot.arm_experiment import camera_setup
+    from tools.robot.jaco2_sim import arm_attempt, service_source, world_from_arm_base
 
     rng = np.random.default_rng(0)
     mug = next(spec for spec in usable_objects("novel") if spec.name == "mug")
@@ -174,7 +174,7 @@ def test_one_arm_episode_end_to_end_lifts_an_object(pick_target, camera):
 
 def test_the_hand_yaml_is_calibrated_on_the_simulated_hand():
     from clients.jaco2.adapter import HandConfig
-    from model.evaluation.jaco2_sim import measure_hand
+    from tools.robot.jaco2_sim import measure_hand
 
     measured, hand = measure_hand(), HandConfig.load("kg3")
     assert hand.stroke == pytest.approx(measured.stroke, abs=1e-3)
@@ -185,7 +185,7 @@ def test_the_hand_yaml_is_calibrated_on_the_simulated_hand():
 
 def test_an_arm_driven_into_the_table_has_collided_and_aborts():
     from model.data.scenes import TableSimulation
-    from model.evaluation.jaco2_sim import world_from_arm_base
+    from tools.robot.jaco2_sim import world_from_arm_base
 
     with TableSimulation() as simulation:
         arm = SimulatedJaco2(simulation.client, world_from_arm_base())
@@ -205,12 +205,12 @@ def test_an_arm_driven_into_the_table_has_collided_and_aborts():
 def test_an_arm_scene_writes_a_row_per_attempt_and_resumes(tmp_path):
     import functools
 
-    from model.evaluation.arm_experiment import ARM_COLUMNS, make_players, run_arm_scene
-    from model.evaluation.jaco2_sim import method_source
-    from model.evaluation.methods import make_method
+    from model.evaluation.peers import make_method
     from model.evaluation.records import CsvLog
-    from model.evaluation.simulation import ExperimentConfig, run_experiment
+    from model.evaluation.robot.simulation import ExperimentConfig, run_experiment
     from model.geometry.gripper import load_gripper
+    from tools.robot.arm_experiment import ARM_COLUMNS, make_players, run_arm_scene
+    from tools.robot.jaco2_sim import method_source
 
     config = ExperimentConfig(object_counts=(3,), scenes_per_count=1, max_attempts=2)
     players = {"geometric": functools.partial(run_arm_scene, method_source(make_method("geometric", load_gripper())), config=config)}
@@ -238,9 +238,9 @@ def test_an_arm_scene_writes_a_row_per_attempt_and_resumes(tmp_path):
 
 
 def test_floating_rows_take_each_method_from_the_last_file_that_has_it(tmp_path):
-    from model.evaluation.arm_experiment import floating_rows
     from model.evaluation.records import CsvLog
-    from model.evaluation.simulation import ATTEMPT_COLUMNS
+    from model.evaluation.robot.simulation import ATTEMPT_COLUMNS
+    from tools.robot.arm_experiment import floating_rows
 
     def write(name, rows):
         log = CsvLog(tmp_path / name, ATTEMPT_COLUMNS)

@@ -1,5 +1,6 @@
 import numpy as np
 import pytest
+from scipy.spatial.transform import Rotation
 
 from model.geometry.frames import (
     canonicalize_closing,
@@ -56,3 +57,14 @@ def test_invert_transform_round_trip():
     rng = np.random.default_rng(2)
     transforms = make_transform(random_rotations(rng, 10), rng.normal(size=(10, 3)))
     np.testing.assert_allclose(invert_transform(transforms) @ transforms, np.broadcast_to(np.eye(4), (10, 4, 4)), atol=1e-12)
+
+
+def test_the_core_and_the_client_agree_on_the_z_approach_convention():
+    from clients.conventions import graspnet_from_z_approach as client_graspnet_from_z_approach
+    from clients.conventions import z_approach_from_graspnet
+    from model.geometry.frames import graspnet_from_z_approach
+
+    rotations = Rotation.random(5, random_state=3).as_matrix()
+    np.testing.assert_array_equal(graspnet_from_z_approach(rotations), client_graspnet_from_z_approach(rotations))
+    np.testing.assert_allclose(graspnet_from_z_approach(z_approach_from_graspnet(rotations)), rotations)
+    assert np.allclose(np.linalg.det(graspnet_from_z_approach(rotations)), 1.0)

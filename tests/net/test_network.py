@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 import torch
 
+from model import SAMPLE_VIEWS
 from model.net.checkpoint import load_network, save_weights
 from model.net.network import NetworkConfig, SSCLNet, choose_bin, closing_bin_angles, closing_reference, parameter_count
 from model.net.pointnet2 import ball_query, farthest_point_sample, interpolate, three_nn
@@ -111,8 +112,8 @@ def test_weights_round_trip_through_safetensors(tmp_path):
 
 
 def test_smoke_training_on_the_sample_lowers_the_loss_and_resumes(tmp_path):
-    config = TrainConfig.from_yaml(ROOT / "tests" / "training" / "smoke_train.yaml", {"out": str(tmp_path), "max_steps": 12})
-    config.train = [str(ROOT / "tests" / "data" / "sample")]
+    config = TrainConfig.from_yaml(ROOT / "model" / "config" / "smoke_train.yaml", {"out": str(tmp_path), "max_steps": 12})
+    config.train = [str(SAMPLE_VIEWS)]
     config.grad_norm_every = 5
     summary = train(config)
     assert summary["steps"] == 12
@@ -128,9 +129,9 @@ def test_smoke_training_on_the_sample_lowers_the_loss_and_resumes(tmp_path):
 
 def test_training_can_start_from_a_weights_file_and_refuses_another_network(tmp_path, weights):
     config = TrainConfig.from_yaml(
-        ROOT / "tests" / "training" / "smoke_train.yaml", {"out": str(tmp_path / "run"), "max_steps": 1, "lr": 1e-12}
+        ROOT / "model" / "config" / "smoke_train.yaml", {"out": str(tmp_path / "run"), "max_steps": 1, "lr": 1e-12}
     )
-    config.train = [str(ROOT / "tests" / "data" / "sample")]
+    config.train = [str(SAMPLE_VIEWS)]
     config.init_weights = str(weights)
     train(config)
     started, trained = load_network(weights).state_dict(), load_network(tmp_path / "run" / "weights.safetensors").state_dict()
@@ -288,7 +289,7 @@ def test_distributed_training_keeps_replicas_identical(tmp_path):
         "-m",
         "model.training.train",
         "--config",
-        str(ROOT / "tests" / "training" / "smoke_train.yaml"),
+        str(ROOT / "model" / "config" / "smoke_train.yaml"),
         "--out",
         str(tmp_path),
         "--max-steps",

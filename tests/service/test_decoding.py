@@ -32,7 +32,7 @@ def _open3d_bytes(points, colors, suffix, ascii):
 @pytest.mark.parametrize("coloured", [False, True])
 def test_open3d_written_clouds_read_back(cloud, suffix, ascii, coloured):
     points, colors = cloud
-    read_points, read_colors = decode_points(_open3d_bytes(points, colors if coloured else None, suffix, ascii), f"scene{suffix}")
+    read_points, read_colors = decode_points(_open3d_bytes(points, colors if coloured else None, suffix, ascii), suffix[1:])
     np.testing.assert_allclose(read_points, points, atol=1e-5 if ascii else 1e-6)  # ASCII keeps 6-7 digits
     if coloured:
         assert read_colors.dtype == np.uint8
@@ -49,7 +49,7 @@ def test_pcl_style_pcd_with_packed_rgb_reads_back(cloud, encoding):
     written = PointCloud.from_xyzrgb_points(np.column_stack([points.astype(np.float32), packed]))
     stream = io.BytesIO()
     written.save(stream, encoding=encoding)
-    read_points, read_colors = decode_points(stream.getvalue(), "scan.pcd")
+    read_points, read_colors = decode_points(stream.getvalue(), "pcd")
     np.testing.assert_allclose(read_points, points, atol=1e-6)
     np.testing.assert_array_equal(read_colors, colors)
 
@@ -61,28 +61,27 @@ def test_float_colours_in_a_ply_are_taken_as_0_to_1(cloud):
         "property float red\nproperty float green\nproperty float blue\nend_header\n"
     )
     data = (header + "0 0 1 1.0 0.5 0\n0.1 0 1 0 0 0.25\n").encode()
-    read_points, read_colors = decode_points(data, "scene.ply")
+    read_points, read_colors = decode_points(data, "ply")
     assert read_points.shape == (2, 3)
     np.testing.assert_array_equal(read_colors, [[255, 127, 0], [0, 0, 63]])
 
 
 @pytest.mark.parametrize(
-    ("data", "name", "problem"),
+    ("data", "points_format", "problem"),
     [
-        (b"ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nend_header\n1\n2\n3\n", "scene.ply", "x, y and z"),
-        (b"ply\nformat binary_little_endian 1.0\nelement vertex 1000\nproperty float x\n", "scene.ply", "not a readable .ply"),
-        (b"not a point cloud at all", "scene.ply", "not a readable .ply"),
+        (b"ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nend_header\n1\n2\n3\n", "ply", "x, y and z"),
+        (b"ply\nformat binary_little_endian 1.0\nelement vertex 1000\nproperty float x\n", "ply", "not a readable .ply"),
+        (b"not a point cloud at all", "ply", "not a readable .ply"),
         (
             b"VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 9\nHEIGHT 1\nPOINTS 9\nDATA binary\n\x00",
-            "s.pcd",
+            "pcd",
             "readable .pcd",
         ),
-        (b"garbage", "scan.pcd", "not a readable .pcd"),
-        (b"ply\nformat ascii 1.0\nelement vertex 0\nproperty float x\nproperty float y\nproperty float z\nend_header\n", "e.ply", "empty"),
-        (b"1 2 3", "scan.xyz", "unsupported point cloud format"),
+        (b"garbage", "pcd", "not a readable .pcd"),
+        (b"ply\nformat ascii 1.0\nelement vertex 0\nproperty float x\nproperty float y\nproperty float z\nend_header\n", "ply", "empty"),
     ],
 )
-def test_bad_cloud_files_name_the_field_and_the_problem(data, name, problem):
+def test_bad_cloud_files_name_the_field_and_the_problem(data, points_format, problem):
     with pytest.raises(InvalidObservation, match=problem) as raised:
-        decode_points(data, name)
+        decode_points(data, points_format)
     assert raised.value.field == "points"

@@ -277,6 +277,23 @@ def test_the_support_plane_and_the_guard_in_the_response(client, view):
     assert response.status_code == 422 and "guard_min_points" in _detail(response)
 
 
+def detect_over_grpc(weights, request: grasp_pb2.GraspRequest) -> grasp_pb2.GraspResponse:
+    """One DetectGrasps call to a fresh service's gRPC server on loopback."""
+
+    async def call():
+        service = GraspService(Settings(weights=weights))
+        service.warm_up()
+        server, port = await start_grpc_server(service, "127.0.0.1", 0)
+        try:
+            async with grpc.aio.insecure_channel(f"127.0.0.1:{port}") as channel:
+                return await grasp_pb2_grpc.GraspsStub(channel).DetectGrasps(request)
+        finally:
+            await server.stop(0)
+            service.close()
+
+    return asyncio.run(call())
+
+
 def test_refinement_through_json_multipart_and_grpc(client, weights, view):
     """options.refine: each grasp carries whether it was fitted, its contacts and its quality, and
     the stage its timing; the same option through every encoding."""
@@ -299,23 +316,11 @@ def test_refinement_through_json_multipart_and_grpc(client, weights, view):
     form = {"intrinsics": json.dumps(body["intrinsics"]), "options": json.dumps(body["options"])}
     assert "refine" in client.post("/grasps", files=files, data=form).json()["timings_ms"]
 
-    async def over_grpc():
-        service = GraspService(Settings(weights=weights))
-        service.warm_up()
-        server, port = await start_grpc_server(service, "127.0.0.1", 0)
-        request = grasp_pb2.GraspRequest(
-            depth=png_bytes(view.depth_image), intrinsics=grasp_pb2.Intrinsics(**intrinsics_json(view)),
-            options=grasp_pb2.Options(num_points=2048, refine=True),
-        )  # fmt: skip
-        try:
-            async with grpc.aio.insecure_channel(f"127.0.0.1:{port}") as channel:
-                response = await grasp_pb2_grpc.GraspsStub(channel).DetectGrasps(request)
-        finally:
-            await server.stop(0)
-            service.close()
-        return response
-
-    response = asyncio.run(over_grpc())
+    request = grasp_pb2.GraspRequest(
+        depth=png_bytes(view.depth_image), intrinsics=grasp_pb2.Intrinsics(**intrinsics_json(view)),
+        options=grasp_pb2.Options(num_points=2048, refine=True),
+    )  # fmt: skip
+    response = detect_over_grpc(weights, request)
     assert "refine" in response.timings_ms
     assert all(g.HasField("refined") and (len(g.contacts) == 6) == g.refined for g in response.grasps)
 
@@ -354,3 +359,32 @@ def test_schemathesis_finds_no_server_error(api_schema):
         check()
     assert len(calls) > 30, "schemathesis generated too few cases to mean anything"
     assert not failures, failures
+
+
+def test_a_pointcloud2_through_json_multipart_and_grpc(client, weights, view):
+    """The camera's PointCloud2, as rosbridge sends it and as ROS 1 bytes, gets the same grasps
+    as the same points in .npy; a bad message is a 422 naming the message's field."""
+    from tests.service.test_pointcloud2 import message, ros1_bytes, rosbridge_json
+
+    points = view.points.astype(np.float32)
+    msg = message(points, view.colors, height=1)
+    reference = client.post("/grasps", json={"points": b64(npy_bytes(np.column_stack([points, view.colors]).astype(np.float32))), "options": {"num_points": 2048}})
+    assert reference.status_code == 200, reference.text
+    expected = [g["translation"] for g in reference.json()["grasps"]]
+    as_json = client.post("/grasps", json={"points": b64(rosbridge_json(msg)), "points_format": "pointcloud2_json", "options": {"num_points": 2048}})
+    assert as_json.status_code == 200, as_json.text
+    np.testing.assert_allclose([g["translation"] for g in as_json.json()["grasps"]], expected, atol=1e-5)
+    form = {"points_format": "pointcloud2", "options": json.dumps({"num_points": 2048})}
+    multipart = client.post("/grasps", files={"points": ("cloud.bin", ros1_bytes(msg), "application/octet-stream")}, data=form)
+    assert multipart.status_code == 200, multipart.text
+    np.testing.assert_allclose([g["translation"] for g in multipart.json()["grasps"]], expected, atol=1e-5)
+    truncated = {**msg, "data": msg["data"][:100]}
+    refused = client.post("/grasps", json={"points": b64(rosbridge_json(truncated)), "points_format": "pointcloud2_json"})
+    assert refused.status_code == 422 and refused.json()["detail"]["field"] == "points.data", refused.text
+    unknown = client.post("/grasps", json={"points": b64(ros1_bytes(msg)), "points_format": "las"})
+    assert unknown.status_code == 422 and "points_format" in unknown.text
+    nameless = client.post("/grasps", files={"points": ("cloud.xyz", b"1 2 3", "application/octet-stream")})
+    assert nameless.status_code == 422 and nameless.json()["detail"]["field"] == "points_format"
+    request = grasp_pb2.GraspRequest(points=ros1_bytes(msg), points_format="pointcloud2", options=grasp_pb2.Options(num_points=2048))
+    response = detect_over_grpc(weights, request)
+    np.testing.assert_allclose([list(g.translation) for g in response.grasps], expected, atol=1e-5)

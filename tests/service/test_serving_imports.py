@@ -19,7 +19,7 @@ from model.geometry.camera import Intrinsics
 from service.app import create_app
 from service.core import Settings
 
-stored = np.load("tests/data/sample/scene_000000_view_00.npz")
+stored = np.load("model/data/sample/scene_000000_view_00.npz")
 fx, fy, cx, cy, width, height = stored["intrinsics"]
 intrinsics = Intrinsics(fx, fy, cx, cy, int(width), int(height))
 body = rgbd_request(stored["depth_image"], stored["color_image"], intrinsics, GraspOptions(num_points=2048))

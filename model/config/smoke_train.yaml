@@ -1,5 +1,5 @@
-# A few steps on the committed sample (tests only).
-train: [tests/data/sample]
+# A few steps on the committed sample (the tests and `python -m model.evaluation --small`).
+train: [model/data/sample]
 num_points: 2048
 batch_size: 3
 steps: 1000

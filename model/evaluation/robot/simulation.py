@@ -1,7 +1,7 @@
 """The simulated robot experiment (the paper's Table IV): clear a table of novel objects, grasp by grasp.
 
 ``SimulatedGripper`` is a small documented PyBullet body built from the project's gripper geometry
-(``model/config/gripper_graspnet.yaml``): the palm is the base, moved by a fixed constraint, and
+(``model/config/grippers/graspnet.yaml``): the palm is the base, moved by a fixed constraint, and
 the two fingers are prismatic links that close along the grasp frame's y axis under a force limit.
 Its frame is the GraspNet grasp frame, so a grasp's pose places it directly; the fingers are
 ``max_depth`` long, so the body sits (depth - max_depth) along the approach from t.
@@ -31,7 +31,7 @@ from scipy.spatial.transform import Rotation
 from model.data.objects import ObjectSpec, scaled_mesh, usable_objects
 from model.data.render import random_albedos, render, sample_viewpoint
 from model.data.scenes import PhysicsExploded, TableSimulation, drop_objects
-from model.evaluation.methods import Frame, Method
+from model.evaluation.peers import Frame, Method
 from model.evaluation.records import CsvLog
 from model.geometry.camera import D435_NOMINAL, Intrinsics
 from model.geometry.grasp import GraspSet

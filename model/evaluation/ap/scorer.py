@@ -23,8 +23,8 @@ from scipy.ndimage import map_coordinates
 from scipy.spatial import cKDTree
 
 from model.data.quality import minimum_friction
-from model.evaluation.ap import FRICTIONS, TOP_K
-from model.evaluation.scene_model import SceneModel, object_sdf
+from model.evaluation.ap.precision import FRICTIONS, TOP_K
+from model.evaluation.ap.scene_model import SceneModel, object_sdf
 from model.geometry.boxes import points_in_gripper
 from model.geometry.frames import invert_transform, transform_directions, transform_points
 from model.geometry.grasp import GraspSet

@@ -17,7 +17,7 @@ The package's network was trained on mean-centred clouds in a z-up table frame (
 scenes are), and in the camera frame it saturates; ``predict`` therefore takes the camera pose,
 runs the network in the table frame and brings the grasps back. Its grasps have approach = z and
 closing = x with the origin at the gripper base; they are converted to the GraspNet frame through
-``clients.conventions.graspnet_from_z_approach``. Its width head predicts the object's thickness at the
+``model.geometry.frames.graspnet_from_z_approach``. Its width head predicts the object's thickness at the
 contact (1-3 cm here), not an opening: as Contact-GraspNet's own robot code does, the Panda opens
 fully (8 cm) to execute, and that is the width the grasps are scored with.
 """
@@ -27,12 +27,13 @@ from __future__ import annotations
 import sys
 import types
 from importlib.resources import files
+from pathlib import Path
 
 import numpy as np
 import torch
 
-from clients.conventions import graspnet_from_z_approach
-from model.geometry.frames import invert_transform, transform_points
+from model.evaluation.peers import Method
+from model.geometry.frames import graspnet_from_z_approach, invert_transform, transform_points
 from model.geometry.grasp import GraspSet
 from model.geometry.gripper import GripperGeometry
 from model.net.pointnet2 import farthest_point_sample
@@ -159,3 +160,9 @@ class ContactGraspNet:
             object_ids=-1,
         )
         return table_grasps.transformed(invert_transform(camera_pose))
+
+
+def build(gripper: GripperGeometry, weights: Path, seed: int) -> Method:
+    """The peers' registry entry (``weights`` unused: the package's own checkpoint)."""
+    network = ContactGraspNet(gripper, seed)
+    return lambda frame: network.predict(frame.observation().points, frame.camera_pose)

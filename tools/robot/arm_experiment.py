@@ -1,9 +1,9 @@
 """The clutter-removal experiment with the simulated Jaco2 arm (issue #13).
 
-    python -m model.evaluation.arm_experiment --out results/arm [--methods sscl,geometric]
+    python -m tools.robot.arm_experiment --out results/arm [--methods sscl,geometric]
         [--scenes 10] [--minutes M] [--picture docs/evaluation/arm_grasp.png]
 
-The piles, layouts and camera are the floating-gripper experiment's (``model.evaluation.simulation``:
+The piles, layouts and camera are the floating-gripper experiment's (``model.evaluation.robot.simulation``:
 the same seeds give the same objects, drop and viewpoint), so the two compare scene by scene. The
 arm stands at the table's -x edge (``ARM_BASE_IN_WORLD``); the camera is a static one on a stand
 (T_base_cam), or with ``--camera hand`` one on the hand (T_tool_cam), the arm looking down at the
@@ -51,19 +51,10 @@ from clients.http import GraspClient
 from clients.jaco2.adapter import AdapterConfig, Calibration, Jaco2Adapter
 from clients.jaco2.kinematics import HOME_JOINTS, inverse_kinematics
 from model.data.scenes import PhysicsExploded, TableSimulation
-from model.evaluation.jaco2_sim import (
-    ATTEMPT_OUTCOMES,
-    GraspSource,
-    SimulatedJaco2,
-    arm_attempt,
-    method_source,
-    service_source,
-    world_from_arm_base,
-)
-from model.evaluation.methods import make_method
+from model.evaluation.peers import METHODS, PEERS, make_method
 from model.evaluation.records import CsvLog
 from model.evaluation.report import PAPER_ROBOT
-from model.evaluation.simulation import (
+from model.evaluation.robot.simulation import (
     ATTEMPT_COLUMNS,
     ExperimentConfig,
     Pile,
@@ -73,7 +64,16 @@ from model.evaluation.simulation import (
     summarize_attempts,
 )
 from model.geometry.frames import invert_transform
-from model.geometry.gripper import load_gripper
+from model.geometry.gripper import add_gripper_option
+from tools.robot.jaco2_sim import (
+    ATTEMPT_OUTCOMES,
+    GraspSource,
+    SimulatedJaco2,
+    arm_attempt,
+    method_source,
+    service_source,
+    world_from_arm_base,
+)
 
 log = logging.getLogger(__name__)
 # The floating experiment's columns, with the outcome and its reason, and the whole attempt's wall time.
@@ -304,10 +304,13 @@ def make_players(
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m model.evaluation.arm_experiment", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(prog="python -m tools.robot.arm_experiment", description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=Path("results/arm"))
-    parser.add_argument("--methods", default="sscl,geometric", help="comma-separated: sscl (through the service), geometric")
+    parser.add_argument(
+        "--methods", default="sscl,geometric", help=f"comma-separated, of {', '.join(METHODS)}; a served one goes through the service"
+    )
     parser.add_argument("--scenes", type=int, default=10, help="scenes per object count")
+    add_gripper_option(parser, "the floating gripper's and the in-process methods' gripper (the served one uses the weights')")
     parser.add_argument("--counts", default="5,8,10")
     parser.add_argument("--minutes", type=float, default=None, help="stop starting scenes after this long; rerun to continue")
     parser.add_argument("--picture", type=Path, default=None, help="save a frame of the first successful grasp here")
@@ -325,28 +328,28 @@ def main(argv: list[str] | None = None) -> int:
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s")
     logging.getLogger("httpx").setLevel(logging.WARNING)  # not a line per request
     methods = [name.strip() for name in args.methods.split(",") if name.strip()]
-    unknown = sorted(set(methods) - {"sscl", "geometric"})
+    unknown = sorted(set(methods) - set(METHODS))
     if unknown:
-        parser.error(f"unknown methods {unknown}; choose from sscl, geometric")
-    if args.target and methods != ["sscl"]:
-        parser.error("--target asks the service for an instance: use it with --methods sscl")
+        parser.error(f"unknown methods {unknown}; choose from {', '.join(METHODS)}")
+    if args.target and not all(PEERS[name].served for name in methods):
+        parser.error("--target asks the service for an instance: use it with served methods only (" + ", ".join(n for n in METHODS if PEERS[n].served) + ")")
     config = ExperimentConfig(object_counts=tuple(int(c) for c in args.counts.split(",")), scenes_per_count=args.scenes)
     deadline = time.monotonic() + 60 * args.minutes if args.minutes else None
     attempts = CsvLog(args.out / "arm_attempts.csv", ARM_COLUMNS)
     with contextlib.ExitStack() as stack:
         sources = {}
         for name in methods:
-            if name == "sscl":
+            if PEERS[name].served:
                 client = stack.enter_context(GraspClient(stack.enter_context(running_service()), timeout=120))
                 sources[name] = service_source(client)
             else:
-                sources[name] = method_source(make_method(name, load_gripper()))
+                sources[name] = method_source(make_method(name, args.gripper))
         run_experiment(attempts, make_players(sources, config, args.picture, args.target, args.camera), config, deadline)
     for (method, count), figures in summarize_arm(attempts.rows()).items():
         print(method, count, {name: round(value, 3) for name, value in figures.items()})
     if args.report is not None:
         floating = floating_rows(args.floating or [Path("docs/evaluation/attempts.csv")])
-        command = "python -m model.evaluation.arm_experiment " + " ".join(argv if argv is not None else sys.argv[1:])
+        command = "python -m tools.robot.arm_experiment " + " ".join(argv if argv is not None else sys.argv[1:])
         partial = args.report.with_suffix(".partial")
         partial.write_text(arm_report(attempts.rows(), floating, command))
         partial.replace(args.report)

@@ -20,7 +20,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from model.evaluation.scene_model import SceneModel, export_dexnet_model
+from model.evaluation.ap.scene_model import SceneModel, export_dexnet_model
 from model.geometry.grasp import GraspSet
 
 REMOVED_NUMPY_ALIASES = {"int": int, "float": float, "bool": bool, "object": object, "str": str, "complex": complex}

@@ -17,10 +17,12 @@ Everything after the seeding works on whole candidate chunks (candidates x nearb
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import open3d as o3d
 
+from model.evaluation.peers import Method
 from model.geometry.frames import grasp_rotation, normalize
 from model.geometry.grasp import GraspSet
 from model.geometry.gripper import GripperGeometry
@@ -128,3 +130,9 @@ def antipodal_grasps(
     result = candidates[keep]
     result.widths, result.scores, result.heights = widths[keep], scores[keep], np.full(int(keep.sum()), gripper.height)
     return result
+
+
+def build(gripper: GripperGeometry, weights: Path, seed: int) -> Method:
+    """The peers' registry entry (``weights`` unused: nothing is learned)."""
+    rng = np.random.default_rng(seed)
+    return lambda frame: antipodal_grasps(frame.observation().points, gripper, rng)

@@ -42,9 +42,9 @@ from clients.jaco2.kinematics import (
 )
 from clients.jaco2.rosbridge import ExecutionAborted
 from clients.schemas import GraspOptions, GraspOut
-from model.evaluation.methods import Frame, Method
+from model.evaluation.peers import Frame, Method
 from model.geometry.frames import invert_transform
-from model.pipeline.grasp_out import grasp_outs
+from service.grasp_out import grasp_outs
 
 LINK_RADIUS = 0.04  # m, the capsules of the arm (the real links are 0.07-0.09 m across)
 LINK_MASS = 0.6  # kg per link; the joints are position-controlled, so masses only shape contacts

@@ -25,11 +25,11 @@ from pathlib import Path
 import numpy as np
 
 from model.data.views import load_view, view_paths
-from model.evaluation.ap import precision_at_k, summarize
-from model.evaluation.methods import Frame, Method
+from model.evaluation.ap.precision import precision_at_k, summarize
+from model.evaluation.ap.scene_model import SceneModel
+from model.evaluation.ap.scorer import label_grasps, select_for_evaluation
+from model.evaluation.peers import Frame, Method
 from model.evaluation.records import CsvLog
-from model.evaluation.scene_model import SceneModel
-from model.evaluation.scorer import label_grasps, select_for_evaluation
 from model.geometry.grasp import GraspSet
 from model.storage import atomic_target
 
@@ -105,7 +105,7 @@ def score_view(task: tuple[str, Path, Path]) -> dict:
     grasps = GraspSet.from_graspnet_array(np.load(prediction, allow_pickle=False))
     scene = SceneModel.from_view(load_view(view_path))
     if scorer == "graspnet":
-        from model.evaluation.graspnet_adapter import graspnet_eval_view
+        from model.evaluation.ap.graspnet_adapter import graspnet_eval_view
 
         evaluated, labels = graspnet_eval_view(grasps, scene)
         fast = label_grasps(evaluated, scene)

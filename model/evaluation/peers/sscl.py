@@ -1,0 +1,58 @@
+"""Ours as peers: the SSCL pipeline, with and without refinement, and the grasp head's trivial baseline.
+
+``sscl_refined`` is the same pipeline with the refinement against the observed surface
+(``model.pipeline.refine``). ``sscl_camera_ray`` is the trivial baseline of the grasp head: the SSCL
+pipeline (same points, instances, graspable and collision probabilities, NMS and re-check) with every
+rotation and width replaced by the trivial predictor of ``model.training.metrics`` (approach along
+the camera ray, closing along camera x, the training-mean width). SSCL beats it only where its grasp
+head has learned.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from model.evaluation.peers import Frame, Method
+from model.geometry.grasp import GraspSet
+from model.geometry.gripper import GripperGeometry
+from model.net.checkpoint import load_network, read_metadata
+from model.pipeline.planner import GraspPlanner, OperatingPoint, PlannerOptions, run_network
+from model.training.metrics import trivial_grasp_axes
+
+
+def _planner(gripper: GripperGeometry, weights: Path) -> GraspPlanner:
+    return GraspPlanner(load_network(weights), gripper, operating_point=OperatingPoint.from_metadata(read_metadata(weights)))
+
+
+def _plan(planner: GraspPlanner, options: PlannerOptions) -> Method:
+    return lambda frame: planner.plan(frame.observation(), options).grasps
+
+
+def build(gripper: GripperGeometry, weights: Path, seed: int) -> Method:
+    # More grasps than the service's default, so that the evaluation's own NMS and top-k do the
+    # cut; the weights' calibrated operating point.
+    return _plan(_planner(gripper, weights), PlannerOptions(max_grasps=100, seed=seed))
+
+
+def build_refined(gripper: GripperGeometry, weights: Path, seed: int) -> Method:
+    return _plan(_planner(gripper, weights), PlannerOptions(max_grasps=100, seed=seed, refine=True))
+
+
+def build_camera_ray(gripper: GripperGeometry, weights: Path, seed: int) -> Method:
+    planner = _planner(gripper, weights)
+    options = PlannerOptions(max_grasps=100, seed=seed)
+    width = read_metadata(weights).get("train_width_mean_m") or 0.05
+
+    def camera_ray(frame: Frame) -> GraspSet:
+        observation, rng = frame.observation(), np.random.default_rng(options.seed)
+        support = planner.support(observation, options, rng)
+        cloud, features = planner.prepare(observation, options, rng, support)
+        output = run_network(planner.network, [cloud], [features], planner.device)[0]
+        approach, closing = trivial_grasp_axes(cloud.points)
+        output = replace(output, approach=approach, closing=closing, width=np.full_like(output.width, width))
+        return planner.finish(cloud, output, options, support=support).grasps
+
+    return camera_ray

@@ -1,0 +1,1 @@
+"""The floating-gripper grasping experiment (the paper's Table IV) in PyBullet."""
