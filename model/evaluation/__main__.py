@@ -24,6 +24,7 @@ from model.evaluation.records import CsvLog, append_json_line, read_json_lines
 from model.evaluation.report import write_report
 from model.evaluation.robot import simulation
 from model.geometry.gripper import add_gripper_option
+from model.net.checkpoint import BUNDLED_WEIGHTS
 
 log = logging.getLogger("model.evaluation")
 SMOKE_CONFIG = Path(__file__).resolve().parents[1] / "config" / "smoke_train.yaml"
@@ -48,6 +49,9 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
     )
     parser.add_argument("--workers", type=int, default=2)
     add_gripper_option(parser, "the gripper the methods plan for (graspnetAPI's scorer keeps its own)")
+    parser.add_argument(
+        "--weights", type=Path, default=BUNDLED_WEIGHTS, help="the SSCL methods' weights (a candidate before it is bundled; default: the bundled ones)"
+    )
     parser.add_argument("--ablation-steps", type=int, default=300, help="training budget of every ablation variant (0: skip)")
     parser.add_argument("--ablation-scenes", type=int, default=30, help="scenes per split (1 view each) to score ablations on")
     parser.add_argument("--sim-scenes", type=int, default=10, help="simulated scenes per object count (0: skip)")
@@ -122,7 +126,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     started, started_at = time.monotonic(), time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
     gripper = args.gripper
-    predictors = {name: make_method(name, gripper) for name in methods}
+    predictors = {name: make_method(name, gripper, weights=args.weights) for name in methods}
     if "ap" in stages:
         benchmark.predict(out, view_sets, predictors)
         for scorer in scorers:
@@ -163,6 +167,7 @@ def main(argv: list[str] | None = None) -> int:
                 f"{v.split}: {len(v.paths)} views of {len({p.name.split('_view_')[0] for p in v.paths})} scenes" for v in view_sets
             ),
             "machine": "2 CPU cores, no GPU",
+            "SSCL weights": str(args.weights),
         },
         "ablation_budget": f"Budget: every variant trained from scratch for {'/'.join(map(str, budgets))} steps (batch and points of `{base_config.name}`), "
         f"on the same views; scored on {'/'.join(map(str, scored))} views (1 per scene).",

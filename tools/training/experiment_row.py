@@ -1,6 +1,6 @@
 """Append one training run's row to docs/training/experiments.csv (the experiment log).
 
-python scripts/experiment_row.py --run runs/proxy_multi --name multi --budget-minutes 10 --command "..."
+python tools/training/experiment_row.py --run runs/proxy_multi --name multi --budget-minutes 10 --command "..."
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """Fast-scorer AP of proxy runs on the proxy's held-out views (the recipe choice, docs/TRAINING.md).
 
-    python scripts/proxy_ap.py --runs multi single normals norotate [--scenes 20] [--out results/proxy_ap]
+    python tools/training/proxy_ap.py --runs multi single normals norotate [--scenes 20] [--out results/proxy_ap]
 
 Each run's ``runs/proxy_<name>/weights.safetensors`` is planned with at the default operating
 point (the proxies have no calibrated one) on the first view of each of the first ``--scenes``

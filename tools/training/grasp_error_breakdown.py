@@ -2,8 +2,8 @@
 views (held-out or training ones: a model that is as wrong on the views it trained on underfits),
 and the closing error by how far the approach is from every candidate.
 
-    .venv/bin/python scripts/grasp_error_breakdown.py --weights model/weights/sscl.safetensors --views data/seen --count 20
-    .venv/bin/python scripts/grasp_error_breakdown.py --weights model/weights/sscl.safetensors --views data/train --count 20
+    .venv/bin/python tools/training/grasp_error_breakdown.py --weights model/weights/sscl.safetensors --views data/seen --count 20
+    .venv/bin/python tools/training/grasp_error_breakdown.py --weights model/weights/sscl.safetensors --views data/train --count 20
 
 (docs/TRAINING.md quotes it for the weights bundled at b0ca2b4.)
 

@@ -2,9 +2,9 @@
 ``network.choice_radius_deg`` values (0 = the largest bin) and, for weights with normal features,
 ``network.normal_prior`` values (0 = none), on the same views.
 
-    .venv/bin/python scripts/choice_radius_sweep.py --weights runs/finetune_closing_bins/weights.safetensors \
+    .venv/bin/python tools/training/choice_radius_sweep.py --weights runs/finetune_closing_bins/weights.safetensors \
         --val data/seen --views 40 --radii 0,15,20,25,30
-    .venv/bin/python scripts/choice_radius_sweep.py --weights runs/finetune_normals/weights.safetensors \
+    .venv/bin/python tools/training/choice_radius_sweep.py --weights runs/finetune_normals/weights.safetensors \
         --val data/similar --views 40 --radii 20 --normal-priors 0,2,4,8,16 --refine false,true
 
 Prints a markdown table (docs/TRAINING.md quotes it). The weights are not changed.

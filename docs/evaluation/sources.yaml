@@ -1,0 +1,84 @@
+# Where each figure of docs/RESULTS.md comes from: the data files, the command that wrote them and
+# the commit they were made with. `python -m model.evaluation.results` writes the page from these
+# files; tests/evaluation/test_results.py fails when the page is stale. A new evaluation: commit its
+# small CSV files under docs/evaluation/<name>/, then point an entry here at them.
+- kind: ap
+  title: AP on the classic views (seen / similar / novel)
+  about: >-
+    GraspNet-1Billion's AP (graspnetAPI's eval_grasp) on this project's synthetic views of the classic
+    world, 30 scenes x 2 views per split; docs/EVALUATION.md describes the benchmark. The rows come
+    from two runs on the same views (the peers' from the issue #7 evaluation). The paper's figures
+    are on GraspNet-1Billion, another benchmark: SSCL 36.55 / 28.36 / 14.01.
+  splits: [seen, similar, novel]
+  rows:
+    - method: sscl
+      label: sscl (bundled weights)
+      scores: docs/evaluation/issue15/normal_prior/scores_graspnet.csv
+      command: python -m model.evaluation --out results/eval20 --scenes 30 --views-per-scene 2 --methods sscl --scorer fast --stages ap --ablation-steps 0 --sim-scenes 0
+      commit: 711096f
+    - method: geometric
+      label: antipodal baseline
+      scores: docs/evaluation/scores_graspnet.csv
+      command: python -m model.evaluation --out results/eval --scenes 30 --views-per-scene 2 --stages ap
+      commit: 4fa60b3
+    - method: contact_graspnet
+      label: Contact-GraspNet
+      scores: docs/evaluation/scores_graspnet.csv
+      command: python -m model.evaluation --out results/eval --scenes 30 --views-per-scene 2 --stages ap
+      commit: 4fa60b3
+- kind: ap
+  title: AP on the wild views (held-out families, supports, cameras and sensors)
+  about: >-
+    The same AP on 60 views of the `wild` split (docs/DATA.md: held-out object families, bins and
+    large tables, pedestals, far cameras, noiseless and ToF sensors), every method in one run.
+    graspnetAPI's scorer resamples its object points here: differences under about 0.4 AP are noise.
+  splits: [wild]
+  rows:
+    - method: sscl
+      label: sscl (bundled weights, no support guard)
+      scores: docs/evaluation/wild/scores_graspnet.csv
+      command: python -m model.evaluation --out results/wild --data data --splits wild --scenes 30 --views-per-scene 2 --methods sscl,geometric,contact_graspnet --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0
+      commit: 5a5aacd
+    - method: geometric
+      label: antipodal baseline
+      scores: docs/evaluation/wild/scores_graspnet.csv
+      command: (the same run)
+      commit: 5a5aacd
+    - method: contact_graspnet
+      label: Contact-GraspNet
+      scores: docs/evaluation/wild/scores_graspnet.csv
+      command: (the same run)
+      commit: 5a5aacd
+- kind: world
+  title: Where the grasps land on the wild views
+  about: >-
+    Per view, the share of a method's best 50 grasps that have an object point between the jaws, and
+    the share of the support and background points the SSCL segmentation head labels object
+    (model.evaluation.world_figures); means over the views of the AP run above.
+  files: [docs/evaluation/wild/world_figures.csv]
+  command: python -m model.evaluation.world_figures --out results/wild --data data --splits wild
+  commit: 5a5aacd
+- kind: card
+  title: The model card's held-out views
+  about: >-
+    78 held-out views of `data/seen` (new scenes, training objects) at 20,000 points
+    (model/weights/MODEL_CARD.md has the rest). Angles in degrees against the point's nearest
+    candidate grasp; the trivial predictor approaches along the camera ray; the normal rule against
+    the estimated surface normal.
+  points: 20000
+  files: [model/weights/validation.json]
+  command: python -m model.training.card --run runs/finetune_normals --val data/seen --val-views 78 --choice-radius-deg 20 --normal-prior 8 --refine-approach
+  commit: 711096f
+- kind: robot
+  title: Simulated robot (clearing piles of novel objects)
+  about: >-
+    PyBullet, 10 scenes per object count, the same piles for every method; success = lifted and still
+    held, completion = objects removed / objects placed (docs/EVALUATION.md). The arm rows drive the
+    client's adapter on a simulated j2n6s300. The sscl rows are of the weights of each experiment's
+    time, not the bundled ones: issue #7's for the floating gripper, cdfd308's for the arm.
+  experiments:
+    docs/evaluation/attempts.csv: floating gripper
+    docs/evaluation/arm/arm_attempts.csv: Jaco2 arm
+  files: [docs/evaluation/attempts.csv, docs/evaluation/arm/arm_attempts.csv]
+  command: python -m model.evaluation --out results/eval --stages simulation --sim-scenes 10; python -m tools.robot.arm_experiment --out results/arm10 --methods sscl,geometric --scenes 10
+  commit: 319205d

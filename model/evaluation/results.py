@@ -1,0 +1,156 @@
+"""docs/RESULTS.md, the one place for the project's figures, written from the committed data files.
+
+    python -m model.evaluation.results           # rewrite docs/RESULTS.md
+    python -m model.evaluation.results --check   # exit 1 when the page is stale against its sources
+
+``docs/evaluation/sources.yaml`` names, per section, the data files, the command that wrote them and
+the commit it ran at. The page is computed from those files only (per-view AP rows, the model
+card's validation JSON, the world figures' rows, the robot experiments' attempts), so a figure can
+neither drift from its data nor appear twice. A test runs ``--check``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+import sys
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from model.evaluation.robot.simulation import summarize_attempts
+
+ROOT = Path(__file__).resolve().parents[2]
+SOURCES = Path("docs/evaluation/sources.yaml")
+PAGE = Path("docs/RESULTS.md")
+AP_COLUMNS = ("AP", "AP0.8", "AP0.4")
+CARD_FIGURES = (  # (figure, its trivial baseline, the normal rule's), as model.training.metrics names them
+    ("graspable_precision_at_recall_0.5", None, None),
+    ("collision_accuracy", None, None),
+    ("instance_ari", None, None),
+    ("approach_error_nearest_median_deg", "baseline_approach_error_nearest_median_deg", "baseline_normal_approach_error_nearest_median_deg"),
+    ("closing_error_nearest_median_deg", "baseline_closing_error_nearest_median_deg", "baseline_normal_closing_error_nearest_median_deg"),
+    ("width_error_mean_mm", "baseline_width_error_mean_mm", None),
+)
+
+
+def _rows(path: Path) -> list[dict[str, str]]:
+    with open(ROOT / path, newline="") as stream:
+        return list(csv.DictReader(stream))
+
+
+def _number(value: float, digits: int = 2) -> str:
+    return "–" if value is None or (isinstance(value, float) and math.isnan(value)) else f"{value:.{digits}f}"
+
+
+def _provenance(entry: dict) -> list[str]:
+    files = ", ".join(f"`{path}`" for path in entry["files"])
+    return [f"Command: `{entry['command']}`", "", f"Commit: `{entry['commit']}`; data: {files}.", ""]
+
+
+def _table(header: list[str], rows: list[list[str]]) -> list[str]:
+    return ["| " + " | ".join(header) + " |", "|" + "---|" * len(header), *("| " + " | ".join(row) + " |" for row in rows), ""]
+
+
+def ap_section(entry: dict) -> list[str]:
+    """Mean AP over the views of each method and split (the mean of the per-view AP rows is the
+    benchmark's AP: every view's Precision@k matrix has the same shape)."""
+    splits = entry["splits"]
+    header = ["method", *(f"{split} {column}" for split in splits for column in AP_COLUMNS), "views", "commit"]
+    rows = []
+    for row in entry["rows"]:
+        scores = [r for r in _rows(Path(row["scores"])) if r["method"] == row["method"]]
+        cells, views = [], []
+        for split in splits:
+            mine = [r for r in scores if r["split"] == split]
+            views.append(str(len(mine)))
+            cells += [_number(float(np.mean([float(r[c]) for r in mine])) if mine else float("nan")) for c in AP_COLUMNS]
+        rows.append([row.get("label", row["method"]), *cells, "/".join(views), f"`{row['commit']}`"])
+    lines = [f"## {entry['title']}", "", entry["about"], ""]
+    lines += _table(header, rows)
+    for row in entry["rows"]:
+        lines.append(f"- {row.get('label', row['method'])}: `{row['command']}` (`{row['scores']}`)")
+    return [*lines, ""]
+
+
+def world_section(entry: dict) -> list[str]:
+    rows = _rows(Path(entry["files"][0]))
+    figures: dict[str, dict[str, list[float]]] = defaultdict(lambda: defaultdict(list))
+    for row in rows:
+        for name in ("top50_on_object", "background_as_object"):
+            if row[name] not in ("", "nan"):
+                figures[row["method"]][name].append(float(row[name]))
+    table = [
+        [
+            method,
+            _number(100 * np.mean(values["top50_on_object"]), 1) if values["top50_on_object"] else "–",
+            _number(100 * np.mean(values["background_as_object"]), 1) if values["background_as_object"] else "–",
+            str(len(values["top50_on_object"])),
+        ]
+        for method, values in figures.items()
+    ]
+    header = ["method", "best 50 with an object between the jaws, %", "support and background labelled object, %", "views"]
+    return [f"## {entry['title']}", "", entry["about"], "", *_table(header, table), *_provenance(entry)]
+
+
+def card_section(entry: dict) -> list[str]:
+    values = json.loads((ROOT / entry["files"][0]).read_text())[str(entry["points"])]
+    table = [[name, _number(values[name], 3), _number(values.get(trivial), 3) if trivial else "", _number(values.get(normal), 3) if normal else ""]
+             for name, trivial, normal in CARD_FIGURES]  # fmt: skip
+    header = ["figure", "bundled weights", "trivial predictor", "normal rule"]
+    return [f"## {entry['title']}", "", entry["about"], "", *_table(header, table), *_provenance(entry)]
+
+
+def robot_section(entry: dict) -> list[str]:
+    table = []
+    for path in entry["files"]:
+        for (method, count), figures in summarize_attempts(_rows(Path(path))).items():
+            table.append([entry["experiments"][path], method, str(count), str(figures["scenes"]), str(figures["attempts"]),
+                          _number(100 * figures["success_rate"], 1), _number(100 * figures["completion_rate"], 1)])  # fmt: skip
+    header = ["experiment", "method", "objects", "scenes", "attempts", "success %", "completion %"]
+    return [f"## {entry['title']}", "", entry["about"], "", *_table(header, table), *_provenance(entry)]
+
+
+SECTIONS = {"ap": ap_section, "world": world_section, "card": card_section, "robot": robot_section}
+
+
+def render(sources: Path = SOURCES) -> str:
+    entries = yaml.safe_load((ROOT / sources).read_text())
+    lines = [
+        "# Results",
+        "",
+        f"Every figure of the project, once, with the command and commit that made it. Written by "
+        f"`python -m model.evaluation.results` from the files `{sources}` names; do not edit by hand.",
+        "",
+    ]
+    for entry in entries:
+        if entry["kind"] not in SECTIONS:
+            raise ValueError(f"{sources}: unknown section kind {entry['kind']!r}; one of {sorted(SECTIONS)}")
+        lines += SECTIONS[entry["kind"]](entry)
+    return "\n".join(lines).rstrip() + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m model.evaluation.results", description=__doc__.splitlines()[0])
+    parser.add_argument("--check", action="store_true", help="exit 1 when the page differs from what its sources give")
+    args = parser.parse_args(argv)
+    page = render()
+    target = ROOT / PAGE
+    if args.check:
+        if not target.exists() or target.read_text() != page:
+            print(f"{PAGE} is stale against {SOURCES}: run python -m model.evaluation.results", file=sys.stderr)
+            return 1
+        return 0
+    partial = target.with_suffix(".partial")
+    partial.write_text(page)
+    partial.replace(target)
+    print(f"wrote {PAGE}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
