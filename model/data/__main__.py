@@ -186,10 +186,11 @@ def bench(args: argparse.Namespace) -> int:
 
 
 def sample(args: argparse.Namespace) -> int:
-    """The small committed sample (model.SAMPLE_VIEWS): a fixed test scene of the seen split, 3 views."""
+    """The small committed samples: a fixed test scene of the seen split, 3 views at 640 x 480
+    (model.SAMPLE_VIEWS), or 2 at 1280 x 720 for the benchmark (model.SAMPLE_VIEWS_1280X720)."""
     out = Path(args.out)
     with tempfile.TemporaryDirectory() as scratch:
-        config = GenerationConfig(split="seen", scenes=1, views=3, seed=2026, resolution="640x480", min_objects=6)
+        config = GenerationConfig(split="seen", scenes=1, views=args.views, seed=2026, resolution=args.resolution, min_objects=6)
         manifest = SceneGenerator(config, scratch, args.cache, args.gripper).generate(0)
         out.mkdir(parents=True, exist_ok=True)
         for name in manifest["views"]:
@@ -258,6 +259,8 @@ def main(argv: list[str] | None = None) -> int:
 
     smp = commands.add_parser("sample", help="regenerate the committed sample views", parents=[labelled])
     smp.add_argument("--out", type=Path, default=Path("model/data/sample"))
+    smp.add_argument("--resolution", choices=sorted(RESOLUTIONS), default="640x480")
+    smp.add_argument("--views", type=int, default=3)
     smp.add_argument("--cache", type=Path, default=DEFAULT_CACHE)
     smp.set_defaults(run=sample)
 

@@ -182,7 +182,7 @@ def test_fused_network_matches_eager(gripper, sample_view):
 
 
 def test_mean_shift_of_degenerate_embeddings_gives_one_cluster_instead_of_failing():
-    # found by scripts/bench_worst_case.py: a 4K frame of noise left no mode with support
+    # found by tools/bench/worst_case.py: a 4K frame of noise left no mode with support
     embeddings = np.full((500, 16), np.nan, dtype=np.float32)
     labels, modes = mean_shift(embeddings)
     assert labels.shape == (500,) and np.all(labels == 0) and modes.shape == (1, 16)

@@ -1,7 +1,7 @@
 """Worst-case cost of one request (issue #11): CPU time, wall time and peak memory of the largest
 requests the service accepts, beside a typical one, each in a fresh process (peak RSS is per process).
 
-    .venv/bin/python scripts/bench_worst_case.py [--runs 3]
+    .venv/bin/python -m tools.bench.worst_case [--runs 3]
 
 Cases: the committed sample view (640 x 480, 20,000 points); RGB-D at the pixel budget (3840 x 2160,
 the largest options: 50,000 points, 1,000 grasps); a cloud at the point budget (2,000,000 points).
@@ -17,7 +17,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 CASE = """
 import asyncio, io, json, resource, sys, time
 import numpy as np

@@ -1,7 +1,7 @@
 """Bounded load test against a running service on loopback (a benchmark, not a test).
 
-    python -m service.loadtest --url http://127.0.0.1:8000 --clients 8 --seconds 30
-    python -m service.loadtest --mode mixed --clients 4 --seconds 600     # the soak
+    python -m tools.bench.loadtest --url http://127.0.0.1:8000 --clients 8 --seconds 30
+    python -m tools.bench.loadtest --mode mixed --clients 4 --seconds 600     # the soak
 
 ``scenes``: each client posts the committed sample views in turn (distinct payloads, so the scene
 cache does not answer for the model). ``mixed``: each client cycles through a valid scene, a
@@ -86,7 +86,7 @@ def hostile_cases(body: dict) -> list[HostileCase]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m service.loadtest", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(prog="python -m tools.bench.loadtest", description=__doc__.splitlines()[0])
     parser.add_argument("--url", default="http://127.0.0.1:8000")
     parser.add_argument("--mode", choices=("scenes", "mixed"), default="scenes")
     parser.add_argument("--clients", type=int, default=8)

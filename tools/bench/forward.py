@@ -1,6 +1,6 @@
 """Forward and training-step timing of the SSCL network on this machine (medians of several runs).
 
-    python scripts/bench_forward.py [--points 20000] [--runs 7] [--decode-points 1024] [--profile] [--flops]
+    python -m tools.bench.forward [--points 20000] [--runs 7] [--decode-points 1024] [--profile] [--flops]
 
 The training step (forward, the real losses, backward, Adam) is timed on the committed sample at
 batch B x N points, with every point decoded and with ``--decode-points`` decoded per view,

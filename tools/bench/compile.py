@@ -1,6 +1,6 @@
 """Eager vs torch.compile forward at 20,000 points (same process, same input; median of runs).
 
-python scripts/bench_compile.py [--weights model/weights/sscl.safetensors]
+python -m tools.bench.compile [--weights model/weights/sscl.safetensors]
 """
 
 import argparse

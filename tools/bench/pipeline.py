@@ -1,0 +1,227 @@
+"""The pipeline's benchmark: RGB-D frame to grasps, in-process and through the HTTP service, beside
+Contact-GraspNet's CPU port on the same frames, all in one run (a benchmark, not a test).
+
+    python -m tools.bench.pipeline [--weights PATH] [--runs 5] [--points 20000] [--http] [--reference]
+        [--views DIR ...] [--out bench.json]
+
+For each view folder (default: the committed 640 x 480 sample and the two 1280 x 720 views,
+``model.SAMPLE_VIEWS`` and ``model.SAMPLE_VIEWS_1280X720``) it prints the median and p90 of each
+pipeline stage over every (view, run) and the wall time RGB-D in -> grasps out. ``--http`` serves the
+same weights on loopback (uvicorn, one worker) and times ``POST /grasps`` as JSON and as multipart,
+client-side wall and the server's own total. ``--reference`` times Contact-GraspNet
+(``model.evaluation.peers``) on the same frames and prints our in-process median as a ratio of its
+own. Then clustering and NMS the paper's way on the same network outputs (scikit-learn MeanShift and
+the plain-loop pose-NMS), and the process's peak RSS. The first line states the machine.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import json
+import logging
+import os
+import platform
+import resource
+import socket
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+from sklearn.cluster import MeanShift
+
+from model import SAMPLE_VIEWS, SAMPLE_VIEWS_1280X720
+from model.data.views import View, load_view, view_paths
+from model.geometry.gripper import gripper_from_metadata, load_gripper
+from model.net.checkpoint import BUNDLED_WEIGHTS, load_network, read_metadata
+from model.net.network import SSCLNet
+from model.pipeline.nms import pose_nms, pose_nms_reference
+from model.pipeline.observation import Observation
+from model.pipeline.planner import GraspPlanner, PlannerOptions, group_instances, run_network, select_grasps
+
+STAGES = ("support", "prepare", "forward", "cluster", "nms", "refine", "recheck", "total")
+
+
+def machine() -> str:
+    """Cores and CPU model, as the figures must be read against them."""
+    model_name = platform.processor() or "unknown CPU"
+    with contextlib.suppress(OSError):
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                model_name = line.split(":", 1)[1].strip()
+                break
+    return f"{os.cpu_count()} cores, {model_name}, torch {torch.__version__}, {torch.get_num_threads()} threads"
+
+
+def _stats(values: list[float]) -> dict[str, float]:
+    return {"median_ms": float(np.median(values)), "p90_ms": float(np.percentile(values, 90)), "count": len(values)}
+
+
+def in_process(planner: GraspPlanner, views: list[View], options: PlannerOptions, runs: int) -> dict[str, list[float]]:
+    observations = [Observation.from_rgbd(v.depth_metres, v.color_image, v.intrinsics) for v in views]
+    planner.plan(observations[0], options)  # warm-up
+    timings: dict[str, list[float]] = {}
+    for _ in range(runs):
+        for observation in observations:
+            started = time.perf_counter()
+            result = planner.plan(observation, options)
+            timings.setdefault("wall", []).append(1000 * (time.perf_counter() - started))
+            for stage, value in result.timings.items():
+                timings.setdefault(stage, []).append(value)
+            timings.setdefault("grasps", []).append(len(result.grasps))
+    return timings
+
+
+def paper_way(planner: GraspPlanner, views: list[View], options: PlannerOptions) -> tuple[list[float], list[float]]:
+    """Clustering + NMS, ours against scikit-learn MeanShift + the loop NMS, on the same outputs."""
+    ours, theirs = [], []
+    for view in views:
+        observation, rng = Observation.from_rgbd(view.depth_metres, view.color_image, view.intrinsics), np.random.default_rng(0)
+        cloud, features = planner.prepare(observation, options, rng, planner.support(observation, options, rng))
+        output = run_network(planner.network, [cloud], [features], planner.device)[0]
+        started = time.perf_counter()
+        labels = group_instances(output, options.bandwidth)
+        candidates, _, _ = select_grasps(cloud, output, labels, planner.gripper, options, planner.operating_point)
+        pose_nms(candidates, options.nms_distance, options.nms_angle)
+        ours.append(1000 * (time.perf_counter() - started))
+        started = time.perf_counter()
+        if output.embedding is not None and output.foreground.any():
+            MeanShift(bandwidth=options.bandwidth, bin_seeding=True).fit(output.embedding[output.foreground])
+        pose_nms_reference(candidates, options.nms_distance, options.nms_angle)
+        theirs.append(1000 * (time.perf_counter() - started))
+    return ours, theirs
+
+
+def reference(views: list[View], runs: int, gripper) -> list[float]:
+    """Contact-GraspNet's CPU port on the same frames (its own sampling of 20,000 points)."""
+    from model.evaluation.peers import Frame, make_method
+
+    method = make_method("contact_graspnet", gripper)
+    frames = [Frame.from_view(view) for view in views]
+    method(frames[0])  # warm-up
+    seconds = []
+    for _ in range(runs):
+        for frame in frames:
+            started = time.perf_counter()
+            method(frame)
+            seconds.append(1000 * (time.perf_counter() - started))
+    return seconds
+
+
+@contextlib.contextmanager
+def served(weights: Path):
+    """The service on a free loopback port in this process (uvicorn in a thread)."""
+    import uvicorn
+
+    from service.app import create_app
+    from service.core import Settings
+
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+    server = uvicorn.Server(uvicorn.Config(create_app(Settings(weights=weights)), host="127.0.0.1", port=port, log_level="warning"))
+    thread = threading.Thread(target=server.run, daemon=True)
+    thread.start()
+    url = f"http://127.0.0.1:{port}"
+    import httpx
+
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline:
+        with contextlib.suppress(httpx.HTTPError):
+            if httpx.get(f"{url}/readyz", timeout=2).status_code == 200:
+                break
+        time.sleep(0.2)
+    try:
+        yield url
+    finally:
+        server.should_exit = True
+        thread.join(timeout=30)
+
+
+def over_http(url: str, views: list[View], options: PlannerOptions, runs: int) -> dict[str, list[float]]:
+    """POST /grasps as JSON (base64 PNGs) and as multipart (the PNG files), each view a fresh
+    payload per run (an unseen depth pixel), so the scene cache never answers for the model."""
+    import httpx
+
+    from clients.encoding import png_bytes, rgbd_request
+    from clients.schemas import GraspOptions
+
+    timings: dict[str, list[float]] = {}
+    wire = GraspOptions(num_points=options.num_points)
+    with httpx.Client(base_url=url, timeout=120) as client:
+        for run in range(runs + 1):  # run 0 warms the server up
+            for view in views:
+                depth = view.depth_image.copy()
+                depth[0, 0] = run + 1  # a new payload: the cache hashes the request
+                body = rgbd_request(depth, view.color_image, view.intrinsics, wire).model_dump(mode="json", exclude_none=True)
+                form = {"intrinsics": json.dumps(body["intrinsics"]), "options": json.dumps(body["options"])}
+                depth[0, 1] = run + 1  # and another for the multipart request
+                files = {"depth": ("depth.png", png_bytes(depth), "image/png"), "color": ("color.png", png_bytes(view.color_image), "image/png")}
+                for kind, request in (("json", {"json": body}), ("multipart", {"files": files, "data": form})):
+                    started = time.perf_counter()
+                    response = client.post("/grasps", **request)
+                    wall = 1000 * (time.perf_counter() - started)
+                    response.raise_for_status()
+                    if run:
+                        timings.setdefault(f"http {kind}, client wall", []).append(wall)
+                        timings.setdefault(f"http {kind}, server total", []).append(response.json()["timings_ms"]["total"])
+    return timings
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m tools.bench.pipeline", description=__doc__.splitlines()[0])
+    parser.add_argument("--weights", type=Path, default=BUNDLED_WEIGHTS)
+    parser.add_argument("--views", type=Path, action="append", help="a folder of view files (repeat); default: both committed samples")
+    parser.add_argument("--runs", type=int, default=5)
+    parser.add_argument("--points", type=int, default=20000)
+    parser.add_argument("--threads", type=int, default=2)
+    parser.add_argument("--http", action="store_true", help="also time POST /grasps (JSON and multipart) through the service on loopback")
+    parser.add_argument("--reference", action="store_true", help="also time Contact-GraspNet's CPU port on the same frames")
+    parser.add_argument("--out", type=Path, help="write every figure as JSON here too")
+    args = parser.parse_args(argv)
+    logging.getLogger("httpx").setLevel(logging.WARNING)  # not a line per request
+    torch.set_num_threads(args.threads)
+    if args.weights.is_file():
+        network, label, gripper = load_network(args.weights), str(args.weights), gripper_from_metadata(read_metadata(args.weights))
+    else:
+        network, label, gripper = SSCLNet().eval(), "untrained weights (no checkpoint found)", load_gripper()
+    planner, options = GraspPlanner(network, gripper), PlannerOptions(num_points=args.points)
+    folders = args.views or [folder for folder in (SAMPLE_VIEWS, SAMPLE_VIEWS_1280X720) if view_paths(folder)]
+    report = {"machine": machine(), "weights": label, "points": args.points, "runs": args.runs, "sizes": {}}
+    print(f"machine: {report['machine']}")
+    print(f"weights: {label}; {args.points} points; {args.runs} runs per view")
+    url_context = served(args.weights) if args.http else contextlib.nullcontext()
+    with url_context as url:
+        for folder in folders:
+            views = [load_view(path) for path in view_paths(folder)]
+            size = f"{views[0].intrinsics.width}x{views[0].intrinsics.height}"
+            timings = in_process(planner, views, options, args.runs)
+            if url is not None:
+                timings.update(over_http(url, views, options, args.runs))
+            if args.reference:
+                timings["contact_graspnet"] = reference(views, args.runs, gripper)
+            ours, theirs = paper_way(planner, views, options)
+            timings["cluster + NMS, ours"], timings["cluster + NMS, sklearn + loop"] = ours, theirs
+            print(f"\n{size}: {len(views)} views from {folder}")
+            order = [*STAGES, "wall", *sorted(k for k in timings if k.startswith("http")), "contact_graspnet", "cluster + NMS, ours", "cluster + NMS, sklearn + loop"]
+            report["sizes"][size] = {name: _stats(timings[name]) for name in order if name in timings}
+            for name, figures in report["sizes"][size].items():
+                print(f"{name:34s} median {figures['median_ms']:8.1f} ms   p90 {figures['p90_ms']:8.1f} ms")
+            if args.reference:
+                ratio = np.median(timings["contact_graspnet"]) / np.median(timings["wall"])
+                report["sizes"][size]["contact_graspnet / ours"] = float(ratio)
+                print(f"Contact-GraspNet / ours (in-process wall, medians, same run): {ratio:.2f}x")
+            print(f"grasps per view: median {np.median(timings['grasps']):.0f}")
+    report["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    print(f"peak RSS of this process: {report['peak_rss_mb']:.0f} MB" + (" (the service ran inside it)" if args.http else ""))
+    if args.out is not None:
+        partial = args.out.with_suffix(".partial")
+        partial.write_text(json.dumps(report, indent=1))
+        partial.replace(args.out)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
