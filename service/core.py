@@ -205,19 +205,10 @@ def _to_options(request: GraspRequest) -> PlannerOptions:
     if request.workspace is not None:
         frame = np.asarray(request.camera_pose) if request.workspace.frame == "base" else None
         workspace = Workspace(tuple(request.workspace.lower), tuple(request.workspace.upper), frame)
-    return PlannerOptions(
-        num_points=options.num_points,
-        workspace=workspace,
-        graspable_threshold=options.graspable_threshold,
-        collision_threshold=options.collision_threshold,
-        min_score=options.min_score,
-        max_grasps_per_instance=options.max_grasps_per_instance,
-        max_grasps=options.max_grasps,
-        recheck=options.recheck,
-        refine=options.refine,
-        **({} if options.guard_min_points is None else {"guard_min_points": options.guard_min_points}),
-        up=None if request.camera_pose is None else tuple(camera_up(np.asarray(request.camera_pose)).tolist()),
-    )
+    # The request's options carry the planner's names; an option the request leaves unset keeps the planner's default.
+    named = {name: value for name, value in options.model_dump().items() if not (name == "guard_min_points" and value is None)}
+    up = None if request.camera_pose is None else tuple(camera_up(np.asarray(request.camera_pose)).tolist())
+    return PlannerOptions(**named, workspace=workspace, up=up)
 
 
 def decode_observation(request: GraspRequest, max_pixels: int = DEFAULT_MAX_PIXELS) -> tuple[Observation, np.ndarray | None]:

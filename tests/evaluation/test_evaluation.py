@@ -328,3 +328,18 @@ def test_every_peer_resolves_to_a_builder_and_an_unknown_one_is_named(gripper):
         assert entry.seconds_per_view > 0
     with pytest.raises(ValueError, match="unknown method 'gpd'; choose from sscl, .*geometric"):
         make_method("gpd", gripper)
+
+
+def test_the_antipodal_peer_and_the_scorers_model_points_are_reproducible(gripper, view):
+    """Open3D's RANSAC and surface sampling draw from its own generator; both are seeded, so a rerun
+    of the evaluation gives the same predictions and scores."""
+    from model.evaluation.ap.scene_model import model_points
+    from model.evaluation.peers import Frame, make_method
+
+    frame = Frame.from_view(view)
+    first, second = (make_method("geometric", gripper, seed=3)(frame) for _ in range(2))
+    np.testing.assert_array_equal(first.translations, second.translations)
+    name = str(view.object_names[0])
+    points = model_points(name).copy()
+    model_points.cache_clear()
+    np.testing.assert_array_equal(model_points(name), points)

@@ -85,3 +85,13 @@ def test_bad_cloud_files_name_the_field_and_the_problem(data, points_format, pro
     with pytest.raises(InvalidObservation, match=problem) as raised:
         decode_points(data, points_format)
     assert raised.value.field == "points"
+
+
+def test_every_request_option_is_a_planner_option_of_the_same_name():
+    """The wire's GraspOptions map onto PlannerOptions by name, so a new option cannot be dropped on the way."""
+    from dataclasses import fields
+
+    from clients.schemas import GraspOptions
+    from model.pipeline.planner import PlannerOptions
+
+    assert set(GraspOptions.model_fields) <= {f.name for f in fields(PlannerOptions)}

@@ -68,6 +68,7 @@ def model_points(name: str, voxel: float = MODEL_VOXEL) -> np.ndarray:
     """Surface points of an object, dense-sampled then voxel-downsampled like GraspNet's models."""
     mesh = object_mesh(name)
     count = max(2000, int(mesh.get_surface_area() / voxel**2 * 8))
+    o3d.utility.random.seed(0)  # the same model points in every run and process: the scores are reproducible
     cloud = mesh.sample_points_uniformly(count, use_triangle_normal=False)
     return np.asarray(cloud.voxel_down_sample(voxel).points)
 

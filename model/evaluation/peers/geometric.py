@@ -42,10 +42,11 @@ class AntipodalConfig:
     chunk: int = 128
 
 
-def remove_table(cloud: o3d.geometry.PointCloud) -> np.ndarray:
+def remove_table(cloud: o3d.geometry.PointCloud, rng: np.random.Generator) -> np.ndarray:
     """Indices of the points off the dominant plane."""
     if len(cloud.points) < 100:
         return np.arange(len(cloud.points))
+    o3d.utility.random.seed(int(rng.integers(2**31)))  # Open3D's RANSAC draws from its own generator: seed it from ours
     _, inliers = cloud.segment_plane(distance_threshold=0.006, ransac_n=3, num_iterations=300)
     keep = np.ones(len(cloud.points), dtype=bool)
     keep[inliers] = False
@@ -113,7 +114,7 @@ def antipodal_grasps(
     cloud.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(radius=0.012, max_nn=30))
     cloud.orient_normals_towards_camera_location(np.zeros(3))
     all_points, all_normals = np.asarray(cloud.points), np.asarray(cloud.normals)
-    objects = remove_table(cloud)
+    objects = remove_table(cloud, rng)
     if len(objects) == 0:
         return GraspSet.empty()
     seeds = rng.choice(objects, min(config.seeds, len(objects)), replace=False)
