@@ -40,7 +40,7 @@ from model.geometry.gripper import gripper_from_metadata, load_gripper
 from model.geometry.support import camera_up
 from model.net.checkpoint import BUNDLED_WEIGHTS, load_network, read_metadata
 from model.net.network import parameter_count
-from model.pipeline.observation import InvalidObservation, Observation, Workspace
+from model.pipeline.observation import NO_COLOR_GREY, InvalidObservation, Observation, Workspace
 from model.pipeline.planner import GraspPlanner, OperatingPoint, PlannerOptions, PlanResult
 from service.decoding import DEFAULT_MAX_PIXELS, check_pixels, decode_color, decode_depth, decode_points
 from service.grasp_out import grasp_outs
@@ -223,7 +223,7 @@ def decode_observation(request: GraspRequest, max_pixels: int = DEFAULT_MAX_PIXE
     if request.color is not None:
         color = decode_color(request.color, max_pixels=max_pixels)
     else:
-        color = np.full(depth.shape + (3,), 128, dtype=np.uint8)
+        color = np.full(depth.shape + (3,), NO_COLOR_GREY, dtype=np.uint8)
     if request.camera_pose is not None and not np.all(np.isfinite(request.camera_pose)):
         raise InvalidObservation("camera_pose", "contains NaN or inf")
     return Observation.from_rgbd(depth, color, intrinsics), color

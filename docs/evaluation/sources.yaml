@@ -12,7 +12,17 @@
   splits: [seen, similar, novel]
   rows:
     - method: sscl
-      label: sscl (bundled weights)
+      label: sscl (bundled weights, rerun with the seeded scorer)
+      scores: docs/evaluation/issue23/classic10_bundled/scores_graspnet.csv
+      command: python -m model.evaluation --out results/classic10_bundled --data data --splits seen,similar,novel --scenes 30 --views-per-scene 2 --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0 --methods sscl
+      commit: PENDING
+    - method: sscl
+      label: sscl, varied-world candidate (not bundled)
+      scores: docs/evaluation/issue23/classic23/scores_graspnet.csv
+      command: python -m model.evaluation --out results/classic23 --data data --splits seen,similar,novel --scenes 30 --views-per-scene 2 --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0 --methods sscl --weights model/weights/candidates/varied_height.safetensors
+      commit: PENDING
+    - method: sscl
+      label: sscl (bundled weights, the issue 15 run)
       scores: docs/evaluation/issue15/normal_prior/scores_graspnet.csv
       command: python -m model.evaluation --out results/eval20 --scenes 30 --views-per-scene 2 --methods sscl --scorer fast --stages ap --ablation-steps 0 --sim-scenes 0
       commit: 711096f
@@ -31,33 +41,46 @@
   about: >-
     The same AP on 60 views of the `wild` split (docs/DATA.md: held-out object families, bins and
     large tables, pedestals, far cameras, noiseless and ToF sensors), every method in one run.
-    graspnetAPI's scorer resamples its object points here: differences under about 0.4 AP are noise.
+    The scorer's object points are now sampled with a fixed seed (before: about 0.4 AP of noise between reruns).
   splits: [wild]
   rows:
     - method: sscl
-      label: sscl (bundled weights, no support guard)
-      scores: docs/evaluation/wild/scores_graspnet.csv
-      command: python -m model.evaluation --out results/wild --data data --splits wild --scenes 30 --views-per-scene 2 --methods sscl,geometric,contact_graspnet --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0
-      commit: 5a5aacd
+      label: sscl (bundled weights)
+      scores: docs/evaluation/issue23/wild10_bundled/scores_graspnet.csv
+      command: python -m model.evaluation --out results/wild10_bundled --data data --splits wild --scenes 30 --views-per-scene 2 --methods sscl,geometric,contact_graspnet --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0
+      commit: PENDING
+    - method: sscl
+      label: sscl, varied-world candidate (not bundled)
+      scores: docs/evaluation/issue23/wild23/scores_graspnet.csv
+      command: python -m model.evaluation --out results/wild23 --data data --splits wild --scenes 30 --views-per-scene 2 --methods sscl,sscl_no_color,geometric,contact_graspnet --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0 --weights model/weights/candidates/varied_height.safetensors
+      commit: PENDING
+    - method: sscl_no_color
+      label: the candidate, colour removed
+      scores: docs/evaluation/issue23/wild23/scores_graspnet.csv
+      command: (the same run)
+      commit: PENDING
     - method: geometric
       label: antipodal baseline
-      scores: docs/evaluation/wild/scores_graspnet.csv
-      command: (the same run)
-      commit: 5a5aacd
+      scores: docs/evaluation/issue23/wild23/scores_graspnet.csv
+      command: (the same run; identical in the bundled weights' run, the scorer is seeded)
+      commit: PENDING
     - method: contact_graspnet
       label: Contact-GraspNet
-      scores: docs/evaluation/wild/scores_graspnet.csv
+      scores: docs/evaluation/issue23/wild23/scores_graspnet.csv
       command: (the same run)
-      commit: 5a5aacd
+      commit: PENDING
 - kind: world
   title: Where the grasps land on the wild views
   about: >-
     Per view, the share of a method's best 50 grasps that have an object point between the jaws, and
     the share of the support and background points the SSCL segmentation head labels object
     (model.evaluation.world_figures); means over the views of the AP run above.
-  files: [docs/evaluation/wild/world_figures.csv]
-  command: python -m model.evaluation.world_figures --out results/wild --data data --splits wild
-  commit: 5a5aacd
+  files: [docs/evaluation/wild/world_figures.csv, docs/evaluation/issue23/wild23/world_figures.csv]
+  labels:
+    docs/evaluation/wild/world_figures.csv: "bundled:"
+    docs/evaluation/issue23/wild23/world_figures.csv: "candidate:"
+  command: python -m model.evaluation.world_figures --out results/wild --data data --splits wild (bundled, commit 5a5aacd); python -m model.evaluation.world_figures --out results/wild23 --data data --splits wild --methods sscl,sscl_no_color,geometric,contact_graspnet --weights model/weights/candidates/varied_height.safetensors (candidate)
+  commit: PENDING
 - kind: card
   title: The model card's held-out views
   about: >-

@@ -78,21 +78,22 @@ def ap_section(entry: dict) -> list[str]:
 
 
 def world_section(entry: dict) -> list[str]:
-    rows = _rows(Path(entry["files"][0]))
-    figures: dict[str, dict[str, list[float]]] = defaultdict(lambda: defaultdict(list))
-    for row in rows:
-        for name in ("top50_on_object", "background_as_object"):
-            if row[name] not in ("", "nan"):
-                figures[row["method"]][name].append(float(row[name]))
-    table = [
-        [
-            method,
-            _number(100 * np.mean(values["top50_on_object"]), 1) if values["top50_on_object"] else "–",
-            _number(100 * np.mean(values["background_as_object"]), 1) if values["background_as_object"] else "–",
-            str(len(values["top50_on_object"])),
-        ]
-        for method, values in figures.items()
-    ]
+    """Means over the views of each file's methods; ``labels`` names each file's weights."""
+    table = []
+    for path in entry["files"]:
+        figures: dict[str, dict[str, list[float]]] = defaultdict(lambda: defaultdict(list))
+        for row in _rows(Path(path)):
+            for name in ("top50_on_object", "background_as_object"):
+                if row[name] not in ("", "nan"):
+                    figures[row["method"]][name].append(float(row[name]))
+        for method, values in figures.items():
+            on_object, background = values["top50_on_object"], values["background_as_object"]
+            table.append([
+                f"{entry.get('labels', {}).get(path, '')} {method}".strip(),
+                _number(100 * np.mean(on_object), 1) if on_object else "–",
+                _number(100 * np.mean(background), 1) if background else "–",
+                str(len(on_object)),
+            ])  # fmt: skip
     header = ["method", "best 50 with an object between the jaws, %", "support and background labelled object, %", "views"]
     return [f"## {entry['title']}", "", entry["about"], "", *_table(header, table), *_provenance(entry)]
 

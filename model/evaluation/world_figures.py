@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -32,10 +33,12 @@ from model.geometry.boxes import points_in_gripper, points_in_gripper_local
 from model.geometry.grasp import GraspSet
 from model.geometry.gripper import GripperGeometry, add_gripper_option
 from model.net.checkpoint import BUNDLED_WEIGHTS, load_network
+from model.pipeline.observation import NO_COLOR_GREY
 from model.pipeline.planner import GraspPlanner, PlannerOptions, run_network
 
 log = logging.getLogger(__name__)
 TOP_K = 50
+SEGMENTING = ("sscl", "sscl_no_color")  # the methods whose network labels points object or background
 COLUMNS = ["method", "split", "view", "grasps", "top50_on_object", "background_as_object"]
 
 
@@ -56,9 +59,13 @@ def on_object_share(grasps: GraspSet, points: np.ndarray, gripper: GripperGeomet
     return float(np.mean(inside > 0))
 
 
-def background_as_object(planner: GraspPlanner, view: View, seed: int = 0) -> float:
-    """Share of the network's sampled support/background points that it labels object."""
-    observation, options, rng = Frame.from_view(view).observation(), PlannerOptions(seed=seed), np.random.default_rng(seed)
+def background_as_object(planner: GraspPlanner, view: View, seed: int = 0, no_color: bool = False) -> float:
+    """Share of the network's sampled support/background points that it labels object (``no_color``:
+    with the view's colour removed, as the ``sscl_no_color`` peer sees it)."""
+    frame = Frame.from_view(view)
+    if no_color:
+        frame = replace(frame, color=np.full_like(frame.color, NO_COLOR_GREY))
+    observation, options, rng = frame.observation(), PlannerOptions(seed=seed), np.random.default_rng(seed)
     cloud, features = planner.prepare(observation, options, rng, planner.support(observation, options, rng))
     output = run_network(planner.network, [cloud], [features], planner.device)[0]
     background = view.instance_image.reshape(-1)[cloud.pixels] == 0
@@ -83,7 +90,7 @@ def measure(
             points = object_points(view)
             for method in pending:
                 grasps = GraspSet.from_graspnet_array(np.load(prediction_path(out, method, views.split, path), allow_pickle=False))
-                background = background_as_object(planner, view) if method == "sscl" else float("nan")
+                background = background_as_object(planner, view, no_color=method == "sscl_no_color") if method in SEGMENTING else float("nan")
                 table.append(
                     method=method,
                     split=views.split,

@@ -15,6 +15,8 @@ from model.geometry.pointcloud import cloud_from_rgbd
 MIN_POINTS = 100  # fewer observed points cannot fill the network's neighbourhoods: a 1-point "cloud" is no scene
 
 
+NO_COLOR_GREY = 128  # the colour of every pixel of an RGB-D observation sent without colour
+
 class InvalidObservation(ValueError):
     """The input cannot be used; the message names the field and the problem."""
 

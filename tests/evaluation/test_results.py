@@ -18,5 +18,5 @@ def test_a_stale_page_is_caught(tmp_path, monkeypatch, capsys):
 def test_every_figure_appears_once(tmp_path):
     """The headline AP figures are in the page, each once."""
     page = results.render()
-    for figure in ("| 23.43 |", "| 8.21 |", "| 62.1 |"):
+    for figure in ("| 23.43 |", "| 8.17 |", "| 16.17 |", "| 62.1 |"):
         assert page.count(figure) == 1, figure

@@ -44,9 +44,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--refine", default="false", help="comma-separated network.refine_approach values (true/false)")
     args = parser.parse_args(argv)
     torch.set_num_threads(2)
-    normals = read_metadata(args.weights)["network_config"].get("normals", False)
+    inputs = read_metadata(args.weights)["network_config"]
+    normals = inputs.get("normals", False)
     paths = view_paths(args.val)[args.skip : args.skip + args.views]
-    loader = DataLoader(ViewDataset(paths, args.points, normals=normals), batch_size=1)
+    loader = DataLoader(ViewDataset(paths, args.points, normals=normals, height=inputs.get("height", False)), batch_size=1)
     print(
         "| choice radius (deg) | normal prior | refined | v_A nearest | v_C nearest | camera ray, v_A nearest | normal rule, v_A nearest |"
     )
