@@ -15,12 +15,12 @@
       label: sscl (bundled weights, rerun with the seeded scorer)
       scores: docs/evaluation/issue23/classic10_bundled/scores_graspnet.csv
       command: python -m model.evaluation --out results/classic10_bundled --data data --splits seen,similar,novel --scenes 30 --views-per-scene 2 --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0 --methods sscl
-      commit: PENDING
+      commit: f7aa03f
     - method: sscl
       label: sscl, varied-world candidate (not bundled)
       scores: docs/evaluation/issue23/classic23/scores_graspnet.csv
       command: python -m model.evaluation --out results/classic23 --data data --splits seen,similar,novel --scenes 30 --views-per-scene 2 --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0 --methods sscl --weights model/weights/candidates/varied_height.safetensors
-      commit: PENDING
+      commit: f7aa03f
     - method: sscl
       label: sscl (bundled weights, the issue 15 run)
       scores: docs/evaluation/issue15/normal_prior/scores_graspnet.csv
@@ -48,27 +48,27 @@
       label: sscl (bundled weights)
       scores: docs/evaluation/issue23/wild10_bundled/scores_graspnet.csv
       command: python -m model.evaluation --out results/wild10_bundled --data data --splits wild --scenes 30 --views-per-scene 2 --methods sscl,geometric,contact_graspnet --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0
-      commit: PENDING
+      commit: f7aa03f
     - method: sscl
       label: sscl, varied-world candidate (not bundled)
       scores: docs/evaluation/issue23/wild23/scores_graspnet.csv
       command: python -m model.evaluation --out results/wild23 --data data --splits wild --scenes 30 --views-per-scene 2 --methods sscl,sscl_no_color,geometric,contact_graspnet --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0 --weights model/weights/candidates/varied_height.safetensors
-      commit: PENDING
+      commit: f7aa03f
     - method: sscl_no_color
       label: the candidate, colour removed
       scores: docs/evaluation/issue23/wild23/scores_graspnet.csv
       command: (the same run)
-      commit: PENDING
+      commit: f7aa03f
     - method: geometric
       label: antipodal baseline
       scores: docs/evaluation/issue23/wild23/scores_graspnet.csv
       command: (the same run; identical in the bundled weights' run, the scorer is seeded)
-      commit: PENDING
+      commit: f7aa03f
     - method: contact_graspnet
       label: Contact-GraspNet
       scores: docs/evaluation/issue23/wild23/scores_graspnet.csv
       command: (the same run)
-      commit: PENDING
+      commit: f7aa03f
 - kind: world
   title: Where the grasps land on the wild views
   about: >-
@@ -80,7 +80,7 @@
     docs/evaluation/wild/world_figures.csv: "bundled:"
     docs/evaluation/issue23/wild23/world_figures.csv: "candidate:"
   command: python -m model.evaluation.world_figures --out results/wild --data data --splits wild (bundled, commit 5a5aacd); python -m model.evaluation.world_figures --out results/wild23 --data data --splits wild --methods sscl,sscl_no_color,geometric,contact_graspnet --weights model/weights/candidates/varied_height.safetensors (candidate)
-  commit: PENDING
+  commit: f7aa03f
 - kind: card
   title: The model card's held-out views
   about: >-
