@@ -297,12 +297,10 @@ def test_small_evaluation_writes_the_report(tmp_path):
     assert "expected runtime" in result.stdout
     report = (tmp_path / "report.md").read_text()
     assert f"python -m model.evaluation --small --out {tmp_path}  # started" in report
+    from model.evaluation.peers import METHODS
+
     for section in (
-        "| sscl |",
-        "| sscl_refined |",
-        "| sscl_camera_ray |",
-        "| geometric |",
-        "| contact_graspnet |",
+        *(f"| {method} |" for method in METHODS),  # every registered method runs in every stage
         "Ablations",
         "| quaternion |",
         "Simulated robot",
@@ -310,7 +308,7 @@ def test_small_evaluation_writes_the_report(tmp_path):
         assert section in report
     assert (tmp_path / "precision_graspnet.png").stat().st_size > 1000
     rows = CsvLog(tmp_path / "attempts.csv", ATTEMPT_COLUMNS).rows()
-    methods = {"sscl", "sscl_refined", "sscl_camera_ray", "geometric", "contact_graspnet"}
+    methods = set(METHODS)
     assert {r["method"] for r in rows} == methods
     timings = CsvLog(tmp_path / "timing.csv", ["method", "split", "view", "seconds"]).rows()
     assert {r["method"] for r in timings} == methods
