@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import argparse
 import logging
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -33,7 +32,6 @@ from model.geometry.boxes import points_in_gripper, points_in_gripper_local
 from model.geometry.grasp import GraspSet
 from model.geometry.gripper import GripperGeometry, add_gripper_option
 from model.net.checkpoint import BUNDLED_WEIGHTS, load_network
-from model.pipeline.observation import NO_COLOR_GREY
 from model.pipeline.planner import GraspPlanner, PlannerOptions, run_network
 
 log = logging.getLogger(__name__)
@@ -62,9 +60,7 @@ def on_object_share(grasps: GraspSet, points: np.ndarray, gripper: GripperGeomet
 def background_as_object(planner: GraspPlanner, view: View, seed: int = 0, no_color: bool = False) -> float:
     """Share of the network's sampled support/background points that it labels object (``no_color``:
     with the view's colour removed, as the ``sscl_no_color`` peer sees it)."""
-    frame = Frame.from_view(view)
-    if no_color:
-        frame = replace(frame, color=np.full_like(frame.color, NO_COLOR_GREY))
+    frame = Frame.from_view(view).without_color() if no_color else Frame.from_view(view)
     observation, options, rng = frame.observation(), PlannerOptions(seed=seed), np.random.default_rng(seed)
     cloud, features = planner.prepare(observation, options, rng, planner.support(observation, options, rng))
     output = run_network(planner.network, [cloud], [features], planner.device)[0]

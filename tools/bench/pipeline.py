@@ -113,6 +113,7 @@ def reference(views: list[View], runs: int, gripper) -> list[float]:
 @contextlib.contextmanager
 def served(weights: Path):
     """The service on a free loopback port in this process (uvicorn in a thread)."""
+    import httpx
     import uvicorn
 
     from service.app import create_app
@@ -125,8 +126,6 @@ def served(weights: Path):
     thread = threading.Thread(target=server.run, daemon=True)
     thread.start()
     url = f"http://127.0.0.1:{port}"
-    import httpx
-
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline:
         with contextlib.suppress(httpx.HTTPError):
@@ -150,15 +149,16 @@ def over_http(url: str, views: list[View], options: PlannerOptions, runs: int) -
 
     timings: dict[str, list[float]] = {}
     wire = GraspOptions(num_points=options.num_points)
+    colors = [png_bytes(view.color_image) for view in views]  # encoded once: only the depth changes per run
     with httpx.Client(base_url=url, timeout=120) as client:
         for run in range(runs + 1):  # run 0 warms the server up
-            for view in views:
+            for view, color in zip(views, colors):
                 depth = view.depth_image.copy()
                 depth[0, 0] = run + 1  # a new payload: the cache hashes the request
                 body = rgbd_request(depth, view.color_image, view.intrinsics, wire).model_dump(mode="json", exclude_none=True)
                 form = {"intrinsics": json.dumps(body["intrinsics"]), "options": json.dumps(body["options"])}
                 depth[0, 1] = run + 1  # and another for the multipart request
-                files = {"depth": ("depth.png", png_bytes(depth), "image/png"), "color": ("color.png", png_bytes(view.color_image), "image/png")}
+                files = {"depth": ("depth.png", png_bytes(depth), "image/png"), "color": ("color.png", color, "image/png")}
                 for kind, request in (("json", {"json": body}), ("multipart", {"files": files, "data": form})):
                     started = time.perf_counter()
                     response = client.post("/grasps", **request)

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import importlib
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -22,7 +22,7 @@ from model.geometry.camera import Intrinsics
 from model.geometry.grasp import GraspSet
 from model.geometry.gripper import GripperGeometry
 from model.net.checkpoint import BUNDLED_WEIGHTS
-from model.pipeline.observation import Observation
+from model.pipeline.observation import NO_COLOR_GREY, Observation
 
 
 @dataclass
@@ -35,6 +35,10 @@ class Frame:
     @classmethod
     def from_view(cls, view: View) -> Frame:
         return cls(view.depth_metres, view.color_image, view.intrinsics, view.camera_pose)
+
+    def without_color(self) -> Frame:
+        """The same frame as a camera without colour sends it: every pixel mid-grey, as the service fills it."""
+        return replace(self, color=np.full_like(self.color, NO_COLOR_GREY))
 
     def observation(self) -> Observation:
         return Observation.from_rgbd(self.depth, self.color, self.intrinsics)

@@ -19,7 +19,6 @@ from model.evaluation.peers import Frame, Method
 from model.geometry.grasp import GraspSet
 from model.geometry.gripper import GripperGeometry
 from model.net.checkpoint import load_network, read_metadata
-from model.pipeline.observation import NO_COLOR_GREY
 from model.pipeline.planner import GraspPlanner, OperatingPoint, PlannerOptions, run_network
 from model.training.metrics import trivial_grasp_axes
 
@@ -46,7 +45,7 @@ def build_no_color(gripper: GripperGeometry, weights: Path, seed: int) -> Method
     """The same pipeline on the same frames with the colour removed, as the service fills an RGB-D
     request that sends none (mid-grey): what colour is worth (issue #23 asks for <= 10 % relative)."""
     plan = _plan(_planner(gripper, weights), PlannerOptions(max_grasps=100, seed=seed))
-    return lambda frame: plan(replace(frame, color=np.full_like(frame.color, NO_COLOR_GREY)))
+    return lambda frame: plan(frame.without_color())
 
 
 def build_camera_ray(gripper: GripperGeometry, weights: Path, seed: int) -> Method:
