@@ -58,6 +58,10 @@ class NetworkConfig:
     collision: bool = True
     normals: bool = False  # estimated surface normals as three more input features
     height: bool = False  # each point's signed height above the support plane (model.geometry.support), one more, last
+    # metres per unit of the height input: the network reads height / height_unit. Adam moves a
+    # weight by about the learning rate per step whatever its input's scale, so a centimetre-scale
+    # cue given in metres stays too weak to learn (#23: a 2,700-step fine-tune ignored it)
+    height_unit: float = 1.0
     approach_bins: int = 0  # > 0: classify v_A over this many directions instead of regressing it
     closing_bins: int = 0  # > 0 (with approach_bins): classify v_C's angle about v_A over 180 deg
     # > 0: a bin is chosen by the probability within this angle of it, not by its own (below)
@@ -76,6 +80,8 @@ class NetworkConfig:
             raise ValueError("network.closing_bins needs network.approach_bins: the angle is measured about a chosen approach")
         if self.normal_prior and not (self.normals and self.approach_bins):
             raise ValueError("network.normal_prior needs network.normals and network.approach_bins: it weighs bins by the normal feature")
+        if not self.height_unit > 0:
+            raise ValueError(f"network.height_unit must be a positive length in metres, got {self.height_unit}")
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -198,6 +204,8 @@ class SSCLNet(nn.Module):
         """xyz (B, N, 3) camera-frame metres, features (B, N, 6) -> geometry and per-level features.
         ``scan_seed`` picks the neighbourhood sample (``PointGeometry.build``)."""
         geometry = PointGeometry.build(xyz, list(self.config.levels), scan_seed)
+        if self.config.height and self.config.height_unit != 1.0:
+            features = torch.cat([features[..., :-1], features[..., -1:] / self.config.height_unit], dim=-1)
         encoded = [features]
         for depth, layer in enumerate(self.encoder):
             encoded.append(layer(geometry, depth, encoded[-1]))

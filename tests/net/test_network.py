@@ -174,6 +174,22 @@ def test_normal_features_added_to_trained_weights_start_ignored(weights):
         added_inputs(trained.config, tallest.config)
 
 
+def test_the_height_input_is_read_in_height_units():
+    """A network with height_unit u given a height h in metres answers as the same weights with
+    unit 1 given h / u: the unit is a fixed input scale, recorded with the network."""
+    torch.manual_seed(0)
+    metres = SSCLNet(NetworkConfig(height=True)).eval()
+    scaled = SSCLNet(NetworkConfig(height=True, height_unit=0.05)).eval()
+    scaled.load_state_dict(metres.state_dict())
+    xyz = torch.rand(1, 1024, 3) * 0.3 + torch.tensor([0.0, 0.0, 0.6])
+    features, height = torch.rand(1, 1024, 6), torch.rand(1, 1024, 1) * 0.2
+    expected = metres(xyz, torch.cat([features, height / 0.05], -1))["graspable_logits"]
+    torch.testing.assert_close(scaled(xyz, torch.cat([features, height], -1))["graspable_logits"], expected)
+    assert not torch.allclose(metres(xyz, torch.cat([features, height], -1))["graspable_logits"], expected)
+    with pytest.raises(ValueError, match="height_unit"):
+        NetworkConfig(height=True, height_unit=-1.0)
+
+
 def test_approach_bins_choose_one_of_the_fixed_directions_and_condition_the_closing():
     torch.manual_seed(0)
     network = SSCLNet(NetworkConfig(approach_bins=50)).eval()
