@@ -82,16 +82,25 @@
   command: python -m model.evaluation.world_figures --out results/wild --data data --splits wild (bundled, commit 5a5aacd); python -m model.evaluation.world_figures --out results/wild23 --data data --splits wild --methods sscl,sscl_no_color,geometric,contact_graspnet --weights model/weights/candidates/varied_height.safetensors (candidate)
   commit: f7aa03f
 - kind: card
-  title: The model card's held-out views
+  title: The bundled weights' model card, held-out views
   about: >-
-    78 held-out views of `data/seen` (new scenes, training objects) at 20,000 points
-    (model/weights/MODEL_CARD.md has the rest). Angles in degrees against the point's nearest
-    candidate grasp; the trivial predictor approaches along the camera ray; the normal rule against
-    the estimated surface normal.
-  points: 20000
+    78 held-out views of `data/seen` (new scenes, training objects), at 20,000 and 4,096 points
+    (model/weights/MODEL_CARD.md has the weights' recipe and history). Angles in degrees, lengths in
+    mm. *Nearest*: against the point's nearest candidate grasp (docs/DATA.md); otherwise against its
+    primary grasp. The trivial predictor approaches along the camera ray, closes along the camera x
+    axis made orthogonal to it, and opens to the training mean width; the normal rule approaches
+    against the surface normal estimated from the cloud, closing by the same rule.
   files: [model/weights/validation.json]
   command: python -m model.training.card --run runs/finetune_normals --val data/seen --val-views 78 --choice-radius-deg 20 --normal-prior 8 --refine-approach
   commit: 711096f
+- kind: card
+  title: The varied-world candidate's model card, held-out views of the varied world
+  about: >-
+    44 held-out views of `data/val_varied` (the varied world's validation scenes), at 20,000 and
+    4,096 points (model/weights/candidates/varied_height_CARD.md); the figures and predictors as above.
+  files: [model/weights/candidates/varied_height_validation.json]
+  command: python -m model.training.card --run runs/varied_height_2700 --val data/val_varied --val-views 44
+  commit: f7aa03f
 - kind: robot
   title: Simulated robot (clearing piles of novel objects)
   about: >-
@@ -105,3 +114,27 @@
   files: [docs/evaluation/attempts.csv, docs/evaluation/arm/arm_attempts.csv]
   command: python -m model.evaluation --out results/eval --stages simulation --sim-scenes 10; python -m tools.robot.arm_experiment --out results/arm10 --methods sscl,geometric --scenes 10
   commit: 319205d
+- kind: bench
+  title: Speed, RGB-D frame to grasps
+  about: >-
+    The bundled weights on the committed 640 x 480 sample (3 views) and the two 1280 x 720 views,
+    20,000 points, 2 threads, with nothing else running (training paused): each stage in-process,
+    then POST /grasps through the service on loopback (JSON and multipart; client wall and the
+    server's own total), Contact-GraspNet's CPU port on the same frames, and clustering + NMS the
+    paper's way (scikit-learn MeanShift, the loop pose-NMS) on the same network outputs. Peak RSS is
+    the benchmark's process with the service running inside it.
+  files: [docs/evaluation/bench/pipeline.json]
+  command: python -m tools.bench.pipeline --http --reference --out docs/evaluation/bench/pipeline.json
+  commit: 497f449
+- kind: service
+  title: The service's worst cases and its container
+  about: >-
+    CPU time, wall time and peak memory of one request, the largest the service accepts beside a
+    typical one: the sample view; RGB-D at the pixel budget (3840 x 2160, 50,000 points, up to 1,000
+    grasps; a synthetic wavy surface with noise colour and no object, on which the network finds
+    next to nothing to grasp); a cloud at the point budget. Size a container for
+    SSCL_WORKERS x (peak - before) above the idle process (docs/SERVICE.md). Then the image built and
+    started by `make image-test` (podman).
+  files: [docs/evaluation/bench/worst_case.json, docs/evaluation/bench/image.json]
+  command: python -m tools.bench.worst_case --runs 3 --out docs/evaluation/bench/worst_case.json; IMAGE_TEST_REPORT=$PWD/docs/evaluation/bench/image.json make image-test
+  commit: 497f449

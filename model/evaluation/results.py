@@ -5,7 +5,8 @@
 
 ``docs/evaluation/sources.yaml`` names, per section, the data files, the command that wrote them and
 the commit it ran at. The page is computed from those files only (per-view AP rows, the model
-card's validation JSON, the world figures' rows, the robot experiments' attempts), so a figure can
+card's validation JSON, the world figures' rows, the robot experiments' attempts, the benchmarks'
+JSON), so a figure can
 neither drift from its data nor appear twice. A test runs ``--check``.
 """
 
@@ -23,21 +24,12 @@ import numpy as np
 import yaml
 
 from model.evaluation.robot.simulation import summarize_attempts
+from model.training.metrics import validation_table
 
 ROOT = Path(__file__).resolve().parents[2]
 SOURCES = Path("docs/evaluation/sources.yaml")
 PAGE = Path("docs/RESULTS.md")
 AP_COLUMNS = ("AP", "AP0.8", "AP0.4")
-CARD_FIGURES = (  # (figure, its trivial baseline, the normal rule's), as model.training.metrics names them
-    ("graspable_precision_at_recall_0.5", None, None),
-    ("collision_accuracy", None, None),
-    ("instance_ari", None, None),
-    ("approach_error_nearest_median_deg", "baseline_approach_error_nearest_median_deg", "baseline_normal_approach_error_nearest_median_deg"),
-    ("closing_error_nearest_median_deg", "baseline_closing_error_nearest_median_deg", "baseline_normal_closing_error_nearest_median_deg"),
-    ("width_error_mean_mm", "baseline_width_error_mean_mm", None),
-)
-
-
 def _rows(path: Path) -> list[dict[str, str]]:
     with open(ROOT / path, newline="") as stream:
         return list(csv.DictReader(stream))
@@ -99,11 +91,10 @@ def world_section(entry: dict) -> list[str]:
 
 
 def card_section(entry: dict) -> list[str]:
-    values = json.loads((ROOT / entry["files"][0]).read_text())[str(entry["points"])]
-    table = [[name, _number(values[name], 3), _number(values.get(trivial), 3) if trivial else "", _number(values.get(normal), 3) if normal else ""]
-             for name, trivial, normal in CARD_FIGURES]  # fmt: skip
-    header = ["figure", "bundled weights", "trivial predictor", "normal rule"]
-    return [f"## {entry['title']}", "", entry["about"], "", *_table(header, table), *_provenance(entry)]
+    """A model card's validation file (model.training.card): every figure at each point density,
+    beside the trivial predictor's and the normal rule's."""
+    figures = {int(density): values for density, values in json.loads((ROOT / entry["files"][0]).read_text()).items()}
+    return [f"## {entry['title']}", "", entry["about"], "", *validation_table(figures), "", *_provenance(entry)]
 
 
 def robot_section(entry: dict) -> list[str]:
@@ -116,7 +107,52 @@ def robot_section(entry: dict) -> list[str]:
     return [f"## {entry['title']}", "", entry["about"], "", *_table(header, table), *_provenance(entry)]
 
 
-SECTIONS = {"ap": ap_section, "world": world_section, "card": card_section, "robot": robot_section}
+def bench_section(entry: dict) -> list[str]:
+    """The pipeline benchmark's JSON (tools.bench.pipeline --out): per frame size, each stage's
+    median and p90, then Contact-GraspNet's ratio and the process's peak RSS."""
+    report = json.loads((ROOT / entry["files"][0]).read_text())
+    sizes = list(report["sizes"])
+    names = list(dict.fromkeys(name for size in sizes for name, value in report["sizes"][size].items() if isinstance(value, dict)))
+    table = []
+    for name in names:
+        cells = []
+        for size in sizes:
+            figures = report["sizes"][size].get(name)
+            cells += [_number(figures["median_ms"], 1), _number(figures["p90_ms"], 1)] if figures else ["–", "–"]
+        table.append([name, *cells])
+    header = ["stage (ms)", *(f"{size} {statistic}" for size in sizes for statistic in ("median", "p90"))]
+    ratios = [f"{size}: {report['sizes'][size]['contact_graspnet / ours']:.2f}x" for size in sizes if "contact_graspnet / ours" in report["sizes"][size]]
+    notes = [f"Machine: {report['machine']}; {report['points']} points, {report['runs']} runs per view; peak RSS {report['peak_rss_mb']:.0f} MB."]
+    if ratios:
+        notes.append(f"Contact-GraspNet's in-process wall over ours (medians, same run): {', '.join(ratios)}.")
+    return [f"## {entry['title']}", "", entry["about"], "", *_table(header, table), *notes, "", *_provenance(entry)]
+
+
+def service_section(entry: dict) -> list[str]:
+    """The worst-case requests' JSON (tools.bench.worst_case --out) and the container's
+    (scripts/image_test.sh, IMAGE_TEST_REPORT)."""
+    worst, image = (json.loads((ROOT / path).read_text()) for path in entry["files"])
+    table = [[case, _number(f["body_mb"], 1), _number(f["cpu_s"]), _number(f["wall_s"]), _number(f["peak_rss_mb"], 0),
+              _number(f["rss_before_mb"], 0), _number(f["grasps"], 0)] for case, f in worst["cases"].items()]  # fmt: skip
+    header = ["request", "body (MB)", "CPU time (s)", "wall (s)", "peak RSS (MB)", "RSS before it (MB)", "grasps"]
+    notes = [
+        f"Machine: {worst['machine']}; medians of {worst['runs']} runs, each in a fresh process.",
+        "",
+        f"The container: image {image['image_bytes'] / 1e9:.2f} GB, {(image['image_bytes'] - image['base_bytes']) / 1e9:.2f} GB of it "
+        f"the Dockerfile's layers above the stand-in base; cold start to ready {image['ready_seconds']} s; "
+        f"build {image['build_seconds']} s, the whole check {image['total_seconds']} s.",
+    ]
+    return [f"## {entry['title']}", "", entry["about"], "", *_table(header, table), *notes, "", *_provenance(entry)]
+
+
+SECTIONS = {
+    "ap": ap_section,
+    "world": world_section,
+    "card": card_section,
+    "robot": robot_section,
+    "bench": bench_section,
+    "service": service_section,
+}
 
 
 def render(sources: Path = SOURCES) -> str:

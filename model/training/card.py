@@ -4,8 +4,9 @@
 
 Writes ``model/weights/sscl.safetensors`` (with the operating point calibrated here in its
 metadata), ``model/weights/loss_curve.png`` and ``model/weights/MODEL_CARD.md``: figures measured
-by this command on held-out seen views at 20,000 and 4,096 points, each beside the trivial
-predictor's. ``model/weights/CARD_NOTES.md`` (hand-written) is appended.
+by this command on held-out views at 20,000 and 4,096 points into ``validation.json`` (its table
+is on docs/RESULTS.md, not restated in the card). ``model/weights/CARD_NOTES.md`` (hand-written) is
+appended.
 """
 
 from __future__ import annotations
@@ -28,28 +29,9 @@ from model.geometry.gripper import gripper_from_metadata  # noqa: E402
 from model.net.checkpoint import BUNDLED_WEIGHTS, load_network, read_metadata, save_weights  # noqa: E402
 from model.net.network import SSCLNet, parameter_count  # noqa: E402
 from model.training.dataset import ViewDataset  # noqa: E402
+from model.training.metrics import validation_table  # noqa: E402
 from model.training.train import validate  # noqa: E402
 
-TARGETS = {
-    "graspable_precision_at_recall_0.5": ">= 0.6",
-    "approach_error_nearest_median_deg": "<= 25, and 15 below the camera ray",
-    "closing_error_nearest_median_deg": "<= 25",
-    "collision_accuracy": ">= 0.8",
-    "instance_ari": ">= 0.95",
-}
-# Each network figure and the trivial predictor's figure on the same points (model.training.metrics).
-BASELINES = {
-    "approach_error_nearest_median_deg": "baseline_approach_error_nearest_median_deg",
-    "closing_error_nearest_median_deg": "baseline_closing_error_nearest_median_deg",
-    "approach_error_median_deg": "baseline_approach_error_median_deg",
-    "closing_error_median_deg": "baseline_closing_error_median_deg",
-    "width_error_mean_mm": "baseline_width_error_mean_mm",
-}
-# The stronger rule beside it: approach against the estimated surface normal.
-NORMAL_BASELINES = {
-    "approach_error_nearest_median_deg": "baseline_normal_approach_error_nearest_median_deg",
-    "closing_error_nearest_median_deg": "baseline_normal_closing_error_nearest_median_deg",
-}
 DENSITIES = (20000, 4096)
 OPERATING_RECALL = 0.9  # of the planner's graspable threshold, on the validation views
 
@@ -72,26 +54,6 @@ def plot_losses(losses_csv: Path, out: Path) -> None:
         axis.legend()
     figure.tight_layout()
     figure.savefig(out, dpi=90)
-
-
-def figure_table(figures: dict[int, dict[str, float]]) -> list[str]:
-    """Markdown rows: each figure at every density, the trivial baselines beside it, the target."""
-
-    def columns(template: str) -> str:
-        return " | ".join(template.format(f"{density:,}") for density in figures)
-
-    def cells(name: str, baselines: dict[str, str]) -> str:
-        return " | ".join(f"{f[baselines[name]]:.3f}" if name in baselines and baselines[name] in f else "" for f in figures.values())
-
-    lines = [
-        f"| figure | {columns('{} points')} | {columns('trivial, {}')} | {columns('normal rule, {}')} | target |",
-        "|---|" + "---|" * (3 * len(figures) + 1),
-    ]
-    shown = [name for name in next(iter(figures.values())) if not name.startswith("baseline_")]
-    for name in shown:
-        values = " | ".join(f"{f[name]:.3f}" for f in figures.values())
-        lines.append(f"| {name} | {values} | {cells(name, BASELINES)} | {cells(name, NORMAL_BASELINES)} | {TARGETS.get(name, '')} |")
-    return lines
 
 
 def bundle(weights: Path, network: SSCLNet, operating_point: dict) -> None:
@@ -188,15 +150,12 @@ def main(argv: list[str] | None = None) -> int:
         f"- Operating point (stored in the weights, used by the planner): graspable probability >= "
         f"{operating_point['graspable_threshold']} (recall {OPERATING_RECALL} on these views), collision-free probability >= 0.5.",
         "",
-        f"## Validation: {len(paths)} held-out views of `{args.val}` (new scenes, training objects)",
+        f"## Validation: {len(paths)} held-out views of `{args.val}`",
         "",
-        "Measured by the `model.training.card` command above. Angles in degrees, lengths in mm. *Nearest*: against the",
-        "point's nearest candidate grasp (docs/DATA.md); otherwise against its primary grasp. The trivial",
-        "predictor: approach along the camera ray, closing along the camera x axis made orthogonal to it,",
-        f"width = the training mean ({baseline_width * 1000:.1f} mm). The normal rule: approach against the",
-        "surface normal estimated from the cloud (into the surface), closing by the same rule.",
-        "",
-        *figure_table(figures),
+        f"Measured by the `model.training.card` command above at {' and '.join(f'{d:,}' for d in DENSITIES)} points, each figure",
+        f"beside the trivial predictor's (its width: the training mean, {baseline_width * 1000:.1f} mm) and the normal rule's, into",
+        "`validation.json`. The table is on the results page, docs/RESULTS.md, written from that file",
+        "(`python -m model.evaluation.results`).",
     ]
     if history:
         lines += [
@@ -217,7 +176,7 @@ def main(argv: list[str] | None = None) -> int:
         lines += [notes.read_text()]
     (out / "MODEL_CARD.md").write_text("\n".join(lines))
     (out / "validation.json").write_text(json.dumps({str(k): v for k, v in figures.items()}, indent=1))
-    print("\n".join(figure_table(figures)))
+    print("\n".join(validation_table(figures)))
     return 0
 
 

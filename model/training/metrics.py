@@ -20,6 +20,27 @@ from sklearn.metrics import adjusted_rand_score, precision_recall_curve
 from model.geometry.pointcloud import NORMAL_FEATURES, estimate_normals
 from model.pipeline.clustering import mean_shift
 
+TARGETS = {
+    "graspable_precision_at_recall_0.5": ">= 0.6",
+    "approach_error_nearest_median_deg": "<= 25, and 15 below the camera ray",
+    "closing_error_nearest_median_deg": "<= 25",
+    "collision_accuracy": ">= 0.8",
+    "instance_ari": ">= 0.95",
+}
+# Each network figure and the trivial predictor's figure on the same points (model.training.metrics).
+BASELINES = {
+    "approach_error_nearest_median_deg": "baseline_approach_error_nearest_median_deg",
+    "closing_error_nearest_median_deg": "baseline_closing_error_nearest_median_deg",
+    "approach_error_median_deg": "baseline_approach_error_median_deg",
+    "closing_error_median_deg": "baseline_closing_error_median_deg",
+    "width_error_mean_mm": "baseline_width_error_mean_mm",
+}
+# The stronger rule beside it: approach against the estimated surface normal.
+NORMAL_BASELINES = {
+    "approach_error_nearest_median_deg": "baseline_normal_approach_error_nearest_median_deg",
+    "closing_error_nearest_median_deg": "baseline_normal_closing_error_nearest_median_deg",
+}
+
 
 def angle_degrees(target: np.ndarray, predicted: np.ndarray, symmetric: bool) -> np.ndarray:
     unit = predicted / np.maximum(np.linalg.norm(predicted, axis=-1, keepdims=True), 1e-9)
@@ -176,3 +197,24 @@ class ValidationMetrics:
             "instance_ari": float(np.mean(self.rand_indices)) if self.rand_indices else float("nan"),
             **{name: (mean if name.endswith("_mean_mm") else median)(chunks) for name, chunks in sorted(self.errors.items())},
         }
+
+
+def validation_table(figures: dict[int, dict[str, float]]) -> list[str]:
+    """Markdown rows of a validation run (``validate`` at each point density): each figure at every
+    density, the trivial predictors' beside it, the target."""
+
+    def columns(template: str) -> str:
+        return " | ".join(template.format(f"{density:,}") for density in figures)
+
+    def cells(name: str, baselines: dict[str, str]) -> str:
+        return " | ".join(f"{f[baselines[name]]:.3f}" if name in baselines and baselines[name] in f else "" for f in figures.values())
+
+    lines = [
+        f"| figure | {columns('{} points')} | {columns('trivial, {}')} | {columns('normal rule, {}')} | target |",
+        "|---|" + "---|" * (3 * len(figures) + 1),
+    ]
+    shown = [name for name in next(iter(figures.values())) if not name.startswith("baseline_")]
+    for name in shown:
+        values = " | ".join(f"{f[name]:.3f}" for f in figures.values())
+        lines.append(f"| {name} | {values} | {cells(name, BASELINES)} | {cells(name, NORMAL_BASELINES)} | {TARGETS.get(name, '')} |")
+    return lines

@@ -1,6 +1,10 @@
-"""docs/RESULTS.md is what its sources give: a changed data file without a rewritten page fails."""
+"""docs/RESULTS.md is what its sources give: a changed data file without a rewritten page fails;
+README and the model card point to it rather than restate it."""
+
+import json
 
 from model.evaluation import results
+from model.net.checkpoint import BUNDLED_WEIGHTS
 
 
 def test_the_results_page_is_current_with_its_sources():
@@ -18,5 +22,18 @@ def test_a_stale_page_is_caught(tmp_path, monkeypatch, capsys):
 def test_every_figure_appears_once(tmp_path):
     """The headline AP figures are in the page, each once."""
     page = results.render()
-    for figure in ("| 23.43 |", "| 8.17 |", "| 16.17 |", "| 62.1 |"):
+    bench = json.loads((results.ROOT / "docs/evaluation/bench/pipeline.json").read_text())
+    total = bench["sizes"]["1280x720"]["total"]["median_ms"]
+    for figure in ("| 23.43 |", "| 8.17 |", "| 16.17 |", "| 62.1 |", f"| {total:.1f} |"):
         assert page.count(figure) == 1, figure
+
+
+def test_readme_and_the_model_card_link_to_the_page_instead_of_restating_it():
+    validation = json.loads((BUNDLED_WEIGHTS.parent / "validation.json").read_text())["20000"]
+    # the held-out table's rows, and the headline AP on the classic and wild views
+    restated = [f"| {name} | {validation[name]:.3f}" for name in ("instance_ari", "approach_error_nearest_median_deg", "collision_accuracy")]
+    restated += ["23.43", "16.17"]
+    for document in (results.ROOT / "README.md", BUNDLED_WEIGHTS.parent / "MODEL_CARD.md"):
+        text = document.read_text()
+        assert "docs/RESULTS.md" in text, document
+        assert not [figure for figure in restated if figure in text], document

@@ -56,3 +56,19 @@ def test_the_normal_rule_is_measured_against_the_candidates():
     assert figures["baseline_normal_approach_error_nearest_median_deg"] < 1.0
     assert figures["baseline_approach_error_nearest_median_deg"] > 20.0
     assert abs(figures["approach_error_nearest_median_deg"] - np.degrees(0.6)) < 0.5
+
+
+def test_the_validation_table_sets_each_figure_beside_its_trivial_predictors_and_target():
+    from model.training.metrics import validation_table
+
+    figures = {
+        density: {"instance_ari": 0.9, "approach_error_nearest_median_deg": 17.0 + offset,
+                  "baseline_approach_error_nearest_median_deg": 33.0, "baseline_normal_approach_error_nearest_median_deg": 17.5}
+        for density, offset in ((20000, 0.0), (4096, 1.0))
+    }  # fmt: skip
+    header, rule, *rows = validation_table(figures)
+    assert header.count("|") == rule.count("|") == 9  # figure, 2 densities x (network, trivial, normal rule), target
+    approach = next(row for row in rows if row.startswith("| approach_error_nearest_median_deg |"))
+    assert approach.split(" | ")[1:7] == ["17.000", "18.000", "33.000", "33.000", "17.500", "17.500"]
+    assert "15 below the camera ray" in approach
+    assert not any(row.startswith("| baseline_") for row in rows)  # the baselines are columns, not rows

@@ -41,6 +41,7 @@ from model.pipeline.nms import pose_nms, pose_nms_reference
 from model.pipeline.observation import Observation
 from model.pipeline.planner import GraspPlanner, PlannerOptions, group_instances, run_network, select_grasps
 
+ROOT = Path(__file__).resolve().parents[2]
 STAGES = ("support", "prepare", "forward", "cluster", "nms", "refine", "recheck", "total")
 
 
@@ -53,6 +54,14 @@ def machine() -> str:
                 model_name = line.split(":", 1)[1].strip()
                 break
     return f"{os.cpu_count()} cores, {model_name}, torch {torch.__version__}, {torch.get_num_threads()} threads"
+
+
+def write_json(report: dict, path: Path) -> None:
+    """Through a temporary file, so an interrupted run leaves the last report whole."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    partial = path.with_suffix(".partial")
+    partial.write_text(json.dumps(report, indent=1) + "\n")
+    partial.replace(path)
 
 
 def _stats(values: list[float]) -> dict[str, float]:
@@ -184,7 +193,8 @@ def main(argv: list[str] | None = None) -> int:
     logging.getLogger("httpx").setLevel(logging.WARNING)  # not a line per request
     torch.set_num_threads(args.threads)
     if args.weights.is_file():
-        network, label, gripper = load_network(args.weights), str(args.weights), gripper_from_metadata(read_metadata(args.weights))
+        label = str(args.weights.resolve().relative_to(ROOT)) if args.weights.resolve().is_relative_to(ROOT) else str(args.weights)
+        network, gripper = load_network(args.weights), gripper_from_metadata(read_metadata(args.weights))
     else:
         network, label, gripper = SSCLNet().eval(), "untrained weights (no checkpoint found)", load_gripper()
     planner, options = GraspPlanner(network, gripper), PlannerOptions(num_points=args.points)
@@ -217,9 +227,7 @@ def main(argv: list[str] | None = None) -> int:
     report["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     print(f"peak RSS of this process: {report['peak_rss_mb']:.0f} MB" + (" (the service ran inside it)" if args.http else ""))
     if args.out is not None:
-        partial = args.out.with_suffix(".partial")
-        partial.write_text(json.dumps(report, indent=1))
-        partial.replace(args.out)
+        write_json(report, args.out)
     return 0
 
 

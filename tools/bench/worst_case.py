@@ -1,7 +1,7 @@
 """Worst-case cost of one request (issue #11): CPU time, wall time and peak memory of the largest
 requests the service accepts, beside a typical one, each in a fresh process (peak RSS is per process).
 
-    .venv/bin/python -m tools.bench.worst_case [--runs 3]
+    .venv/bin/python -m tools.bench.worst_case [--runs 3] [--out worst_case.json]
 
 Cases: the committed sample view (640 x 480, 20,000 points); RGB-D at the pixel budget (3840 x 2160,
 the largest options: 50,000 points, 1,000 grasps); a cloud at the point budget (2,000,000 points).
@@ -17,20 +17,23 @@ import subprocess
 import sys
 from pathlib import Path
 
+from tools.bench.pipeline import machine, write_json
+
 ROOT = Path(__file__).resolve().parents[2]
 CASE = """
 import asyncio, io, json, resource, sys, time
 import numpy as np
 from clients.encoding import png_bytes, npy_bytes, rgbd_request
 from clients.schemas import CameraIntrinsics, GraspOptions, GraspRequest
-from model.data.views import load_view
+from model import SAMPLE_VIEWS
+from model.data.views import load_view, view_paths
 from service.core import GraspService, Settings
 from service.decoding import MAX_INPUT_POINTS
 
 case = sys.argv[1]
 rng = np.random.default_rng(0)
 if case == "sample view":
-    view = load_view(sorted(__import__("pathlib").Path("model/data/sample").glob("*.npz"))[0])
+    view = load_view(view_paths(SAMPLE_VIEWS)[0])
     request = rgbd_request(view.depth_image, view.color_image, view.intrinsics, GraspOptions())
 elif case == "3840x2160 RGB-D":
     height, width = 2160, 3840
@@ -58,7 +61,10 @@ CASES = ("sample view", "3840x2160 RGB-D", "2,000,000-point cloud")
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=3)
+    parser.add_argument("--out", type=Path, help="write each case's medians as JSON here too (docs/RESULTS.md reads it)")
     args = parser.parse_args()
+    report = {"machine": machine(), "runs": args.runs, "cases": {}}
+    print(f"machine: {report['machine']}")
     print("| request | body (MB) | CPU time (s) | wall (s) | peak RSS (MB) | RSS before it (MB) | grasps |")
     print("|---|---|---|---|---|---|---|")
     for case in CASES:
@@ -69,10 +75,13 @@ def main() -> int:
                 raise SystemExit(f"{case}: {result.stderr[-2000:]}")
             runs.append(json.loads(result.stdout.strip().splitlines()[-1]))
         median = {key: statistics.median(run[key] for run in runs) for key in runs[0]}
+        report["cases"][case] = median
         print(
             f"| {case} | {median['body_mb']:.1f} | {median['cpu_s']:.2f} | {median['wall_s']:.2f} | "
             f"{median['peak_rss_mb']:.0f} | {median['rss_before_mb']:.0f} | {median['grasps']:.0f} |"
         )
+    if args.out is not None:
+        write_json(report, args.out)
     return 0
 
 
