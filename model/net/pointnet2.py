@@ -26,20 +26,24 @@ from torch import nn
 
 warnings.filterwarnings("ignore", message="Sparse CSR tensor support is in beta state")
 
+FPS_TREE_HEIGHT = 5  # the k-d line tree's height: 5 was the fastest tried (3-9) on the 20,000-point sample, 6 % of the loop's time
+
 
 @torch.no_grad()
 def farthest_point_sample(xyz: torch.Tensor, count: int) -> torch.Tensor:
-    """(B, N, 3) -> (B, count) indices of farthest-point samples, starting from index 0.
+    """(B, N, 3) -> (B, count) indices of farthest-point samples, sorted.
 
-    On the CPU each cloud goes through fpsample's compiled exact sampler (much faster than a torch
-    loop of ``count`` steps), its indices sorted, as Open3D returned them when it did this job. On
-    CUDA the torch loop is fast enough.
+    On the CPU each cloud goes through fpsample's bucket sampler on a k-d line tree (QuickFPS), from
+    index 0: a farthest-point sample of the same coverage as the plain O(N x count) loop's at about
+    a tenth of its time, though often not the same points (the card's figures moved less than a
+    different neighbourhood sample moves them; docs/lab/2026-12-16-inference-speed.md). On CUDA
+    the torch loop, from index 0, is fast enough.
     """
     batch, points, _ = xyz.shape
     if count >= points:
         return torch.arange(points, device=xyz.device).expand(batch, points).contiguous()
     if xyz.device.type == "cpu":
-        chosen = [np.sort(fpsample.fps_sampling(cloud, count, start_idx=0)) for cloud in xyz.float().numpy()]
+        chosen = [np.sort(fpsample.bucket_fps_kdline_sampling(cloud, count, h=FPS_TREE_HEIGHT, start_idx=0)) for cloud in xyz.float().numpy()]
         return torch.from_numpy(np.stack(chosen).astype(np.int64))
     chosen = torch.zeros(batch, count, dtype=torch.long, device=xyz.device)
     nearest = torch.full((batch, points), float("inf"), device=xyz.device)

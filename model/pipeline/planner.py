@@ -319,11 +319,16 @@ def top_k(grasps: GraspSet, per_instance: int | None, overall: int) -> np.ndarra
     return order[ranks < per_instance][:overall]
 
 
-def support_guard(grasps: GraspSet, gripper: GripperGeometry, off_support: np.ndarray, min_points: int, reach: float) -> np.ndarray:
-    """True for grasps holding at least ``min_points`` of the observed off-support points between
-    their jaws: a grasp closing on a bare table, wall or bin floor holds none."""
-    _, held = points_in_gripper_local(grasps, gripper, off_support, reach)
-    return held >= min_points
+def recheck(
+    grasps: GraspSet, gripper: GripperGeometry, points: np.ndarray, off_support: np.ndarray, reach: float, min_inner_points: int, guard_min_points: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """The exact re-check against the observed cloud, and the support guard, in one pass over the
+    points near each grasp: per grasp, whether it is clear (no point inside a finger or the palm, at
+    least ``min_inner_points`` between the fingers) and whether the guard keeps it (at least
+    ``guard_min_points`` of the points between the fingers off the support: a grasp closing on a
+    bare table, wall or bin floor holds none; 0: no guard)."""
+    collides, inner, held = points_in_gripper_local(grasps, gripper, points, reach, subset=off_support)
+    return ~collides & (inner >= min_inner_points), held >= guard_min_points
 
 
 def describe_instances(cloud: Cloud, labels: np.ndarray) -> list[Instance]:
@@ -503,12 +508,11 @@ class GraspPlanner:
                         fitted.quality,
                     )
                     refine_seconds += time.perf_counter() - refine_started
-                collides, inner = points_in_gripper_local(chunk.grasps, self.gripper, cloud.points, self.reach)
-                chunk = chunk[~collides & (inner >= options.min_inner_points)]
-                if guarded and len(chunk):
-                    kept = support_guard(chunk.grasps, self.gripper, object_points, options.guard_min_points, self.reach)
-                    dropped += int(np.sum(~kept))
-                    chunk = chunk[kept]
+                clear, guard_keeps = recheck(
+                    chunk.grasps, self.gripper, cloud.points, off_support, self.reach, options.min_inner_points, options.guard_min_points if guarded else 0
+                )
+                dropped += int(np.sum(clear & ~guard_keeps))
+                chunk = chunk[clear & guard_keeps]
                 passed.append(chunk)
                 if sum(map(len, passed)) >= options.max_grasps and options.max_grasps_per_instance is None:
                     break

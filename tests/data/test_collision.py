@@ -72,7 +72,12 @@ def test_chunked_local_recheck_equals_the_full_cloud_check(gripper):
     )
     reach = float(gripper.bounding_radius(np.array([gripper.max_width]), np.array([gripper.max_depth]))[0])
     collides, inner = points_in_gripper(grasps, gripper, points)
-    local_collides, local_inner = points_in_gripper_local(grasps, gripper, points, reach, chunk=7)
+    local_collides, local_inner, local_held = points_in_gripper_local(grasps, gripper, points, reach, chunk=7)
     assert collides.any() and not collides.all()
     np.testing.assert_array_equal(local_collides, collides)
     np.testing.assert_array_equal(local_inner, inner)
+    np.testing.assert_array_equal(local_held, inner)  # no subset: every point between the fingers counts
+    upper = points[:, 2] > 0  # a subset: the held count is the full check's on those points alone
+    _, subset_inner = points_in_gripper(grasps, gripper, points[upper])
+    np.testing.assert_array_equal(points_in_gripper_local(grasps, gripper, points, reach, chunk=7, subset=upper)[2], subset_inner)
+    assert 0 < subset_inner.sum() < inner.sum()

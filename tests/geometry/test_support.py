@@ -6,7 +6,7 @@ import pytest
 from model.geometry.frames import look_at
 from model.geometry.grasp import GraspSet
 from model.geometry.support import HEIGHT_CLIP, NO_SUPPORT, camera_up, estimate_support_plane, height_feature
-from model.pipeline.planner import support_guard
+from model.pipeline.planner import recheck
 
 RNG = np.random.default_rng(0)
 # A camera 0.8 m from the table's centre, 50 degrees up, looking at it: T_world_cam, world z up.
@@ -98,11 +98,18 @@ def test_the_guard_drops_a_grasp_on_a_bare_plane_and_keeps_one_across_a_thin_box
     cloud = np.concatenate([table, box])
     plane = estimate_support_plane(cloud, np.array([0.0, 0.0, 1.0]))
     assert plane.found and plane.offset == pytest.approx(-0.6, abs=0.003)
-    off_support = cloud[~plane.on_support(cloud)]
+    off_support = ~plane.on_support(cloud)
+    everything = np.ones(len(cloud), bool)
+
+    def kept(grasps, split):
+        return recheck(grasps, gripper, cloud, split, 0.2, 0, 5)[1].tolist()
+
     # Both grasps have their fingertips 1 cm above the table top; only one has anything between its jaws but the table.
     grasps = GraspSet.concatenate([_top_down_grasp([-0.1, 0.0, -0.57]), _top_down_grasp([0.1, 0.0, -0.57])])
-    assert support_guard(grasps, gripper, off_support, 5, 0.2).tolist() == [False, True]
-    assert support_guard(grasps, gripper, cloud, 5, 0.2).tolist() == [False, True]  # no table points between fingers 1 cm up either
+    assert kept(grasps, off_support) == [False, True]
+    assert kept(grasps, everything) == [False, True]  # no table points between fingers 1 cm up either
+    assert recheck(grasps, gripper, cloud, off_support, 0.2, 0, 0)[1].tolist() == [True, True]  # 0: no guard
     low = GraspSet.concatenate([_top_down_grasp([-0.1, 0.0, -0.585]), _top_down_grasp([0.1, 0.0, -0.585])])  # fingertips in the table's band
-    assert support_guard(low, gripper, cloud, 5, 0.2).tolist() == [True, True], "without the guard's split the table fills the jaws"
-    assert support_guard(low, gripper, off_support, 5, 0.2).tolist() == [False, True]
+    assert kept(low, everything) == [True, True], "without the guard's split the table fills the jaws"
+    assert kept(low, off_support) == [False, True]
+    assert not recheck(low, gripper, cloud, off_support, 0.2, 0, 5)[0].any()  # and the fingers in the table collide

@@ -34,12 +34,18 @@ def _reference_fps(xyz, count):
     return torch.tensor(chosen)
 
 
-def test_farthest_point_sampling_matches_the_reference_loop():
+def test_farthest_point_sampling_covers_the_cloud_as_well_as_the_reference_loop():
+    """The CPU path (fpsample's bucket sampler) starts elsewhere than the loop, so its points differ;
+    what sampling is for is coverage: the farthest any point lies from its nearest sample."""
     xyz = _cloud()
     sampled = farthest_point_sample(xyz, 128)
     for batch in range(2):
-        # the same samples (Open3D returns them in index order, the loop in selection order)
-        np.testing.assert_array_equal(np.sort(sampled[batch].numpy()), np.sort(_reference_fps(xyz[batch], 128).numpy()))
+        chosen = sampled[batch]
+        assert len(torch.unique(chosen)) == 128 and torch.equal(chosen, torch.sort(chosen).values)
+        coverage = torch.cdist(xyz[batch], xyz[batch, chosen]).min(dim=1).values.max()
+        reference = torch.cdist(xyz[batch], xyz[batch, _reference_fps(xyz[batch], 128)]).min(dim=1).values.max()
+        random = torch.cdist(xyz[batch], xyz[batch, torch.randperm(xyz.shape[1])[:128]]).min(dim=1).values.max()
+        assert coverage <= 1.1 * reference < random, (coverage, reference, random)
 
 
 def test_ball_query_returns_the_first_k_points_inside_the_radius():

@@ -1,24 +1,33 @@
 """Forward and training-step timing of the SSCL network on this machine (medians of several runs).
 
     python -m tools.bench.forward [--points 20000] [--runs 7] [--decode-points 1024] [--profile] [--flops]
+    python -m tools.bench.forward --inference-profile [--weights PATH] [--points 20000] [--threads 2]
 
 The training step (forward, the real losses, backward, Adam) is timed on the committed sample at
 batch B x N points, with every point decoded and with ``--decode-points`` decoded per view,
 alternating in the same run so that both see the same machine state. ``--profile`` prints the
 torch.profiler table of one step of each; ``--flops`` the forward FLOPs per module at the training
-size, with every point and with ``--decode-points`` decoded.
+size, with every point and with ``--decode-points`` decoded. ``--inference-profile`` is where the
+serving forward spends its time instead: the bundled network on the sample's first view, as the
+planner prepares it, split into the network's parts (sampling and grouping geometry, each encoder
+level, each decoder with its heads) and the operators inside them (torch.profiler).
 """
 
 import argparse
 import statistics
 import time
 
+import numpy as np
 import torch
 from torch.utils.data import default_collate
 
 from model import SAMPLE_VIEWS
-from model.data.views import view_paths
+from model.data.views import load_view, view_paths
+from model.geometry.gripper import load_gripper
+from model.net.checkpoint import BUNDLED_WEIGHTS, load_network
 from model.net.network import SSCLNet, parameter_count
+from model.pipeline.observation import Observation
+from model.pipeline.planner import GraspPlanner, PlannerOptions, run_network
 from model.training.dataset import ViewDataset
 from model.training.losses import LossConfig, sscl_loss
 from model.training.train import at_rows
@@ -49,6 +58,67 @@ def print_flops(network: SSCLNet, batch: dict, decode_points: int) -> None:
         print(f"forward GFLOP per view, {label} decoded: total {total:.2f}; encoder {total - sum(modules.values()):.2f}; {parts}")
 
 
+def inference_profile(weights: str, points: int, runs: int) -> None:
+    """The serving forward's time by network part (labelled with torch.profiler.record_function)
+    and by operator, medians over ``runs`` profiled forwards after a warm-up."""
+    from torch.profiler import ProfilerActivity, profile, record_function
+
+    network = load_network(weights)
+    planner, options = GraspPlanner(network, load_gripper()), PlannerOptions(num_points=points)
+    view = load_view(view_paths(SAMPLE_VIEWS)[0])
+    observation, rng = Observation.from_rgbd(view.depth_metres, view.color_image, view.intrinsics), np.random.default_rng(0)
+    cloud, features = planner.prepare(observation, options, rng, planner.support(observation, options, rng))
+    network = planner.network  # as served: batch norm folded into the layers before it
+
+    def labelled(module: torch.nn.Module, name: str) -> None:
+        forward = module.forward
+        module.forward = lambda *a, **k: _recorded(name, forward, *a, **k)
+
+    def _recorded(name, function, *args, **kwargs):
+        with record_function(name):
+            return function(*args, **kwargs)
+
+    from model.net import network as network_module
+
+    build = network_module.PointGeometry.build
+    network_module.PointGeometry.build = staticmethod(lambda *a, **k: _recorded("geometry: sampling, grouping, interpolation weights", build, *a, **k))
+    for level, layer in enumerate(network.encoder):
+        labelled(layer, f"encoder level {level + 1}")
+    for name in ("grasp_decoder", "segmentation_decoder", "collision_decoder"):
+        if hasattr(network, name):
+            labelled(getattr(network, name), name.replace("_", " "))
+    heads = [name for name, module in network.named_children() if name.endswith("head")]
+    for name in heads:
+        labelled(getattr(network, name), "heads")
+    labels = {"geometry: sampling, grouping, interpolation weights", "heads", *(f"encoder level {i + 1}" for i in range(len(network.encoder)))}
+    labels |= {name.replace("_", " ") for name in ("grasp_decoder", "segmentation_decoder", "collision_decoder")}
+    totals: dict[str, list[float]] = {}
+    operators = None
+    def forward() -> None:  # as the planner runs it: the grasp heads only at predicted foreground points
+        run_network(network, [cloud], [features], planner.device)
+
+    with torch.inference_mode():
+        forward()
+        for _ in range(runs):
+            with profile(activities=[ProfilerActivity.CPU]) as profiler:
+                with record_function("forward"):
+                    forward()
+            averages = profiler.key_averages()
+            for event in averages:
+                if event.key == "forward" or not event.key.startswith("aten::"):
+                    totals.setdefault(event.key, []).append(event.cpu_time_total / 1000)
+            operators = averages
+    whole = statistics.median(totals["forward"])
+    print(f"the planner's forward (run_network) of the bundled network at {points} points, {torch.get_num_threads()} threads, median of {runs} profiled runs: {whole:.0f} ms")
+    print("(rest: outside the labelled parts: reading the bins, softmax and the neighbourhood means, copies to numpy)")
+    print("| part | ms | share |\n|---|---|---|")
+    for key, values in sorted(totals.items(), key=lambda item: -statistics.median(item[1])):
+        if key in labels:
+            print(f"| {key} | {statistics.median(values):.1f} | {statistics.median(values) / whole:.0%} |")
+    print("\noperators of the last run, by self CPU time:")
+    print(operators.table(sort_by="self_cpu_time_total", row_limit=10))
+
+
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--points", type=int, default=20000)
@@ -59,8 +129,13 @@ def main() -> None:
     parser.add_argument("--decode-points", type=int, default=1024)
     parser.add_argument("--profile", action="store_true")
     parser.add_argument("--flops", action="store_true")
+    parser.add_argument("--inference-profile", action="store_true", help="only the serving forward's profile by network part")
+    parser.add_argument("--weights", default=str(BUNDLED_WEIGHTS))
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
+    if args.inference_profile:
+        inference_profile(args.weights, args.points, args.runs)
+        return
     network = SSCLNet().eval()
     generator = torch.Generator().manual_seed(0)
     xyz = torch.rand(1, args.points, 3, generator=generator) * torch.tensor([0.6, 0.6, 0.2]) + torch.tensor([0, 0, 0.5])

@@ -1,7 +1,7 @@
 """Ours as peers: the SSCL pipeline, with and without refinement, and the grasp head's trivial baseline.
 
 ``sscl_refined`` is the same pipeline with the refinement against the observed surface
-(``model.pipeline.refine``). ``sscl_camera_ray`` is the trivial baseline of the grasp head: the SSCL
+(``model.pipeline.refine``), ``sscl_grid_normals`` with the normals from the image grid. ``sscl_camera_ray`` is the trivial baseline of the grasp head: the SSCL
 pipeline (same points, instances, graspable and collision probabilities, NMS and re-check) with every
 rotation and width replaced by the trivial predictor of ``model.training.metrics`` (approach along
 the camera ray, closing along camera x, the training-mean width). SSCL beats it only where its grasp
@@ -39,6 +39,12 @@ def build(gripper: GripperGeometry, weights: Path, seed: int) -> Method:
 
 def build_refined(gripper: GripperGeometry, weights: Path, seed: int) -> Method:
     return _plan(_planner(gripper, weights), PlannerOptions(max_grasps=100, seed=seed, refine=True))
+
+
+def build_grid_normals(gripper: GripperGeometry, weights: Path, seed: int) -> Method:
+    """The same pipeline with the normal features from the depth image's grid instead of a k-d tree
+    (``PlannerOptions.grid_normals``, issue #25): kept as the default only if the AP holds."""
+    return _plan(_planner(gripper, weights), PlannerOptions(max_grasps=100, seed=seed, grid_normals=True))
 
 
 def build_no_color(gripper: GripperGeometry, weights: Path, seed: int) -> Method:
