@@ -9,6 +9,7 @@ from sklearn.cluster import MeanShift
 from sklearn.metrics import adjusted_rand_score
 
 from model.data.views import load_view
+from model.geometry.support import estimate_support_plane
 from model.net.checkpoint import BUNDLED_WEIGHTS, load_network, read_metadata
 from model.pipeline.clustering import mean_shift
 from model.pipeline.observation import Observation
@@ -35,7 +36,7 @@ def test_bundled_weights_carry_their_provenance():
 
 
 def test_graspable_precision_on_the_sample_is_well_above_chance(network, sample_paths):
-    dataset = ViewDataset(sample_paths, 20000, normals=network.config.normals)
+    dataset = ViewDataset(sample_paths, 20000, normals=network.config.normals, height=network.config.height)
     metrics = ValidationMetrics()
     base_rate = []
     with torch.no_grad():
@@ -68,9 +69,9 @@ def test_pipeline_grasps_lie_on_objects(network, gripper, views):
 
 def test_fast_mean_shift_agrees_with_scikit_learn_on_real_embeddings(network, views):
     view = views[0]
-    cloud, features = prepare_cloud(
-        Observation.from_points(view.points, view.colors), PlannerOptions(), np.random.default_rng(0), network.config.normals
-    )
+    observation = Observation.from_points(view.points, view.colors)
+    support = estimate_support_plane(view.points) if network.config.height else None
+    cloud, features = prepare_cloud(observation, PlannerOptions(), np.random.default_rng(0), network.config.normals, support)
     output = run_network(network, [cloud], [features], torch.device("cpu"))[0]
     embedding = output.embedding[output.foreground]
     sample = np.random.default_rng(0).choice(len(embedding), min(3000, len(embedding)), replace=False)
@@ -98,7 +99,7 @@ def test_planner_returns_the_50_best_grasps_and_never_nothing(network, gripper, 
 def test_outputs_do_not_depend_on_the_order_of_the_points(network, sample_paths):
     """Permuting the cloud (at random, or into raster order) changes the outputs no more than
     drawing another neighbourhood sample of the same cloud does."""
-    sample = ViewDataset(sample_paths[:1], 4096, normals=network.config.normals)[0]
+    sample = ViewDataset(sample_paths[:1], 4096, normals=network.config.normals, height=network.config.height)[0]
     xyz, features = sample["xyz"][None], sample["features"][None]
 
     def graspable(order: torch.Tensor, seed: int) -> torch.Tensor:
