@@ -19,7 +19,7 @@
     - method: sscl
       label: sscl, varied-world candidate (not bundled)
       scores: docs/evaluation/issue23/classic23/scores_graspnet.csv
-      command: python -m model.evaluation --out results/classic23 --data data --splits seen,similar,novel --scenes 30 --views-per-scene 2 --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0 --methods sscl --weights model/weights/candidates/varied_height.safetensors
+      command: python -m model.evaluation --out results/classic23 --data data --splits seen,similar,novel --scenes 30 --views-per-scene 2 --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0 --methods sscl --weights model/weights/candidates/varied_height/sscl.safetensors
       commit: f7aa03f
     - method: sscl
       label: sscl (bundled weights, the issue 15 run)
@@ -52,7 +52,7 @@
     - method: sscl
       label: sscl, varied-world candidate (not bundled)
       scores: docs/evaluation/issue23/wild23/scores_graspnet.csv
-      command: python -m model.evaluation --out results/wild23 --data data --splits wild --scenes 30 --views-per-scene 2 --methods sscl,sscl_no_color,geometric,contact_graspnet --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0 --weights model/weights/candidates/varied_height.safetensors
+      command: python -m model.evaluation --out results/wild23 --data data --splits wild --scenes 30 --views-per-scene 2 --methods sscl,sscl_no_color,geometric,contact_graspnet --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0 --weights model/weights/candidates/varied_height/sscl.safetensors
       commit: f7aa03f
     - method: sscl_no_color
       label: the candidate, colour removed
@@ -79,7 +79,7 @@
   labels:
     docs/evaluation/wild/world_figures.csv: "bundled:"
     docs/evaluation/issue23/wild23/world_figures.csv: "candidate:"
-  command: python -m model.evaluation.world_figures --out results/wild --data data --splits wild (bundled, commit 5a5aacd); python -m model.evaluation.world_figures --out results/wild23 --data data --splits wild --methods sscl,sscl_no_color,geometric,contact_graspnet --weights model/weights/candidates/varied_height.safetensors (candidate)
+  command: python -m model.evaluation.world_figures --out results/wild --data data --splits wild (bundled, commit 5a5aacd); python -m model.evaluation.world_figures --out results/wild23 --data data --splits wild --methods sscl,sscl_no_color,geometric,contact_graspnet --weights model/weights/candidates/varied_height/sscl.safetensors (candidate)
   commit: f7aa03f
 - kind: card
   title: The bundled weights' model card, held-out views
@@ -97,8 +97,8 @@
   title: The varied-world candidate's model card, held-out views of the varied world
   about: >-
     44 held-out views of `data/val_varied` (the varied world's validation scenes), at 20,000 and
-    4,096 points (model/weights/candidates/varied_height_CARD.md); the figures and predictors as above.
-  files: [model/weights/candidates/varied_height_validation.json]
+    4,096 points (model/weights/candidates/varied_height/MODEL_CARD.md); the figures and predictors as above.
+  files: [model/weights/candidates/varied_height/validation.json]
   command: python -m model.training.card --run runs/varied_height_2700 --val data/val_varied --val-views 44
   commit: f7aa03f
 - kind: robot

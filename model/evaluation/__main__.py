@@ -156,7 +156,8 @@ def main(argv: list[str] | None = None) -> int:
     budgets = sorted({ablation.steps_done(out / "ablation" / name) for name in ablations})
     scored = sorted({scored_views[name] for name in ablations})
     meta = {
-        "title": "small (CI)" if args.small else "full",
+        # what the report holds, so that two reports never share a title
+        "title": f"{', '.join(methods)} on {', '.join(splits)}" + (" (CI size)" if args.small else ""),
         "commands": [
             f"{r['command']}  # started {r['started']}, {r['minutes']} min" + (f"; {r['note']}" if r.get("note") else "")
             for r in read_json_lines(out / INVOCATIONS)

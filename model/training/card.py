@@ -1,6 +1,6 @@
 """Bundle a training run: copy its weights into the package and write the model card.
 
-    python -m model.training.card --run runs/cpu [--val data/seen --val-views 80]
+    python -m model.training.card --run runs/cpu [--val data/seen --val-views 80] [--out model/weights/candidates/NAME]
 
 Writes ``model/weights/sscl.safetensors`` (with the operating point calibrated here in its
 metadata), ``model/weights/loss_curve.png`` and ``model/weights/MODEL_CARD.md``: figures measured
@@ -56,13 +56,13 @@ def plot_losses(losses_csv: Path, out: Path) -> None:
     figure.savefig(out, dpi=90)
 
 
-def bundle(weights: Path, network: SSCLNet, operating_point: dict) -> None:
-    """Copy ``weights`` (loaded as ``network``, its decoding included) into the package with the
-    calibrated operating point in its metadata."""
+def bundle(weights: Path, network: SSCLNet, operating_point: dict, target: Path = BUNDLED_WEIGHTS) -> None:
+    """Copy ``weights`` (loaded as ``network``, its decoding included) to ``target`` (the package's
+    bundled weights by default) with the calibrated operating point in its metadata."""
     metadata = read_metadata(weights)
     metadata.pop("network_config")
     gripper = gripper_from_metadata(metadata).as_dict()
-    save_weights(BUNDLED_WEIGHTS, network, {**metadata, "gripper": gripper, "operating_point": operating_point})
+    save_weights(target, network, {**metadata, "gripper": gripper, "operating_point": operating_point})
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -70,6 +70,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--run", type=Path, required=True)
     parser.add_argument("--val", type=Path, default=Path("data/seen"))
     parser.add_argument("--val-views", type=int, default=80)
+    parser.add_argument(
+        "--out",
+        type=Path,
+        default=BUNDLED_WEIGHTS.parent,
+        help="where the weights and their card go: the package's bundle by default, a folder under model/weights/candidates/ for a candidate",
+    )
     parser.add_argument(
         "--train-command",
         default="python -m model.training.train --config model/config/train_cpu.yaml",
@@ -94,7 +100,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     args = parser.parse_args(argv)
     torch.set_num_threads(2)
-    out = BUNDLED_WEIGHTS.parent
+    out = args.out
     out.mkdir(parents=True, exist_ok=True)
     weights = args.run / "weights.safetensors"
     metadata = read_metadata(weights)
@@ -128,12 +134,12 @@ def main(argv: list[str] | None = None) -> int:
         "graspable_threshold": round(figures[DENSITIES[0]][f"graspable_threshold_at_recall_{OPERATING_RECALL}"], 4),
         "collision_threshold": 0.5,
     }
-    bundle(weights, network, operating_point)
+    bundle(weights, network, operating_point, out / BUNDLED_WEIGHTS.name)
     plot_losses(args.run / "losses.csv", out / "loss_curve.png")
     history = list(csv.DictReader(open(args.run / "validation.csv"))) if (args.run / "validation.csv").exists() else []
     config = metadata.get("train_config", {})
     lines = [
-        "# Model card: SSCL (sscl-grasp bundled weights)",
+        "# Model card: SSCL (sscl-grasp bundled weights)" if out == BUNDLED_WEIGHTS.parent else f"# Model card: SSCL, candidate `{out.name}` (not bundled)",
         "",
         f"- Architecture: the SSCL paper's Table I, {parameter_count(network):,} parameters, pure PyTorch.",
         f"- Training data: `{', '.join(config.get('train', []))}` (synthetic scenes of pybullet_data meshes, docs/DATA.md), seed {config.get('seed')}.",
@@ -141,6 +147,7 @@ def main(argv: list[str] | None = None) -> int:
         f"decoding {config.get('decode_points') or 'every'} points per view, labels `{config.get('loss', {}).get('labels', 'multi')}`, "
         f"Adam lr {config.get('lr')} (warm-up {config.get('warmup_steps')} steps, flat, cosine from {config.get('decay_start')} of the plan to {config.get('min_lr')}).",
         f"- Command: `{args.train_command}`, then `python -m model.training.card --run {args.run} --val {args.val} --val-views {args.val_views}"
+        + ("" if out == BUNDLED_WEIGHTS.parent else f" --out {out}")
         + "".join(f" {flag}" if value is True else f" {flag} {value:g}" for _, flag, value in given)
         + "`"
         + (f" (started from `{config['init_weights']}` as it was then)" if config.get("init_weights") else "")

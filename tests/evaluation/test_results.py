@@ -37,3 +37,8 @@ def test_readme_and_the_model_card_link_to_the_page_instead_of_restating_it():
         text = document.read_text()
         assert "docs/RESULTS.md" in text, document
         assert not [figure for figure in restated if figure in text], document
+
+
+def test_no_two_committed_evaluation_reports_share_a_title():
+    titles = [path.read_text().splitlines()[0] for path in (results.ROOT / "docs/evaluation").rglob("report.md")]
+    assert len(titles) > 1 and len(set(titles)) == len(titles), titles
