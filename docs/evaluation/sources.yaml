@@ -130,7 +130,7 @@
   title: The service's worst cases and its container
   about: >-
     CPU time, wall time and peak memory of one request, the largest the service accepts beside a
-    typical one: the sample view; RGB-D at the pixel budget (3840 x 2160, 50,000 points, up to 1,000
+    typical one: the sample view; a committed 1280 x 720 frame; RGB-D at the pixel budget (3840 x 2160, 50,000 points, up to 1,000
     grasps; a synthetic wavy surface with noise colour and no object, on which the network finds
     next to nothing to grasp); a cloud at the point budget. Size a container for
     SSCL_WORKERS x (peak - before) above the idle process (docs/SERVICE.md). Then the image built and

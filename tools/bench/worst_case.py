@@ -3,7 +3,8 @@ requests the service accepts, beside a typical one, each in a fresh process (pea
 
     .venv/bin/python -m tools.bench.worst_case [--runs 3] [--out worst_case.json]
 
-Cases: the committed sample view (640 x 480, 20,000 points); RGB-D at the pixel budget (3840 x 2160,
+Cases: the committed sample view (640 x 480, 20,000 points); a committed 1280 x 720 frame (the
+serving figure of issue #25's peak RSS); RGB-D at the pixel budget (3840 x 2160,
 the largest options: 50,000 points, 1,000 grasps); a cloud at the point budget (2,000,000 points).
 Prints the median of ``--runs`` per case; the service's model load and warm-up are not counted.
 """
@@ -25,15 +26,15 @@ import asyncio, io, json, resource, sys, time
 import numpy as np
 from clients.encoding import png_bytes, npy_bytes, rgbd_request
 from clients.schemas import CameraIntrinsics, GraspOptions, GraspRequest
-from model import SAMPLE_VIEWS
+from model import SAMPLE_VIEWS, SAMPLE_VIEWS_1280X720
 from model.data.views import load_view, view_paths
 from service.core import GraspService, Settings
 from service.decoding import MAX_INPUT_POINTS
 
 case = sys.argv[1]
 rng = np.random.default_rng(0)
-if case == "sample view":
-    view = load_view(view_paths(SAMPLE_VIEWS)[0])
+if case in ("sample view", "1280x720 RGB-D frame"):
+    view = load_view(view_paths(SAMPLE_VIEWS if case == "sample view" else SAMPLE_VIEWS_1280X720)[0])
     request = rgbd_request(view.depth_image, view.color_image, view.intrinsics, GraspOptions())
 elif case == "3840x2160 RGB-D":
     height, width = 2160, 3840
@@ -55,7 +56,7 @@ print(json.dumps({"cpu_s": time.process_time() - cpu, "wall_s": time.perf_counte
                   "rss_before_mb": before_rss / 1024, "grasps": len(response.grasps), "body_mb": len(body) / 1e6}))
 service.close()
 """
-CASES = ("sample view", "3840x2160 RGB-D", "2,000,000-point cloud")
+CASES = ("sample view", "1280x720 RGB-D frame", "3840x2160 RGB-D", "2,000,000-point cloud")
 
 
 def main() -> int:
