@@ -12,17 +12,22 @@
   splits: [seen, similar, novel]
   rows:
     - method: sscl
-      label: sscl (bundled weights, rerun with the seeded scorer)
+      label: sscl (bundled weights, the varied world with the height in 5 cm units)
+      scores: docs/evaluation/issue23/classic_unit05/scores_graspnet.csv
+      command: python -m model.evaluation --out results/classic_unit05 --data data --splits seen,similar,novel --scenes 30 --views-per-scene 2 --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0 --methods sscl --weights model/weights/candidates/varied_height_unit05/sscl.safetensors (the weights bundled since, the same file)
+      commit: fe2afc7
+    - method: sscl
+      label: sscl, the weights bundled before (711096f), rerun with the seeded scorer
       scores: docs/evaluation/issue23/classic10_bundled/scores_graspnet.csv
       command: python -m model.evaluation --out results/classic10_bundled --data data --splits seen,similar,novel --scenes 30 --views-per-scene 2 --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0 --methods sscl
       commit: f7aa03f
     - method: sscl
-      label: sscl, varied-world candidate (not bundled)
+      label: sscl, the first varied-world candidate (height in metres; not bundled)
       scores: docs/evaluation/issue23/classic23/scores_graspnet.csv
       command: python -m model.evaluation --out results/classic23 --data data --splits seen,similar,novel --scenes 30 --views-per-scene 2 --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0 --methods sscl --weights model/weights/candidates/varied_height/sscl.safetensors
       commit: f7aa03f
     - method: sscl
-      label: sscl (bundled weights, the issue 15 run)
+      label: sscl, the weights bundled before (the issue 15 run)
       scores: docs/evaluation/issue15/normal_prior/scores_graspnet.csv
       command: python -m model.evaluation --out results/eval20 --scenes 30 --views-per-scene 2 --methods sscl --scorer fast --stages ap --ablation-steps 0 --sim-scenes 0
       commit: 711096f
@@ -45,17 +50,27 @@
   splits: [wild]
   rows:
     - method: sscl
-      label: sscl (bundled weights)
+      label: sscl (bundled weights, the varied world with the height in 5 cm units)
+      scores: docs/evaluation/issue23/wild_unit05/scores_graspnet.csv
+      command: python -m model.evaluation --out results/wild_unit05 --data data --splits wild --scenes 30 --views-per-scene 2 --methods sscl,sscl_no_color --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0 --weights model/weights/candidates/varied_height_unit05/sscl.safetensors (the weights bundled since)
+      commit: fe2afc7
+    - method: sscl_no_color
+      label: the bundled weights, colour removed
+      scores: docs/evaluation/issue23/wild_unit05/scores_graspnet.csv
+      command: (the same run)
+      commit: fe2afc7
+    - method: sscl
+      label: sscl, the weights bundled before (711096f)
       scores: docs/evaluation/issue23/wild10_bundled/scores_graspnet.csv
       command: python -m model.evaluation --out results/wild10_bundled --data data --splits wild --scenes 30 --views-per-scene 2 --methods sscl,geometric,contact_graspnet --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0
       commit: f7aa03f
     - method: sscl
-      label: sscl, varied-world candidate (not bundled)
+      label: sscl, the first varied-world candidate (height in metres; not bundled)
       scores: docs/evaluation/issue23/wild23/scores_graspnet.csv
       command: python -m model.evaluation --out results/wild23 --data data --splits wild --scenes 30 --views-per-scene 2 --methods sscl,sscl_no_color,geometric,contact_graspnet --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0 --weights model/weights/candidates/varied_height/sscl.safetensors
       commit: f7aa03f
     - method: sscl_no_color
-      label: the candidate, colour removed
+      label: the first candidate, colour removed
       scores: docs/evaluation/issue23/wild23/scores_graspnet.csv
       command: (the same run)
       commit: f7aa03f
@@ -75,32 +90,40 @@
     Per view, the share of a method's best 50 grasps that have an object point between the jaws, and
     the share of the support and background points the SSCL segmentation head labels object
     (model.evaluation.world_figures); means over the views of the AP run above.
-  files: [docs/evaluation/wild/world_figures.csv, docs/evaluation/issue23/wild23/world_figures.csv]
+  files: [docs/evaluation/issue23/wild_unit05/world_figures.csv, docs/evaluation/wild/world_figures.csv, docs/evaluation/issue23/wild23/world_figures.csv]
   labels:
-    docs/evaluation/wild/world_figures.csv: "bundled:"
-    docs/evaluation/issue23/wild23/world_figures.csv: "candidate:"
-  command: python -m model.evaluation.world_figures --out results/wild --data data --splits wild (bundled, commit 5a5aacd); python -m model.evaluation.world_figures --out results/wild23 --data data --splits wild --methods sscl,sscl_no_color,geometric,contact_graspnet --weights model/weights/candidates/varied_height/sscl.safetensors (candidate)
+    docs/evaluation/issue23/wild_unit05/world_figures.csv: "bundled:"
+    docs/evaluation/wild/world_figures.csv: "bundled before (711096f):"
+    docs/evaluation/issue23/wild23/world_figures.csv: "first candidate:"
+  command: python -m model.evaluation.world_figures --out results/wild_unit05 --data data --splits wild --methods sscl,sscl_no_color --weights model/weights/candidates/varied_height_unit05/sscl.safetensors (bundled, commit fe2afc7); python -m model.evaluation.world_figures --out results/wild --data data --splits wild (bundled before, commit 5a5aacd); python -m model.evaluation.world_figures --out results/wild23 --data data --splits wild --methods sscl,sscl_no_color,geometric,contact_graspnet --weights model/weights/candidates/varied_height/sscl.safetensors (first candidate, commit f7aa03f)
   commit: f7aa03f
 - kind: card
-  title: The bundled weights' model card, held-out views
-  about: >-
-    78 held-out views of `data/seen` (new scenes, training objects), at 20,000 and 4,096 points
-    (model/weights/MODEL_CARD.md has the weights' recipe and history). Angles in degrees, lengths in
-    mm. *Nearest*: against the point's nearest candidate grasp (docs/DATA.md); otherwise against its
-    primary grasp. The trivial predictor approaches along the camera ray, closes along the camera x
-    axis made orthogonal to it, and opens to the training mean width; the normal rule approaches
-    against the surface normal estimated from the cloud, closing by the same rule.
-  files: [model/weights/validation.json]
-  command: python -m model.training.card --run runs/finetune_normals --val data/seen --val-views 78 --choice-radius-deg 20 --normal-prior 8 --refine-approach
-  commit: 711096f
-- kind: card
-  title: The varied-world candidate's model card, held-out views of the varied world
+  title: The bundled weights' model card, held-out views of the varied world
   about: >-
     44 held-out views of `data/val_varied` (the varied world's validation scenes), at 20,000 and
-    4,096 points (model/weights/candidates/varied_height/MODEL_CARD.md); the figures and predictors as above.
+    4,096 points (model/weights/MODEL_CARD.md has the weights' recipe). Angles in degrees, lengths
+    in mm. *Nearest*: against the point's nearest candidate grasp (docs/DATA.md); otherwise against
+    its primary grasp. The trivial predictor approaches along the camera ray, closes along the camera
+    x axis made orthogonal to it, and opens to the training mean width; the normal rule approaches
+    against the surface normal estimated from the cloud, closing by the same rule.
+  files: [model/weights/validation.json]
+  command: python -m model.training.card --run runs/varied_height_unit05_2700 --val data/val_varied --val-views 44
+  commit: fe2afc7
+- kind: card
+  title: The first varied-world candidate's model card (height in metres; not bundled), the same views
+  about: >-
+    The same 44 views of `data/val_varied` (model/weights/candidates/varied_height/MODEL_CARD.md).
   files: [model/weights/candidates/varied_height/validation.json]
   command: python -m model.training.card --run runs/varied_height_2700 --val data/val_varied --val-views 44
   commit: f7aa03f
+- kind: card
+  title: The weights bundled before issue 23 (711096f), their card's views of the classic world
+  about: >-
+    78 held-out views of `data/seen` (new scenes, training objects; the classic world), at 20,000
+    and 4,096 points: the card of those weights (`git show 711096f:model/weights/MODEL_CARD.md`).
+  files: [docs/evaluation/cards/711096f_validation.json]
+  command: python -m model.training.card --run runs/finetune_normals --val data/seen --val-views 78 --choice-radius-deg 20 --normal-prior 8 --refine-approach
+  commit: 711096f
 - kind: robot
   title: Simulated robot (clearing piles of novel objects)
   about: >-
@@ -125,7 +148,7 @@
     the benchmark's process with the service running inside it.
   files: [docs/evaluation/bench/pipeline.json]
   command: python -m tools.bench.pipeline --http --reference --out docs/evaluation/bench/pipeline.json
-  commit: 497f449
+  commit: 08d5956
 - kind: service
   title: The service's worst cases and its container
   about: >-
@@ -137,4 +160,4 @@
     started by `make image-test` (podman).
   files: [docs/evaluation/bench/worst_case.json, docs/evaluation/bench/image.json]
   command: python -m tools.bench.worst_case --runs 3 --out docs/evaluation/bench/worst_case.json; IMAGE_TEST_REPORT=$PWD/docs/evaluation/bench/image.json make image-test
-  commit: 497f449
+  commit: "08d5956 (the image: 497f449)"
