@@ -140,7 +140,8 @@
 - kind: bench
   title: Speed, RGB-D frame to grasps
   about: >-
-    The bundled weights on the committed 640 x 480 sample (3 views) and the two 1280 x 720 views,
+    The weights bundled then (711096f's, before the varied-world bundle of issue 23) on the
+    committed 640 x 480 sample (3 views) and the two 1280 x 720 views,
     20,000 points, 2 threads, with nothing else running (training paused): each stage in-process,
     then POST /grasps through the service on loopback (JSON and multipart; client wall and the
     server's own total), Contact-GraspNet's CPU port on the same frames, and clustering + NMS the
@@ -152,7 +153,7 @@
 - kind: service
   title: The service's worst cases and its container
   about: >-
-    CPU time, wall time and peak memory of one request, the largest the service accepts beside a
+    The same weights. CPU time, wall time and peak memory of one request, the largest the service accepts beside a
     typical one: the sample view; a committed 1280 x 720 frame; RGB-D at the pixel budget (3840 x 2160, 50,000 points, up to 1,000
     grasps; a synthetic wavy surface with noise colour and no object, on which the network finds
     next to nothing to grasp); a cloud at the point budget. Size a container for
