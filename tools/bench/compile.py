@@ -10,11 +10,12 @@ import time
 import numpy as np
 import torch
 
+from model import SAMPLE_VIEWS
 from model.data.views import load_view, view_paths
+from model.geometry.gripper import load_gripper
 from model.net.checkpoint import BUNDLED_WEIGHTS, load_network
-from model.net.network import fuse_for_inference
 from model.pipeline.observation import Observation
-from model.pipeline.planner import PlannerOptions, prepare_cloud
+from model.pipeline.planner import GraspPlanner, PlannerOptions
 
 
 def median_ms(function, runs: int) -> float:
@@ -33,11 +34,11 @@ def main() -> None:
     parser.add_argument("--runs", type=int, default=5)
     args = parser.parse_args()
     torch.set_num_threads(2)
-    view = load_view(view_paths("model/data/sample")[0])
-    eager = fuse_for_inference(load_network(args.weights))
-    cloud, features = prepare_cloud(
-        Observation.from_points(view.points, view.colors), PlannerOptions(), np.random.default_rng(0), eager.config.normals
-    )
+    view = load_view(view_paths(SAMPLE_VIEWS)[0])
+    planner = GraspPlanner(load_network(args.weights), load_gripper())
+    eager = planner.network  # as served: batch norm folded
+    observation, options, rng = Observation.from_points(view.points, view.colors), PlannerOptions(), np.random.default_rng(0)
+    cloud, features = planner.prepare(observation, options, rng, planner.support(observation, options, rng))
     xyz, feats = torch.from_numpy(cloud.points[None]), torch.from_numpy(features[None])
     with torch.inference_mode():
         reference = eager(xyz, feats)
