@@ -129,14 +129,16 @@
   about: >-
     PyBullet, 10 scenes per object count, the same piles for every method; success = lifted and still
     held, completion = objects removed / objects placed (docs/EVALUATION.md). The arm rows drive the
-    client's adapter on a simulated j2n6s300. The sscl rows are of the weights of each experiment's
-    time, not the bundled ones: issue #7's for the floating gripper, cdfd308's for the arm.
+    client's adapter on a simulated j2n6s300. The first rows are the bundled weights, with and
+    without the refinement; the older sscl rows are of the weights of each experiment's time:
+    issue #7's for the floating gripper, cdfd308's for the arm.
   experiments:
+    docs/evaluation/issue23/float_unit05/attempts.csv: floating gripper, the bundled weights (7f9e930)
     docs/evaluation/attempts.csv: floating gripper
     docs/evaluation/arm/arm_attempts.csv: Jaco2 arm
-  files: [docs/evaluation/attempts.csv, docs/evaluation/arm/arm_attempts.csv]
-  command: python -m model.evaluation --out results/eval --stages simulation --sim-scenes 10; python -m tools.robot.arm_experiment --out results/arm10 --methods sscl,geometric --scenes 10
-  commit: 319205d
+  files: [docs/evaluation/issue23/float_unit05/attempts.csv, docs/evaluation/attempts.csv, docs/evaluation/arm/arm_attempts.csv]
+  command: python -m model.evaluation --out results/float_unit05 --stages simulation --methods sscl,sscl_refined --sim-scenes 10 (the bundled weights, commit 7f9e930); python -m model.evaluation --out results/eval --stages simulation --sim-scenes 10; python -m tools.robot.arm_experiment --out results/arm10 --methods sscl,geometric --scenes 10 (commit 319205d)
+  commit: 7f9e930 and 319205d
 - kind: bench
   title: Speed, RGB-D frame to grasps
   about: >-
