@@ -103,9 +103,15 @@ def backproject(depth: np.ndarray, intrinsics: Intrinsics) -> np.ndarray:
     """(H, W) depth in metres -> (H, W, 3) points in the camera frame (zero depth gives the origin)."""
     if depth.shape != (intrinsics.height, intrinsics.width):
         raise ValueError(f"depth is {depth.shape[1]}x{depth.shape[0]} but intrinsics say {intrinsics.width}x{intrinsics.height}")
-    u, v = pixel_grid(intrinsics)
-    z = depth.astype(np.float64)
-    return np.stack([(u - intrinsics.cx) * z / intrinsics.fx, (v - intrinsics.cy) * z / intrinsics.fy, z], axis=-1)
+    return backproject_pixels(depth.reshape(-1), np.arange(depth.size), intrinsics).reshape(*depth.shape, 3)
+
+
+def backproject_pixels(depths: np.ndarray, pixels: np.ndarray, intrinsics: Intrinsics) -> np.ndarray:
+    """(N, 3) camera-frame points (float64) of the flat pixel indices ``pixels`` (row * width + col)
+    at their ``depths`` in metres: only the pixels asked for are computed."""
+    rows, cols = np.divmod(pixels, intrinsics.width)
+    z = np.asarray(depths, np.float64)
+    return np.stack([(cols - intrinsics.cx) * z / intrinsics.fx, (rows - intrinsics.cy) * z / intrinsics.fy, z], axis=-1)
 
 
 def project(points: np.ndarray, intrinsics: Intrinsics) -> tuple[np.ndarray, np.ndarray]:

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
-from model.geometry.camera import Intrinsics, backproject
+from model.geometry.camera import Intrinsics, backproject_pixels
 from model.geometry.frames import transform_points
 
 DEFAULT_NUM_POINTS = 20000
@@ -34,11 +34,10 @@ def cloud_from_rgbd(depth: np.ndarray, color: np.ndarray, intrinsics: Intrinsics
     """Back-project valid depth (metres) with its colour; depth outside [min, max] is dropped."""
     if color.shape[:2] != depth.shape:
         raise ValueError(f"color is {color.shape[1]}x{color.shape[0]} but depth is {depth.shape[1]}x{depth.shape[0]}")
-    points = backproject(depth, intrinsics).reshape(-1, 3)
     flat_depth = depth.reshape(-1)
-    valid = np.isfinite(flat_depth) & (flat_depth >= min_depth) & (flat_depth <= max_depth)
-    pixels = np.flatnonzero(valid)
-    return Cloud(points[pixels].astype(np.float32), color.reshape(-1, 3)[pixels], pixels)
+    pixels = np.flatnonzero(np.isfinite(flat_depth) & (flat_depth >= min_depth) & (flat_depth <= max_depth))
+    points = backproject_pixels(flat_depth[pixels], pixels, intrinsics)  # the valid pixels only: a frame is mostly far or empty
+    return Cloud(points.astype(np.float32), color.reshape(-1, 3)[pixels], pixels)
 
 
 def box_mask(points: np.ndarray, lower: np.ndarray, upper: np.ndarray, transform: np.ndarray | None = None) -> np.ndarray:
@@ -71,8 +70,8 @@ def estimate_normals(points: np.ndarray) -> np.ndarray:
     points = np.asarray(points, np.float64)
     distances, neighbours = cKDTree(points).query(points, k=NORMAL_NEIGHBOURS, distance_upper_bound=NORMAL_RADIUS, workers=-1)
     found = np.isfinite(distances)  # a missing neighbour has index N and infinite distance
-    gathered = np.vstack([points, np.zeros((1, 3))])[neighbours]
-    return _plane_normals(points, gathered, found)
+    padded = np.vstack([points, np.zeros((1, 3))]).T.copy()  # one row per axis: gathers 4x faster than (N+1, 3)
+    return _plane_normals(points, (padded[0][neighbours], padded[1][neighbours], padded[2][neighbours]), found)
 
 
 GRID_HALF_WINDOW = 2  # image-grid normals sample a 5 x 5 window (as many points as the k-d tree's), strided to span NORMAL_RADIUS
@@ -106,7 +105,7 @@ def grid_normals(depth_points: np.ndarray, depth_pixels: np.ndarray, intrinsics:
         steps = np.arange(-GRID_HALF_WINDOW, GRID_HALF_WINDOW + 1)
         window = np.repeat(steps, len(steps)), np.tile(steps, len(steps))
         gathered, found = _grid_neighbours(grid, valid, width, height, rows[hard], cols[hard], stride[hard], centres[hard], *window)
-        normals[hard] = _plane_normals(centres[hard], gathered, found)
+        normals[hard] = _plane_normals(centres[hard].astype(np.float64), (gathered[..., 0], gathered[..., 1], gathered[..., 2]), found)
     return normals.astype(np.float32)
 
 
@@ -121,18 +120,55 @@ def _grid_neighbours(grid, valid, width, height, rows, cols, stride, centres, of
     return gathered, valid[flat] & close
 
 
-def _plane_normals(points: np.ndarray, gathered: np.ndarray, found: np.ndarray) -> np.ndarray:
-    """Least-eigenvector normals of each point's ``found`` neighbours (N, K, 3), turned toward the camera."""
-    count = found.sum(axis=1)
-    gathered = gathered * found[..., None]
-    mean = gathered.sum(axis=1) / np.maximum(count, 1)[:, None]
-    centred = (gathered - mean[:, None]) * found[..., None]
-    _, vectors = np.linalg.eigh(np.matmul(centred.transpose(0, 2, 1), centred))  # matmul: ~4x einsum's speed here
+def _plane_normals(points: np.ndarray, neighbours: tuple[np.ndarray, np.ndarray, np.ndarray], found: np.ndarray) -> np.ndarray:
+    """Least-eigenvector normals of each point's ``found`` neighbours (their x, y and z, each
+    (N, K)), turned toward the camera."""
+    count = np.maximum(found.sum(axis=1), 1)
+    # About the point itself (no cancellation), then each neighbourhood's six covariance entries.
+    offsets = [(neighbours[axis] - points[:, axis, None]) * found for axis in range(3)]
+    means = [offset.sum(axis=1) / count for offset in offsets]
+    entries = [np.einsum("nk,nk->n", offsets[i], offsets[j]) / count - means[i] * means[j] for i, j in _UPPER_TRIANGLE]
     towards_camera = -points / np.maximum(np.linalg.norm(points, axis=1, keepdims=True), 1e-9)
-    normals = np.where((count >= 3)[:, None], vectors[:, :, 0], towards_camera)
+    normals = np.where((found.sum(axis=1) >= 3)[:, None], least_eigenvectors(*entries), towards_camera)
     flip = np.sum(normals * towards_camera, axis=1) < 0
     normals[flip] *= -1
     return normals.astype(np.float32)
+
+
+_UPPER_TRIANGLE = ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))
+
+
+def least_eigenvectors(a00, a01, a02, a11, a12, a22) -> np.ndarray:
+    """(N, 3) unit eigenvectors of the least eigenvalue of the symmetric 3 x 3 matrices given by
+    their six entries (each (N,)), in closed form: the eigenvalue by the trigonometric solution of
+    the characteristic cubic, the vector as the longest cross product of two rows of A - lambda I.
+    Several times ``np.linalg.eigh``'s speed on 20,000 matrices; where the least eigenvalue is not
+    single (a neighbourhood on a line or a point) the vector is as arbitrary as eigh's."""
+    mean = (a00 + a11 + a22) / 3
+    d0, d1, d2 = a00 - mean, a11 - mean, a22 - mean
+    spread = np.sqrt((d0**2 + d1**2 + d2**2 + 2 * (a01**2 + a02**2 + a12**2)) / 6)
+    determinant = d0 * (d1 * d2 - a12**2) - a01 * (a01 * d2 - a12 * a02) + a02 * (a01 * a12 - d1 * a02)
+    cosine = np.divide(determinant, 2 * spread**3, out=np.zeros_like(spread), where=spread > 0)  # A = mean I: any angle
+    least = mean + 2 * spread * np.cos(np.arccos(np.clip(cosine, -1.0, 1.0)) / 3 + 2 * np.pi / 3)
+    b00, b11, b22 = a00 - least, a11 - least, a22 - least  # A - lambda I; its rows' cross products:
+    crosses = np.stack(
+        [
+            np.stack([a01 * a12 - a02 * b11, a02 * a01 - b00 * a12, b00 * b11 - a01**2], axis=-1),
+            np.stack([a01 * b22 - a02 * a12, a02**2 - b00 * b22, b00 * a12 - a01 * a02], axis=-1),
+            np.stack([b11 * b22 - a12**2, a12 * a02 - a01 * b22, a01 * a12 - b11 * a02], axis=-1),
+        ]
+    )
+    lengths = np.sqrt(np.sum(crosses**2, axis=-1))
+    best = np.argmax(lengths, axis=0)
+    rows = np.arange(len(best))
+    picked, length = crosses[best, rows], lengths[best, rows]
+    # No cross product: A - lambda I has rank <= 1 (a double least eigenvalue, or A = lambda I);
+    # any vector of its null space serves, as eigh gives one.
+    degenerate = np.flatnonzero(length <= 1e-12 * spread**2)
+    if len(degenerate):
+        matrices = np.stack([[b00, a01, a02], [a01, b11, a12], [a02, a12, b22]])[:, :, degenerate].transpose(2, 0, 1)
+        picked[degenerate], length[degenerate] = np.linalg.eigh(matrices)[1][:, :, 0], 1.0
+    return picked / length[:, None]
 
 
 def point_features(points: np.ndarray, colors: np.ndarray, normals: bool | np.ndarray = False) -> np.ndarray:

@@ -143,15 +143,16 @@ def neighbourhood(angles: torch.Tensor, radius_deg: float) -> torch.Tensor:
     return (angles <= math.radians(radius_deg) + 1e-6).float()
 
 
-def choose_bin(logits: torch.Tensor, neighbours: torch.Tensor | None) -> torch.Tensor:
+def choose_bin(logits: torch.Tensor, neighbours: torch.Tensor | None, probabilities: torch.Tensor | None = None) -> torch.Tensor:
     """The bin of each row of ``logits`` (..., K): the largest, or, with ``neighbours``, the one
     whose neighbourhood holds the most probability. The losses reward probability anywhere near a
     good grasp, so the mass is spread over neighbouring bins, and a lone peak beside a broad mode
-    is the worse pick (on 40 held-out views: 1.1 deg on v_A, 1.1 on v_C; docs/TRAINING.md)."""
+    is the worse pick (on 40 held-out views: 1.1 deg on v_A, 1.1 on v_C; docs/TRAINING.md).
+    ``probabilities``: the logits' softmax where the caller has it already."""
     logits = logits.detach()
     if neighbours is None:
         return logits.argmax(-1)
-    return (logits.softmax(-1) @ neighbours).argmax(-1)
+    return ((logits.softmax(-1) if probabilities is None else probabilities) @ neighbours).argmax(-1)
 
 
 def head(outputs: int) -> PointMLP:
@@ -254,10 +255,12 @@ class SSCLNet(nn.Module):
             return {"approach": rotation[..., :3], "closing": rotation[..., 3:]}
         logits = self.approach_head(grasp)
         weighed = logits if inward is None else logits + self.config.normal_prior * (inward @ self.approach_directions.T)
-        chosen = choose_bin(weighed, self.approach_neighbours)
+        # One softmax for both the choice and the refinement.
+        probabilities = None if self.approach_neighbours is None else weighed.detach().softmax(-1)
+        chosen = choose_bin(weighed, self.approach_neighbours, probabilities)
         approach = self.approach_directions[chosen]
-        if self.config.refine_approach and self.approach_neighbours is not None:
-            mass = weighed.detach().softmax(-1) * self.approach_neighbours[chosen]
+        if self.config.refine_approach and probabilities is not None:
+            mass = probabilities * self.approach_neighbours[chosen]
             approach = F.normalize(mass @ self.approach_directions, dim=-1)
         about = approach
         if closing_about is not None:

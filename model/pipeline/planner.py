@@ -213,27 +213,32 @@ def _positive_probability(logits: torch.Tensor) -> np.ndarray:
 def run_network(network: SSCLNet, clouds: list[Cloud], features: list[np.ndarray], device: torch.device) -> list[NetworkOutput]:
     """One batched forward pass over observations sampled to the same N_p.
 
-    The grasp and collision decoders' last, per-point step runs only at predicted foreground
-    points: its outputs elsewhere are never used, and per-point layers do not mix points, so the
-    values computed are exactly those of the full forward (a test checks).
+    The grasp and collision decoders' last, per-point step, and the instance embedding, run only at
+    predicted foreground points: their outputs elsewhere are never used (they are 0 there), and
+    per-point layers do not mix points, so the values computed are exactly those of the full
+    forward (a test checks).
     """
     xyz = torch.from_numpy(np.stack([cloud.points for cloud in clouds])).to(device)
     feats = torch.from_numpy(np.stack(features)).to(device)
     batch, count = xyz.shape[:2]
     geometry, encoded = network.encode(xyz, feats)
+    embedding = None
     if network.config.segmentation:
-        segmentation = network.segment(geometry, encoded)
-        foreground = _positive_probability(segmentation["semantic_logits"]).reshape(-1) > 0.5
-        embedding = segmentation["embedding"].float().cpu().numpy()
+        segmentation = network.segmentation_decoder(geometry, encoded).reshape(batch * count, -1)
+        foreground = _positive_probability(network.semantic_head(segmentation)) > 0.5
     else:
-        foreground, embedding = np.ones(batch * count, dtype=bool), None
+        foreground = np.ones(batch * count, dtype=bool)
     rows = np.flatnonzero(foreground)
-    partial = network.grasp_at(geometry, encoded, torch.from_numpy(rows).to(device))
+    selected = torch.from_numpy(rows).to(device)
+    partial = network.grasp_at(geometry, encoded, selected)
 
     def scatter(values: np.ndarray, fill: float = 0.0) -> np.ndarray:
         full = np.full((batch * count, *values.shape[1:]), fill, dtype=np.float32)
         full[rows] = values
         return full.reshape(batch, count, *values.shape[1:])
+
+    if network.config.segmentation:  # the embedding too only where it is read: clustering groups the foreground
+        embedding = scatter(network.embedding_head(segmentation[selected]).float().cpu().numpy())
 
     graspable = scatter(_positive_probability(partial["graspable_logits"]))
     collision_free = (

@@ -92,3 +92,14 @@ def test_sampling_and_normalization():
     normalized = normalized_coordinates(rng.uniform(0.2, 0.9, (1000, 3)))
     assert normalized.min() >= -1.0 - 1e-6 and normalized.max() <= 1.0 + 1e-6
     assert np.isclose(np.abs(normalized).max(), 1.0)
+
+
+def test_back_projecting_chosen_pixels_equals_the_full_image_at_them():
+    from model.geometry.camera import backproject_pixels
+
+    intrinsics = Intrinsics(600.0, 610.0, 322.5, 241.0, 640, 480)
+    depth = np.random.default_rng(0).uniform(0.3, 1.5, (480, 640))
+    pixels = np.array([0, 639, 640, 12345, 480 * 640 - 1])
+    np.testing.assert_array_equal(backproject_pixels(depth.reshape(-1)[pixels], pixels, intrinsics), backproject(depth, intrinsics).reshape(-1, 3)[pixels])
+    u, v = 12345 % 640, 12345 // 640
+    np.testing.assert_allclose(backproject_pixels(depth.reshape(-1)[[12345]], np.array([12345]), intrinsics)[0, :2], [(u - 322.5) * depth[v, u] / 600.0, (v - 241.0) * depth[v, u] / 610.0])

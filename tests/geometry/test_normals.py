@@ -65,3 +65,23 @@ def test_image_grid_normals_of_a_tilted_plane():
     keep[0] = 0  # a corner pixel: some neighbours fall outside the image
     normals = grid_normals(points, pixels, intrinsics, keep)
     assert np.degrees(np.arccos(np.clip(normals @ normal, -1, 1))).max() < 1.0
+
+
+def test_closed_form_least_eigenvectors_match_eigh():
+    """The plane fits' closed-form eigenvector against numpy's eigh: on random covariances, on
+    plane-like ones (one tiny eigenvalue, the normals' case) and on degenerate ones (a double or
+    triple eigenvalue, where any unit vector of the eigenspace is right)."""
+    from model.geometry.pointcloud import least_eigenvectors
+
+    rng = np.random.default_rng(0)
+    factors = rng.normal(size=(5000, 3, 3))
+    matrices = factors @ factors.transpose(0, 2, 1)
+    flat = rng.normal(size=(5000, 3, 3)) * np.array([1.0, 1.0, 1e-3])  # points on a plane, a little noise
+    matrices = np.concatenate([matrices, flat @ flat.transpose(0, 2, 1), np.tile(np.diag([1.0, 1.0, 2.0]), (5, 1, 1)), np.tile(np.eye(3), (5, 1, 1))])
+    vectors = least_eigenvectors(*(matrices[:, i, j] for i, j in ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))))
+    values, expected = np.linalg.eigh(matrices)
+    np.testing.assert_allclose(np.linalg.norm(vectors, axis=1), 1.0, atol=1e-9)
+    residual = np.linalg.norm(np.einsum("nij,nj->ni", matrices, vectors) - values[:, :1] * vectors, axis=1)
+    assert residual.max() < 1e-9 * np.abs(matrices).max()  # an eigenvector of the least eigenvalue, degenerate ones included
+    single = (values[:, 1] - values[:, 0]) > 1e-6 * values[:, 2]
+    assert np.min(np.abs(np.sum(vectors[single] * expected[single, :, 0], axis=1))) > 1 - 1e-9  # and eigh's, up to sign

@@ -106,6 +106,31 @@ def test_network_outputs_and_ablation_variants():
     assert parameter_count(pose_only) < parameter_count(full)
 
 
+def test_the_planners_forward_equals_the_full_forward_at_foreground_points():
+    """run_network decodes grasps, collisions and embeddings at predicted foreground points only:
+    there they equal the full forward's values; elsewhere they are 0."""
+    from model.geometry.pointcloud import Cloud
+    from model.pipeline.planner import run_network
+
+    torch.manual_seed(0)
+    network = SSCLNet().eval()
+    with torch.no_grad():  # a semantic bias that makes about half of the points foreground
+        network.semantic_head[-1].bias.copy_(torch.tensor([0.0, 0.0]))
+    xyz, features = _cloud(2048)[:1], torch.rand(1, 2048, 6)
+    with torch.no_grad():
+        full = network(xyz, features)
+    cloud = Cloud(xyz[0].numpy(), np.zeros((2048, 3), np.uint8), np.full(2048, -1))
+    output = run_network(network, [cloud], [features[0].numpy()], torch.device("cpu"))[0]
+    foreground = full["semantic_logits"][0].argmax(-1).numpy() == 1
+    assert 0 < foreground.sum() < 2048
+    np.testing.assert_array_equal(output.foreground, foreground)
+    np.testing.assert_allclose(output.embedding[foreground], full["embedding"][0][foreground].numpy(), atol=1e-5)
+    np.testing.assert_allclose(output.width[foreground], full["width"][0][foreground].numpy(), atol=1e-5)
+    collision_free = torch.softmax(full["collision_free_logits"][0], -1)[:, 1].numpy()
+    np.testing.assert_allclose(output.collision_free[foreground], collision_free[foreground], atol=1e-5)
+    assert not output.embedding[~foreground].any() and not output.width[~foreground].any()
+
+
 def test_weights_round_trip_through_safetensors(tmp_path):
     network = SSCLNet(NetworkConfig(collision=False)).eval()
     save_weights(tmp_path / "w.safetensors", network, {"note": "test"})

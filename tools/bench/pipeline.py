@@ -42,7 +42,7 @@ from model.pipeline.observation import Observation
 from model.pipeline.planner import GraspPlanner, PlannerOptions, group_instances, run_network, select_grasps
 
 ROOT = Path(__file__).resolve().parents[2]
-STAGES = ("support", "prepare", "forward", "cluster", "nms", "refine", "recheck", "total")
+STAGES = ("observation", "support", "prepare", "forward", "cluster", "nms", "refine", "recheck", "total")
 
 
 def machine() -> str:
@@ -69,12 +69,15 @@ def _stats(values: list[float]) -> dict[str, float]:
 
 
 def in_process(planner: GraspPlanner, views: list[View], options: PlannerOptions, runs: int) -> dict[str, list[float]]:
-    observations = [Observation.from_rgbd(v.depth_metres, v.color_image, v.intrinsics) for v in views]
-    planner.plan(observations[0], options)  # warm-up
+    """Frame to grasps: the back-projection of the RGB-D frame (``observation``), then the plan;
+    ``wall`` is both, as Contact-GraspNet's figure includes its own back-projection."""
+    planner.plan(Observation.from_rgbd(views[0].depth_metres, views[0].color_image, views[0].intrinsics), options)  # warm-up
     timings: dict[str, list[float]] = {}
     for _ in range(runs):
-        for observation in observations:
+        for view in views:
             started = time.perf_counter()
+            observation = Observation.from_rgbd(view.depth_metres, view.color_image, view.intrinsics)
+            timings.setdefault("observation", []).append(1000 * (time.perf_counter() - started))
             result = planner.plan(observation, options)
             timings.setdefault("wall", []).append(1000 * (time.perf_counter() - started))
             for stage, value in result.timings.items():
