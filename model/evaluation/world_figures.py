@@ -32,7 +32,7 @@ from model.geometry.boxes import points_in_gripper, points_in_gripper_local
 from model.geometry.grasp import GraspSet
 from model.geometry.gripper import GripperGeometry, add_gripper_option
 from model.net.checkpoint import BUNDLED_WEIGHTS, load_network
-from model.pipeline.planner import GraspPlanner, PlannerOptions, run_network
+from model.pipeline.planner import GraspPlanner, PlannerOptions
 
 log = logging.getLogger(__name__)
 TOP_K = 50
@@ -63,7 +63,7 @@ def background_as_object(planner: GraspPlanner, view: View, seed: int = 0, no_co
     frame = Frame.from_view(view).without_color() if no_color else Frame.from_view(view)
     observation, options, rng = frame.observation(), PlannerOptions(seed=seed), np.random.default_rng(seed)
     cloud, features = planner.prepare(observation, options, rng, planner.support(observation, options, rng))
-    output = run_network(planner.network, [cloud], [features], planner.device)[0]
+    output = planner.forward([cloud], [features], options)[0]
     background = view.instance_image.reshape(-1)[cloud.pixels] == 0
     return float(np.mean(output.foreground[background])) if background.any() else float("nan")
 

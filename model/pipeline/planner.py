@@ -73,6 +73,10 @@ class OperatingPoint:
 
     graspable_threshold: float = 0.5
     collision_threshold: float = 0.5  # minimum collision-free probability
+    # Minimum object probability of a foreground point. Training decodes half of its points on
+    # objects, so the semantic head learnt a prior of about one object point in two where a view
+    # has one in ten or fewer; above 0.5 this threshold corrects for that (docs/TRAINING.md).
+    foreground_threshold: float = 0.5
 
     @classmethod
     def from_metadata(cls, metadata: dict) -> OperatingPoint:
@@ -88,6 +92,7 @@ class PlannerOptions:
     workspace: Workspace | None = None
     graspable_threshold: float | None = None  # None: the planner's calibrated operating point
     collision_threshold: float | None = None
+    foreground_threshold: float | None = None
     min_score: float = 0.0  # minimum predicted force-closure score
     max_grasps_per_instance: int | None = None
     max_grasps: int = 50
@@ -210,8 +215,11 @@ def _positive_probability(logits: torch.Tensor) -> np.ndarray:
 
 
 @torch.no_grad()
-def run_network(network: SSCLNet, clouds: list[Cloud], features: list[np.ndarray], device: torch.device) -> list[NetworkOutput]:
-    """One batched forward pass over observations sampled to the same N_p.
+def run_network(
+    network: SSCLNet, clouds: list[Cloud], features: list[np.ndarray], device: torch.device, foreground_threshold: float = 0.5
+) -> list[NetworkOutput]:
+    """One batched forward pass over observations sampled to the same N_p; a point is foreground
+    where its object probability exceeds ``foreground_threshold``.
 
     The grasp and collision decoders' last, per-point step, and the instance embedding, run only at
     predicted foreground points: their outputs elsewhere are never used (they are 0 there), and
@@ -225,7 +233,7 @@ def run_network(network: SSCLNet, clouds: list[Cloud], features: list[np.ndarray
     embedding = None
     if network.config.segmentation:
         segmentation = network.segmentation_decoder(geometry, encoded).reshape(batch * count, -1)
-        foreground = _positive_probability(network.semantic_head(segmentation)) > 0.5
+        foreground = _positive_probability(network.semantic_head(segmentation)) > foreground_threshold
     else:
         foreground = np.ones(batch * count, dtype=bool)
     rows = np.flatnonzero(foreground)
@@ -385,6 +393,11 @@ class GraspPlanner:
         config = self.network.config
         return prepare_cloud(observation, options, rng, config.normals, support if config.height else None)
 
+    def forward(self, clouds: list[Cloud], features: list[np.ndarray], options: PlannerOptions = PlannerOptions()) -> list[NetworkOutput]:
+        """The network on prepared clouds, foreground at this planner's (or the options') threshold."""
+        threshold = self.operating_point.foreground_threshold if options.foreground_threshold is None else options.foreground_threshold
+        return run_network(self.network, clouds, features, self.device, threshold)
+
     def plan(self, observation: Observation, options: PlannerOptions = PlannerOptions()) -> PlanResult:
         return self.plan_batch([observation], options)[0]
 
@@ -398,7 +411,7 @@ class GraspPlanner:
         prepared = [self.prepare(observation, options, rng, support) for observation, support in zip(observations, supports)]
         prepare_ms = 1000 * (time.perf_counter() - clock) / len(observations)
         forward_started = time.perf_counter()
-        outputs = run_network(self.network, [c for c, _ in prepared], [f for _, f in prepared], self.device)
+        outputs = self.forward([c for c, _ in prepared], [f for _, f in prepared], options)
         forward_ms = 1000 * (time.perf_counter() - forward_started) / len(observations)
         normals = [features[:, NORMAL_FEATURES] if self.network.config.normals else None for _, features in prepared]
         timings = {"support": support_ms, "prepare": prepare_ms, "forward": forward_ms}

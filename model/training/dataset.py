@@ -116,14 +116,19 @@ def to_sample(arrays: dict[str, np.ndarray], normals: bool = False, height: bool
     return sample
 
 
-def decoding_rows(instance: np.ndarray, count: int, rng: np.random.Generator) -> np.ndarray:
-    """``count`` point indices: half uniform over the cloud, half over object points."""
+def decoding_rows(instance: np.ndarray, count: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """``count`` point indices: half uniform over the cloud, half over object points; and each
+    row's weight for a per-point mean (the uniform density over its sampling density), so that a
+    loss weighted by it sees objects as often as the cloud holds them, not one row in two."""
     objects = np.flatnonzero(instance > 0)
     from_objects = count // 2 if len(objects) else 0
     uniform = sample_indices(len(instance), count - from_objects, rng)
     if from_objects == 0:
-        return uniform
-    return np.concatenate([uniform, objects[sample_indices(len(objects), from_objects, rng)]])
+        return uniform, np.ones(count, np.float32)
+    rows = np.concatenate([uniform, objects[sample_indices(len(objects), from_objects, rng)]])
+    density = (count - from_objects) / len(instance) + (instance[rows] > 0) * (from_objects / len(objects))
+    weights = 1.0 / density
+    return rows, (weights / weights.mean()).astype(np.float32)
 
 
 class ViewDataset(Dataset):
@@ -167,5 +172,6 @@ class ViewDataset(Dataset):
             augment(arrays, self.augmentation, rng)
         sample = to_sample(arrays, self.normals, self.height, seed=index)
         if self.decode_points:
-            sample["rows"] = torch.from_numpy(decoding_rows(arrays["instance"], self.decode_points, rng))
+            rows, weights = decoding_rows(arrays["instance"], self.decode_points, rng)
+            sample["rows"], sample["row_weights"] = torch.from_numpy(rows), torch.from_numpy(weights)
         return sample

@@ -66,6 +66,10 @@ class LossConfig:
     # With approach bins: learn v_C about a good approach (a random valid candidate's, snapped to its
     # bin) instead of the chosen one, which is outside every candidate's 15 deg for most points.
     closing_teacher: bool = False
+    # The semantic loss as a per-point mean (each decoded row weighted by ``row_weights``): training
+    # decodes half of its rows on objects, so the plain mean teaches a prior of one object point in
+    # two where a view holds one in ten or fewer, and the head calls background "object".
+    semantic_per_point: bool = False
     segmentation: bool = True
     collision: bool = True
 
@@ -314,7 +318,12 @@ def sscl_loss(outputs: dict[str, torch.Tensor], batch: dict[str, torch.Tensor], 
         total = total + terms["rot"] + sum(weight * terms[name] for name, weight in zip(("width", "depth", "score"), config.gamma))
 
     if config.segmentation:
-        terms["sem"] = F.cross_entropy(outputs["semantic_logits"].reshape(-1, 2), batch["semantic"].reshape(-1).long())
+        semantic = F.cross_entropy(outputs["semantic_logits"].reshape(-1, 2), batch["semantic"].reshape(-1).long(), reduction="none")
+        if config.semantic_per_point and "row_weights" in batch:
+            weights = batch["row_weights"].reshape(-1)
+            terms["sem"] = (semantic * weights).sum() / weights.sum()
+        else:
+            terms["sem"] = semantic.mean()
         parts = [
             discriminative_loss(embedding, instance, config.delta_v, config.delta_d, config.alpha)
             for embedding, instance in zip(outputs["embedding"], batch["instance"])

@@ -288,7 +288,7 @@ def optimize(
     ``before_backward(terms)`` may look at the graph first (the per-head gradient norms)."""
     rows = batch.pop("rows", None)
     if rows is not None:  # labels at the decoded points only
-        batch = {k: v if k in ("xyz", "features") else at_rows(v, rows) for k, v in batch.items()}
+        batch = {k: v if k in ("xyz", "features", "row_weights") else at_rows(v, rows) for k, v in batch.items()}
     for group in optimizer.param_groups:
         group["lr"] = rate
     network = getattr(model, "module", model)  # under DistributedDataParallel

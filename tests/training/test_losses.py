@@ -364,3 +364,34 @@ def test_the_closing_loss_is_measured_about_the_taught_approach():
     untaught = {name: value for name, value in outputs.items() if name != "closing_about"}
     assert taught_terms["rot_closing_bins"].item() < 1e-6
     assert grasp_pose_loss(untaught, targets, mask, LossConfig())["rot_closing_bins"].item() > 1.0
+
+
+def test_decoded_rows_weighted_as_points_estimate_the_per_point_mean():
+    """Half of the decoded rows are drawn from object points; their weights undo that, so a
+    weighted mean over the rows estimates the mean over the cloud (here: the object share)."""
+    from model.training.dataset import decoding_rows
+
+    instance = np.zeros(20000, np.int64)
+    instance[:1000] = 1  # 5 % object points
+    rng = np.random.default_rng(0)
+    shares, plain = [], []
+    for _ in range(50):
+        rows, weights = decoding_rows(instance, 1024, rng)
+        shares.append(np.sum(weights * (instance[rows] > 0)) / np.sum(weights))
+        plain.append(np.mean(instance[rows] > 0))
+    assert np.mean(plain) > 0.5  # the rows over-represent objects ...
+    assert abs(np.mean(shares) - 0.05) < 0.005  # ... and the weights correct it
+    rows, weights = decoding_rows(np.zeros(500, np.int64), 64, rng)
+    assert len(rows) == 64 and np.all(weights == 1.0)  # no object: uniform rows, equal weights
+
+
+def test_semantic_loss_as_a_per_point_mean_weighs_each_row():
+    outputs, batch = _fake_batch_and_outputs()
+    batch["row_weights"] = torch.zeros(1, 50)
+    batch["row_weights"][0, 3] = 1.0
+    terms = sscl_loss(outputs, batch, LossConfig(semantic_per_point=True))
+    expected = F.cross_entropy(outputs["semantic_logits"][0, 3:4], batch["semantic"][0, 3:4])
+    assert terms["sem"].item() == pytest.approx(expected.item(), rel=1e-6)
+    assert sscl_loss(outputs, batch, LossConfig())["sem"].item() == pytest.approx(
+        F.cross_entropy(outputs["semantic_logits"][0], batch["semantic"][0]).item(), rel=1e-6
+    )

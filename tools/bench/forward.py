@@ -35,7 +35,7 @@ from model.training.train import at_rows
 
 def training_step(network: SSCLNet, optimizer: torch.optim.Optimizer, batch: dict, decode: bool) -> None:
     rows = batch["rows"] if decode else None
-    labels = {k: v if k in ("xyz", "features") or rows is None else at_rows(v, rows) for k, v in batch.items() if k != "rows"}
+    labels = {k: v if k in ("xyz", "features", "row_weights") or rows is None else at_rows(v, rows) for k, v in batch.items() if k != "rows"}
     terms = sscl_loss(network(batch["xyz"], batch["features"], rows), labels, LossConfig())
     optimizer.zero_grad(set_to_none=True)
     terms["total"].backward()

@@ -39,7 +39,7 @@ from model.net.checkpoint import BUNDLED_WEIGHTS, load_network, read_metadata
 from model.net.network import SSCLNet
 from model.pipeline.nms import pose_nms, pose_nms_reference
 from model.pipeline.observation import Observation
-from model.pipeline.planner import GraspPlanner, PlannerOptions, group_instances, run_network, select_grasps
+from model.pipeline.planner import GraspPlanner, PlannerOptions, group_instances, select_grasps
 
 ROOT = Path(__file__).resolve().parents[2]
 STAGES = ("observation", "support", "prepare", "forward", "cluster", "nms", "refine", "recheck", "total")
@@ -92,7 +92,7 @@ def paper_way(planner: GraspPlanner, views: list[View], options: PlannerOptions)
     for view in views:
         observation, rng = Observation.from_rgbd(view.depth_metres, view.color_image, view.intrinsics), np.random.default_rng(0)
         cloud, features = planner.prepare(observation, options, rng, planner.support(observation, options, rng))
-        output = run_network(planner.network, [cloud], [features], planner.device)[0]
+        output = planner.forward([cloud], [features], options)[0]
         started = time.perf_counter()
         labels = group_instances(output, options.bandwidth)
         candidates, _, _ = select_grasps(cloud, output, labels, planner.gripper, options, planner.operating_point)

@@ -19,7 +19,7 @@ from model.evaluation.peers import Frame, Method
 from model.geometry.grasp import GraspSet
 from model.geometry.gripper import GripperGeometry
 from model.net.checkpoint import load_network, read_metadata
-from model.pipeline.planner import GraspPlanner, OperatingPoint, PlannerOptions, run_network
+from model.pipeline.planner import GraspPlanner, OperatingPoint, PlannerOptions
 from model.training.metrics import trivial_grasp_axes
 
 
@@ -63,7 +63,7 @@ def build_camera_ray(gripper: GripperGeometry, weights: Path, seed: int) -> Meth
         observation, rng = frame.observation(), np.random.default_rng(options.seed)
         support = planner.support(observation, options, rng)
         cloud, features = planner.prepare(observation, options, rng, support)
-        output = run_network(planner.network, [cloud], [features], planner.device)[0]
+        output = planner.forward([cloud], [features], options)[0]
         approach, closing = trivial_grasp_axes(cloud.points)
         output = replace(output, approach=approach, closing=closing, width=np.full_like(output.width, width))
         return planner.finish(cloud, output, options, support=support).grasps
