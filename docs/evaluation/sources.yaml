@@ -142,20 +142,22 @@
 - kind: bench
   title: Speed, RGB-D frame to grasps
   about: >-
-    The weights bundled then (711096f's, before the varied-world bundle of issue 23) on the
-    committed 640 x 480 sample (3 views) and the two 1280 x 720 views,
-    20,000 points, 2 threads, with nothing else running (training paused): each stage in-process,
-    then POST /grasps through the service on loopback (JSON and multipart; client wall and the
-    server's own total), Contact-GraspNet's CPU port on the same frames, and clustering + NMS the
-    paper's way (scikit-learn MeanShift, the loop pose-NMS) on the same network outputs. Peak RSS is
-    the benchmark's process with the service running inside it.
+    The bundled weights (7f9e930's) on the committed 640 x 480 sample (3 views) and the two
+    1280 x 720 views, 20,000 points, 2 threads, with every other process stopped: each stage
+    in-process (`observation` is the back-projection of the frame; `wall` is it and the plan, as
+    Contact-GraspNet's figure includes its own), then POST /grasps through the service on loopback
+    (JSON and multipart; client wall and the server's own total), Contact-GraspNet's CPU port on
+    the same frames, and clustering + NMS the paper's way (scikit-learn MeanShift, the loop
+    pose-NMS) on the same network outputs. Peak RSS is the benchmark's process with the service
+    and Contact-GraspNet running inside it (one served frame alone: the next section). The same
+    run timed the code before issue 25 (bc870e7), for the issue's ratio: docs/lab/2026-12-16-inference-speed.md.
   files: [docs/evaluation/bench/pipeline.json]
-  command: python -m tools.bench.pipeline --http --reference --out docs/evaluation/bench/pipeline.json
-  commit: 08d5956
+  command: python -m tools.bench.pipeline --runs 5 --http --reference --out docs/evaluation/bench/pipeline.json
+  commit: 4542220
 - kind: service
   title: The service's worst cases and its container
   about: >-
-    The same weights. CPU time, wall time and peak memory of one request, the largest the service accepts beside a
+    The weights bundled before issue 23's (711096f's). CPU time, wall time and peak memory of one request, the largest the service accepts beside a
     typical one: the sample view; a committed 1280 x 720 frame; RGB-D at the pixel budget (3840 x 2160, 50,000 points, up to 1,000
     grasps; a synthetic wavy surface with noise colour and no object, on which the network finds
     next to nothing to grasp); a cloud at the point budget. Size a container for
