@@ -27,11 +27,12 @@ import numpy as np
 from model.data.views import View, load_view
 from model.evaluation.ap.benchmark import ViewSet, prediction_path, select_views
 from model.evaluation.peers import Frame
+from model.evaluation.peers.sscl import calibrated_planner
 from model.evaluation.records import CsvLog
 from model.geometry.boxes import points_in_gripper, points_in_gripper_local
 from model.geometry.grasp import GraspSet
 from model.geometry.gripper import GripperGeometry, add_gripper_option
-from model.net.checkpoint import BUNDLED_WEIGHTS, load_network
+from model.net.checkpoint import BUNDLED_WEIGHTS
 from model.pipeline.planner import GraspPlanner, PlannerOptions
 
 log = logging.getLogger(__name__)
@@ -74,7 +75,7 @@ def measure(
     """One row per (method, view) with a saved prediction, appended to ``<out>/world_figures.csv`` (resumes)."""
     table = CsvLog(out / "world_figures.csv", COLUMNS)
     done = {(r["method"], r["split"], r["view"]) for r in table.rows()}
-    planner = GraspPlanner(load_network(weights), gripper) if "sscl" in methods else None
+    planner = calibrated_planner(gripper, weights) if "sscl" in methods else None
     for views in view_sets:
         for path in views.paths:
             pending = [
@@ -161,14 +162,14 @@ def main(argv: list[str] | None = None) -> int:
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(message)s")
     view_sets = [select_views(args.data / s, s, args.scenes, args.views_per_scene) for s in args.splits.split(",") if s]
     if args.background_only:
-        planner = GraspPlanner(load_network(args.weights), args.gripper)
+        planner = calibrated_planner(args.gripper, args.weights)
         shares = [background_as_object(planner, load_view(path)) for views in view_sets for path in views.paths]
         print(
             f"{args.weights}: support and background points labelled object, mean over {len(shares)} views: {100 * np.nanmean(shares):.1f} %"
         )
         return 0
     if args.guard_sweep:
-        planner = GraspPlanner(load_network(args.weights), args.gripper)
+        planner = calibrated_planner(args.gripper, args.weights)
         paths = [path for views in view_sets for path in views.paths]
         print(f"support guard on {len(paths)} views (the planner's 100 best grasps per view, guard off)")
         print("| min points | grasps | off an object | of those removed | on an object kept | narrow (<= 3 cm) on an object kept |")

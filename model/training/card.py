@@ -65,9 +65,69 @@ def bundle(weights: Path, network: SSCLNet, operating_point: dict, target: Path 
     save_weights(target, network, {**metadata, "gripper": gripper, "operating_point": operating_point})
 
 
+def measure(network: SSCLNet, paths: list[Path], baseline_width: float) -> dict[int, dict[str, float]]:
+    """The validation figures of ``network`` on the views ``paths`` at each of ``DENSITIES``."""
+    return {
+        density: validate(
+            network,
+            DataLoader(ViewDataset(paths, density, normals=network.config.normals, height=network.config.height), batch_size=1),
+            torch.device("cpu"),
+            baseline_width,
+        )
+        for density in DENSITIES
+    }
+
+
+def calibrate(figures: dict[int, dict[str, float]]) -> dict:
+    """The operating point: the graspable threshold that keeps 90 % of the graspable points (at
+    20,000 points), collision-free probability 0.5 (the classifier's own boundary), and the most
+    accurate foreground threshold (the semantic head's training prior corrected). Recall 0.5 (where
+    the card's precision target is set) left 1-18 grasps a view, too few for the AP's top 50."""
+    dense = figures[DENSITIES[0]]
+    point = {"graspable_threshold": round(dense[f"graspable_threshold_at_recall_{OPERATING_RECALL}"], 4), "collision_threshold": 0.5}
+    if "foreground_threshold_most_accurate" in dense:
+        point["foreground_threshold"] = dense["foreground_threshold_most_accurate"]
+    return point
+
+
+def operating_point_line(point: dict) -> str:
+    foreground = point.get("foreground_threshold")
+    return (
+        f"- Operating point (stored in the weights, used by the planner): graspable probability >= "
+        f"{point['graspable_threshold']} (recall {OPERATING_RECALL} on these views), collision-free probability >= 0.5"
+        + ("." if foreground is None else f", object probability > {foreground} (the most accurate foreground on these views).")
+    )
+
+
+def recalibrate(weights: Path, val: Path, val_views: int) -> int:
+    """Measure committed weights again on the validation views and store the operating point
+    calibrated from those figures (the tensors unchanged): for a decoding knob added after the
+    weights were bundled. Rewrites the weights' metadata, the ``validation.json`` beside them and
+    the operating-point line of their ``MODEL_CARD.md``, which records the command."""
+    metadata = read_metadata(weights)
+    network = load_network(weights)
+    figures = measure(network, view_paths(val)[:val_views], metadata.get("train_width_mean_m") or 0.05)
+    point = calibrate(figures)
+    stored = {key: value for key, value in metadata.items() if key != "network_config"}
+    save_weights(weights, network, {**stored, "operating_point": point})
+    (weights.parent / "validation.json").write_text(json.dumps({str(k): v for k, v in figures.items()}, indent=1))
+    card = weights.parent / "MODEL_CARD.md"
+    if card.exists():
+        command = f"python -m model.training.card --recalibrate {weights} --val {val} --val-views {val_views}"
+        lines = [
+            f"{operating_point_line(point)} Recalibrated by `{command}`." if line.startswith("- Operating point") else line
+            for line in card.read_text().splitlines()
+        ]
+        card.write_text("\n".join(lines) + "\n")
+    print(f"{weights}: operating point {point}")
+    print("\n".join(validation_table(figures)))
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m model.training.card", description=__doc__.splitlines()[0])
-    parser.add_argument("--run", type=Path, required=True)
+    parser.add_argument("--run", type=Path, help="the training run to bundle (its weights, losses and validation history)")
+    parser.add_argument("--recalibrate", type=Path, metavar="WEIGHTS", help="instead: measure committed weights again and store their operating point")
     parser.add_argument("--val", type=Path, default=Path("data/seen"))
     parser.add_argument("--val-views", type=int, default=80)
     parser.add_argument(
@@ -100,6 +160,10 @@ def main(argv: list[str] | None = None) -> int:
     )
     args = parser.parse_args(argv)
     torch.set_num_threads(2)
+    if args.recalibrate is not None:
+        return recalibrate(args.recalibrate, args.val, args.val_views)
+    if args.run is None:
+        parser.error("--run (or --recalibrate WEIGHTS) is required")
     out = args.out
     out.mkdir(parents=True, exist_ok=True)
     weights = args.run / "weights.safetensors"
@@ -118,22 +182,8 @@ def main(argv: list[str] | None = None) -> int:
     network = load_network(weights, decoding=decoding)
     paths = view_paths(args.val)[: args.val_views]
     baseline_width = metadata.get("train_width_mean_m") or 0.05
-    figures = {
-        density: validate(
-            network,
-            DataLoader(ViewDataset(paths, density, normals=network.config.normals, height=network.config.height), batch_size=1),
-            torch.device("cpu"),
-            baseline_width,
-        )
-        for density in DENSITIES
-    }
-    # The operating point: the graspable threshold that keeps 90 % of the graspable points (at
-    # 20,000 points), and collision-free probability 0.5, the classifier's own boundary. Recall 0.5
-    # (where the card's precision target is set) left 1-18 grasps a view, too few for the AP's top 50.
-    operating_point = {
-        "graspable_threshold": round(figures[DENSITIES[0]][f"graspable_threshold_at_recall_{OPERATING_RECALL}"], 4),
-        "collision_threshold": 0.5,
-    }
+    figures = measure(network, paths, baseline_width)
+    operating_point = calibrate(figures)
     bundle(weights, network, operating_point, out / BUNDLED_WEIGHTS.name)
     plot_losses(args.run / "losses.csv", out / "loss_curve.png")
     history = list(csv.DictReader(open(args.run / "validation.csv"))) if (args.run / "validation.csv").exists() else []
@@ -154,8 +204,7 @@ def main(argv: list[str] | None = None) -> int:
         + ".",
         f"- Steps {metadata.get('steps')} of {metadata.get('planned_steps')} planned, "
         f"wall time {metadata.get('wall_seconds', 0) / 60:.0f} min on 2 CPU cores.",
-        f"- Operating point (stored in the weights, used by the planner): graspable probability >= "
-        f"{operating_point['graspable_threshold']} (recall {OPERATING_RECALL} on these views), collision-free probability >= 0.5.",
+        operating_point_line(operating_point),
         "",
         f"## Validation: {len(paths)} held-out views of `{args.val}`",
         "",

@@ -42,6 +42,9 @@ NORMAL_BASELINES = {
 }
 
 
+FOREGROUND_THRESHOLDS = np.round(np.arange(0.5, 0.96, 0.05), 2)  # the grid the card chooses the foreground threshold on
+
+
 def angle_degrees(target: np.ndarray, predicted: np.ndarray, symmetric: bool) -> np.ndarray:
     unit = predicted / np.maximum(np.linalg.norm(predicted, axis=-1, keepdims=True), 1e-9)
     cosine = np.sum(target * unit, axis=-1)
@@ -90,6 +93,8 @@ class ValidationMetrics:
         self.rand_indices: list[float] = []
         self.graspable_probabilities: list[np.ndarray] = []
         self.graspable_labels: list[np.ndarray] = []
+        self.object_probabilities: list[np.ndarray] = []
+        self.object_labels: list[np.ndarray] = []
 
     @torch.no_grad()
     def add(self, outputs: dict[str, torch.Tensor], batch: dict[str, torch.Tensor]) -> None:
@@ -116,6 +121,8 @@ class ValidationMetrics:
                 self.collision_correct.append(free[graspable] == ~labels["collision"][graspable].astype(bool))
         if "embedding" in out:
             self.semantic_correct.append((out["semantic_logits"][:, 1] > out["semantic_logits"][:, 0]) == (labels["semantic"] > 0))
+            self.object_probabilities.append(1.0 / (1.0 + np.exp(out["semantic_logits"][:, 0] - out["semantic_logits"][:, 1])))
+            self.object_labels.append(labels["semantic"] > 0)
             foreground = labels["instance"] > 0
             if foreground.sum() > 1:
                 clusters, _ = mean_shift(out["embedding"][foreground], self.bandwidth)
@@ -170,6 +177,23 @@ class ValidationMetrics:
         best = reaching[np.argmax(precision[reaching])]
         return float(precision[best]), float(thresholds[best])
 
+    def foreground_figures(self) -> dict[str, float]:
+        """The object-probability threshold of the most accurate foreground on these views (the
+        planner's ``foreground_threshold``; the semantic head's prior is the training sampler's,
+        about one object point in two), and at 0.5 and at it: the share of background points
+        labelled object and of object points kept."""
+        if not self.object_probabilities:
+            return {}
+        probability, is_object = np.concatenate(self.object_probabilities), np.concatenate(self.object_labels)
+        accuracy = [np.mean((probability > t) == is_object) for t in FOREGROUND_THRESHOLDS]
+        chosen = float(FOREGROUND_THRESHOLDS[int(np.argmax(accuracy))])
+        figures = {"foreground_threshold_most_accurate": chosen}
+        for label, threshold in (("0.5", 0.5), ("threshold", chosen)):
+            foreground = probability > threshold
+            figures[f"background_as_object_at_{label}"] = float(np.mean(foreground[~is_object])) if (~is_object).any() else float("nan")
+            figures[f"object_recall_at_{label}"] = float(np.mean(foreground[is_object])) if is_object.any() else float("nan")
+        return figures
+
     def summary(self) -> dict[str, float]:
         def median(chunks):
             return float(np.median(np.concatenate(chunks))) if chunks else float("nan")
@@ -195,6 +219,7 @@ class ValidationMetrics:
             "collision_accuracy": mean(self.collision_correct),
             "semantic_accuracy": mean(self.semantic_correct),
             "instance_ari": float(np.mean(self.rand_indices)) if self.rand_indices else float("nan"),
+            **self.foreground_figures(),
             **{name: (mean if name.endswith("_mean_mm") else median)(chunks) for name, chunks in sorted(self.errors.items())},
         }
 

@@ -127,3 +127,19 @@ def test_outputs_do_not_depend_on_the_order_of_the_points(network, sample_paths)
     raster = torch.from_numpy(np.lexsort((xyz[0, :, 0].numpy(), np.round(xyz[0, :, 1].numpy(), 3))))
     for order in (torch.randperm(xyz.shape[1], generator=torch.Generator().manual_seed(5)), raster):
         assert (graspable(order, 0) - reference).abs().mean().item() < 2 * noise
+
+
+def test_the_foreground_threshold_is_the_operating_points_or_the_options(network, gripper, views):
+    """A higher object-probability threshold keeps a subset of the foreground, from the weights'
+    operating point or from the request's options, and labels no more background object."""
+    view = views[0]
+    observation, options = Observation.from_rgbd(view.depth_metres, view.color_image, view.intrinsics), PlannerOptions()
+    rng = np.random.default_rng(0)
+    planner = GraspPlanner(network, gripper)
+    cloud, features = planner.prepare(observation, options, rng, planner.support(observation, options, rng))
+    default = planner.forward([cloud], [features])[0].foreground
+    strict = GraspPlanner(network, gripper, operating_point=OperatingPoint(foreground_threshold=0.95)).forward([cloud], [features])[0].foreground
+    assert strict.sum() < default.sum() and not np.any(strict & ~default)
+    np.testing.assert_array_equal(planner.forward([cloud], [features], PlannerOptions(foreground_threshold=0.95))[0].foreground, strict)
+    background = view.instance_image.reshape(-1)[cloud.pixels] == 0
+    assert np.sum(strict & background) <= np.sum(default & background)

@@ -72,3 +72,17 @@ def test_the_validation_table_sets_each_figure_beside_its_trivial_predictors_and
     assert approach.split(" | ")[1:7] == ["17.000", "18.000", "33.000", "33.000", "17.500", "17.500"]
     assert "15 below the camera ray" in approach
     assert not any(row.startswith("| baseline_") for row in rows)  # the baselines are columns, not rows
+
+
+def test_the_foreground_threshold_is_the_most_accurate_one_on_the_views():
+    """Background points at object probability 0.8 and objects at 0.97: 0.5 calls all of them
+    object; the most accurate threshold of the grid (0.8 <= t < 0.97) keeps the objects alone."""
+    metrics = ValidationMetrics()
+    probability = np.array([0.8] * 90 + [0.97] * 10)
+    metrics.object_probabilities.append(probability)
+    metrics.object_labels.append(np.arange(100) >= 90)
+    figures = metrics.foreground_figures()
+    assert figures["foreground_threshold_most_accurate"] == 0.8
+    assert figures["background_as_object_at_0.5"] == 1.0 and figures["background_as_object_at_threshold"] == 0.0
+    assert figures["object_recall_at_threshold"] == 1.0
+    assert ValidationMetrics().foreground_figures() == {}

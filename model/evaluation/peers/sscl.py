@@ -23,7 +23,8 @@ from model.pipeline.planner import GraspPlanner, OperatingPoint, PlannerOptions
 from model.training.metrics import trivial_grasp_axes
 
 
-def _planner(gripper: GripperGeometry, weights: Path) -> GraspPlanner:
+def calibrated_planner(gripper: GripperGeometry, weights: Path) -> GraspPlanner:
+    """The planner of ``weights`` at the operating point stored with them."""
     return GraspPlanner(load_network(weights), gripper, operating_point=OperatingPoint.from_metadata(read_metadata(weights)))
 
 
@@ -34,28 +35,28 @@ def _plan(planner: GraspPlanner, options: PlannerOptions) -> Method:
 def build(gripper: GripperGeometry, weights: Path, seed: int) -> Method:
     # More grasps than the service's default, so that the evaluation's own NMS and top-k do the
     # cut; the weights' calibrated operating point.
-    return _plan(_planner(gripper, weights), PlannerOptions(max_grasps=100, seed=seed))
+    return _plan(calibrated_planner(gripper, weights), PlannerOptions(max_grasps=100, seed=seed))
 
 
 def build_refined(gripper: GripperGeometry, weights: Path, seed: int) -> Method:
-    return _plan(_planner(gripper, weights), PlannerOptions(max_grasps=100, seed=seed, refine=True))
+    return _plan(calibrated_planner(gripper, weights), PlannerOptions(max_grasps=100, seed=seed, refine=True))
 
 
 def build_grid_normals(gripper: GripperGeometry, weights: Path, seed: int) -> Method:
     """The same pipeline with the normal features from the depth image's grid instead of a k-d tree
     (``PlannerOptions.grid_normals``, issue #25): kept as the default only if the AP holds."""
-    return _plan(_planner(gripper, weights), PlannerOptions(max_grasps=100, seed=seed, grid_normals=True))
+    return _plan(calibrated_planner(gripper, weights), PlannerOptions(max_grasps=100, seed=seed, grid_normals=True))
 
 
 def build_no_color(gripper: GripperGeometry, weights: Path, seed: int) -> Method:
     """The same pipeline on the same frames with the colour removed, as the service fills an RGB-D
     request that sends none (mid-grey): what colour is worth (issue #23 asks for <= 10 % relative)."""
-    plan = _plan(_planner(gripper, weights), PlannerOptions(max_grasps=100, seed=seed))
+    plan = _plan(calibrated_planner(gripper, weights), PlannerOptions(max_grasps=100, seed=seed))
     return lambda frame: plan(frame.without_color())
 
 
 def build_camera_ray(gripper: GripperGeometry, weights: Path, seed: int) -> Method:
-    planner = _planner(gripper, weights)
+    planner = calibrated_planner(gripper, weights)
     options = PlannerOptions(max_grasps=100, seed=seed)
     width = read_metadata(weights).get("train_width_mean_m") or 0.05
 

@@ -1,0 +1,29 @@
+"""The model card's recalibration of committed weights: the tensors stay, the operating point is
+measured again and stored, and the card says so."""
+
+import json
+import shutil
+
+import torch
+
+from model import SAMPLE_VIEWS
+from model.net.checkpoint import BUNDLED_WEIGHTS, load_network, read_metadata
+from model.training.card import main
+
+
+def test_recalibrating_weights_stores_the_foreground_threshold_and_keeps_the_tensors(tmp_path):
+    weights = tmp_path / "sscl.safetensors"
+    shutil.copy(BUNDLED_WEIGHTS, weights)
+    (tmp_path / "MODEL_CARD.md").write_text("# card\n- Operating point (stored in the weights, used by the planner): old.\n- kept line\n")
+    assert main(["--recalibrate", str(weights), "--val", str(SAMPLE_VIEWS), "--val-views", "1"]) == 0
+    point = read_metadata(weights)["operating_point"]
+    assert 0.5 <= point["foreground_threshold"] <= 0.95 and 0 < point["graspable_threshold"] < 1
+    assert {key: value for key, value in read_metadata(weights).items() if key != "operating_point"} == {
+        key: value for key, value in read_metadata(BUNDLED_WEIGHTS).items() if key != "operating_point"
+    }
+    for a, b in zip(load_network(weights).state_dict().values(), load_network(BUNDLED_WEIGHTS).state_dict().values()):
+        assert torch.equal(a, b)
+    card = (tmp_path / "MODEL_CARD.md").read_text()
+    assert f"object probability > {point['foreground_threshold']}" in card and "--recalibrate" in card and "- kept line" in card
+    figures = json.loads((tmp_path / "validation.json").read_text())
+    assert figures["20000"]["foreground_threshold_most_accurate"] == point["foreground_threshold"]
