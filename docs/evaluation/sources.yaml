@@ -106,9 +106,12 @@
     its primary grasp. The trivial predictor approaches along the camera ray, closes along the camera
     x axis made orthogonal to it, and opens to the training mean width; the normal rule approaches
     against the surface normal estimated from the cloud, closing by the same rule.
+    Measured again in session 12 on the views regenerated on a new machine (close to, not identical
+    with, the first card's: its trivial baselines move by up to 1 %), with the foreground figures:
+    background labelled object and object recall at 0.5 and at the stored foreground threshold.
   files: [model/weights/validation.json]
-  command: python -m model.training.card --run runs/varied_height_unit05_2700 --val data/val_varied --val-views 44
-  commit: fe2afc7
+  command: python -m model.training.card --run runs/varied_height_unit05_2700 --val data/val_varied --val-views 44, then python -m model.training.card --recalibrate model/weights/sscl.safetensors --val data/val_varied --val-views 44
+  commit: fe2afc7, recalibrated at 8215f8d
 - kind: card
   title: The first varied-world candidate's model card (height in metres; not bundled), the same views
   about: >-
