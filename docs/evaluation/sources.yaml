@@ -12,7 +12,17 @@
   splits: [seen, similar, novel]
   rows:
     - method: sscl
-      label: sscl (bundled weights, the varied world with the height in 5 cm units)
+      label: sscl (bundled weights, foreground threshold 0.9; the views as regenerated in session 12)
+      scores: docs/evaluation/issue23/classic_fg09/scores_graspnet.csv
+      command: python -m model.evaluation --out results/classic_fg0.9 --data data --splits seen,similar,novel --scenes 30 --views-per-scene 2 --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0 --methods sscl --weights runs/fg_0.9.safetensors (the bundled weights as recalibrated; docs/lab/2026-12-16-the-foreground-prior.md)
+      commit: 8215f8d
+    - method: sscl
+      label: sscl, the same weights at foreground threshold 0.5, the same views (seen only)
+      scores: docs/evaluation/issue23/classic_fg05/scores_graspnet.csv
+      command: python -m model.evaluation --out results/classic_fg0.5 --data data --splits seen --scenes 30 --views-per-scene 2 --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0 --methods sscl --weights runs/fg_0.5.safetensors
+      commit: 8215f8d
+    - method: sscl
+      label: sscl (bundled weights at foreground threshold 0.5, session 11's views)
       scores: docs/evaluation/issue23/classic_unit05/scores_graspnet.csv
       command: python -m model.evaluation --out results/classic_unit05 --data data --splits seen,similar,novel --scenes 30 --views-per-scene 2 --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0 --methods sscl --weights model/weights/candidates/varied_height_unit05/sscl.safetensors (the weights bundled since, the same file)
       commit: fe2afc7
@@ -50,7 +60,32 @@
   splits: [wild]
   rows:
     - method: sscl
-      label: sscl (bundled weights, the varied world with the height in 5 cm units)
+      label: sscl (bundled weights, foreground threshold 0.9; the views as regenerated in session 12)
+      scores: docs/evaluation/issue23/wild_fg09_all/scores_graspnet.csv
+      command: python -m model.evaluation --out results/wild_fg09_all --data data --splits wild --scenes 30 --views-per-scene 2 --methods sscl,sscl_no_color,geometric,contact_graspnet --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0
+      commit: 8215f8d
+    - method: sscl_no_color
+      label: the bundled weights, colour removed
+      scores: docs/evaluation/issue23/wild_fg09_all/scores_graspnet.csv
+      command: (the same run)
+      commit: 8215f8d
+    - method: geometric
+      label: antipodal baseline
+      scores: docs/evaluation/issue23/wild_fg09_all/scores_graspnet.csv
+      command: (the same run)
+      commit: 8215f8d
+    - method: contact_graspnet
+      label: Contact-GraspNet
+      scores: docs/evaluation/issue23/wild_fg09_all/scores_graspnet.csv
+      command: (the same run)
+      commit: 8215f8d
+    - method: sscl
+      label: sscl, the same weights at foreground threshold 0.5, the same views
+      scores: docs/evaluation/issue23/wild_fg05/scores_graspnet.csv
+      command: python -m model.evaluation --out results/wild_fg0.5 --data data --splits wild --scenes 30 --views-per-scene 2 --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0 --methods sscl --weights runs/fg_0.5.safetensors
+      commit: 8215f8d
+    - method: sscl
+      label: sscl (bundled weights at foreground threshold 0.5, session 11's views)
       scores: docs/evaluation/issue23/wild_unit05/scores_graspnet.csv
       command: python -m model.evaluation --out results/wild_unit05 --data data --splits wild --scenes 30 --views-per-scene 2 --methods sscl,sscl_no_color --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0 --weights model/weights/candidates/varied_height_unit05/sscl.safetensors (the weights bundled since)
       commit: fe2afc7
@@ -90,12 +125,14 @@
     Per view, the share of a method's best 50 grasps that have an object point between the jaws, and
     the share of the support and background points the SSCL segmentation head labels object
     (model.evaluation.world_figures); means over the views of the AP run above.
-  files: [docs/evaluation/issue23/wild_unit05/world_figures.csv, docs/evaluation/wild/world_figures.csv, docs/evaluation/issue23/wild23/world_figures.csv]
+  files: [docs/evaluation/issue23/wild_fg09_all/world_figures.csv, docs/evaluation/issue23/wild_fg05/world_figures.csv, docs/evaluation/issue23/wild_unit05/world_figures.csv, docs/evaluation/wild/world_figures.csv, docs/evaluation/issue23/wild23/world_figures.csv]
   labels:
-    docs/evaluation/issue23/wild_unit05/world_figures.csv: "bundled:"
+    docs/evaluation/issue23/wild_fg09_all/world_figures.csv: "bundled, foreground threshold 0.9 (session 12's views):"
+    docs/evaluation/issue23/wild_fg05/world_figures.csv: "bundled at threshold 0.5 (the same views):"
+    docs/evaluation/issue23/wild_unit05/world_figures.csv: "bundled at threshold 0.5 (session 11's views):"
     docs/evaluation/wild/world_figures.csv: "bundled before (711096f):"
     docs/evaluation/issue23/wild23/world_figures.csv: "first candidate:"
-  command: python -m model.evaluation.world_figures --out results/wild_unit05 --data data --splits wild --methods sscl,sscl_no_color --weights model/weights/candidates/varied_height_unit05/sscl.safetensors (bundled, commit fe2afc7); python -m model.evaluation.world_figures --out results/wild --data data --splits wild (bundled before, commit 5a5aacd); python -m model.evaluation.world_figures --out results/wild23 --data data --splits wild --methods sscl,sscl_no_color,geometric,contact_graspnet --weights model/weights/candidates/varied_height/sscl.safetensors (first candidate, commit f7aa03f)
+  command: python -m model.evaluation.world_figures --out results/wild_fg09_all --data data --splits wild --methods sscl,sscl_no_color,geometric,contact_graspnet (commit 8215f8d); python -m model.evaluation.world_figures --out results/wild_fg0.5 --data data --splits wild --methods sscl --weights runs/fg_0.5.safetensors (commit 8215f8d); python -m model.evaluation.world_figures --out results/wild_unit05 --data data --splits wild --methods sscl,sscl_no_color --weights model/weights/candidates/varied_height_unit05/sscl.safetensors (bundled, commit fe2afc7); python -m model.evaluation.world_figures --out results/wild --data data --splits wild (bundled before, commit 5a5aacd); python -m model.evaluation.world_figures --out results/wild23 --data data --splits wild --methods sscl,sscl_no_color,geometric,contact_graspnet --weights model/weights/candidates/varied_height/sscl.safetensors (first candidate, commit f7aa03f)
   commit: f7aa03f
 - kind: card
   title: The bundled weights' model card, held-out views of the varied world

@@ -18,22 +18,29 @@ def _write_format_1(source, target):
 
 
 @pytest.mark.slow
-def test_relabel_upgrades_an_old_view_to_the_committed_labels(sample_paths, tmp_path):
-    old = tmp_path / "views" / sample_paths[0].name
+def test_relabel_upgrades_an_old_view_to_what_generation_writes(tmp_path):
+    """A view of format 1 relabelled in place equals the same view as the data engine writes it
+    now, on this machine: the physics and the grasp annotation differ in their last digits between
+    CPUs, so the committed sample cannot be the reference (it regenerates bit for bit only on a
+    machine like the one that wrote it)."""
+    cache = tmp_path / "cache"
+    assert cli(["sample", "--views", "1", "--out", str(tmp_path / "fresh"), "--cache", str(cache)]) == 0
+    fresh = sorted((tmp_path / "fresh").glob("scene_*_view_*.npz"))[0]
+    old = tmp_path / "views" / fresh.name
     old.parent.mkdir()
-    _write_format_1(sample_paths[0], old)
+    _write_format_1(fresh, old)
     with pytest.raises(ViewFormatError, match="relabel"):
         load_view(old)
     with pytest.raises(ViewFormatError, match="format 1"):
         ViewDataset([old], 1024)[0]
-    assert cli(["relabel", "--dir", str(old.parent), "--cache", str(tmp_path / "cache")]) == 0
-    upgraded, committed = load_view(old), load_view(sample_paths[0])
+    assert cli(["relabel", "--dir", str(old.parent), "--cache", str(cache)]) == 0
+    upgraded, regenerated = load_view(old), load_view(fresh)
     with np.load(old) as stored:
         assert int(stored["format_version"]) == FORMAT_VERSION
-    np.testing.assert_array_equal(upgraded.labels.candidates, committed.labels.candidates)
-    np.testing.assert_array_equal(upgraded.labels.graspable, committed.labels.graspable)
-    np.testing.assert_allclose(upgraded.labels.table.approach, committed.labels.table.approach, atol=1e-6)
-    np.testing.assert_array_equal(upgraded.depth_image, committed.depth_image)
+    np.testing.assert_array_equal(upgraded.labels.candidates, regenerated.labels.candidates)
+    np.testing.assert_array_equal(upgraded.labels.graspable, regenerated.labels.graspable)
+    np.testing.assert_allclose(upgraded.labels.table.approach, regenerated.labels.table.approach, atol=1e-6)
+    np.testing.assert_array_equal(upgraded.depth_image, regenerated.depth_image)
 
 
 def test_candidates_are_near_good_grasps_of_their_own_point(sample_paths):

@@ -27,6 +27,7 @@ from model.geometry.frames import grasp_rotation, normalize
 from model.geometry.grasp import GraspSet
 from model.geometry.gripper import GripperGeometry
 from model.geometry.pointcloud import box_mask
+from model.geometry.support import RANSAC_SAMPLE, plane_by_ransac
 
 
 @dataclass(frozen=True)
@@ -42,15 +43,20 @@ class AntipodalConfig:
     chunk: int = 128
 
 
+TABLE_BAND = 0.006  # metres from the dominant plane that count as the table
+
+
 def remove_table(cloud: o3d.geometry.PointCloud, rng: np.random.Generator) -> np.ndarray:
     """Indices of the points off the dominant plane."""
     if len(cloud.points) < 100:
         return np.arange(len(cloud.points))
-    o3d.utility.random.seed(int(rng.integers(2**31)))  # Open3D's RANSAC draws from its own generator: seed it from ours
-    _, inliers = cloud.segment_plane(distance_threshold=0.006, ransac_n=3, num_iterations=300)
-    keep = np.ones(len(cloud.points), dtype=bool)
-    keep[inliers] = False
-    return np.flatnonzero(keep)
+    # The project's RANSAC, not Open3D's: that one runs its hypotheses on several threads, and
+    # under load the same seed gave different planes (and grasps) from one run to the next.
+    points = np.asarray(cloud.points)
+    normal, offset, _ = plane_by_ransac(
+        points if len(points) <= RANSAC_SAMPLE else points[rng.choice(len(points), RANSAC_SAMPLE, replace=False)], rng, TABLE_BAND
+    )
+    return np.flatnonzero(np.abs(points @ normal - offset) >= TABLE_BAND)
 
 
 def _candidates(seeds: np.ndarray, normals: np.ndarray, config: AntipodalConfig) -> GraspSet:
