@@ -123,13 +123,14 @@ def _grid_neighbours(grid, valid, width, height, rows, cols, stride, centres, of
 def _plane_normals(points: np.ndarray, neighbours: tuple[np.ndarray, np.ndarray, np.ndarray], found: np.ndarray) -> np.ndarray:
     """Least-eigenvector normals of each point's ``found`` neighbours (their x, y and z, each
     (N, K)), turned toward the camera."""
-    count = np.maximum(found.sum(axis=1), 1)
+    found_count = found.sum(axis=1)
+    count = np.maximum(found_count, 1)
     # About the point itself (no cancellation), then each neighbourhood's six covariance entries.
     offsets = [(neighbours[axis] - points[:, axis, None]) * found for axis in range(3)]
     means = [offset.sum(axis=1) / count for offset in offsets]
     entries = [np.einsum("nk,nk->n", offsets[i], offsets[j]) / count - means[i] * means[j] for i, j in _UPPER_TRIANGLE]
     towards_camera = -points / np.maximum(np.linalg.norm(points, axis=1, keepdims=True), 1e-9)
-    normals = np.where((found.sum(axis=1) >= 3)[:, None], least_eigenvectors(*entries), towards_camera)
+    normals = np.where((found_count >= 3)[:, None], least_eigenvectors(*entries), towards_camera)
     flip = np.sum(normals * towards_camera, axis=1) < 0
     normals[flip] *= -1
     return normals.astype(np.float32)

@@ -69,7 +69,8 @@ def _oriented(normal: np.ndarray, offset: float) -> tuple[np.ndarray, float]:
     return (-normal, -offset) if offset > 0 else (normal, offset)
 
 
-def _sample(points: np.ndarray, rng: np.random.Generator, count: int = RANSAC_SAMPLE) -> np.ndarray:
+def ransac_sample(points: np.ndarray, rng: np.random.Generator, count: int = RANSAC_SAMPLE) -> np.ndarray:
+    """At most ``count`` of ``points``, drawn without replacement: what RANSAC scores its planes on."""
     return points if len(points) <= count else points[rng.choice(len(points), count, replace=False)]
 
 
@@ -125,7 +126,7 @@ def estimate_support_plane(
     points = np.asarray(points, np.float64)
     if len(points) < 3:
         return NO_SUPPORT
-    sample = _sample(points, rng)
+    sample = ransac_sample(points, rng)
     if up is not None:
         normal, offset, share = plane_from_up(sample, up)
         source = "camera_pose"

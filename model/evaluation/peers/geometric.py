@@ -27,7 +27,7 @@ from model.geometry.frames import grasp_rotation, normalize
 from model.geometry.grasp import GraspSet
 from model.geometry.gripper import GripperGeometry
 from model.geometry.pointcloud import box_mask
-from model.geometry.support import RANSAC_SAMPLE, plane_by_ransac
+from model.geometry.support import plane_by_ransac, ransac_sample
 
 
 @dataclass(frozen=True)
@@ -53,9 +53,7 @@ def remove_table(cloud: o3d.geometry.PointCloud, rng: np.random.Generator) -> np
     # The project's RANSAC, not Open3D's: that one runs its hypotheses on several threads, and
     # under load the same seed gave different planes (and grasps) from one run to the next.
     points = np.asarray(cloud.points)
-    normal, offset, _ = plane_by_ransac(
-        points if len(points) <= RANSAC_SAMPLE else points[rng.choice(len(points), RANSAC_SAMPLE, replace=False)], rng, TABLE_BAND
-    )
+    normal, offset, _ = plane_by_ransac(ransac_sample(points, rng), rng, TABLE_BAND)
     return np.flatnonzero(np.abs(points @ normal - offset) >= TABLE_BAND)
 
 
