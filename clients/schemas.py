@@ -117,8 +117,9 @@ class GraspOptions(Strict):
     num_points: int = Field(20000, ge=1024, le=MAX_POINTS_OPTION)
     recheck: bool = Field(True, description="exact point-in-gripper re-check of the final grasps")
     refine: bool = Field(
-        False,
-        description="fit each candidate to the observed surface before the re-check (turns, tilts, centring, width, depth); needs recheck",
+        True,
+        description="fit each candidate to the observed surface before the re-check (turns about the approach, centring, width) "
+        "and rank the grasps by the fit; false: the network's poses and scores; needs recheck",
     )
     guard_min_points: int | None = Field(
         None,

@@ -2,6 +2,8 @@
 same views, scored by the fast scorer, one run (docs/EVALUATION.md, "Refinement").
 
     python -m model.evaluation.refine_sweep --out results/refine_sweep --split seen --scenes 15
+    python -m model.evaluation.refine_sweep --out results/rank_sweep --split val_varied --scenes 22 \
+        --variants off,slide,slide_rank1,slide_rank2,slide_rank3,slide_small_search_rank2,slide_search_rank2
 """
 
 from __future__ import annotations
@@ -17,15 +19,29 @@ from model.net.checkpoint import BUNDLED_WEIGHTS, load_network, read_metadata
 from model.pipeline.planner import GraspPlanner, OperatingPoint, PlannerOptions
 from model.pipeline.refine import RefineConfig
 
+# Every variant spelled out against the slide alone, so that a change of RefineConfig's defaults
+# leaves each name meaning what it meant.
+SLIDE = {"turns_deg": (0.0,), "tilt_deg": 0.0, "quality_power": 0.0}
 SEARCH = {"turns_deg": (-12.0, -6.0, 0.0, 6.0, 12.0), "tilt_deg": 8.0}
-VARIANTS = {
+SMALL_SEARCH = {"turns_deg": (-6.0, 0.0, 6.0), "tilt_deg": 4.0, "prior": 0.005}
+SETTINGS: dict[str, dict | None] = {
     "off": None,
-    "slide": RefineConfig(),
-    "slide_depth": RefineConfig(fit_depth=True),
-    "slide_search": RefineConfig(**SEARCH),
-    "slide_search_strong_prior": RefineConfig(**SEARCH, prior=0.01),
-    "slide_small_search": RefineConfig(turns_deg=(-6.0, 0.0, 6.0), tilt_deg=4.0, prior=0.005),
+    "slide": {},
+    "slide_depth": {"fit_depth": True},
+    "slide_search": SEARCH,
+    "slide_search_strong_prior": {**SEARCH, "prior": 0.01},
+    "slide_small_search": SMALL_SEARCH,
+    # Ranked by the fit: score = the network's x quality ** power (RefineConfig.quality_power).
+    "slide_rank1": {"quality_power": 1.0},
+    "slide_rank2": {"quality_power": 2.0},
+    "slide_rank3": {"quality_power": 3.0},
+    "slide_small_search_rank2": {**SMALL_SEARCH, "quality_power": 2.0},
+    "slide_search_rank2": {**SEARCH, "quality_power": 2.0},
+    "slide_wide_search_rank2": {"turns_deg": (-20.0, -12.0, -6.0, 0.0, 6.0, 12.0, 20.0), "tilt_deg": 12.0, "quality_power": 2.0},
+    "slide_turns_rank2": {"turns_deg": SEARCH["turns_deg"], "quality_power": 2.0},  # the default since
+    "slide_search_rank2_no_prior": {**SEARCH, "prior": 0.0, "quality_power": 2.0},
 }
+VARIANTS = {name: None if change is None else RefineConfig(**{**SLIDE, **change}) for name, change in SETTINGS.items()}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -36,8 +52,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--scenes", type=int, default=15)
     parser.add_argument("--views-per-scene", type=int, default=2)
     parser.add_argument("--weights", type=Path, default=BUNDLED_WEIGHTS)
+    parser.add_argument("--variants", default=",".join(VARIANTS), help=f"comma-separated, of: {', '.join(VARIANTS)}")
     add_gripper_option(parser, "the gripper the planner checks grasps with")
     args = parser.parse_args(argv)
+    unknown = sorted(set(args.variants.split(",")) - set(VARIANTS))
+    if unknown:
+        parser.error(f"--variants: unknown {', '.join(unknown)}; choose from {', '.join(VARIANTS)}")
     logging.basicConfig(level=logging.WARNING)
     network, gripper = load_network(args.weights), args.gripper
     point = OperatingPoint.from_metadata(read_metadata(args.weights))
@@ -47,7 +67,7 @@ def main(argv: list[str] | None = None) -> int:
         options = PlannerOptions(max_grasps=100, refine=config is not None)
         return lambda frame: planner.plan(frame.observation(), options).grasps
 
-    methods = {name: method(config) for name, config in VARIANTS.items()}
+    methods = {name: method(VARIANTS[name]) for name in args.variants.split(",")}
     views = [benchmark.select_views(args.data / args.split, args.split, args.scenes, args.views_per_scene)]
     benchmark.predict(args.out, views, methods)
     benchmark.score(args.out, views, list(methods), "fast", 2)

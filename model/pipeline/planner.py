@@ -15,8 +15,10 @@ Stages (each a small function with arrays in and out, timed in ``result.timings`
    each grasp's ``score`` is graspable x collision-free probability, the rank of everything below;
 5. ``pose_nms`` per instance (Algorithm 1), then the best ``max_grasps`` overall (optionally capped
    per instance);
-6. optionally ``points_in_gripper_local``: an exact re-check of the final grasps against the observed
-   cloud with the gripper's geometry;
+6. ``refine_grasps`` (on by default, ``PlannerOptions.refine``): each candidate fitted to the
+   observed surface, its score multiplied by the fit's antipodal quality squared
+   (``model.pipeline.refine``); then ``points_in_gripper_local``: an exact re-check of the final
+   grasps against the observed cloud with the gripper's geometry;
 7. the support guard: a grasp is kept only when at least ``guard_min_points`` observed points off
    the support plane (``model.geometry.support``, estimated once per observation before stage 1)
    lie between its jaws, so that no grasp closes on a bare table, wall or bin floor. It backs the
@@ -100,7 +102,7 @@ class PlannerOptions:
     recheck: bool = True
     min_inner_points: int = 5  # a re-checked grasp must hold at least this many observed points
     guard_min_points: int = GUARD_MIN_POINTS  # ... this many of them off the support plane (0: no guard)
-    refine: bool = False  # fit each re-checked candidate to the observed surface (model.pipeline.refine)
+    refine: bool = True  # fit each candidate to the observed surface before the re-check, and rank by the fit (model.pipeline.refine)
     grid_normals: bool = False  # normals of RGB-D input from the image grid (pointcloud.grid_normals), not a k-d tree
     up: tuple[float, float, float] | None = None  # camera-frame "up" (from T_base_cam): the support plane along it
     nms_distance: float = 0.01
@@ -121,7 +123,7 @@ class Instance:
 
 @dataclass
 class PlanResult:
-    grasps: GraspSet  # object_ids = instance ids; scores = graspable x collision-free probability
+    grasps: GraspSet  # object_ids = instance ids; scores = graspable x collision-free probability (x quality^2 when refined)
     collision_free: np.ndarray  # (K,) predicted collision-free probability
     graspable: np.ndarray  # (K,) predicted graspable probability
     instances: list[Instance]
@@ -537,6 +539,6 @@ class GraspPlanner:
             selection = Selection.concatenate(passed)
         best = top_k(selection.grasps, options.max_grasps_per_instance, options.max_grasps)
         timings["recheck"] = 1000 * (time.perf_counter() - clock - refine_seconds)
-        if options.refine:
+        if options.refine and options.recheck:  # the fit runs inside the re-check's loop
             timings["refine"] = timings.get("refine", 0.0) + 1000 * refine_seconds
         return selection[best], dropped

@@ -10,12 +10,16 @@ antipodal criterion, how squarely the contact patches (the points near each jaw 
 faces it) face the closing axis, minus a small cost for leaving the network's pose (its prior); a
 pose whose fingers or palm would enter the cloud is not a candidate. A grasp with no point between
 its jaws in any pose is left as it was and marked unrefined; one whose every non-empty pose
-collides is dropped. The defaults are what won on held-out views: the slide and widening alone.
+collides is dropped. A refined grasp's score is the network's times the fit's antipodal figure
+squared: the network finds the object and the surface, the fit ranks how well the jaws close on it.
+The defaults are what won on the validation views: the slide and widening, five turns about the
+approach, and that ranking.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -27,10 +31,10 @@ from model.geometry.gripper import GripperGeometry
 
 @dataclass(frozen=True)
 class RefineConfig:
-    # The pose search: turns about the approach and tilts of it. Off by default: on 30 seen views it
-    # lowered AP in every setting tried (docs/EVALUATION.md, "Refinement"); the fit then slides and
-    # widens the jaws only.
-    turns_deg: tuple[float, ...] = (0.0,)  # e.g. (-12, -6, 0, 6, 12)
+    # The pose search: turns about the approach and tilts of it. The defaults won on the validation
+    # views (val_varied) once the fit also ranks the grasps: tilts added nothing there and cost five
+    # times the poses (docs/lab/2026-12-16-ranked-by-the-fit.md).
+    turns_deg: tuple[float, ...] = (-12.0, -6.0, 0.0, 6.0, 12.0)
     tilt_deg: float = 0.0  # e.g. 8: either way about the closing or the height axis (or none)
     clearance: float = 0.012  # width = contact extent + this (6 mm a side)
     width_margin: float = 0.01  # the fit sees the points within the network's opening plus this a side
@@ -40,6 +44,9 @@ class RefineConfig:
     neighbours: int = 1024  # nearest points searched per grasp: a 9 cm disc at 4 points per cm^2 (20,000 points over 0.5 m^2)
     slab_points: int = 256  # of those, the ones nearest the gripper's volume that every pose is fitted to
     prior: float = 0.0005  # objective cost per degree away from the network's pose: breaks ties, yields to a better fit
+    # A refined grasp's score is the network's times quality ** this (0: the network's alone). The
+    # network ranks force closure poorly at low friction; the fit's antipodal figure ranks it well.
+    quality_power: float = 2.0
 
 
 @dataclass
@@ -51,6 +58,7 @@ class Refined:
     quality: np.ndarray  # (K,) antipodal figure in [0, 1] (mean |normal . closing| over the contact patches seen), NaN where unrefined
 
 
+@lru_cache(maxsize=8)  # the same few configs on every request; scipy's Rotation is slow to build
 def pose_offsets(config: RefineConfig) -> tuple[np.ndarray, np.ndarray]:
     """(P, 3, 3) rotations in the grasp frame (x approach, y closing, z height): each turn about the
     approach, with no tilt or one of four; and each one's angle from the network's pose (deg)."""
@@ -75,15 +83,17 @@ def refine_grasps(
     if count == 0:
         return Refined(grasps, np.zeros(0, bool), np.zeros(0, bool), np.zeros((0, 2, 3)), np.zeros(0))
     points, normals = np.asarray(points, np.float64), np.asarray(normals, np.float64)
+    if len(points) == 0:  # nothing observed to fit to (every point on the support): each grasp as it came, unrefined
+        return Refined(grasps, np.ones(count, bool), np.zeros(count, bool), np.full((count, 2, 3), np.nan), np.full(count, np.nan))
     reach = float(gripper.bounding_radius(np.array([gripper.max_width]), np.array([gripper.max_depth]))[0])
     k = min(config.neighbours, len(points))
-    _, index = cKDTree(points).query(grasps.translations, k=k, distance_upper_bound=reach)
+    _, index = cKDTree(points).query(grasps.translations, k=k, distance_upper_bound=reach, workers=-1)
     index = index.reshape(count, k)
     # Keep, per grasp, the points in a loose box around the gripper's widest volume (a few hundred):
     # every pose is then fitted to those only.
     found = index < len(points)
     near = np.vstack([points, np.zeros((1, 3))])[index]
-    frame = np.einsum("gji,gkj->gki", grasps.rotations, near - grasps.translations[:, None])
+    frame = (near - grasps.translations[:, None]) @ grasps.rotations  # (G, k, 3) in each grasp's frame; matmul, not einsum: several times faster
     margin = 0.015
     loose = found & (frame[..., 0] > -gripper.base_depth - gripper.finger_width - margin) & (frame[..., 0] < gripper.max_depth + margin)
     loose &= (np.abs(frame[..., 1]) < gripper.max_width / 2 + gripper.finger_width + margin) & (np.abs(frame[..., 2]) < gripper.height / 2 + margin)
@@ -96,8 +106,8 @@ def refine_grasps(
     offsets, offset_deg = pose_offsets(config)
     rotations = np.einsum("gij,pjk->gpik", grasps.rotations, offsets)  # (G, P, 3, 3), columns: approach, closing, height
     relative = (padded - grasps.translations[:, None]).astype(np.float32)
-    local = np.einsum("gpji,gkj->gpki", rotations.astype(np.float32), relative)  # (G, P, K, 3)
-    x, y, z = local[..., 0], local[..., 1], local[..., 2]
+    # Each pose's axes against the points, (G, P, 3, K): x, y and z come out contiguous along K.
+    x, y, z = np.moveaxis(rotations.astype(np.float32).transpose(0, 1, 3, 2) @ relative.transpose(0, 2, 1)[:, None], 2, 0)
     slab = valid[:, None] & (np.abs(z) < gripper.height / 2) & (x > -gripper.base_depth) & (x < grasps.depths[:, None, None])
     # Between the network's jaws (plus a margin), not the widest opening: a neighbour beside the object must not pull the fit.
     slab &= np.abs(y) <= np.minimum(gripper.max_width, grasps.widths + 2 * config.width_margin)[:, None, None] / 2
@@ -115,7 +125,7 @@ def refine_grasps(
     closing = rotations[..., 1].astype(np.float32)  # (G, P, 3)
     # A contact patch: the points near a jaw's extreme whose surface faces that jaw (|n . closing| > 0.5);
     # the edge of a top face there is not where the finger touches.
-    alignment = np.abs(np.einsum("gkd,gpd->gpk", padded_normals, closing))
+    alignment = np.abs(closing @ padded_normals.transpose(0, 2, 1))  # (G, P, K)
     facing = alignment > 0.5
     left = slab & (y <= low[..., None] + config.contact_band) & facing
     right = slab & (y >= high[..., None] - config.contact_band) & facing
@@ -150,7 +160,7 @@ def refine_grasps(
         widths=np.where(refined, width[rows, best], grasps.widths),
         depths=np.where(refined, depth[rows, best], grasps.depths),
         heights=grasps.heights,
-        scores=grasps.scores,
+        scores=grasps.scores * np.where(refined, antipodal[rows, best], 0.0) ** config.quality_power,
         object_ids=grasps.object_ids,
     )
     chosen_left, chosen_right = left[rows, best], right[rows, best]

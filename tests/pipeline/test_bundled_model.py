@@ -93,12 +93,17 @@ def test_fast_mean_shift_finds_the_instances_at_least_as_well_as_scikit_learn(ne
 def test_planner_returns_the_50_best_grasps_and_never_nothing(network, gripper, views):
     planner = GraspPlanner(network, gripper, operating_point=OperatingPoint.from_metadata(read_metadata(BUNDLED_WEIGHTS)))
     observation = Observation.from_rgbd(views[0].depth_metres, views[0].color_image, views[0].intrinsics)
-    result = planner.plan(observation)
-    every = planner.plan(observation, PlannerOptions(max_grasps=MAX_RECHECKED))  # all that pass, up to the re-check's cap
+    # The network's ranking alone (no refinement): the best 50 of all that pass the re-check.
+    result = planner.plan(observation, PlannerOptions(refine=False))
+    every = planner.plan(observation, PlannerOptions(max_grasps=MAX_RECHECKED, refine=False))  # all that pass, up to the re-check's cap
     assert len(result.grasps) == min(50, len(every.grasps)) > 0 and not result.below_operating_point
     np.testing.assert_allclose(result.grasps.scores, every.grasps.scores[: len(result.grasps)])  # the best of them
     assert np.all(np.diff(result.grasps.scores) <= 1e-12)  # ranked by graspable x collision-free
     np.testing.assert_allclose(result.grasps.scores, result.graspable * result.collision_free, rtol=1e-6)
+    # Refined (the default): the network's best candidates re-ranked by the fit's quality squared.
+    refined = planner.plan(observation)
+    assert len(refined.grasps) == 50 and refined.refined.all() and np.all(np.diff(refined.grasps.scores) <= 1e-12)
+    np.testing.assert_allclose(refined.grasps.scores, refined.graspable * refined.collision_free * refined.quality**2, rtol=1e-6)
     # thresholds nothing can pass: the best grasps below them, flagged, rather than an empty answer
     strict = planner.plan(observation, PlannerOptions(graspable_threshold=1.0, collision_threshold=1.0))
     assert len(strict.grasps) > 0 and strict.below_operating_point and strict.reason is None

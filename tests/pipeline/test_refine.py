@@ -58,7 +58,7 @@ def test_a_tilted_slab_turns_the_closing_axis_onto_its_normals(gripper):
     turn = Rotation.from_rotvec(np.radians(12.0) * APPROACH).as_matrix()
     points, normals = box_surface([-0.01, -0.05, 0.49], [0.01, 0.05, 0.6])
     points, normals = (points - [0, 0, 0.5]) @ turn.T + [0, 0, 0.5], normals @ turn.T
-    search = RefineConfig(turns_deg=(-12.0, -6.0, 0.0, 6.0, 12.0), tilt_deg=8.0)  # the pose search, off by default
+    search = RefineConfig(tilt_deg=8.0)  # the default turns, and tilts
     result = refine_grasps(grasp_at([0.0, 0.0, 0.5]), points, normals, gripper, search)
     closing = result.grasps.rotations[0][:, 1]
     assert np.degrees(np.arccos(min(1.0, abs(closing @ turn[:, 0])))) < 3.0, "the jaws close along the slab's normal"
@@ -85,3 +85,29 @@ def test_an_empty_closing_region_leaves_the_grasp_unchanged_and_marks_it(gripper
     np.testing.assert_array_equal(result.grasps.rotations, original.rotations)
     assert np.isnan(result.quality[0]) and np.isnan(result.contacts[0]).all()
     assert len(refine_grasps(GraspSet.empty(), points, normals, gripper).grasps) == 0
+    nothing = refine_grasps(original, np.zeros((0, 3)), np.zeros((0, 3)), gripper)  # every point was on the support
+    assert nothing.kept.tolist() == [True] and nothing.refined.tolist() == [False] and np.isnan(nothing.quality[0])
+
+
+def test_the_fit_ranks_the_grasps(gripper):
+    # Two grasps on the same slab: one closing across its faces, one turned 45 degrees to them (beyond
+    # the search's 12) with the better network score. The fit's quality squared reorders them.
+    points, normals = box_surface([-0.01, -0.05, 0.49], [0.01, 0.05, 0.6])
+    diagonal = np.array([1.0, 1.0, 0.0]) / np.sqrt(2.0)
+    grasps = GraspSet.concatenate([grasp_at([0.0, 0.0, 0.5]), grasp_at([0.0, 0.0, 0.5], closing=diagonal, width=0.09)])
+    grasps.scores = np.array([0.7, 0.8])
+    result = refine_grasps(grasps, points, normals, gripper)
+    assert result.refined.all()
+    np.testing.assert_allclose(result.grasps.scores, grasps.scores[result.kept] * result.quality**2)
+    assert result.grasps.scores[0] > result.grasps.scores[-1], "the squarely closing grasp now ranks first"
+    unranked = refine_grasps(grasps, points, normals, gripper, RefineConfig(quality_power=0.0))
+    np.testing.assert_array_equal(unranked.grasps.scores, grasps.scores[unranked.kept])
+
+
+def test_an_unrefined_grasp_ranks_last(gripper):
+    points, normals = box_surface([0.3, -0.02, 0.49], [0.33, 0.02, 0.6])
+    grasps = GraspSet.concatenate([grasp_at([-0.3, 0.0, 0.5]), grasp_at([0.315, 0.0, 0.5])])
+    grasps.scores = np.array([0.9, 0.5])
+    result = refine_grasps(grasps, points, normals, gripper)
+    assert result.refined.tolist() == [False, True]
+    assert result.grasps.scores[0] == 0.0 < result.grasps.scores[1], "nothing observed between its jaws: no evidence of a grasp"

@@ -295,13 +295,13 @@ def detect_over_grpc(weights, request: grasp_pb2.GraspRequest) -> grasp_pb2.Gras
 
 
 def test_refinement_through_json_multipart_and_grpc(client, weights, view):
-    """options.refine: each grasp carries whether it was fitted, its contacts and its quality, and
-    the stage its timing; the same option through every encoding."""
-    body = rgbd_body(view)
-    body["options"]["refine"] = True
-    result = client.post("/grasps", json=body).json()
+    """options.refine (on by default): each grasp carries whether it was fitted, its contacts and
+    its quality, and the stage its timing; false turns it off; the same option through every encoding."""
+    result = client.post("/grasps", json=rgbd_body(view)).json()
     assert "refine" in result["timings_ms"]
-    plain = client.post("/grasps", json=rgbd_body(view)).json()
+    body = rgbd_body(view)
+    body["options"]["refine"] = False
+    plain = client.post("/grasps", json=body).json()
     assert "refine" not in plain["timings_ms"] and all(g["refined"] is None for g in plain["grasps"])
     for grasp in result["grasps"]:
         assert grasp["refined"] in (True, False)
@@ -314,6 +314,8 @@ def test_refinement_through_json_multipart_and_grpc(client, weights, view):
             assert grasp["quality"] is None and grasp["contacts"] is None
     files = {"depth": ("depth.png", png_bytes(view.depth_image), "image/png")}
     form = {"intrinsics": json.dumps(body["intrinsics"]), "options": json.dumps(body["options"])}
+    assert "refine" not in client.post("/grasps", files=files, data=form).json()["timings_ms"]
+    form["options"] = json.dumps({**body["options"], "refine": True})
     assert "refine" in client.post("/grasps", files=files, data=form).json()["timings_ms"]
 
     request = grasp_pb2.GraspRequest(
@@ -323,6 +325,8 @@ def test_refinement_through_json_multipart_and_grpc(client, weights, view):
     response = detect_over_grpc(weights, request)
     assert "refine" in response.timings_ms
     assert all(g.HasField("refined") and (len(g.contacts) == 6) == g.refined for g in response.grasps)
+    request.options.refine = False
+    assert "refine" not in detect_over_grpc(weights, request).timings_ms
 
 
 def test_an_uncoloured_point_cloud_is_served(client, view):

@@ -87,7 +87,15 @@ def test_the_json_stays_within_its_bound_on_the_largest_cloud(client, weights):
     service = client.app.state.service
     scene = service.cached(response["scene_id"])
     many = GraspSet.concatenate([GraspSet(np.zeros((1, 3)) + 0.123456, np.eye(3)[None], 0.0812345, 0.02, 0.02, 0.912345, 12)] * 1000)
-    result = dataclasses.replace(scene.result, grasps=many, collision_free=np.full(1000, 0.987654), graspable=np.full(1000, 0.876543))
+    result = dataclasses.replace(
+        scene.result,
+        grasps=many,
+        collision_free=np.full(1000, 0.987654),
+        graspable=np.full(1000, 0.876543),
+        refined=np.ones(1000, bool),  # refined (the default): each record also carries its contacts and quality
+        contacts=np.full((1000, 2, 3), 0.123456),
+        quality=np.full(1000, 0.912345),
+    )
     worst = viewer_data("x" * 24, dataclasses.replace(scene, result=result, camera_pose=np.eye(4)), service.gripper)
     assert worst.point_count == VIEWER_POINTS and len(worst.model_dump_json()) <= MAX_VIEWER_BYTES
 

@@ -1,7 +1,8 @@
 """Ours as peers: the SSCL pipeline, with and without refinement, and the grasp head's trivial baseline.
 
-``sscl_refined`` is the same pipeline with the refinement against the observed surface
-(``model.pipeline.refine``), ``sscl_grid_normals`` with the normals from the image grid. ``sscl_camera_ray`` is the trivial baseline of the grasp head: the SSCL
+``sscl`` is the planner as served, with the refinement against the observed surface
+(``model.pipeline.refine``, on by default since issue #24); ``sscl_unrefined`` the same pipeline
+without it (the network's poses and scores), ``sscl_grid_normals`` with the normals from the image grid. ``sscl_camera_ray`` is the trivial baseline of the grasp head: the SSCL
 pipeline (same points, instances, graspable and collision probabilities, NMS and re-check) with every
 rotation and width replaced by the trivial predictor of ``model.training.metrics`` (approach along
 the camera ray, closing along camera x, the training-mean width). SSCL beats it only where its grasp
@@ -38,8 +39,8 @@ def build(gripper: GripperGeometry, weights: Path, seed: int) -> Method:
     return _plan(calibrated_planner(gripper, weights), PlannerOptions(max_grasps=100, seed=seed))
 
 
-def build_refined(gripper: GripperGeometry, weights: Path, seed: int) -> Method:
-    return _plan(calibrated_planner(gripper, weights), PlannerOptions(max_grasps=100, seed=seed, refine=True))
+def build_unrefined(gripper: GripperGeometry, weights: Path, seed: int) -> Method:
+    return _plan(calibrated_planner(gripper, weights), PlannerOptions(max_grasps=100, seed=seed, refine=False))
 
 
 def build_grid_normals(gripper: GripperGeometry, weights: Path, seed: int) -> Method:
