@@ -87,7 +87,9 @@ def refine_grasps(
         return Refined(grasps, np.ones(count, bool), np.zeros(count, bool), np.full((count, 2, 3), np.nan), np.full(count, np.nan))
     reach = float(gripper.bounding_radius(np.array([gripper.max_width]), np.array([gripper.max_depth]))[0])
     k = min(config.neighbours, len(points))
-    _, index = cKDTree(points).query(grasps.translations, k=k, distance_upper_bound=reach, workers=-1)
+    # An unbalanced tree builds faster and answers the same; the query runs on every core.
+    tree = cKDTree(points, balanced_tree=False, compact_nodes=False)
+    _, index = tree.query(grasps.translations, k=k, distance_upper_bound=reach, workers=-1)
     index = index.reshape(count, k)
     # Keep, per grasp, the points in a loose box around the gripper's widest volume (a few hundred):
     # every pose is then fitted to those only.

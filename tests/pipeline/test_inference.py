@@ -187,3 +187,11 @@ def test_mean_shift_of_degenerate_embeddings_gives_one_cluster_instead_of_failin
     embeddings = np.full((500, 16), np.nan, dtype=np.float32)
     labels, modes = mean_shift(embeddings)
     assert labels.shape == (500,) and np.all(labels == 0) and modes.shape == (1, 16)
+
+
+def test_the_benchmark_times_the_pipeline_with_and_without_the_refinement(random_planner, sample_view):
+    from tools.bench.pipeline import in_process
+
+    timings = in_process(random_planner, [sample_view], PlannerOptions(num_points=2048, graspable_threshold=0.0), 2, unrefined=True)
+    assert len(timings["wall"]) == len(timings["wall, unrefined"]) == len(timings["total, unrefined"]) == 2
+    assert "refine" in timings and all(u <= w for u, w in zip(timings["total, unrefined"], timings["wall, unrefined"]))

@@ -2,7 +2,7 @@
 Contact-GraspNet's CPU port on the same frames, all in one run (a benchmark, not a test).
 
     python -m tools.bench.pipeline [--weights PATH] [--runs 5] [--points 20000] [--http] [--reference]
-        [--views DIR ...] [--out bench.json]
+        [--unrefined] [--views DIR ...] [--out bench.json]
 
 For each view folder (default: the committed 640 x 480 sample and the two 1280 x 720 views,
 ``model.SAMPLE_VIEWS`` and ``model.SAMPLE_VIEWS_1280X720``) it prints the median and p90 of each
@@ -10,7 +10,8 @@ pipeline stage over every (view, run) and the wall time RGB-D in -> grasps out. 
 same weights on loopback (uvicorn, one worker) and times ``POST /grasps`` as JSON and as multipart,
 client-side wall and the server's own total. ``--reference`` times Contact-GraspNet
 (``model.evaluation.peers``) on the same frames and prints our in-process median as a ratio of its
-own. Then clustering and NMS the paper's way on the same network outputs (scikit-learn MeanShift and
+own. ``--unrefined`` also times the pipeline without the refinement (``refine=False``) on the same
+frames, interleaved run by run, and prints what the refinement adds to the median. Then clustering and NMS the paper's way on the same network outputs (scikit-learn MeanShift and
 the plain-loop pose-NMS), and the process's peak RSS. The first line states the machine.
 """
 
@@ -26,6 +27,7 @@ import resource
 import socket
 import threading
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -39,7 +41,7 @@ from model.net.checkpoint import BUNDLED_WEIGHTS, load_network, read_metadata
 from model.net.network import SSCLNet
 from model.pipeline.nms import pose_nms, pose_nms_reference
 from model.pipeline.observation import Observation
-from model.pipeline.planner import GraspPlanner, PlannerOptions, group_instances, select_grasps
+from model.pipeline.planner import GraspPlanner, OperatingPoint, PlannerOptions, group_instances, select_grasps
 
 ROOT = Path(__file__).resolve().parents[2]
 STAGES = ("observation", "support", "prepare", "forward", "cluster", "nms", "refine", "recheck", "total")
@@ -68,21 +70,30 @@ def _stats(values: list[float]) -> dict[str, float]:
     return {"median_ms": float(np.median(values)), "p90_ms": float(np.percentile(values, 90)), "count": len(values)}
 
 
-def in_process(planner: GraspPlanner, views: list[View], options: PlannerOptions, runs: int) -> dict[str, list[float]]:
+def in_process(
+    planner: GraspPlanner, views: list[View], options: PlannerOptions, runs: int, unrefined: bool = False
+) -> dict[str, list[float]]:
     """Frame to grasps: the back-projection of the RGB-D frame (``observation``), then the plan;
-    ``wall`` is both, as Contact-GraspNet's figure includes its own back-projection."""
+    ``wall`` is both, as Contact-GraspNet's figure includes its own back-projection. ``unrefined``:
+    each plan is followed by the same one without the refinement (``..., unrefined`` entries)."""
     planner.plan(Observation.from_rgbd(views[0].depth_metres, views[0].color_image, views[0].intrinsics), options)  # warm-up
+    variants = [("", options)] + ([(", unrefined", replace(options, refine=False))] if unrefined else [])
     timings: dict[str, list[float]] = {}
     for _ in range(runs):
         for view in views:
-            started = time.perf_counter()
-            observation = Observation.from_rgbd(view.depth_metres, view.color_image, view.intrinsics)
-            timings.setdefault("observation", []).append(1000 * (time.perf_counter() - started))
-            result = planner.plan(observation, options)
-            timings.setdefault("wall", []).append(1000 * (time.perf_counter() - started))
-            for stage, value in result.timings.items():
-                timings.setdefault(stage, []).append(value)
-            timings.setdefault("grasps", []).append(len(result.grasps))
+            for suffix, variant in variants:
+                started = time.perf_counter()
+                observation = Observation.from_rgbd(view.depth_metres, view.color_image, view.intrinsics)
+                observed = 1000 * (time.perf_counter() - started)
+                result = planner.plan(observation, variant)
+                timings.setdefault(f"wall{suffix}", []).append(1000 * (time.perf_counter() - started))
+                if suffix:
+                    timings.setdefault(f"total{suffix}", []).append(result.timings["total"])
+                    continue
+                timings.setdefault("observation", []).append(observed)
+                for stage, value in result.timings.items():
+                    timings.setdefault(stage, []).append(value)
+                timings.setdefault("grasps", []).append(len(result.grasps))
     return timings
 
 
@@ -191,6 +202,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--threads", type=int, default=2)
     parser.add_argument("--http", action="store_true", help="also time POST /grasps (JSON and multipart) through the service on loopback")
     parser.add_argument("--reference", action="store_true", help="also time Contact-GraspNet's CPU port on the same frames")
+    parser.add_argument("--unrefined", action="store_true", help="also time the pipeline without the refinement, on the same frames")
     parser.add_argument("--out", type=Path, help="write every figure as JSON here too")
     args = parser.parse_args(argv)
     logging.getLogger("httpx").setLevel(logging.WARNING)  # not a line per request
@@ -200,7 +212,8 @@ def main(argv: list[str] | None = None) -> int:
         network, gripper = load_network(args.weights), gripper_from_metadata(read_metadata(args.weights))
     else:
         network, label, gripper = SSCLNet().eval(), "untrained weights (no checkpoint found)", load_gripper()
-    planner, options = GraspPlanner(network, gripper), PlannerOptions(num_points=args.points)
+    point = OperatingPoint.from_metadata(read_metadata(args.weights)) if args.weights.is_file() else OperatingPoint()
+    planner, options = GraspPlanner(network, gripper, operating_point=point), PlannerOptions(num_points=args.points)  # as served
     folders = args.views or [folder for folder in (SAMPLE_VIEWS, SAMPLE_VIEWS_1280X720) if view_paths(folder)]
     report = {"machine": machine(), "weights": label, "points": args.points, "runs": args.runs, "sizes": {}}
     print(f"machine: {report['machine']}")
@@ -210,7 +223,7 @@ def main(argv: list[str] | None = None) -> int:
         for folder in folders:
             views = [load_view(path) for path in view_paths(folder)]
             size = f"{views[0].intrinsics.width}x{views[0].intrinsics.height}"
-            timings = in_process(planner, views, options, args.runs)
+            timings = in_process(planner, views, options, args.runs, args.unrefined)
             if url is not None:
                 timings.update(over_http(url, views, options, args.runs))
             if args.reference:
@@ -218,7 +231,7 @@ def main(argv: list[str] | None = None) -> int:
             ours, theirs = paper_way(planner, views, options)
             timings["cluster + NMS, ours"], timings["cluster + NMS, sklearn + loop"] = ours, theirs
             print(f"\n{size}: {len(views)} views from {folder}")
-            order = [*STAGES, "wall", *sorted(k for k in timings if k.startswith("http")), "contact_graspnet", "cluster + NMS, ours", "cluster + NMS, sklearn + loop"]
+            order = [*STAGES, "wall", "total, unrefined", "wall, unrefined", *sorted(k for k in timings if k.startswith("http")), "contact_graspnet", "cluster + NMS, ours", "cluster + NMS, sklearn + loop"]
             report["sizes"][size] = {name: _stats(timings[name]) for name in order if name in timings}
             for name, figures in report["sizes"][size].items():
                 print(f"{name:34s} median {figures['median_ms']:8.1f} ms   p90 {figures['p90_ms']:8.1f} ms")
@@ -226,6 +239,10 @@ def main(argv: list[str] | None = None) -> int:
                 ratio = np.median(timings["contact_graspnet"]) / np.median(timings["wall"])
                 report["sizes"][size]["contact_graspnet / ours"] = float(ratio)
                 print(f"Contact-GraspNet / ours (in-process wall, medians, same run): {ratio:.2f}x")
+            if args.unrefined:
+                added = float(np.median(timings["total"]) - np.median(timings["total, unrefined"]))
+                report["sizes"][size]["refinement adds to the median total, ms"] = added
+                print(f"the refinement adds {added:.1f} ms to the median total (same run, interleaved)")
             print(f"grasps per view: median {np.median(timings['grasps']):.0f}")
     report["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     print(f"peak RSS of this process: {report['peak_rss_mb']:.0f} MB" + (" (the service ran inside it)" if args.http else ""))
