@@ -6,16 +6,29 @@
   title: AP on the classic views (seen / similar / novel)
   about: >-
     GraspNet-1Billion's AP (graspnetAPI's eval_grasp) on this project's synthetic views of the classic
-    world, 30 scenes x 2 views per split; docs/EVALUATION.md describes the benchmark. The rows come
-    from two runs on the same views (the peers' from the issue #7 evaluation). The paper's figures
-    are on GraspNet-1Billion, another benchmark: SSCL 36.55 / 28.36 / 14.01.
+    world, 30 scenes x 2 views per split; docs/EVALUATION.md describes the benchmark. The first four
+    rows are the refinement's ablation (issue #24) on one machine's views, every method on the same
+    views (the unrefined pipeline's predictions are bit for bit those of its session-12 run, whose
+    scores it shows; the scorer is seeded); the older rows are of their own runs and views (the
+    peers' from the issue #7 evaluation). The paper's figures are on GraspNet-1Billion, another
+    benchmark: SSCL 36.55 / 28.36 / 14.01.
   splits: [seen, similar, novel]
   rows:
     - method: sscl
-      label: sscl (bundled weights, foreground threshold 0.9; the views as regenerated in session 12)
+      label: "sscl, refined and ranked by the fit (the default since issue #24)"
+      scores: docs/evaluation/issue24/ranked/scores_graspnet.csv
+      command: python -m model.evaluation --out results/s13_sscl --data data --splits seen,novel,similar,wild --scenes 30 --views-per-scene 2 --methods sscl --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0
+      commit: 338a176
+    - method: sscl
+      label: sscl without the refinement (sscl_unrefined; the same weights and views)
       scores: docs/evaluation/issue23/classic_fg09/scores_graspnet.csv
-      command: python -m model.evaluation --out results/classic_fg0.9 --data data --splits seen,similar,novel --scenes 30 --views-per-scene 2 --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0 --methods sscl --weights runs/fg_0.9.safetensors (the bundled weights as recalibrated; docs/lab/2026-12-16-the-foreground-prior.md)
+      command: "python -m model.evaluation --out results/classic_fg0.9 --data data --splits seen,similar,novel --scenes 30 --views-per-scene 2 --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0 --methods sscl --weights runs/fg_0.9.safetensors (the bundled weights as recalibrated, before the refinement was the default; at 338a176 --methods sscl_unrefined gives the same predictions)"
       commit: 8215f8d
+    - method: geometric
+      label: antipodal baseline, the same views
+      scores: docs/evaluation/issue24/peers_classic/scores_graspnet.csv
+      command: python -m model.evaluation --out results/s13_ranked --data data --splits seen,similar,novel --scenes 30 --views-per-scene 2 --methods geometric --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0
+      commit: 338a176
     - method: sscl
       label: sscl, the same weights at foreground threshold 0.5, the same views (seen only)
       scores: docs/evaluation/issue23/classic_fg05/scores_graspnet.csv
@@ -57,15 +70,21 @@
     The same AP on 60 views of the `wild` split (docs/DATA.md: held-out object families, bins and
     large tables, pedestals, far cameras, noiseless and ToF sensors), every method in one run.
     The scorer's object points are now sampled with a fixed seed (before: about 0.4 AP of noise between reruns).
+    The first rows are the refinement's ablation (issue #24) on the views of session 12's run below.
   splits: [wild]
   rows:
     - method: sscl
-      label: sscl (bundled weights, foreground threshold 0.9; the views as regenerated in session 12)
+      label: "sscl, refined and ranked by the fit (the default since issue #24)"
+      scores: docs/evaluation/issue24/ranked/scores_graspnet.csv
+      command: python -m model.evaluation --out results/s13_sscl --data data --splits seen,novel,similar,wild --scenes 30 --views-per-scene 2 --methods sscl --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0
+      commit: 338a176
+    - method: sscl
+      label: sscl without the refinement (bundled weights, foreground threshold 0.9; the views as regenerated in session 12)
       scores: docs/evaluation/issue23/wild_fg09_all/scores_graspnet.csv
       command: python -m model.evaluation --out results/wild_fg09_all --data data --splits wild --scenes 30 --views-per-scene 2 --methods sscl,sscl_no_color,geometric,contact_graspnet --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0
       commit: 8215f8d
     - method: sscl_no_color
-      label: the bundled weights, colour removed
+      label: the same, colour removed
       scores: docs/evaluation/issue23/wild_fg09_all/scores_graspnet.csv
       command: (the same run)
       commit: 8215f8d
@@ -125,14 +144,15 @@
     Per view, the share of a method's best 50 grasps that have an object point between the jaws, and
     the share of the support and background points the SSCL segmentation head labels object
     (model.evaluation.world_figures); means over the views of the AP run above.
-  files: [docs/evaluation/issue23/wild_fg09_all/world_figures.csv, docs/evaluation/issue23/wild_fg05/world_figures.csv, docs/evaluation/issue23/wild_unit05/world_figures.csv, docs/evaluation/wild/world_figures.csv, docs/evaluation/issue23/wild23/world_figures.csv]
+  files: [docs/evaluation/issue24/ranked/world_figures.csv, docs/evaluation/issue23/wild_fg09_all/world_figures.csv, docs/evaluation/issue23/wild_fg05/world_figures.csv, docs/evaluation/issue23/wild_unit05/world_figures.csv, docs/evaluation/wild/world_figures.csv, docs/evaluation/issue23/wild23/world_figures.csv]
   labels:
-    docs/evaluation/issue23/wild_fg09_all/world_figures.csv: "bundled, foreground threshold 0.9 (session 12's views):"
+    docs/evaluation/issue24/ranked/world_figures.csv: "refined and ranked by the fit (the default since issue #24), the same views:"
+    docs/evaluation/issue23/wild_fg09_all/world_figures.csv: "bundled, foreground threshold 0.9, unrefined (session 12's views):"
     docs/evaluation/issue23/wild_fg05/world_figures.csv: "bundled at threshold 0.5 (the same views):"
     docs/evaluation/issue23/wild_unit05/world_figures.csv: "bundled at threshold 0.5 (session 11's views):"
     docs/evaluation/wild/world_figures.csv: "bundled before (711096f):"
     docs/evaluation/issue23/wild23/world_figures.csv: "first candidate:"
-  command: python -m model.evaluation.world_figures --out results/wild_fg09_all --data data --splits wild --methods sscl,sscl_no_color,geometric,contact_graspnet (commit 8215f8d); python -m model.evaluation.world_figures --out results/wild_fg0.5 --data data --splits wild --methods sscl --weights runs/fg_0.5.safetensors (commit 8215f8d); python -m model.evaluation.world_figures --out results/wild_unit05 --data data --splits wild --methods sscl,sscl_no_color --weights model/weights/candidates/varied_height_unit05/sscl.safetensors (bundled, commit fe2afc7); python -m model.evaluation.world_figures --out results/wild --data data --splits wild (bundled before, commit 5a5aacd); python -m model.evaluation.world_figures --out results/wild23 --data data --splits wild --methods sscl,sscl_no_color,geometric,contact_graspnet --weights model/weights/candidates/varied_height/sscl.safetensors (first candidate, commit f7aa03f)
+  command: python -m model.evaluation.world_figures --out results/s13_sscl --data data --splits wild --methods sscl (commit 338a176); python -m model.evaluation.world_figures --out results/wild_fg09_all --data data --splits wild --methods sscl,sscl_no_color,geometric,contact_graspnet (commit 8215f8d); python -m model.evaluation.world_figures --out results/wild_fg0.5 --data data --splits wild --methods sscl --weights runs/fg_0.5.safetensors (commit 8215f8d); python -m model.evaluation.world_figures --out results/wild_unit05 --data data --splits wild --methods sscl,sscl_no_color --weights model/weights/candidates/varied_height_unit05/sscl.safetensors (bundled, commit fe2afc7); python -m model.evaluation.world_figures --out results/wild --data data --splits wild (bundled before, commit 5a5aacd); python -m model.evaluation.world_figures --out results/wild23 --data data --splits wild --methods sscl,sscl_no_color,geometric,contact_graspnet --weights model/weights/candidates/varied_height/sscl.safetensors (first candidate, commit f7aa03f)
   commit: f7aa03f
 - kind: card
   title: The bundled weights' model card, held-out views of the varied world
