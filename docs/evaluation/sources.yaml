@@ -78,6 +78,11 @@
       scores: docs/evaluation/issue24/ranked/scores_graspnet.csv
       command: python -m model.evaluation --out results/s13_sscl --data data --splits seen,novel,similar,wild --scenes 30 --views-per-scene 2 --methods sscl --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0
       commit: 338a176
+    - method: sscl_no_color
+      label: the same, colour removed
+      scores: docs/evaluation/issue24/ranked/scores_graspnet.csv
+      command: python -m model.evaluation --out results/s13_sscl --data data --splits wild --scenes 30 --views-per-scene 2 --methods sscl_no_color --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0 (into the same folder, after)
+      commit: 338a176
     - method: sscl
       label: sscl without the refinement (bundled weights, foreground threshold 0.9; the views as regenerated in session 12)
       scores: docs/evaluation/issue23/wild_fg09_all/scores_graspnet.csv
@@ -152,7 +157,7 @@
     docs/evaluation/issue23/wild_unit05/world_figures.csv: "bundled at threshold 0.5 (session 11's views):"
     docs/evaluation/wild/world_figures.csv: "bundled before (711096f):"
     docs/evaluation/issue23/wild23/world_figures.csv: "first candidate:"
-  command: python -m model.evaluation.world_figures --out results/s13_sscl --data data --splits wild --methods sscl (commit 338a176); python -m model.evaluation.world_figures --out results/wild_fg09_all --data data --splits wild --methods sscl,sscl_no_color,geometric,contact_graspnet (commit 8215f8d); python -m model.evaluation.world_figures --out results/wild_fg0.5 --data data --splits wild --methods sscl --weights runs/fg_0.5.safetensors (commit 8215f8d); python -m model.evaluation.world_figures --out results/wild_unit05 --data data --splits wild --methods sscl,sscl_no_color --weights model/weights/candidates/varied_height_unit05/sscl.safetensors (bundled, commit fe2afc7); python -m model.evaluation.world_figures --out results/wild --data data --splits wild (bundled before, commit 5a5aacd); python -m model.evaluation.world_figures --out results/wild23 --data data --splits wild --methods sscl,sscl_no_color,geometric,contact_graspnet --weights model/weights/candidates/varied_height/sscl.safetensors (first candidate, commit f7aa03f)
+  command: python -m model.evaluation.world_figures --out results/s13_sscl --data data --splits wild --methods sscl,sscl_no_color (commit 338a176); python -m model.evaluation.world_figures --out results/wild_fg09_all --data data --splits wild --methods sscl,sscl_no_color,geometric,contact_graspnet (commit 8215f8d); python -m model.evaluation.world_figures --out results/wild_fg0.5 --data data --splits wild --methods sscl --weights runs/fg_0.5.safetensors (commit 8215f8d); python -m model.evaluation.world_figures --out results/wild_unit05 --data data --splits wild --methods sscl,sscl_no_color --weights model/weights/candidates/varied_height_unit05/sscl.safetensors (bundled, commit fe2afc7); python -m model.evaluation.world_figures --out results/wild --data data --splits wild (bundled before, commit 5a5aacd); python -m model.evaluation.world_figures --out results/wild23 --data data --splits wild --methods sscl,sscl_no_color,geometric,contact_graspnet --weights model/weights/candidates/varied_height/sscl.safetensors (first candidate, commit f7aa03f)
   commit: f7aa03f
 - kind: card
   title: The bundled weights' model card, held-out views of the varied world
@@ -189,31 +194,38 @@
   about: >-
     PyBullet, 10 scenes per object count, the same piles for every method; success = lifted and still
     held, completion = objects removed / objects placed (docs/EVALUATION.md). The arm rows drive the
-    client's adapter on a simulated j2n6s300. The first rows are the bundled weights, with and
-    without the refinement; the older sscl rows are of the weights of each experiment's time:
-    issue #7's for the floating gripper, cdfd308's for the arm.
+    client's adapter on a simulated j2n6s300. The first rows are session 13's run on one machine:
+    the bundled weights refined and ranked by the fit (the default since issue #24), and the
+    antipodal baseline on the same piles (its run stopped at the session's end: read its scenes
+    column, and compare sscl on the same scenes in the attempts file). Then the bundled weights
+    before the ranking, with and without the slide-only refinement; the older sscl rows are of
+    the weights of each experiment's time: issue #7's for the floating gripper, cdfd308's for the arm.
   experiments:
+    docs/evaluation/issue24/float_ranked/attempts.csv: "floating gripper, refined and ranked (issue #24), session 13"
     docs/evaluation/issue23/float_unit05/attempts.csv: floating gripper, the bundled weights (7f9e930)
     docs/evaluation/attempts.csv: floating gripper
     docs/evaluation/arm/arm_attempts.csv: Jaco2 arm
-  files: [docs/evaluation/issue23/float_unit05/attempts.csv, docs/evaluation/attempts.csv, docs/evaluation/arm/arm_attempts.csv]
-  command: python -m model.evaluation --out results/float_unit05 --stages simulation --methods sscl,sscl_refined --sim-scenes 10 (the bundled weights, commit 7f9e930); python -m model.evaluation --out results/eval --stages simulation --sim-scenes 10; python -m tools.robot.arm_experiment --out results/arm10 --methods sscl,geometric --scenes 10 (commit 319205d)
-  commit: 7f9e930 and 319205d
+  files: [docs/evaluation/issue24/float_ranked/attempts.csv, docs/evaluation/issue23/float_unit05/attempts.csv, docs/evaluation/attempts.csv, docs/evaluation/arm/arm_attempts.csv]
+  command: python -m model.evaluation --out results/s13_float --stages simulation --methods sscl --sim-scenes 10, then --methods geometric into the same folder (commit 338a176); python -m model.evaluation --out results/float_unit05 --stages simulation --methods sscl,sscl_refined --sim-scenes 10 (the bundled weights, commit 7f9e930); python -m model.evaluation --out results/eval --stages simulation --sim-scenes 10; python -m tools.robot.arm_experiment --out results/arm10 --methods sscl,geometric --scenes 10 (commit 319205d)
+  commit: 338a176, 7f9e930 and 319205d
 - kind: bench
   title: Speed, RGB-D frame to grasps
   about: >-
-    The bundled weights (7f9e930's) on the committed 640 x 480 sample (3 views) and the two
-    1280 x 720 views, 20,000 points, 2 threads, with every other process stopped: each stage
-    in-process (`observation` is the back-projection of the frame; `wall` is it and the plan, as
-    Contact-GraspNet's figure includes its own), then POST /grasps through the service on loopback
-    (JSON and multipart; client wall and the server's own total), Contact-GraspNet's CPU port on
-    the same frames, and clustering + NMS the paper's way (scikit-learn MeanShift, the loop
-    pose-NMS) on the same network outputs. Peak RSS is the benchmark's process with the service
-    and Contact-GraspNet running inside it (one served frame alone: the next section). The same
-    run timed the code before issue 25 (bc870e7), for the issue's ratio: docs/lab/2026-12-16-inference-speed.md.
+    The bundled weights at their operating point (as served), with the refinement (the default since
+    issue #24) and, interleaved run by run on the same frames, without it (`..., unrefined`), on the
+    committed 640 x 480 sample (3 views) and the two 1280 x 720 views, 20,000 points, 2 threads, with
+    every other process stopped: each stage in-process (`observation` is the back-projection of the
+    frame; `wall` is it and the plan, as Contact-GraspNet's figure includes its own), then POST
+    /grasps through the service on loopback (JSON and multipart; client wall and the server's own
+    total), Contact-GraspNet's CPU port on the same frames, and clustering + NMS the paper's way
+    (scikit-learn MeanShift, the loop pose-NMS) on the same network outputs. Peak RSS is the
+    benchmark's process with the service and Contact-GraspNet running inside it (one served frame
+    alone: the next section). This run's 640 x 480 forward read 501 ms where a rerun minutes later
+    read 346 (this VM drifts); the rerun, and the code before issue 25 (bc870e7) timed in the same
+    session for the issue's ratio: docs/lab/2026-12-16-inference-speed.md.
   files: [docs/evaluation/bench/pipeline.json]
-  command: python -m tools.bench.pipeline --runs 5 --http --reference --out docs/evaluation/bench/pipeline.json
-  commit: 4542220
+  command: python -m tools.bench.pipeline --runs 5 --http --reference --unrefined --out docs/evaluation/bench/pipeline.json
+  commit: 0045d00
 - kind: service
   title: The service's worst cases and its container
   about: >-
