@@ -29,6 +29,11 @@
       scores: docs/evaluation/issue24/peers_classic/scores_graspnet.csv
       command: python -m model.evaluation --out results/s13_ranked --data data --splits seen,similar,novel --scenes 30 --views-per-scene 2 --methods geometric --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0
       commit: 338a176
+    - method: contact_graspnet
+      label: Contact-GraspNet, the same views (seen only; similar and novel not rerun)
+      scores: docs/evaluation/issue24/peers_classic/scores_graspnet.csv
+      command: python -m model.evaluation --out results/s13_ranked --data data --splits seen --scenes 30 --views-per-scene 2 --methods contact_graspnet --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0 --workers 1 (into the same folder, after)
+      commit: aa6c813
     - method: sscl
       label: sscl, the same weights at foreground threshold 0.5, the same views (seen only)
       scores: docs/evaluation/issue23/classic_fg05/scores_graspnet.csv
