@@ -38,7 +38,7 @@ SETTINGS: dict[str, dict | None] = {
     "slide_small_search_rank2": {**SMALL_SEARCH, "quality_power": 2.0},
     "slide_search_rank2": {**SEARCH, "quality_power": 2.0},
     "slide_wide_search_rank2": {"turns_deg": (-20.0, -12.0, -6.0, 0.0, 6.0, 12.0, 20.0), "tilt_deg": 12.0, "quality_power": 2.0},
-    "slide_turns_rank2": {"turns_deg": SEARCH["turns_deg"], "quality_power": 2.0},  # the default since
+    "slide_turns_rank2": {"turns_deg": SEARCH["turns_deg"], "quality_power": 2.0},  # RefineConfig's defaults since session 13
     "slide_search_rank2_no_prior": {**SEARCH, "prior": 0.0, "quality_power": 2.0},
 }
 VARIANTS = {name: None if change is None else RefineConfig(**{**SLIDE, **change}) for name, change in SETTINGS.items()}

@@ -94,7 +94,8 @@ def refine_grasps(
     # Keep, per grasp, the points in a loose box around the gripper's widest volume (a few hundred):
     # every pose is then fitted to those only.
     found = index < len(points)
-    near = np.vstack([points, np.zeros((1, 3))])[index]
+    padded_points = np.vstack([points, np.zeros((1, 3))])  # index len(points): "no neighbour", at the origin
+    near = padded_points[index]
     frame = (near - grasps.translations[:, None]) @ grasps.rotations  # (G, k, 3) in each grasp's frame; matmul, not einsum: several times faster
     margin = 0.015
     loose = found & (frame[..., 0] > -gripper.base_depth - gripper.finger_width - margin) & (frame[..., 0] < gripper.max_depth + margin)
@@ -103,7 +104,7 @@ def refine_grasps(
     order = np.argsort(~loose, axis=1, kind="stable")[:, :keep]  # the loose-box points first, nearest first
     index = np.where(np.take_along_axis(loose, order, 1), np.take_along_axis(index, order, 1), len(points))
     valid = index < len(points)
-    padded = np.vstack([points, np.zeros((1, 3))]).astype(np.float32)[index]  # (G, K, 3)
+    padded = padded_points.astype(np.float32)[index]  # (G, K, 3)
     padded_normals = np.vstack([normals, np.zeros((1, 3))]).astype(np.float32)[index]
     offsets, offset_deg = pose_offsets(config)
     rotations = np.einsum("gij,pjk->gpik", grasps.rotations, offsets)  # (G, P, 3, 3), columns: approach, closing, height
