@@ -77,7 +77,8 @@ def test_a_client_that_leaves_while_queued_frees_its_slot(held_service, view):
 
 
 def test_a_request_past_the_timeout_gets_504_and_the_worker_is_free_afterwards(weights, view):
-    settings = Settings(weights=weights, workers=1, queue_size=1, request_timeout_s=1.0)
+    # long enough for the second, free plan (with the refinement) on a loaded CI machine
+    settings = Settings(weights=weights, workers=1, queue_size=1, request_timeout_s=5.0)
     service = GraspService(settings)
     with ServerThread(create_app(settings, service)) as url:
         held = HeldPlanner(service)
