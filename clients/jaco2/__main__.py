@@ -142,7 +142,9 @@ def read_observation(args: argparse.Namespace) -> GraspRequest:
     if args.cloud is None and args.cloud_topic is None:
         missing = [f"--{name}" for name in ("color", "depth", "intrinsics") if name not in rgbd]
         if missing:
-            raise CommandError(BAD_INPUT, f"give --color, --depth and --intrinsics, or --cloud / --cloud-topic; missing {', '.join(missing)}")
+            raise CommandError(
+                BAD_INPUT, f"give --color, --depth and --intrinsics, or --cloud / --cloud-topic; missing {', '.join(missing)}"
+            )
         intrinsics = read_intrinsics(args.intrinsics)
         depth, warning = read_depth(args.depth, intrinsics)
         if warning:

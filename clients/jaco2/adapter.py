@@ -15,7 +15,7 @@ frame), retreat. Every arm goal carries the finger state, so the fingers never o
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import MISSING, asdict, dataclass, field, fields
 from pathlib import Path
 
 import numpy as np
@@ -29,7 +29,7 @@ from clients.schemas import GraspOut
 ROBOTS = {"j2n6s300": 3, "j2n6s200": 2, "j2s7s300": 3}  # robot type -> finger count
 HANDS = {"kg3": Path(__file__).with_name("kg3.yaml")}
 # Plausible ranges of a Jaco2 hand's fields: (low, high], metres and Kinova finger turns.
-HAND_RANGES = {"stroke": (0.0, 0.3), "tool_offset": (0.0, 0.3), "closed_turns": (0.0, 10000.0)}
+HAND_RANGES = {"stroke": (0.0, 0.3), "tool_offset": (0.0, 0.3), "closed_turns": (0.0, 10000.0), "palm_radius": (0.0, 0.3)}
 
 
 @dataclass(frozen=True)
@@ -40,6 +40,9 @@ class HandConfig:
     stroke: float  # m, widest opening
     tool_offset: float  # m, tool frame -> the point between the fingertips, along the approach
     closed_turns: float  # Kinova finger position when closed (0 = open)
+    # m, the hand's body about the tool frame's origin, as a sphere: what must clear the table when
+    # a grasp comes from the side (a hand YAML may leave it out)
+    palm_radius: float = 0.04
 
     def __post_init__(self) -> None:
         for name, (low, high) in HAND_RANGES.items():
@@ -59,7 +62,7 @@ class HandConfig:
         unknown = set(values) - set(cls.__dataclass_fields__)
         if unknown:
             raise ValueError(f"{path}: unknown hand fields {sorted(unknown)}")
-        missing = set(cls.__dataclass_fields__) - set(values)
+        missing = {f.name for f in fields(cls) if f.default is MISSING} - set(values)
         if missing:
             raise ValueError(f"{path}: missing hand fields {sorted(missing)}")
         return cls(**values)
@@ -261,9 +264,10 @@ class Jaco2Adapter:
         poses["retreat"] = _pose(tool, poses["lift"][:3, 3] - self.config.pregrasp_distance * approach)
         return poses
 
-    def check(self, grasp: GraspOut, base_from_camera: np.ndarray | None = None) -> tuple[str | None, dict, dict]:
+    def check(self, grasp: GraspOut, base_from_camera: np.ndarray | None = None, with_arm: bool = True) -> tuple[str | None, dict, dict]:
         """None if the grasp passes every safety check, else the reason; the tool poses and their
-        IK solutions."""
+        IK solutions. ``with_arm=False`` checks only what the hand needs (its stroke, no approach
+        from below, the fingertips and the palm above the table): a hand without its arm, as in simulation."""
         config = self.config
         if grasp.width > config.hand.stroke:
             return f"too wide: {grasp.width:.3f} m exceeds the {config.hand.name} stroke {config.hand.stroke:.3f} m", {}, {}
@@ -271,20 +275,27 @@ class Jaco2Adapter:
         approach = poses["grasp"][:3, 2]  # tool z is the approach
         if approach[2] > config.max_upward_approach:
             return f"approach from below the table (approach z component {approach[2]:.2f})", {}, {}
-        pitch = np.degrees(abs(np.arcsin(np.clip(poses["grasp"][0, 2], -1.0, 1.0))))
-        if pitch > config.max_euler_pitch_deg:
-            return (
-                f"Euler-singular: ThetaY {pitch:.0f} deg (approach along the base x axis), past {config.max_euler_pitch_deg:.0f}",
-                poses,
-                {},
-            )
-        lower, upper = np.asarray(config.workspace_lower), np.asarray(config.workspace_upper)
         fingertip = poses["grasp"][:3, 3] + config.hand.tool_offset * approach
-        for name, point in [("grasp point", fingertip)] + [(n, p[:3, 3]) for n, p in poses.items()]:
-            if np.any(point < lower) or np.any(point > upper):
-                return f"outside the workspace: {name} at {np.round(point, 3).tolist()}", poses, {}
+        if with_arm:
+            pitch = np.degrees(abs(np.arcsin(np.clip(poses["grasp"][0, 2], -1.0, 1.0))))
+            if pitch > config.max_euler_pitch_deg:
+                return (
+                    f"Euler-singular: ThetaY {pitch:.0f} deg (approach along the base x axis), past {config.max_euler_pitch_deg:.0f}",
+                    poses,
+                    {},
+                )
+            lower, upper = np.asarray(config.workspace_lower), np.asarray(config.workspace_upper)
+            for name, point in [("grasp point", fingertip)] + [(n, p[:3, 3]) for n, p in poses.items()]:
+                if np.any(point < lower) or np.any(point > upper):
+                    return f"outside the workspace: {name} at {np.round(point, 3).tolist()}", poses, {}
         if fingertip[2] < config.table_height + config.table_clearance:
             return f"too close to the table: fingertips at z {fingertip[2]:.3f} m", poses, {}
+        # A side grasp low over the table drags the palm along it (the simulated hand alone showed it).
+        palm = min(poses["pregrasp"][2, 3], poses["grasp"][2, 3]) - config.hand.palm_radius
+        if palm < config.table_height + config.table_clearance:
+            return f"the palm would touch the table: its lowest point at z {palm:.3f} m", poses, {}
+        if not with_arm:
+            return None, poses, {}
         joints = {}
         if config.robot.startswith("j2n6"):
             seed = HOME_JOINTS
@@ -296,12 +307,14 @@ class Jaco2Adapter:
                 seed = solution.joints
         return None, poses, joints
 
-    def plan(self, grasps: list[GraspOut], base_from_camera: np.ndarray | None = None) -> tuple[Plan | None, list[tuple[GraspOut, str]]]:
-        """The best-scoring grasp that passes every check, its plan, and why the others were refused.
-        ``base_from_camera`` may be left out when the service answered with base-frame poses."""
+    def plan(
+        self, grasps: list[GraspOut], base_from_camera: np.ndarray | None = None, with_arm: bool = True
+    ) -> tuple[Plan | None, list[tuple[GraspOut, str]]]:
+        """The best-scoring grasp that passes every check (``check``), its plan, and why the others
+        were refused. ``base_from_camera`` may be left out when the service answered with base-frame poses."""
         rejected = []
         for grasp in sorted(grasps, key=lambda g: -g.score):
-            reason, poses, joints = self.check(grasp, base_from_camera)
+            reason, poses, joints = self.check(grasp, base_from_camera, with_arm)
             if reason is not None:
                 rejected.append((grasp, reason))
                 continue

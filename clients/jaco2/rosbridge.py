@@ -76,7 +76,9 @@ class RosbridgeExecutor:
         try:
             subscription.subscribe(keep)
             if not arrived.wait(self.timeout):
-                raise RobotUnavailable(f"rosbridge {self.url}: no PointCloud2 on {topic} within {self.timeout} s; is the camera publishing?")
+                raise RobotUnavailable(
+                    f"rosbridge {self.url}: no PointCloud2 on {topic} within {self.timeout} s; is the camera publishing?"
+                )
         finally:
             subscription.unsubscribe()
             ros.close()
@@ -86,6 +88,7 @@ class RosbridgeExecutor:
         """Run every step in order; returns the names of the steps that succeeded."""
         roslibpy, ros = self._connect()
         from roslibpy.ros1.actionlib import ActionClient, Goal  # kinova-ros is ROS 1 actionlib
+
         clients: dict[str, ActionClient] = {}
         done: list[str] = []
         fingers = None  # the finger goal last commanded

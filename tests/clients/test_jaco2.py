@@ -95,6 +95,19 @@ def test_unreachable_below_table_and_too_wide_grasps_are_rejected_with_reasons()
     assert reason is not None and "unreachable" in reason
 
 
+def test_a_side_grasp_low_over_the_table_is_refused_for_the_palm_and_the_hand_alone_skips_the_arms_checks():
+    adapter = Jaco2Adapter(AdapterConfig(table_height=0.0))
+    sideways = np.array([1.0, 0.0, 0.0])  # the approach along the table, closing across it (z)
+    low = _grasp([0.3, -0.3, 0.05], sideways, np.array([0.0, 0.0, 1.0]))  # palm centre 5 cm up: its 4 cm body scrapes
+    high = _grasp([0.3, -0.3, 0.09], sideways, np.array([0.0, 0.0, 1.0]))
+    reason, _, _ = adapter.check(low, np.eye(4), with_arm=False)
+    assert reason is not None and "palm would touch the table" in reason
+    assert adapter.check(high, np.eye(4), with_arm=False)[0] is None
+    unreachable = _grasp([1.5, 0.0, 0.3], DOWN, np.array([1.0, 0, 0]))  # past the arm's reach and workspace
+    assert adapter.check(unreachable, np.eye(4))[0] is not None
+    assert adapter.check(unreachable, np.eye(4), with_arm=False)[0] is None  # nothing about it troubles the hand
+
+
 def test_eye_in_hand_calibration_composes_with_the_tool_pose(tmp_path):
     path = tmp_path / "handeye.yaml"
     path.write_text("transformation: {x: 0.0, y: 0.05, z: 0.1, qx: 0.0, qy: 0.0, qz: 0.0, qw: 1.0}\n")
@@ -140,7 +153,7 @@ def test_robot_name_prefixes_the_actions_and_the_base_frame(tmp_path):
 
 def test_the_hand_comes_from_its_yaml_and_bounds_the_opening(tmp_path):
     hand = HandConfig.load("kg3")
-    assert (hand.name, hand.stroke, hand.tool_offset) == ("kinova-kg3", 0.17, 0.068)
+    assert (hand.name, hand.stroke, hand.tool_offset, hand.palm_radius) == ("kinova-kg3", 0.17, 0.068, 0.04)
     narrow = tmp_path / "narrow.yaml"
     narrow.write_text("name: narrow\nstroke: 0.05\ntool_offset: 0.12\nclosed_turns: 6800\n")
     adapter = Jaco2Adapter(AdapterConfig(hand=HandConfig.load(narrow)))

@@ -202,6 +202,41 @@ def test_an_arm_driven_into_the_table_has_collided_and_aborts():
         assert arm.collided(simulation.table, simulation.bodies)
 
 
+def test_the_hand_alone_lifts_a_block_and_driven_into_the_table_has_collided():
+    from model.data.scenes import TableSimulation
+    from tools.robot.jaco2_sim import FloatingExecutor, FloatingKG3, goal_pose, kg3_hand_urdf
+
+    assert "joint_1" not in kg3_hand_urdf() and kg3_hand_urdf().count("_joint_finger_") == 3  # the hand, not the arm
+    down, closing = np.array([0.0, 0.0, -1.0]), np.array([1.0, 0.0, 0.0])
+    rotation = np.stack([down, closing, np.cross(down, closing)], axis=1)
+    grasp = GraspOut(
+        instance_id=1, score=0.9, collision_free_probability=0.9, width=0.05, depth=0.02, height=0.02,
+        translation=(0.0, 0.0, 0.07), rotation=tuple(map(tuple, rotation.tolist())),
+        quaternion=tuple(Rotation.from_matrix(rotation).as_quat().tolist()), approach=tuple(down), closing=tuple(closing),
+    )  # fmt: skip  # top-down across a 4 x 4 x 8 cm block standing on the table (world = the plan's base frame)
+    with TableSimulation() as simulation:
+        client = simulation.client
+        shape = pybullet.createCollisionShape(pybullet.GEOM_BOX, halfExtents=[0.02, 0.02, 0.04], physicsClientId=client)
+        block = pybullet.createMultiBody(0.1, shape, basePosition=[0.0, 0.0, 0.04], physicsClientId=client)
+        pybullet.changeDynamics(block, -1, lateralFriction=0.8, physicsClientId=client)
+        hand = FloatingKG3(client)
+        plan, rejected = Jaco2Adapter(AdapterConfig(table_height=0.0)).plan([grasp], np.eye(4), with_arm=False)
+        assert plan is not None, rejected
+        executor = FloatingExecutor(hand)
+        assert executor.execute(plan) == [step.name for step in plan.steps]
+        assert block in executor.between_fingers_at_close
+        np.testing.assert_allclose(hand.tool_pose()[:3, 3], goal_pose(plan.steps[-1])[:3, 3], atol=0.01)
+        assert pybullet.getAABB(block, physicsClientId=client)[0][2] > 0.05  # lifted and held
+        assert not hand.collided(simulation.table, [block])
+        hand.reset()
+        hand.clear_contacts()
+        into = Jaco2Adapter(AdapterConfig(table_height=-0.2)).plan([grasp], np.eye(4), with_arm=False)[0]  # believes the table lower
+        for step in into.steps[1:3]:
+            step.goal["pose"]["pose"]["position"].update(x=0.2, z=0.03)  # beside the block, the fingertips below the table top
+        FloatingExecutor(hand).execute(into)
+        assert hand.collided(simulation.table, [block])
+
+
 def test_an_arm_scene_writes_a_row_per_attempt_and_resumes(tmp_path):
     import functools
 
@@ -230,7 +265,8 @@ def test_an_arm_scene_writes_a_row_per_attempt_and_resumes(tmp_path):
     any_object = lambda frame, base_from_camera, pixel: whole_scene(frame, base_from_camera, None)  # noqa: E731 - ignores the target
     target_players = make_players({"stand-in": any_object}, config, pick_target=True)  # as --target builds them
     assert list(target_players) == ["stand-in_target"] and target_players["stand-in_target"].keywords["pick_target"]
-    assert list(make_players({"sscl": any_object}, config, camera="hand")["sscl_hand"].keywords.items())[-1] == ("camera", "hand")
+    assert make_players({"sscl": any_object}, config, camera="hand")["sscl_hand"].keywords["camera"] == "hand"
+    assert make_players({"sscl": any_object}, config, hand_only=True)["sscl_kg3"].keywords["hand_only"]
     run_experiment(log, target_players, config)
     targeted = [row for row in log.rows() if row["method"] == "stand-in_target"]
     assert targeted and all(row["target"] != "" for row in targeted)

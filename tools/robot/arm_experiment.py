@@ -67,6 +67,7 @@ from model.geometry.frames import invert_transform
 from model.geometry.gripper import add_gripper_option
 from tools.robot.jaco2_sim import (
     ATTEMPT_OUTCOMES,
+    FloatingKG3,
     GraspSource,
     SimulatedJaco2,
     arm_attempt,
@@ -117,14 +118,18 @@ def run_arm_scene(
     picture: Path | None = None,
     pick_target: bool = False,
     camera: str = "stand",
+    hand_only: bool = False,
 ):
     """Yield one row per attempt of one pile cleared by the arm (the last has scene_done = 1);
     with ``pick_target``, each attempt asks for one visible object, drawn at random; ``camera``:
-    ``stand`` (the floating experiment's viewpoint) or ``hand`` (``camera_setup``)."""
+    ``stand`` (the floating experiment's viewpoint) or ``hand`` (``camera_setup``); with
+    ``hand_only``, the KG-3 hand without the arm (``FloatingKG3``) clears the pile instead."""
+    if hand_only and camera != "stand":
+        raise ValueError("the hand alone has no arm to carry a camera: use the stand camera")
     rng = np.random.default_rng(seed)
     with TableSimulation() as simulation:
         pile = set_up_pile(simulation, count, rng)
-        arm = SimulatedJaco2(simulation.client, world_from_arm_base())
+        arm = FloatingKG3(simulation.client) if hand_only else SimulatedJaco2(simulation.client, world_from_arm_base())
         calibration, rest = camera_setup(camera, arm.world_from_base, pile.camera_pose)
         arm.reset(rest)
         adapter = Jaco2Adapter(AdapterConfig(table_height=0.0))
@@ -243,7 +248,7 @@ def summarize_arm(rows: list[dict[str, str]]) -> dict[tuple[str, int], dict[str,
 
 def arm_report(arm_rows: list[dict[str, str]], floating_rows: list[dict[str, str]], command: str) -> str:
     """Markdown: the arm's figures beside the floating gripper's on the same piles (by method and
-    object count, ``_target`` / ``_hand`` runs beside their method's), the paper's, and the share of
+    object count, ``_target`` / ``_hand`` / ``_kg3`` runs beside their method's), the paper's, and the share of
     the arm's attempts that ended in each outcome."""
     arm, floating = summarize_arm(arm_rows), summarize_attempts(floating_rows)
     lines = [
@@ -253,7 +258,7 @@ def arm_report(arm_rows: list[dict[str, str]], floating_rows: list[dict[str, str
         "|---|---|---|---|---|---|---|---|",
     ]
     for (method, count), figures in sorted(arm.items()):
-        base = floating.get((method.split("_target")[0].split("_hand")[0], count), {})
+        base = floating.get((method.split("_target")[0].split("_hand")[0].split("_kg3")[0], count), {})
         cells = [
             f"{100 * figures['success_rate']:.1f}%",
             f"{100 * figures['completion_rate']:.1f}%",
@@ -292,13 +297,20 @@ def floating_rows(paths: list[Path]) -> list[dict]:
 
 
 def make_players(
-    sources: dict[str, GraspSource], config: ExperimentConfig, picture: Path | None = None, pick_target: bool = False, camera: str = "stand"
+    sources: dict[str, GraspSource],
+    config: ExperimentConfig,
+    picture: Path | None = None,
+    pick_target: bool = False,
+    camera: str = "stand",
+    hand_only: bool = False,
 ) -> dict:
     """One scene player per grasp source, named by the source and the mode (``sscl``,
-    ``sscl_target``, ``geometric_hand``, ...), so the modes' rows stay apart in one CSV."""
-    suffix = ("_target" if pick_target else "") + ("_hand" if camera == "hand" else "")
+    ``sscl_target``, ``geometric_hand``, ``geometric_kg3``, ...), so the modes' rows stay apart in one CSV."""
+    suffix = ("_target" if pick_target else "") + ("_hand" if camera == "hand" else "") + ("_kg3" if hand_only else "")
     return {
-        name + suffix: functools.partial(run_arm_scene, source, config=config, picture=picture, pick_target=pick_target, camera=camera)
+        name + suffix: functools.partial(
+            run_arm_scene, source, config=config, picture=picture, pick_target=pick_target, camera=camera, hand_only=hand_only
+        )
         for name, source in sources.items()
     }
 
@@ -324,6 +336,11 @@ def main(argv: list[str] | None = None) -> int:
         "each method's rows come from the last file that has that method",
     )
     parser.add_argument("--target", action="store_true", help="target-driven picking: each attempt asks for one object by a pixel on it")
+    parser.add_argument(
+        "--hand-only",
+        action="store_true",
+        help="the KG-3 hand alone, floating as the parallel gripper does (rows named <method>_kg3): the hand's losses apart from the arm's",
+    )
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s")
     logging.getLogger("httpx").setLevel(logging.WARNING)  # not a line per request
@@ -331,8 +348,14 @@ def main(argv: list[str] | None = None) -> int:
     unknown = sorted(set(methods) - set(METHODS))
     if unknown:
         parser.error(f"unknown methods {unknown}; choose from {', '.join(METHODS)}")
+    if args.hand_only and args.camera != "stand":
+        parser.error("--hand-only has no arm to carry a camera: use --camera stand")
     if args.target and not all(PEERS[name].served for name in methods):
-        parser.error("--target asks the service for an instance: use it with served methods only (" + ", ".join(n for n in METHODS if PEERS[n].served) + ")")
+        parser.error(
+            "--target asks the service for an instance: use it with served methods only ("
+            + ", ".join(n for n in METHODS if PEERS[n].served)
+            + ")"
+        )
     config = ExperimentConfig(object_counts=tuple(int(c) for c in args.counts.split(",")), scenes_per_count=args.scenes)
     deadline = time.monotonic() + 60 * args.minutes if args.minutes else None
     attempts = CsvLog(args.out / "arm_attempts.csv", ARM_COLUMNS)
@@ -344,7 +367,7 @@ def main(argv: list[str] | None = None) -> int:
                 sources[name] = service_source(client)
             else:
                 sources[name] = method_source(make_method(name, args.gripper))
-        run_experiment(attempts, make_players(sources, config, args.picture, args.target, args.camera), config, deadline)
+        run_experiment(attempts, make_players(sources, config, args.picture, args.target, args.camera, args.hand_only), config, deadline)
     for (method, count), figures in summarize_arm(attempts.rows()).items():
         print(method, count, {name: round(value, 3) for name, value in figures.items()})
     if args.report is not None:

@@ -136,12 +136,32 @@ def jaco2_urdf(robot: str = "j2n6s300") -> str:
         parts.append(_segment(child, end, LINK_RADIUS, LINK_MASS))
         parent, parent_fixed = child, _dh_fixed(index)
     tool = f"{robot}_end_effector"
-    parts.append(_segment(tool, np.zeros(3), 0.035, 0.3))
+    parts.append(_tool_link(tool))
     parts.append(
         f'<joint name="{robot}_joint_end_effector" type="fixed"><parent link="{parent}"/><child link="{tool}"/>{_origin(parent_fixed)}</joint>'
     )
-    # Fingers on the tool frame: proximal joints around the tool z axis at the palm (tool z = 0),
-    # each closing its tip toward the z axis (finger 1 from +x, fingers 2 and 3 from -x).
+    parts += _kg3_fingers(robot, tool)
+    parts.append("</robot>")
+    return "".join(parts)
+
+
+def kg3_hand_urdf(robot: str = "j2n6s300") -> str:
+    """The arm's hand alone as URDF text: its root link is the tool frame (``<robot>_end_effector``,
+    the wrist's palm sphere), with the same three fingers as ``jaco2_urdf``."""
+    tool = f"{robot}_end_effector"
+    parts = [f'<?xml version="1.0"?><robot name="{robot}_hand">', _tool_link(tool), *_kg3_fingers(robot, tool), "</robot>"]
+    return "".join(parts)
+
+
+def _tool_link(tool: str) -> str:
+    """The tool frame's link: a sphere for the palm at the wrist."""
+    return _segment(tool, np.zeros(3), 0.035, 0.3)
+
+
+def _kg3_fingers(robot: str, tool: str) -> list[str]:
+    """Fingers on the tool frame: proximal joints around the tool z axis at the palm (tool z = 0),
+    each closing its tip toward the z axis (finger 1 from +x, fingers 2 and 3 from -x)."""
+    parts = []
     for finger, (x, y) in enumerate(((FINGER_X, 0.0), (-FINGER_X, FINGER_Y), (-FINGER_X, -FINGER_Y)), start=1):
         name = f"{robot}_link_finger_{finger}"
         side = np.sign(x)  # +1: finger 1, splayed toward +x and closing toward -x; -1: fingers 2 and 3
@@ -149,8 +169,7 @@ def jaco2_urdf(robot: str = "j2n6s300") -> str:
         axis = (0.0, -side, 0.0)
         parts.append(_revolute(f"{robot}_joint_finger_{finger}", tool, name, splayed, axis, 0.0, FINGER_CLOSED, 2.0, 1.0))
         parts.append(_segment(name, np.array([0.0, 0.0, FINGER_LENGTH]), 0.01, 0.02))
-    parts.append("</robot>")
-    return "".join(parts)
+    return parts
 
 
 @dataclass(frozen=True)
@@ -211,37 +230,32 @@ class DriverTolerances:
     timeout_seconds: float = 30.0
 
 
-class SimulatedJaco2:
-    """The arm in a PyBullet client: joint position control under the joints' speed limits, and
-    fingers that close under a force limit and stop on contact. Poses are in ``<robot>_link_base``."""
+class KG3Body:
+    """What the arm and the hand alone share: a body in a PyBullet client with the KG-3's three
+    fingers, which close under a force limit and stop on contact, and a record of what it touches."""
 
     TIME_STEP = 1.0 / 240.0
     FINGER_FORCE = 5.0  # N m at each proximal joint: about 70 N at the tip, a firm KG-3 grip
     FINGER_FRICTION = 1.0  # the fingers' rubber pads
 
-    def __init__(self, client: int, world_from_base: np.ndarray | None = None, robot: str = "j2n6s300"):
+    def __init__(self, client: int, urdf: str, world_pose: np.ndarray, fixed: bool, robot: str):
         self.client = client
-        self.world_from_base = np.eye(4) if world_from_base is None else np.asarray(world_from_base, float)
         with tempfile.NamedTemporaryFile("w", suffix=".urdf", delete=False) as stream:
-            stream.write(jaco2_urdf(robot))
-        quaternion = Rotation.from_matrix(self.world_from_base[:3, :3]).as_quat()
-        self.body = pybullet.loadURDF(stream.name, self.world_from_base[:3, 3], quaternion, useFixedBase=True, physicsClientId=client)
+            stream.write(urdf)
+        quaternion = Rotation.from_matrix(world_pose[:3, :3]).as_quat()
+        self.body = pybullet.loadURDF(stream.name, world_pose[:3, 3], quaternion, useFixedBase=fixed, physicsClientId=client)
         os.unlink(stream.name)
-        index = {
+        self.joint_index = {
             pybullet.getJointInfo(self.body, i, physicsClientId=client)[1].decode(): i
             for i in range(pybullet.getNumJoints(self.body, physicsClientId=client))
         }
-        self.arm_joints = [index[f"{robot}_joint_{k}"] for k in range(1, 7)]
-        self.finger_joints = [index[f"{robot}_joint_finger_{k}"] for k in range(1, 4)]
-        self.tool_link = index[f"{robot}_joint_end_effector"]
-        self.hand_links = [index[f"{robot}_joint_6"], self.tool_link, *self.finger_joints]  # the wrist link carries the hand
+        self.finger_joints = [self.joint_index[f"{robot}_joint_finger_{k}"] for k in range(1, 4)]
         for joint in self.finger_joints:
             pybullet.changeDynamics(self.body, joint, lateralFriction=self.FINGER_FRICTION, physicsClientId=client)
         self.contacts: set[tuple[int, int]] = set()  # (other body, own link) touched since clear_contacts
-        self.reset(HOME_JOINTS)
 
     def step(self) -> None:
-        """One physics step, recording what the arm touches."""
+        """One physics step, recording what the body touches."""
         pybullet.stepSimulation(physicsClientId=self.client)
         self.contacts.update((point[2], point[3]) for point in pybullet.getContactPoints(bodyA=self.body, physicsClientId=self.client))
 
@@ -256,6 +270,51 @@ class SimulatedJaco2:
         ]
         return touching[0] & (touching[1] | touching[2])
 
+    def finger_angles(self) -> np.ndarray:
+        return np.array([state[0] for state in pybullet.getJointStates(self.body, self.finger_joints, physicsClientId=self.client)])
+
+    def open_fingers_now(self) -> None:
+        for joint in self.finger_joints:
+            pybullet.resetJointState(self.body, joint, 0.0, physicsClientId=self.client)
+        self.hold_fingers(0.0)
+
+    def hold_fingers(self, angle: float) -> None:
+        pybullet.setJointMotorControlArray(
+            self.body,
+            self.finger_joints,
+            pybullet.POSITION_CONTROL,
+            targetPositions=[angle] * 3,
+            forces=[self.FINGER_FORCE] * 3,
+            physicsClientId=self.client,
+        )
+
+    def keep_still(self) -> None:
+        """Hold the hand where it is while the fingers move (the arm re-asserts its joints)."""
+
+    def close_fingers(self, angle: float, seconds: float = 1.5) -> np.ndarray:
+        """Drive the fingers toward ``angle`` under the force limit; they stop on contact."""
+        self.keep_still()
+        self.hold_fingers(angle)
+        for _ in range(int(seconds / self.TIME_STEP)):
+            self.step()
+        return self.finger_angles()
+
+
+class SimulatedJaco2(KG3Body):
+    """The arm in a PyBullet client: joint position control under the joints' speed limits, and
+    the KG-3's fingers. Poses are in ``<robot>_link_base``."""
+
+    has_arm = True  # the adapter checks the arm's reach, the driver's Euler angles and the workspace
+
+    def __init__(self, client: int, world_from_base: np.ndarray | None = None, robot: str = "j2n6s300"):
+        self.world_from_base = np.eye(4) if world_from_base is None else np.asarray(world_from_base, float)
+        super().__init__(client, jaco2_urdf(robot), self.world_from_base, fixed=True, robot=robot)
+        index = self.joint_index
+        self.arm_joints = [index[f"{robot}_joint_{k}"] for k in range(1, 7)]
+        self.tool_link = index[f"{robot}_joint_end_effector"]
+        self.hand_links = [index[f"{robot}_joint_6"], self.tool_link, *self.finger_joints]  # the wrist link carries the hand
+        self.reset(HOME_JOINTS)
+
     def collided(self, table: int, objects: list[int]) -> bool:
         """Whether, since clear_contacts, any link touched the table or the arm above the hand touched
         an object (the hand, palm and fingers, touching the pile is what grasping in clutter is)."""
@@ -265,15 +324,11 @@ class SimulatedJaco2:
     def reset(self, joints: np.ndarray) -> None:
         for joint, angle in zip(self.arm_joints, joints):
             pybullet.resetJointState(self.body, joint, float(angle), physicsClientId=self.client)
-        for joint in self.finger_joints:
-            pybullet.resetJointState(self.body, joint, 0.0, physicsClientId=self.client)
-        self.hold(self.joint_angles(), 0.0)
+        self.open_fingers_now()
+        self.hold(self.joint_angles(), None)
 
     def joint_angles(self) -> np.ndarray:
         return np.array([state[0] for state in pybullet.getJointStates(self.body, self.arm_joints, physicsClientId=self.client)])
-
-    def finger_angles(self) -> np.ndarray:
-        return np.array([state[0] for state in pybullet.getJointStates(self.body, self.finger_joints, physicsClientId=self.client)])
 
     def tool_pose(self) -> np.ndarray:
         position, quaternion = pybullet.getLinkState(self.body, self.tool_link, computeForwardKinematics=True, physicsClientId=self.client)[
@@ -294,14 +349,10 @@ class SimulatedJaco2:
             physicsClientId=self.client,
         )
         if finger_angle is not None:
-            pybullet.setJointMotorControlArray(
-                self.body,
-                self.finger_joints,
-                pybullet.POSITION_CONTROL,
-                targetPositions=[finger_angle] * 3,
-                forces=[self.FINGER_FORCE] * 3,
-                physicsClientId=self.client,
-            )
+            self.hold_fingers(finger_angle)
+
+    def keep_still(self) -> None:
+        self.hold(self.joint_angles(), None)
 
     def move_joints(self, target: np.ndarray, tolerances: DriverTolerances = DriverTolerances()) -> str | None:
         """Joint-space interpolation to ``target`` at the joints' speed limits; None when it got
@@ -323,12 +374,71 @@ class SimulatedJaco2:
             previous = now
         return f"not there within {tolerances.timeout_seconds} s"
 
-    def close_fingers(self, angle: float, seconds: float = 1.5) -> np.ndarray:
-        """Drive the fingers toward ``angle`` under the force limit; they stop on contact."""
-        self.hold(self.joint_angles(), angle)
-        for _ in range(int(seconds / self.TIME_STEP)):
+    def executor(self) -> SimulationExecutor:
+        return SimulationExecutor(self)
+
+
+class FloatingKG3(KG3Body):
+    """The KG-3 hand alone, its tool frame held by a fixed constraint and moved in straight lines:
+    the arm's hand without the arm, on the same piles, to tell what the hand loses from what the
+    arm loses. Poses are in the world frame (its "base" frame is the world)."""
+
+    has_arm = False  # the adapter checks only what the hand needs: the stroke and the table
+    PARK = np.array([0.0, 0.0, 1.5])
+    MOVE_SECONDS = 0.6  # per straight move, as the floating parallel gripper moves
+    world_from_base = np.eye(4)
+
+    def __init__(self, client: int, robot: str = "j2n6s300"):
+        parked = np.eye(4)
+        parked[:3, 3] = self.PARK
+        super().__init__(client, kg3_hand_urdf(robot), parked, fixed=False, robot=robot)
+        self.constraint = pybullet.createConstraint(
+            self.body, -1, -1, -1, pybullet.JOINT_FIXED, [0, 0, 0], [0, 0, 0], self.PARK.tolist(), physicsClientId=client
+        )
+        self.reset()
+
+    def tool_pose(self) -> np.ndarray:
+        position, quaternion = pybullet.getBasePositionAndOrientation(self.body, physicsClientId=self.client)
+        pose = np.eye(4)
+        pose[:3, :3], pose[:3, 3] = Rotation.from_quat(quaternion).as_matrix(), position
+        return pose
+
+    def _hold_pose(self, pose: np.ndarray) -> None:
+        quaternion = Rotation.from_matrix(pose[:3, :3]).as_quat().tolist()
+        pybullet.changeConstraint(self.constraint, pose[:3, 3].tolist(), quaternion, maxForce=500, physicsClientId=self.client)
+
+    def place(self, pose: np.ndarray, finger_angle: float) -> None:
+        """Put the hand at ``pose`` at once, its fingers at ``finger_angle`` (as the floating gripper
+        is put at its pre-grasp)."""
+        quaternion = Rotation.from_matrix(pose[:3, :3]).as_quat().tolist()
+        pybullet.resetBasePositionAndOrientation(self.body, pose[:3, 3].tolist(), quaternion, physicsClientId=self.client)
+        for joint in self.finger_joints:
+            pybullet.resetJointState(self.body, joint, finger_angle, physicsClientId=self.client)
+        self.hold_fingers(finger_angle)
+        self._hold_pose(pose)
+
+    def move_to(self, pose: np.ndarray, finger_angle: float) -> None:
+        """A straight line from where the hand is to ``pose`` over MOVE_SECONDS, the fingers held."""
+        self.hold_fingers(finger_angle)
+        start = self.tool_pose()[:3, 3]
+        for fraction in np.linspace(0.0, 1.0, int(self.MOVE_SECONDS / self.TIME_STEP))[1:]:
+            waypoint = pose.copy()
+            waypoint[:3, 3] = (1 - fraction) * start + fraction * pose[:3, 3]
+            self._hold_pose(waypoint)
             self.step()
-        return self.finger_angles()
+
+    def reset(self, _rest: object = None) -> None:
+        """Park the open hand above the table (``_rest``, the arm's resting joints, has no use here)."""
+        parked = np.eye(4)
+        parked[:3, 3] = self.PARK
+        self.place(parked, 0.0)
+
+    def collided(self, table: int, objects: list[int]) -> bool:
+        """Whether, since clear_contacts, the hand touched the table (touching the pile is grasping)."""
+        return any(body == table for body, _link in self.contacts)
+
+    def executor(self) -> FloatingExecutor:
+        return FloatingExecutor(self)
 
 
 def _wrapped(delta: np.ndarray, unlimited: np.ndarray) -> np.ndarray:
@@ -339,6 +449,15 @@ def _wrapped(delta: np.ndarray, unlimited: np.ndarray) -> np.ndarray:
 def euler_errors(reached: np.ndarray, goal: np.ndarray) -> np.ndarray:
     """Per-angle difference of Kinova Euler angles (radians, wrapped), as the driver compares them."""
     return np.abs(_wrapped(kinova_euler(reached) - kinova_euler(goal), np.ones(3, bool)))
+
+
+def goal_pose(step: Step) -> np.ndarray:
+    """An arm step's tool pose goal (4x4, in the plan's base frame)."""
+    pose = step.goal["pose"]["pose"]
+    goal = np.eye(4)
+    goal[:3, :3] = Rotation.from_quat([pose["orientation"][k] for k in "xyzw"]).as_matrix()
+    goal[:3, 3] = [pose["position"][k] for k in "xyz"]
+    return goal
 
 
 class SimulationExecutor:
@@ -362,10 +481,7 @@ class SimulationExecutor:
         return done
 
     def _move(self, step: Step) -> None:
-        pose = step.goal["pose"]["pose"]
-        goal = np.eye(4)
-        goal[:3, :3] = Rotation.from_quat([pose["orientation"][k] for k in "xyzw"]).as_matrix()
-        goal[:3, 3] = [pose["position"][k] for k in "xyz"]
+        goal = goal_pose(step)
         solution = inverse_kinematics(goal, seed=self.arm.joint_angles())
         if not solution.success:
             raise ExecutionAborted(step.name, f"no IK solution ({solution.position_error * 1000:.0f} mm off)")
@@ -380,6 +496,23 @@ class SimulationExecutor:
             raise ExecutionAborted(
                 step.name, f"reached {position_error * 1000:.0f} mm and {np.degrees(angles.max()):.1f} deg (Euler) from the goal"
             )
+
+
+class FloatingExecutor(SimulationExecutor):
+    """Runs a plan on the hand alone: its first arm goal (the pre-grasp) places the hand, the later
+    ones move it there in straight lines; nothing aborts (there is no arm to stall)."""
+
+    def __init__(self, hand: FloatingKG3):
+        super().__init__(hand)  # type: ignore[arg-type]  # the same finger interface as the arm
+        self.placed = False
+
+    def _move(self, step: Step) -> None:
+        angle = turns_to_angle(step.fingers["fingers"]["finger1"])
+        if self.placed:
+            self.arm.move_to(goal_pose(step), angle)
+        else:
+            self.arm.place(goal_pose(step), angle)
+            self.placed = True
 
 
 ARM_BASE_IN_WORLD = np.array([-0.45, 0.0, 0.0])  # the arm stands at the table's -x edge, facing +x
@@ -470,7 +603,7 @@ def world_from_arm_base() -> np.ndarray:
 def arm_attempt(
     propose: GraspSource,
     simulation,
-    arm: SimulatedJaco2,
+    arm: KG3Body,
     adapter,
     calibration,
     intrinsics,
@@ -483,7 +616,8 @@ def arm_attempt(
     arm, then hold for a second. ``meshes_and_albedos`` gives the world-frame meshes of
     ``simulation.bodies`` and their colours (plus the table's). With ``pick_target``, one visible
     object is drawn by ``rng`` and asked for by a pixel on it. The arm itself is not rendered. The
-    arm is left where the plan ended (``arm.reset`` sends it home)."""
+    arm is left where the plan ended (``arm.reset`` sends it home). ``arm`` may also be the hand
+    alone (``FloatingKG3``): the adapter then checks only what the hand needs."""
     from model.data.render import render
 
     started = time.perf_counter()
@@ -503,7 +637,7 @@ def arm_attempt(
         else propose(Frame(view.depth, view.color, intrinsics, world_from_camera), base_from_camera, pixel)
     )
 
-    executor = SimulationExecutor(arm)
+    executor = arm.executor()
 
     def gripped() -> int | None:
         between = sorted(executor.between_fingers_at_close & set(simulation.bodies))
@@ -518,14 +652,14 @@ def arm_attempt(
     arm.clear_contacts()
     if not grasps:
         return ended("no grasp")
-    plan, rejected = adapter.plan(grasps, base_from_camera)
+    plan, rejected = adapter.plan(grasps, base_from_camera, with_arm=arm.has_arm)
     if plan is None:
         return ended("rejected", rejected[0][1])
     try:
         done = executor.execute(plan)
     except ExecutionAborted as error:
         return ended("aborted", str(error))
-    for _ in range(int(HOLD_SECONDS / SimulatedJaco2.TIME_STEP)):
+    for _ in range(int(HOLD_SECONDS / arm.TIME_STEP)):
         arm.step()
     held = [
         body
