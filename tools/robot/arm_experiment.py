@@ -1,7 +1,7 @@
 """The clutter-removal experiment with the simulated Jaco2 arm (issue #13).
 
     python -m tools.robot.arm_experiment --out results/arm [--methods sscl,geometric]
-        [--scenes 10] [--minutes M] [--picture docs/evaluation/arm_grasp.png]
+        [--scenes 10] [--minutes M] [--picture docs/evaluation/arm_grasp.png] [--hand-only]
 
 The piles, layouts and camera are the floating-gripper experiment's (``model.evaluation.robot.simulation``:
 the same seeds give the same objects, drop and viewpoint), so the two compare scene by scene. The
@@ -25,6 +25,12 @@ outside the workspace, too close to the table, ...), aborted (the executor: IK, 
 collision (an aborted or failed attempt in which the arm touched the table, or the pile with more
 than its fingers), missed (executed, but the fingers closed on no object), slip (an object was
 between the fingers when they closed, none was held after the lift).
+
+``--hand-only`` plays the same piles with the KG-3 hand alone (``jaco2_sim.FloatingKG3``: the
+arm's hand, fingers and force, without the arm, placed at the pre-grasp and moved in straight
+lines as the floating parallel gripper is; the adapter checks only what the hand needs), rows
+named ``<method>_kg3``: what the hand loses against the parallel gripper, apart from what the arm
+loses against the hand.
 
 Rows go to ``out/arm_attempts.csv`` as they happen; a rerun continues the scenes not finished.
 """

@@ -60,6 +60,10 @@ FINGER_X = 0.025  # m, proximal joints this far from the tool z axis along +-x
 FINGER_Y = 0.02  # m, fingers 2 and 3 sit at +-y on the -x side
 FINGER_SPLAY = np.radians(59.0)  # outward tilt of an open finger from the tool z axis
 FINGER_LENGTH = 0.07  # m, proximal joint to fingertip
+# The finger's pad: a flat box, 2 cm wide as the KG-3's fingers are, facing the closing direction.
+# A capsule touches at one point, and two point contacts leave a held object free to swing about
+# the line between them (the KG-3 alone showed it: a jenga block turned 61 deg in the lift and fell).
+FINGER_PAD = (0.012, 0.02)  # m, thickness (along the closing) and width
 
 
 def turns_to_angle(turns: float) -> float:
@@ -104,6 +108,20 @@ def _segment(name: str, end: np.ndarray, radius: float, mass: float) -> str:
         f'<inertia ixx="{inertia}" iyy="{inertia}" izz="{inertia}" ixy="0" ixz="0" iyz="0"/></inertial>'
         f"<visual>{_origin(placement)}<geometry>{shape}</geometry></visual>"
         f"<collision>{_origin(placement)}<geometry>{shape}</geometry></collision></link>"
+    )
+
+
+def _pad(name: str, mass: float) -> str:
+    """A finger link: the flat pad from its frame's origin to the tip at ``FINGER_LENGTH`` along z."""
+    size = (*FINGER_PAD, FINGER_LENGTH)
+    placement = _origin(_transform(translation=(0.0, 0.0, FINGER_LENGTH / 2)))
+    inertia = mass * FINGER_LENGTH**2 / 12
+    box = f'<box size="{" ".join(str(v) for v in size)}"/>'
+    return (
+        f'<link name="{name}"><inertial>{placement}<mass value="{mass}"/>'
+        f'<inertia ixx="{inertia}" iyy="{inertia}" izz="{inertia / 10}" ixy="0" ixz="0" iyz="0"/></inertial>'
+        f"<visual>{placement}<geometry>{box}</geometry></visual>"
+        f"<collision>{placement}<geometry>{box}</geometry></collision></link>"
     )
 
 
@@ -168,7 +186,7 @@ def _kg3_fingers(robot: str, tool: str) -> list[str]:
         splayed = _transform(Rotation.from_euler("y", side * FINGER_SPLAY).as_matrix(), (x, y, 0.0))
         axis = (0.0, -side, 0.0)
         parts.append(_revolute(f"{robot}_joint_finger_{finger}", tool, name, splayed, axis, 0.0, FINGER_CLOSED, 2.0, 1.0))
-        parts.append(_segment(name, np.array([0.0, 0.0, FINGER_LENGTH]), 0.01, 0.02))
+        parts.append(_pad(name, 0.02))
     return parts
 
 
