@@ -113,9 +113,10 @@ def _segment(name: str, end: np.ndarray, radius: float, mass: float) -> str:
 
 def _pad(name: str, mass: float) -> str:
     """A finger link: the flat pad from its frame's origin to the tip at ``FINGER_LENGTH`` along z."""
-    size = (*FINGER_PAD, FINGER_LENGTH)
-    placement = _origin(_transform(translation=(0.0, 0.0, FINGER_LENGTH / 2)))
-    inertia = mass * FINGER_LENGTH**2 / 12
+    length = FINGER_LENGTH + FINGER_PAD[0] / 2  # the pad's end rounds past the tip point, as a finger's does
+    size = (*FINGER_PAD, length)
+    placement = _origin(_transform(translation=(0.0, 0.0, length / 2)))
+    inertia = mass * length**2 / 12
     box = f'<box size="{" ".join(str(v) for v in size)}"/>'
     return (
         f'<link name="{name}"><inertial>{placement}<mass value="{mass}"/>'
