@@ -5,8 +5,9 @@
 revolute joint about its parent's z axis (axis sign = the Kinova joint's sign; the DH offset is a
 fixed Rz in the joint's origin) followed by the fixed Tz(d) Tx(a) Rx(alpha) in the next joint's
 origin, so the URDF's forward kinematics are the adapter's by construction. Links are capsules
-along each DH segment; the hand is the KG-3's layout on the tool frame (``kg3.yaml``): finger 1 on
-tool +x, fingers 2 and 3 on -x, tips toward tool +z, each a proximal revolute joint closing toward
+along each DH segment; the hand is the KG-3's layout on the tool frame (``kg3.yaml``), each
+finger a flat pad: finger 1 on tool +x, fingers 2 and 3 on -x, tips toward tool +z, each a
+proximal revolute joint closing toward
 the tool z axis (0 open .. 1.51 rad closed; Kinova turns t give t * 80 / 6800 degrees), open 0.17
 m at the tips (the KG-3's stroke) and meeting on the axis at 6800 turns.
 
@@ -112,7 +113,8 @@ def _segment(name: str, end: np.ndarray, radius: float, mass: float) -> str:
 
 
 def _pad(name: str, mass: float) -> str:
-    """A finger link: the flat pad from its frame's origin to the tip at ``FINGER_LENGTH`` along z."""
+    """A finger link: the flat pad along its frame's z, from the proximal joint to half its
+    thickness past the tip point at ``FINGER_LENGTH``."""
     length = FINGER_LENGTH + FINGER_PAD[0] / 2  # the pad's end rounds past the tip point, as a finger's does
     size = (*FINGER_PAD, length)
     placement = _origin(_transform(translation=(0.0, 0.0, length / 2)))
