@@ -7,9 +7,9 @@ fixed Rz in the joint's origin) followed by the fixed Tz(d) Tx(a) Rx(alpha) in t
 origin, so the URDF's forward kinematics are the adapter's by construction. Links are capsules
 along each DH segment; the hand is the KG-3's layout on the tool frame (``kg3.yaml``), each
 finger a flat pad: finger 1 on tool +x, fingers 2 and 3 on -x, tips toward tool +z, each a
-proximal revolute joint closing toward
-the tool z axis (0 open .. 1.51 rad closed; Kinova turns t give t * 80 / 6800 degrees), open 0.17
-m at the tips (the KG-3's stroke) and meeting on the axis at 6800 turns.
+proximal revolute joint closing toward the tool z axis (0 open .. 1.51 rad closed; Kinova turns t
+give t * 80 / 6800 degrees), open 0.17 m at the tips (the KG-3's stroke) and meeting on the axis
+at 6800 turns.
 
 Kinova's published URDF (kinova-ros) is not used to build anything here; the tests check this arm
 against it (joint chain and forward kinematics).
