@@ -410,9 +410,7 @@ class FloatingKG3(KG3Body):
     world_from_base = np.eye(4)
 
     def __init__(self, client: int, robot: str = "j2n6s300"):
-        parked = np.eye(4)
-        parked[:3, 3] = self.PARK
-        super().__init__(client, kg3_hand_urdf(robot), parked, fixed=False, robot=robot)
+        super().__init__(client, kg3_hand_urdf(robot), self.parked(), fixed=False, robot=robot)
         self.constraint = pybullet.createConstraint(
             self.body, -1, -1, -1, pybullet.JOINT_FIXED, [0, 0, 0], [0, 0, 0], self.PARK.tolist(), physicsClientId=client
         )
@@ -450,9 +448,14 @@ class FloatingKG3(KG3Body):
 
     def reset(self, _rest: object = None) -> None:
         """Park the open hand above the table (``_rest``, the arm's resting joints, has no use here)."""
-        parked = np.eye(4)
-        parked[:3, 3] = self.PARK
-        self.place(parked, 0.0)
+        self.place(self.parked(), 0.0)
+
+    @classmethod
+    def parked(cls) -> np.ndarray:
+        """The hand's pose out of the way, above the table."""
+        pose = np.eye(4)
+        pose[:3, 3] = cls.PARK
+        return pose
 
     def collided(self, table: int, objects: list[int]) -> bool:
         """Whether, since clear_contacts, the hand touched the table (touching the pile is grasping)."""
