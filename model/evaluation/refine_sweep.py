@@ -1,9 +1,12 @@
 """Which refinement settings help: the bundled weights with each ``RefineConfig`` variant on the
-same views, scored by the fast scorer, one run (docs/EVALUATION.md, "Refinement").
+same views, scored by the fast scorer, one run (docs/EVALUATION.md, "Refinement"), with the share of
+the best 50 grasps that have an object between the jaws (``world_figures``).
 
     python -m model.evaluation.refine_sweep --out results/refine_sweep --split seen --scenes 15
     python -m model.evaluation.refine_sweep --out results/rank_sweep --split val_varied --scenes 22 \
         --variants off,slide,slide_rank1,slide_rank2,slide_rank3,slide_small_search_rank2,slide_search_rank2
+    python -m model.evaluation.refine_sweep --out results/s15_confidence --split val_varied --scenes 22 \
+        --variants slide_turns_rank2,confidence10,confidence30,confidence60,confidence100
 """
 
 from __future__ import annotations
@@ -12,6 +15,9 @@ import argparse
 import logging
 from pathlib import Path
 
+import numpy as np
+
+from model.evaluation import world_figures
 from model.evaluation.ap import benchmark
 from model.evaluation.ap.precision import summarize
 from model.geometry.gripper import add_gripper_option
@@ -20,7 +26,8 @@ from model.pipeline.planner import GraspPlanner, OperatingPoint, PlannerOptions
 from model.pipeline.refine import RefineConfig
 
 # Every variant spelled out against the slide alone, so that a change of RefineConfig's defaults
-# leaves each name meaning what it meant.
+# leaves each name meaning what it meant; ``confidence_power`` is the planner's
+# instance_confidence_power (0 unless named: the variants before it ranked without it).
 SLIDE = {"turns_deg": (0.0,), "tilt_deg": 0.0, "quality_power": 0.0}
 SEARCH = {"turns_deg": (-12.0, -6.0, 0.0, 6.0, 12.0), "tilt_deg": 8.0}
 SMALL_SEARCH = {"turns_deg": (-6.0, 0.0, 6.0), "tilt_deg": 4.0, "prior": 0.005}
@@ -40,8 +47,18 @@ SETTINGS: dict[str, dict | None] = {
     "slide_wide_search_rank2": {"turns_deg": (-20.0, -12.0, -6.0, 0.0, 6.0, 12.0, 20.0), "tilt_deg": 12.0, "quality_power": 2.0},
     "slide_turns_rank2": {"turns_deg": SEARCH["turns_deg"], "quality_power": 2.0},  # RefineConfig's defaults since session 13
     "slide_search_rank2_no_prior": {**SEARCH, "prior": 0.0, "quality_power": 2.0},
+    "slide_turns_rank2_instance": {"turns_deg": SEARCH["turns_deg"], "quality_power": 2.0, "fit_instance": True},
+    **{
+        f"confidence{power}": {"turns_deg": SEARCH["turns_deg"], "quality_power": 2.0, "confidence_power": float(power)}
+        for power in (10, 30, 60, 100)
+    },
 }
-VARIANTS = {name: None if change is None else RefineConfig(**{**SLIDE, **change}) for name, change in SETTINGS.items()}
+VARIANTS = {
+    name: (None, 0.0)
+    if change is None
+    else (RefineConfig(**{**SLIDE, **{k: v for k, v in change.items() if k != "confidence_power"}}), change.get("confidence_power", 0.0))
+    for name, change in SETTINGS.items()
+}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -62,19 +79,23 @@ def main(argv: list[str] | None = None) -> int:
     network, gripper = load_network(args.weights), args.gripper
     point = OperatingPoint.from_metadata(read_metadata(args.weights))
 
-    def method(config: RefineConfig | None):
+    def method(config: RefineConfig | None, confidence_power: float):
         planner = GraspPlanner(network, gripper, operating_point=point, refine_config=config or RefineConfig())
-        options = PlannerOptions(max_grasps=100, refine=config is not None)
+        options = PlannerOptions(max_grasps=100, refine=config is not None, instance_confidence_power=confidence_power)
         return lambda frame: planner.plan(frame.observation(), options).grasps
 
-    methods = {name: method(VARIANTS[name]) for name in args.variants.split(",")}
+    methods = {name: method(*VARIANTS[name]) for name in args.variants.split(",")}
     views = [benchmark.select_views(args.data / args.split, args.split, args.scenes, args.views_per_scene)]
     benchmark.predict(args.out, views, methods)
     benchmark.score(args.out, views, list(methods), "fast", 2)
-    print(f"| refinement ({args.split}, {len(views[0].paths)} views, fast scorer) | AP | AP0.8 | AP0.4 |\n|---|---|---|---|")
+    rows = world_figures.measure(args.out, views, list(methods), gripper, args.weights)
+    print(
+        f"| refinement ({args.split}, {len(views[0].paths)} views, fast scorer) | AP | AP0.8 | AP0.4 | best 50 on an object, % |\n|---|---|---|---|---|"
+    )
     for name in methods:
         summary = summarize(benchmark.load_precisions(args.out, "fast", name, args.split))
-        print(f"| {name} | {summary['AP']:.2f} | {summary['AP0.8']:.2f} | {summary['AP0.4']:.2f} |")
+        on_object = 100 * np.nanmean([float(r["top50_on_object"]) for r in rows if r["method"] == name])
+        print(f"| {name} | {summary['AP']:.2f} | {summary['AP0.8']:.2f} | {summary['AP0.4']:.2f} | {on_object:.1f} |")
     return 0
 
 

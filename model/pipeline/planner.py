@@ -105,6 +105,11 @@ class PlannerOptions:
     refine: bool = True  # fit each candidate to the observed surface before the re-check, and rank by the fit (model.pipeline.refine)
     grid_normals: bool = False  # normals of RGB-D input from the image grid (pointcloud.grid_normals), not a k-d tree
     up: tuple[float, float, float] | None = None  # camera-frame "up" (from T_base_cam): the support plane along it
+    # Scores are raised by each instance's confidence: its points' mean object probability to this
+    # power. A cluster on a bin wall or a pedestal edge passes the foreground threshold at a lower
+    # probability than an object (wild views: median 0.945 against 0.983), and the refinement's fit
+    # ranks such edges well; chosen on the validation views (docs/lab/2026-12-16-instance-confidence.md).
+    instance_confidence_power: float = 30.0
     nms_distance: float = 0.01
     nms_angle: float = float(np.radians(30.0))
     bandwidth: float = 1.0
@@ -123,7 +128,7 @@ class Instance:
 
 @dataclass
 class PlanResult:
-    grasps: GraspSet  # object_ids = instance ids; scores = graspable x collision-free probability (x quality^2 when refined)
+    grasps: GraspSet  # object_ids = instance ids; scores = graspable x collision-free probability x instance confidence^power (x quality^2 when refined)
     collision_free: np.ndarray  # (K,) predicted collision-free probability
     graspable: np.ndarray  # (K,) predicted graspable probability
     instances: list[Instance]
@@ -187,6 +192,7 @@ class NetworkOutput:
     depth: np.ndarray
     score: np.ndarray
     collision_free: np.ndarray  # (N,) probability (1 without a collision head)
+    object_probability: np.ndarray  # (N,) the semantic head's (1 without a segmentation head)
     # Grasp fields are computed at foreground points only; elsewhere they are 0.
 
 
@@ -235,9 +241,10 @@ def run_network(
     embedding = None
     if network.config.segmentation:
         segmentation = network.segmentation_decoder(geometry, encoded).reshape(batch * count, -1)
-        foreground = _positive_probability(network.semantic_head(segmentation)) > foreground_threshold
+        object_probability = _positive_probability(network.semantic_head(segmentation))
     else:
-        foreground = np.ones(batch * count, dtype=bool)
+        object_probability = np.ones(batch * count, dtype=np.float32)
+    foreground = object_probability > foreground_threshold
     rows = np.flatnonzero(foreground)
     selected = torch.from_numpy(rows).to(device)
     partial = network.grasp_at(geometry, encoded, selected)
@@ -257,13 +264,14 @@ def run_network(
         else np.ones((batch, count), dtype=np.float32)
     )
     fields = {name: scatter(partial[name].float().cpu().numpy()) for name in ("approach", "closing", "width", "depth", "score")}
-    foreground = foreground.reshape(batch, count)
+    foreground, object_probability = foreground.reshape(batch, count), object_probability.reshape(batch, count)
     return [
         NetworkOutput(
             foreground=foreground[index],
             embedding=None if embedding is None else embedding[index],
             graspable=graspable[index],
             collision_free=collision_free[index],
+            object_probability=object_probability[index],
             **{name: value[index] for name, value in fields.items()},
         )
         for index in range(batch)
@@ -288,6 +296,14 @@ def group_instances(output: NetworkOutput, bandwidth: float, seed: int = 0) -> n
     return labels
 
 
+def instance_confidence(instances: np.ndarray, object_probability: np.ndarray) -> np.ndarray:
+    """(N,) each point's instance's mean object probability (0 on background, label 0)."""
+    sums = np.bincount(instances, weights=object_probability)
+    means = sums / np.maximum(np.bincount(instances), 1)
+    means[0] = 0.0
+    return means[instances]
+
+
 def select_grasps(
     cloud: Cloud,
     output: NetworkOutput,
@@ -297,7 +313,8 @@ def select_grasps(
     thresholds: OperatingPoint,
 ) -> tuple[GraspSet, np.ndarray, np.ndarray]:
     """Grasps at the points of found instances that pass ``thresholds`` (G_C of Algorithm 1), with
-    their collision-free and graspable probabilities; scores = their product."""
+    their collision-free and graspable probabilities; scores = their product times the instance's
+    confidence to ``options.instance_confidence_power`` (``instance_confidence``)."""
     chosen = (
         (output.graspable >= thresholds.graspable_threshold)
         & (output.collision_free >= thresholds.collision_threshold)
@@ -314,7 +331,9 @@ def select_grasps(
         widths=np.clip(output.width[index], 0.0, gripper.max_width),
         depths=np.clip(output.depth[index], gripper.min_depth, gripper.max_depth),
         heights=gripper.height,
-        scores=output.graspable[index] * output.collision_free[index],
+        scores=output.graspable[index]
+        * output.collision_free[index]
+        * instance_confidence(instances, output.object_probability)[index] ** options.instance_confidence_power,
         object_ids=instances[index],
     )
     return grasps, output.collision_free[index], output.graspable[index]
@@ -335,7 +354,13 @@ def top_k(grasps: GraspSet, per_instance: int | None, overall: int) -> np.ndarra
 
 
 def recheck(
-    grasps: GraspSet, gripper: GripperGeometry, points: np.ndarray, off_support: np.ndarray, reach: float, min_inner_points: int, guard_min_points: int
+    grasps: GraspSet,
+    gripper: GripperGeometry,
+    points: np.ndarray,
+    off_support: np.ndarray,
+    reach: float,
+    min_inner_points: int,
+    guard_min_points: int,
 ) -> tuple[np.ndarray, np.ndarray]:
     """The exact re-check against the observed cloud, and the support guard, in one pass over the
     points near each grasp: per grasp, whether it is clear (no point inside a finger or the palm, at
@@ -518,7 +543,8 @@ class GraspPlanner:
                 if options.refine:
                     refine_started = time.perf_counter()
                     # Fitted to the points off the support: a table between the fingertips is not a contact.
-                    fitted = refine_grasps(chunk.grasps, object_points, normals[off_support], self.gripper, self.refine_config)
+                    owners = labels[off_support] if self.refine_config.fit_instance else None
+                    fitted = refine_grasps(chunk.grasps, object_points, normals[off_support], self.gripper, self.refine_config, owners)
                     chunk = Selection(
                         fitted.grasps,
                         chunk.collision_free[fitted.kept],
@@ -529,7 +555,13 @@ class GraspPlanner:
                     )
                     refine_seconds += time.perf_counter() - refine_started
                 clear, guard_keeps = recheck(
-                    chunk.grasps, self.gripper, cloud.points, off_support, self.reach, options.min_inner_points, options.guard_min_points if guarded else 0
+                    chunk.grasps,
+                    self.gripper,
+                    cloud.points,
+                    off_support,
+                    self.reach,
+                    options.min_inner_points,
+                    options.guard_min_points if guarded else 0,
                 )
                 dropped += int(np.sum(clear & ~guard_keeps))
                 chunk = chunk[clear & guard_keeps]

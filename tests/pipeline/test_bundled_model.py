@@ -13,7 +13,15 @@ from model.geometry.support import estimate_support_plane
 from model.net.checkpoint import BUNDLED_WEIGHTS, load_network, read_metadata
 from model.pipeline.clustering import mean_shift
 from model.pipeline.observation import Observation
-from model.pipeline.planner import MAX_RECHECKED, GraspPlanner, OperatingPoint, PlannerOptions, prepare_cloud, run_network
+from model.pipeline.planner import (
+    MAX_RECHECKED,
+    GraspPlanner,
+    OperatingPoint,
+    PlannerOptions,
+    instance_confidence,
+    prepare_cloud,
+    run_network,
+)
 from model.training.dataset import ViewDataset
 from model.training.metrics import ValidationMetrics
 
@@ -98,12 +106,17 @@ def test_planner_returns_the_50_best_grasps_and_never_nothing(network, gripper, 
     every = planner.plan(observation, PlannerOptions(max_grasps=MAX_RECHECKED, refine=False))  # all that pass, up to the re-check's cap
     assert len(result.grasps) == min(50, len(every.grasps)) > 0 and not result.below_operating_point
     np.testing.assert_allclose(result.grasps.scores, every.grasps.scores[: len(result.grasps)])  # the best of them
-    assert np.all(np.diff(result.grasps.scores) <= 1e-12)  # ranked by graspable x collision-free
-    np.testing.assert_allclose(result.grasps.scores, result.graspable * result.collision_free, rtol=1e-6)
+    assert np.all(np.diff(result.grasps.scores) <= 1e-12)  # ranked by graspable x collision-free x the instance's confidence
+    confidence = instance_confidence(result.point_instances, result.network_output.object_probability)
+    by_instance = {int(i): confidence[result.point_instances == i][0] for i in np.unique(result.grasps.object_ids)}
+    power = PlannerOptions().instance_confidence_power
+    confidences = np.array([by_instance[int(i)] for i in result.grasps.object_ids]) ** power
+    np.testing.assert_allclose(result.grasps.scores, result.graspable * result.collision_free * confidences, rtol=1e-5)
     # Refined (the default): the network's best candidates re-ranked by the fit's quality squared.
     refined = planner.plan(observation)
     assert len(refined.grasps) == 50 and refined.refined.all() and np.all(np.diff(refined.grasps.scores) <= 1e-12)
-    np.testing.assert_allclose(refined.grasps.scores, refined.graspable * refined.collision_free * refined.quality**2, rtol=1e-6)
+    confidences = np.array([confidence[refined.point_instances == i][0] for i in refined.grasps.object_ids]) ** power
+    np.testing.assert_allclose(refined.grasps.scores, refined.graspable * refined.collision_free * confidences * refined.quality**2, rtol=1e-5)
     # thresholds nothing can pass: the best grasps below them, flagged, rather than an empty answer
     strict = planner.plan(observation, PlannerOptions(graspable_threshold=1.0, collision_threshold=1.0))
     assert len(strict.grasps) > 0 and strict.below_operating_point and strict.reason is None

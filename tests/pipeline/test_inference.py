@@ -15,7 +15,7 @@ from model.net.network import SSCLNet
 from model.pipeline.clustering import mean_shift
 from model.pipeline.nms import pose_nms, pose_nms_reference
 from model.pipeline.observation import InvalidObservation, Observation, Workspace
-from model.pipeline.planner import GraspPlanner, PlannerOptions, top_k
+from model.pipeline.planner import GraspPlanner, PlannerOptions, instance_confidence, top_k
 
 TOP_DOWN = np.stack([[0, 0, -1.0], [1.0, 0, 0], [0, -1.0, 0]], axis=1)  # approach -z, closing +x
 
@@ -64,6 +64,12 @@ def test_top_k_per_instance_and_overall():
     )
     assert top_k(grasps, 2, 10).tolist() == [0, 1, 3, 4, 5]
     assert top_k(grasps, 2, 3).tolist() == [0, 1, 3]
+
+
+def test_instance_confidence_is_each_instance_mean_object_probability():
+    labels = np.array([0, 1, 1, 2, 2, 2, 0])
+    probability = np.array([0.3, 0.9, 0.95, 0.99, 0.97, 0.98, 0.6])
+    np.testing.assert_allclose(instance_confidence(labels, probability), [0.0, 0.925, 0.925, 0.98, 0.98, 0.98, 0.0])
 
 
 def test_fast_mean_shift_agrees_with_scikit_learn_on_synthetic_clusters():
