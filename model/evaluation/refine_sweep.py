@@ -47,7 +47,6 @@ SETTINGS: dict[str, dict | None] = {
     "slide_wide_search_rank2": {"turns_deg": (-20.0, -12.0, -6.0, 0.0, 6.0, 12.0, 20.0), "tilt_deg": 12.0, "quality_power": 2.0},
     "slide_turns_rank2": {"turns_deg": SEARCH["turns_deg"], "quality_power": 2.0},  # RefineConfig's defaults since session 13
     "slide_search_rank2_no_prior": {**SEARCH, "prior": 0.0, "quality_power": 2.0},
-    "slide_turns_rank2_instance": {"turns_deg": SEARCH["turns_deg"], "quality_power": 2.0, "fit_instance": True},
     **{
         f"confidence{power}": {"turns_deg": SEARCH["turns_deg"], "quality_power": 2.0, "confidence_power": float(power)}
         for power in (10, 30, 60, 100)

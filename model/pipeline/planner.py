@@ -298,8 +298,8 @@ def group_instances(output: NetworkOutput, bandwidth: float, seed: int = 0) -> n
 
 def instance_confidence(instances: np.ndarray, object_probability: np.ndarray) -> np.ndarray:
     """(N,) each point's instance's mean object probability (0 on background, label 0)."""
-    sums = np.bincount(instances, weights=object_probability)
-    means = sums / np.maximum(np.bincount(instances), 1)
+    sums = np.bincount(instances, weights=object_probability, minlength=1)
+    means = sums / np.maximum(np.bincount(instances, minlength=1), 1)
     means[0] = 0.0
     return means[instances]
 
@@ -543,8 +543,7 @@ class GraspPlanner:
                 if options.refine:
                     refine_started = time.perf_counter()
                     # Fitted to the points off the support: a table between the fingertips is not a contact.
-                    owners = labels[off_support] if self.refine_config.fit_instance else None
-                    fitted = refine_grasps(chunk.grasps, object_points, normals[off_support], self.gripper, self.refine_config, owners)
+                    fitted = refine_grasps(chunk.grasps, object_points, normals[off_support], self.gripper, self.refine_config)
                     chunk = Selection(
                         fitted.grasps,
                         chunk.collision_free[fitted.kept],

@@ -47,10 +47,6 @@ class RefineConfig:
     # A refined grasp's score is the network's times quality ** this (0: the network's alone). The
     # network ranks force closure poorly at low friction; the fit's antipodal figure ranks it well.
     quality_power: float = 2.0
-    # Contacts only on the points the grasp's own instance holds (the planner's clusters); every
-    # observed point still counts for collision. False: any point off the support is a contact, so
-    # a jaw next to a pedestal edge or a bin wall can be fitted to it.
-    fit_instance: bool = False
 
 
 @dataclass
@@ -66,9 +62,7 @@ class Refined:
 def pose_offsets(config: RefineConfig) -> tuple[np.ndarray, np.ndarray]:
     """(P, 3, 3) rotations in the grasp frame (x approach, y closing, z height): each turn about the
     approach, with no tilt or one of four; and each one's angle from the network's pose (deg)."""
-    tilts = [(0.0, 0.0)] + (
-        [(config.tilt_deg, 0.0), (-config.tilt_deg, 0.0), (0.0, config.tilt_deg), (0.0, -config.tilt_deg)] if config.tilt_deg else []
-    )
+    tilts = [(0.0, 0.0)] + ([(config.tilt_deg, 0.0), (-config.tilt_deg, 0.0), (0.0, config.tilt_deg), (0.0, -config.tilt_deg)] if config.tilt_deg else [])
     turns = Rotation.from_rotvec(np.radians(np.outer(config.turns_deg, [1.0, 0.0, 0.0])))
     tilted = Rotation.from_rotvec(np.radians([[0.0, a, b] for a, b in tilts]))
     combined = [tilt * turn for turn in turns for tilt in tilted]  # turn about the approach, then tilt it
@@ -83,15 +77,8 @@ def _masked_mean(values: np.ndarray, mask: np.ndarray) -> np.ndarray:
 
 
 def refine_grasps(
-    grasps: GraspSet,
-    points: np.ndarray,
-    normals: np.ndarray,
-    gripper: GripperGeometry,
-    config: RefineConfig = RefineConfig(),
-    owners: np.ndarray | None = None,
+    grasps: GraspSet, points: np.ndarray, normals: np.ndarray, gripper: GripperGeometry, config: RefineConfig = RefineConfig()
 ) -> Refined:
-    """``owners`` (N,): each point's instance id; given, a grasp is fitted to the points of its own
-    instance (``grasps.object_ids``) only, and collides with any."""
     count = len(grasps)
     if count == 0:
         return Refined(grasps, np.zeros(0, bool), np.zeros(0, bool), np.zeros((0, 2, 3)), np.zeros(0))
@@ -109,14 +96,10 @@ def refine_grasps(
     found = index < len(points)
     padded_points = np.vstack([points, np.zeros((1, 3))])  # index len(points): "no neighbour", at the origin
     near = padded_points[index]
-    frame = (
-        near - grasps.translations[:, None]
-    ) @ grasps.rotations  # (G, k, 3) in each grasp's frame; matmul, not einsum: several times faster
+    frame = (near - grasps.translations[:, None]) @ grasps.rotations  # (G, k, 3) in each grasp's frame; matmul, not einsum: several times faster
     margin = 0.015
     loose = found & (frame[..., 0] > -gripper.base_depth - gripper.finger_width - margin) & (frame[..., 0] < gripper.max_depth + margin)
-    loose &= (np.abs(frame[..., 1]) < gripper.max_width / 2 + gripper.finger_width + margin) & (
-        np.abs(frame[..., 2]) < gripper.height / 2 + margin
-    )
+    loose &= (np.abs(frame[..., 1]) < gripper.max_width / 2 + gripper.finger_width + margin) & (np.abs(frame[..., 2]) < gripper.height / 2 + margin)
     keep = min(config.slab_points, k)
     order = np.argsort(~loose, axis=1, kind="stable")[:, :keep]  # the loose-box points first, nearest first
     index = np.where(np.take_along_axis(loose, order, 1), np.take_along_axis(index, order, 1), len(points))
@@ -128,11 +111,7 @@ def refine_grasps(
     relative = (padded - grasps.translations[:, None]).astype(np.float32)
     # Each pose's axes against the points, (G, P, 3, K): x, y and z come out contiguous along K.
     x, y, z = np.moveaxis(rotations.astype(np.float32).transpose(0, 1, 3, 2) @ relative.transpose(0, 2, 1)[:, None], 2, 0)
-    if owners is not None:
-        valid_contact = valid & (np.append(np.asarray(owners), -1)[index] == grasps.object_ids[:, None])
-    else:
-        valid_contact = valid
-    slab = valid_contact[:, None] & (np.abs(z) < gripper.height / 2) & (x > -gripper.base_depth) & (x < grasps.depths[:, None, None])
+    slab = valid[:, None] & (np.abs(z) < gripper.height / 2) & (x > -gripper.base_depth) & (x < grasps.depths[:, None, None])
     # Between the network's jaws (plus a margin), not the widest opening: a neighbour beside the object must not pull the fit.
     slab &= np.abs(y) <= np.minimum(gripper.max_width, grasps.widths + 2 * config.width_margin)[:, None, None] / 2
     occupied = slab.any(axis=-1)  # (G, P)

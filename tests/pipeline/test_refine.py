@@ -111,21 +111,3 @@ def test_an_unrefined_grasp_ranks_last(gripper):
     result = refine_grasps(grasps, points, normals, gripper)
     assert result.refined.tolist() == [False, True]
     assert result.grasps.scores[0] == 0.0 < result.grasps.scores[1], "nothing observed between its jaws: no evidence of a grasp"
-
-
-def test_with_owners_the_jaws_fit_their_own_instance_not_a_wall_beside_it(gripper):
-    # A 2 cm block (instance 1) and, 1.5 cm from it inside the network's 6 cm opening, the thin edge
-    # of a bin wall (background, 0). Fitted to every point, the jaws widen to hold both; fitted to
-    # the block's points, they close on the block, and the wall must not touch a finger.
-    block, block_normals = box_surface([-0.01, -0.03, 0.49], [0.01, 0.03, 0.6])
-    wall, wall_normals = box_surface([0.025, -0.05, 0.49], [0.028, 0.05, 0.6])
-    points, normals = np.concatenate([block, wall]), np.concatenate([block_normals, wall_normals])
-    owners = np.concatenate([np.ones(len(block), int), np.zeros(len(wall), int)])
-    grasp = grasp_at([0.0, 0.0, 0.5])
-    anywhere = refine_grasps(grasp, points, normals, gripper)
-    assert anywhere.grasps.widths[0] >= 0.038 + RefineConfig().clearance - 1e-3, "the wall's edge was fitted as a contact"
-    own = refine_grasps(grasp, points, normals, gripper, RefineConfig(fit_instance=True), owners)
-    assert own.refined.tolist() == [True]
-    np.testing.assert_allclose(np.sort(own.contacts[0][:, 0]), [-0.01, 0.01], atol=0.004)
-    centre, half = own.grasps.translations[0][0], own.grasps.widths[0] / 2
-    assert centre + half + gripper.finger_width < 0.025 or centre + half > 0.028, "no finger inside the wall"
