@@ -203,6 +203,9 @@ class InstanceOut(Strict):
     centroid: Vector3
     bbox: Box3D
     box_2d: Box2D | None = Field(None, description="image-space box of the instance's sampled points (RGB-D input only)")
+    confidence: float | None = Field(
+        None, description="the mean object probability of the instance's points; a grasp's score carries it to the power 30"
+    )
 
 
 class GraspOut(Strict):
@@ -210,7 +213,9 @@ class GraspOut(Strict):
     score: float
     collision_free_probability: float
     graspable_probability: float | None = Field(
-        None, description="predicted graspable probability; score = graspable_probability x collision_free_probability, the rank"
+        None,
+        description="predicted graspable probability; score = graspable_probability x collision_free_probability "
+        "x the instance's confidence^30 (x quality^2 when refined), the rank",
     )
     width: float
     depth: float

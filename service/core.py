@@ -407,6 +407,7 @@ class GraspService:
                     centroid=tuple(instance.centroid.tolist()),
                     bbox=Box3D(lower=tuple(instance.lower.tolist()), upper=tuple(instance.upper.tolist())),
                     box_2d=box,
+                    confidence=instance.confidence,
                 )
             )
         return GraspResponse(

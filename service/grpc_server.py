@@ -75,7 +75,14 @@ def response_to_proto(response: GraspResponse) -> grasp_pb2.GraspResponse:
             inlier_share=response.support_plane.inlier_share,
         ),
         instances=[
-            grasp_pb2.Instance(id=i.id, point_count=i.point_count, centroid=i.centroid, bbox_lower=i.bbox.lower, bbox_upper=i.bbox.upper)
+            grasp_pb2.Instance(
+                id=i.id,
+                point_count=i.point_count,
+                centroid=i.centroid,
+                bbox_lower=i.bbox.lower,
+                bbox_upper=i.bbox.upper,
+                confidence=i.confidence,
+            )
             for i in response.instances
         ],
         grasps=[

@@ -124,6 +124,7 @@ class Instance:
     lower: np.ndarray  # axis-aligned bounding box, camera frame
     upper: np.ndarray
     pixels: np.ndarray  # flat pixel indices of its points (-1 without an image)
+    confidence: float = 1.0  # its points' mean object probability (instance_confidence)
 
 
 @dataclass
@@ -371,7 +372,8 @@ def recheck(
     return ~collides & (inner >= min_inner_points), held >= guard_min_points
 
 
-def describe_instances(cloud: Cloud, labels: np.ndarray) -> list[Instance]:
+def describe_instances(cloud: Cloud, labels: np.ndarray, object_probability: np.ndarray) -> list[Instance]:
+    confidence = instance_confidence(labels, object_probability)
     instances = []
     for instance in range(1, int(labels.max(initial=0)) + 1):  # one entry per instance, a handful
         members = labels == instance
@@ -380,7 +382,13 @@ def describe_instances(cloud: Cloud, labels: np.ndarray) -> list[Instance]:
         points = cloud.points[members]
         instances.append(
             Instance(
-                instance, int(members.sum()), points.mean(axis=0), points.min(axis=0), points.max(axis=0), np.unique(cloud.pixels[members])
+                instance,
+                int(members.sum()),
+                points.mean(axis=0),
+                points.min(axis=0),
+                points.max(axis=0),
+                np.unique(cloud.pixels[members]),
+                float(confidence[members][0]),
             )
         )
     return instances
@@ -475,7 +483,7 @@ class GraspPlanner:
             selection, dropped = self._select(cloud, output, labels, options, OperatingPoint(0.0, 0.0), timings, off_support, normals)
             below = len(selection) > 0
         grasps = selection.grasps
-        instances = describe_instances(cloud, labels)
+        instances = describe_instances(cloud, labels, output.object_probability)
         timings["total"] = 1000 * (time.perf_counter() - started)
         reason = None
         if len(grasps) == 0:

@@ -163,6 +163,12 @@ def test_target_queries_by_id_pixel_and_point(client, view):
     body = rgbd_body(view, options={"num_points": 2048, "collision_threshold": 0.0})
     scene = client.post("/grasps", json=body).json()
     assert scene["instances"], "the sample has objects"
+    # The rank: the network's probabilities x the instance's confidence^30 x the fit's quality^2.
+    confidence = {i["id"]: i["confidence"] for i in scene["instances"]}
+    assert all(0.0 < c <= 1.0 for c in confidence.values())
+    for grasp in scene["grasps"]:
+        expected = grasp["graspable_probability"] * grasp["collision_free_probability"] * confidence[grasp["instance_id"]] ** 30
+        assert grasp["score"] == pytest.approx(expected * (grasp["quality"] ** 2 if grasp["refined"] else 0.0), rel=1e-4, abs=1e-9)
     instance = scene["instances"][0]
     by_id = client.post(f"/grasps/{instance['id']}", json={"scene_id": scene["scene_id"]})
     assert by_id.status_code == 200 and all(g["instance_id"] == instance["id"] for g in by_id.json()["grasps"])
@@ -237,6 +243,7 @@ def test_grpc_detect_and_target_over_loopback(weights, view):
                 as_json = {"depth": b64(request.depth), "color": b64(request.color), "intrinsics": k,
                            "options": {"num_points": 2048, "collision_threshold": 0.0}}  # fmt: skip
                 assert response.scene_id == scene_hash(GraspRequest.model_validate_json(json.dumps(as_json)))  # one id, any encoding
+                assert all(0.0 < i.confidence <= 1.0 for i in response.instances)
                 target = await stub.TargetGrasps(grasp_pb2.TargetRequest(scene_id=response.scene_id, instance=response.instances[0].id))
                 assert all(g.instance_id == response.instances[0].id for g in target.grasps)
                 with pytest.raises(grpc.aio.AioRpcError) as error:
