@@ -204,7 +204,7 @@ class InstanceOut(Strict):
     bbox: Box3D
     box_2d: Box2D | None = Field(None, description="image-space box of the instance's sampled points (RGB-D input only)")
     confidence: float | None = Field(
-        None, description="the mean object probability of the instance's points; a grasp's score carries it to the power 30"
+        None, description="the mean object probability of the instance's points; a grasp's score carries it to the power 10"
     )
 
 
@@ -215,7 +215,7 @@ class GraspOut(Strict):
     graspable_probability: float | None = Field(
         None,
         description="predicted graspable probability; score = graspable_probability x collision_free_probability "
-        "x the instance's confidence^30 (x quality^2 when refined), the rank",
+        "x the instance's confidence^10 (x quality^2 when refined), the rank",
     )
     width: float
     depth: float

@@ -108,8 +108,9 @@ class PlannerOptions:
     # Scores are raised by each instance's confidence: its points' mean object probability to this
     # power. A cluster on a bin wall or a pedestal edge passes the foreground threshold at a lower
     # probability than an object (wild views: median 0.945 against 0.983), and the refinement's fit
-    # ranks such edges well; chosen on the validation views (docs/lab/2026-12-16-instance-confidence.md).
-    instance_confidence_power: float = 30.0
+    # ranks such edges well. 10: the best mean AP over both worlds' validation views (30 won on the
+    # varied world's alone and cost 1.8 AP on the classic's; docs/lab/2026-12-16-instance-confidence.md).
+    instance_confidence_power: float = 10.0
     nms_distance: float = 0.01
     nms_angle: float = float(np.radians(30.0))
     bandwidth: float = 1.0

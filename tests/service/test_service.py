@@ -17,6 +17,7 @@ from fastapi.testclient import TestClient
 from hypothesis import HealthCheck, given, settings
 
 from clients.schemas import GraspRequest
+from model.pipeline.planner import PlannerOptions
 from service.app import create_app
 from service.core import GraspService, Settings, scene_hash
 from service.grpc_gen import grasp_pb2, grasp_pb2_grpc
@@ -163,11 +164,11 @@ def test_target_queries_by_id_pixel_and_point(client, view):
     body = rgbd_body(view, options={"num_points": 2048, "collision_threshold": 0.0})
     scene = client.post("/grasps", json=body).json()
     assert scene["instances"], "the sample has objects"
-    # The rank: the network's probabilities x the instance's confidence^30 x the fit's quality^2.
-    confidence = {i["id"]: i["confidence"] for i in scene["instances"]}
+    # The rank: the network's probabilities x the instance's confidence^power x the fit's quality^2.
+    confidence, power = {i["id"]: i["confidence"] for i in scene["instances"]}, PlannerOptions().instance_confidence_power
     assert all(0.0 < c <= 1.0 for c in confidence.values())
     for grasp in scene["grasps"]:
-        expected = grasp["graspable_probability"] * grasp["collision_free_probability"] * confidence[grasp["instance_id"]] ** 30
+        expected = grasp["graspable_probability"] * grasp["collision_free_probability"] * confidence[grasp["instance_id"]] ** power
         assert grasp["score"] == pytest.approx(expected * (grasp["quality"] ** 2 if grasp["refined"] else 0.0), rel=1e-4, abs=1e-9)
     instance = scene["instances"][0]
     by_id = client.post(f"/grasps/{instance['id']}", json={"scene_id": scene["scene_id"]})
