@@ -6,16 +6,27 @@
   title: AP on the classic views (seen / similar / novel)
   about: >-
     GraspNet-1Billion's AP (graspnetAPI's eval_grasp) on this project's synthetic views of the classic
-    world, 30 scenes x 2 views per split; docs/EVALUATION.md describes the benchmark. The first four
-    rows are the refinement's ablation (issue #24) on one machine's views, every method on the same
-    views (the unrefined pipeline's predictions are bit for bit those of its session-12 run, whose
+    world, 30 scenes x 2 views per split; docs/EVALUATION.md describes the benchmark. The first six
+    rows are on one machine's views, every method on the same views: the rank with the instance's
+    confidence (session 15, docs/lab/2026-12-16-instance-confidence.md) and the refinement's
+    ablation (issue #24) (the unrefined pipeline's predictions are bit for bit those of its session-12 run, whose
     scores it shows; the scorer is seeded); the older rows are of their own runs and views (the
     peers' from the issue #7 evaluation). The paper's figures are on GraspNet-1Billion, another
     benchmark: SSCL 36.55 / 28.36 / 14.01.
   splits: [seen, similar, novel]
   rows:
     - method: sscl
-      label: "sscl, refined and ranked by the fit (the default since issue #24)"
+      label: "sscl, refined, ranked by the fit and the instance's confidence ^ 10 (the default since session 15), the same views"
+      scores: docs/evaluation/issue24/confidence/scores_graspnet.csv
+      command: python -m model.evaluation --out results/s15_conf10 --data data --splits wild,novel,seen,similar --scenes 30 --views-per-scene 2 --methods sscl --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0
+      commit: a3449e0
+    - method: sscl
+      label: "the same at confidence ^ 30 (not kept: chosen on val_varied alone)"
+      scores: docs/evaluation/issue24/confidence30/scores_graspnet.csv
+      command: "python -m model.evaluation --out results/s15_conf --data data --splits wild,novel,seen,similar --scenes 30 --views-per-scene 2 --methods sscl --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0 (PlannerOptions.instance_confidence_power 30)"
+      commit: f17f88b
+    - method: sscl
+      label: "sscl, refined and ranked by the fit (session 13)"
       scores: docs/evaluation/issue24/ranked/scores_graspnet.csv
       command: python -m model.evaluation --out results/s13_sscl --data data --splits seen,novel,similar,wild --scenes 30 --views-per-scene 2 --methods sscl --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0
       commit: 338a176
@@ -75,11 +86,26 @@
     The same AP on 60 views of the `wild` split (docs/DATA.md: held-out object families, bins and
     large tables, pedestals, far cameras, noiseless and ToF sensors), every method in one run.
     The scorer's object points are now sampled with a fixed seed (before: about 0.4 AP of noise between reruns).
-    The first rows are the refinement's ablation (issue #24) on the views of session 12's run below.
+    The first rows are the rank with the instance's confidence (session 15) and the refinement's ablation (issue #24) on the views of session 12's run below.
   splits: [wild]
   rows:
     - method: sscl
-      label: "sscl, refined and ranked by the fit (the default since issue #24)"
+      label: "sscl, refined, ranked by the fit and the instance's confidence ^ 10 (the default since session 15)"
+      scores: docs/evaluation/issue24/confidence/scores_graspnet.csv
+      command: python -m model.evaluation --out results/s15_conf10 --data data --splits wild,novel,seen,similar --scenes 30 --views-per-scene 2 --methods sscl --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0
+      commit: a3449e0
+    - method: sscl_no_color
+      label: the same, colour removed
+      scores: docs/evaluation/issue24/confidence/scores_graspnet.csv
+      command: python -m model.evaluation --out results/s15_conf10 --data data --splits wild --scenes 30 --views-per-scene 2 --methods sscl_no_color --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0 (into the same folder, after)
+      commit: a3449e0
+    - method: sscl
+      label: "the same at confidence ^ 30 (not kept)"
+      scores: docs/evaluation/issue24/confidence30/scores_graspnet.csv
+      command: "python -m model.evaluation --out results/s15_conf --data data --splits wild,novel,seen,similar --scenes 30 --views-per-scene 2 --methods sscl --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0 (PlannerOptions.instance_confidence_power 30)"
+      commit: f17f88b
+    - method: sscl
+      label: "sscl, refined and ranked by the fit (session 13)"
       scores: docs/evaluation/issue24/ranked/scores_graspnet.csv
       command: python -m model.evaluation --out results/s13_sscl --data data --splits seen,novel,similar,wild --scenes 30 --views-per-scene 2 --methods sscl --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0
       commit: 338a176
@@ -154,15 +180,17 @@
     Per view, the share of a method's best 50 grasps that have an object point between the jaws, and
     the share of the support and background points the SSCL segmentation head labels object
     (model.evaluation.world_figures); means over the views of the AP run above.
-  files: [docs/evaluation/issue24/ranked/world_figures.csv, docs/evaluation/issue23/wild_fg09_all/world_figures.csv, docs/evaluation/issue23/wild_fg05/world_figures.csv, docs/evaluation/issue23/wild_unit05/world_figures.csv, docs/evaluation/wild/world_figures.csv, docs/evaluation/issue23/wild23/world_figures.csv]
+  files: [docs/evaluation/issue24/confidence/world_figures.csv, docs/evaluation/issue24/confidence30/world_figures.csv, docs/evaluation/issue24/ranked/world_figures.csv, docs/evaluation/issue23/wild_fg09_all/world_figures.csv, docs/evaluation/issue23/wild_fg05/world_figures.csv, docs/evaluation/issue23/wild_unit05/world_figures.csv, docs/evaluation/wild/world_figures.csv, docs/evaluation/issue23/wild23/world_figures.csv]
   labels:
-    docs/evaluation/issue24/ranked/world_figures.csv: "refined and ranked by the fit (the default since issue #24), the same views:"
+    docs/evaluation/issue24/confidence/world_figures.csv: "ranked with the instance's confidence ^ 10 (the default since session 15), the same views:"
+    docs/evaluation/issue24/confidence30/world_figures.csv: "the same at confidence ^ 30 (not kept):"
+    docs/evaluation/issue24/ranked/world_figures.csv: "refined and ranked by the fit (session 13), the same views:"
     docs/evaluation/issue23/wild_fg09_all/world_figures.csv: "bundled, foreground threshold 0.9, unrefined (session 12's views):"
     docs/evaluation/issue23/wild_fg05/world_figures.csv: "bundled at threshold 0.5 (the same views):"
     docs/evaluation/issue23/wild_unit05/world_figures.csv: "bundled at threshold 0.5 (session 11's views):"
     docs/evaluation/wild/world_figures.csv: "bundled before (711096f):"
     docs/evaluation/issue23/wild23/world_figures.csv: "first candidate:"
-  command: python -m model.evaluation.world_figures --out results/s13_sscl --data data --splits wild --methods sscl,sscl_no_color (commit 338a176); python -m model.evaluation.world_figures --out results/wild_fg09_all --data data --splits wild --methods sscl,sscl_no_color,geometric,contact_graspnet (commit 8215f8d); python -m model.evaluation.world_figures --out results/wild_fg0.5 --data data --splits wild --methods sscl --weights runs/fg_0.5.safetensors (commit 8215f8d); python -m model.evaluation.world_figures --out results/wild_unit05 --data data --splits wild --methods sscl,sscl_no_color --weights model/weights/candidates/varied_height_unit05/sscl.safetensors (bundled, commit fe2afc7); python -m model.evaluation.world_figures --out results/wild --data data --splits wild (bundled before, commit 5a5aacd); python -m model.evaluation.world_figures --out results/wild23 --data data --splits wild --methods sscl,sscl_no_color,geometric,contact_graspnet --weights model/weights/candidates/varied_height/sscl.safetensors (first candidate, commit f7aa03f)
+  command: python -m model.evaluation.world_figures --out results/s15_conf10 --data data --splits wild --methods sscl,sscl_no_color (commit a3449e0); python -m model.evaluation.world_figures --out results/s15_conf --data data --splits wild --methods sscl (power 30, commit 032718d); python -m model.evaluation.world_figures --out results/s13_sscl --data data --splits wild --methods sscl,sscl_no_color (commit 338a176); python -m model.evaluation.world_figures --out results/wild_fg09_all --data data --splits wild --methods sscl,sscl_no_color,geometric,contact_graspnet (commit 8215f8d); python -m model.evaluation.world_figures --out results/wild_fg0.5 --data data --splits wild --methods sscl --weights runs/fg_0.5.safetensors (commit 8215f8d); python -m model.evaluation.world_figures --out results/wild_unit05 --data data --splits wild --methods sscl,sscl_no_color --weights model/weights/candidates/varied_height_unit05/sscl.safetensors (bundled, commit fe2afc7); python -m model.evaluation.world_figures --out results/wild --data data --splits wild (bundled before, commit 5a5aacd); python -m model.evaluation.world_figures --out results/wild23 --data data --splits wild --methods sscl,sscl_no_color,geometric,contact_graspnet --weights model/weights/candidates/varied_height/sscl.safetensors (first candidate, commit f7aa03f)
   commit: f7aa03f
 - kind: card
   title: The bundled weights' model card, held-out views of the varied world
@@ -199,7 +227,8 @@
   about: >-
     PyBullet, 10 scenes per object count, the same piles for every method; success = lifted and still
     held, completion = objects removed / objects placed (docs/EVALUATION.md). The arm rows drive the
-    client's adapter on a simulated j2n6s300. The first rows are session 13's run on one machine:
+    client's adapter on a simulated j2n6s300. The first rows are session 15's sscl with the
+    instance's confidence in the rank, on the same piles as session 13's run on one machine:
     the bundled weights refined and ranked by the fit (the default since issue #24), and the
     antipodal baseline on the same piles (finished in session 14, the same command). Then session
     14's KG-3 rows on the same piles (tools.robot.arm_experiment; the hand alone with --hand-only;
@@ -208,6 +237,7 @@
     before the ranking, with and without the slide-only refinement; the older sscl rows are of
     the weights of each experiment's time: issue #7's for the floating gripper, cdfd308's for the arm.
   experiments:
+    docs/evaluation/issue24/float_confidence/attempts.csv: "floating gripper, ranked with the instance's confidence ^ 10 (session 15, the same piles)"
     docs/evaluation/issue24/float_ranked/attempts.csv: "floating gripper, refined and ranked (issue #24), session 13"
     docs/evaluation/issue24/kg3_pads/arm_attempts.csv: "KG-3 hand alone, flat pads (session 14, 4-5 scenes per count)"
     docs/evaluation/issue24/kg3_capsules/arm_attempts.csv: "KG-3 hand alone, the old capsule fingers (session 14, cut short)"
@@ -215,9 +245,9 @@
     docs/evaluation/issue23/float_unit05/attempts.csv: floating gripper, the bundled weights (7f9e930)
     docs/evaluation/attempts.csv: floating gripper
     docs/evaluation/arm/arm_attempts.csv: Jaco2 arm
-  files: [docs/evaluation/issue24/float_ranked/attempts.csv, docs/evaluation/issue24/kg3_pads/arm_attempts.csv, docs/evaluation/issue24/kg3_capsules/arm_attempts.csv, docs/evaluation/issue24/arm_pads/arm_attempts.csv, docs/evaluation/issue23/float_unit05/attempts.csv, docs/evaluation/attempts.csv, docs/evaluation/arm/arm_attempts.csv]
-  command: python -m model.evaluation --out results/s13_float --stages simulation --methods sscl --sim-scenes 10, then --methods geometric into the same folder (commit 338a176; the geometric run finished at ed6e824, the simulation unchanged); python -m model.evaluation --out results/float_unit05 --stages simulation --methods sscl,sscl_refined --sim-scenes 10 (the bundled weights, commit 7f9e930); python -m model.evaluation --out results/eval --stages simulation --sim-scenes 10; python -m tools.robot.arm_experiment --out results/s14_kg3 --methods geometric,sscl --scenes 5 --hand-only and --out results/s14_arm --methods sscl,geometric --scenes 10 (commit 97aee24; the capsule rows by the same hand-only command at 734ee88); python -m tools.robot.arm_experiment --out results/arm10 --methods sscl,geometric --scenes 10 (commit 319205d)
-  commit: 338a176, 97aee24, 734ee88, 7f9e930 and 319205d
+  files: [docs/evaluation/issue24/float_confidence/attempts.csv, docs/evaluation/issue24/float_ranked/attempts.csv, docs/evaluation/issue24/kg3_pads/arm_attempts.csv, docs/evaluation/issue24/kg3_capsules/arm_attempts.csv, docs/evaluation/issue24/arm_pads/arm_attempts.csv, docs/evaluation/issue23/float_unit05/attempts.csv, docs/evaluation/attempts.csv, docs/evaluation/arm/arm_attempts.csv]
+  command: python -m model.evaluation --out results/s15_float --stages simulation --methods sscl --sim-scenes 10 (commit a3449e0); python -m model.evaluation --out results/s13_float --stages simulation --methods sscl --sim-scenes 10, then --methods geometric into the same folder (commit 338a176; the geometric run finished at ed6e824, the simulation unchanged); python -m model.evaluation --out results/float_unit05 --stages simulation --methods sscl,sscl_refined --sim-scenes 10 (the bundled weights, commit 7f9e930); python -m model.evaluation --out results/eval --stages simulation --sim-scenes 10; python -m tools.robot.arm_experiment --out results/s14_kg3 --methods geometric,sscl --scenes 5 --hand-only and --out results/s14_arm --methods sscl,geometric --scenes 10 (commit 97aee24; the capsule rows by the same hand-only command at 734ee88); python -m tools.robot.arm_experiment --out results/arm10 --methods sscl,geometric --scenes 10 (commit 319205d)
+  commit: a3449e0, 338a176, 97aee24, 734ee88, 7f9e930 and 319205d
 - kind: bench
   title: Speed, RGB-D frame to grasps
   about: >-

@@ -7,6 +7,8 @@ the best 50 grasps that have an object between the jaws (``world_figures``).
         --variants off,slide,slide_rank1,slide_rank2,slide_rank3,slide_small_search_rank2,slide_search_rank2
     python -m model.evaluation.refine_sweep --out results/s15_confidence --split val_varied --scenes 22 \
         --variants slide_turns_rank2,confidence10,confidence30,confidence60,confidence100
+    python -m model.evaluation.refine_sweep --out results/s15_conf_classic --split val_classic --scenes 15 \
+        --variants slide_turns_rank2,confidence10,confidence30
 """
 
 from __future__ import annotations
