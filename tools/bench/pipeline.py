@@ -218,32 +218,37 @@ def main(argv: list[str] | None = None) -> int:
     report = {"machine": machine(), "weights": label, "points": args.points, "runs": args.runs, "sizes": {}}
     print(f"machine: {report['machine']}")
     print(f"weights: {label}; {args.points} points; {args.runs} runs per view")
-    url_context = served(args.weights) if args.http else contextlib.nullcontext()
-    with url_context as url:
-        for folder in folders:
-            views = [load_view(path) for path in view_paths(folder)]
-            size = f"{views[0].intrinsics.width}x{views[0].intrinsics.height}"
-            timings = in_process(planner, views, options, args.runs, args.unrefined)
-            if url is not None:
+    measured = {}
+    for folder in folders:
+        views = [load_view(path) for path in view_paths(folder)]
+        timings = in_process(planner, views, options, args.runs, args.unrefined)
+        if args.reference:
+            timings["contact_graspnet"] = reference(views, args.runs, gripper)
+        ours, theirs = paper_way(planner, views, options)
+        timings["cluster + NMS, ours"], timings["cluster + NMS, sklearn + loop"] = ours, theirs
+        measured[folder] = views, timings
+    # The service starts only after every in-process figure: beside its threads, idle as they are,
+    # this process's own forward ran about twice as slow (session 15, docs/INFERENCE.md).
+    if args.http:
+        with served(args.weights) as url:
+            for views, timings in measured.values():
                 timings.update(over_http(url, views, options, args.runs))
-            if args.reference:
-                timings["contact_graspnet"] = reference(views, args.runs, gripper)
-            ours, theirs = paper_way(planner, views, options)
-            timings["cluster + NMS, ours"], timings["cluster + NMS, sklearn + loop"] = ours, theirs
-            print(f"\n{size}: {len(views)} views from {folder}")
-            order = [*STAGES, "wall", "total, unrefined", "wall, unrefined", *sorted(k for k in timings if k.startswith("http")), "contact_graspnet", "cluster + NMS, ours", "cluster + NMS, sklearn + loop"]
-            report["sizes"][size] = {name: _stats(timings[name]) for name in order if name in timings}
-            for name, figures in report["sizes"][size].items():
-                print(f"{name:34s} median {figures['median_ms']:8.1f} ms   p90 {figures['p90_ms']:8.1f} ms")
-            if args.reference:
-                ratio = np.median(timings["contact_graspnet"]) / np.median(timings["wall"])
-                report["sizes"][size]["contact_graspnet / ours"] = float(ratio)
-                print(f"Contact-GraspNet / ours (in-process wall, medians, same run): {ratio:.2f}x")
-            if args.unrefined:
-                added = float(np.median(timings["total"]) - np.median(timings["total, unrefined"]))
-                report["sizes"][size]["refinement adds to the median total, ms"] = added
-                print(f"the refinement adds {added:.1f} ms to the median total (same run, interleaved)")
-            print(f"grasps per view: median {np.median(timings['grasps']):.0f}")
+    for folder, (views, timings) in measured.items():
+        size = f"{views[0].intrinsics.width}x{views[0].intrinsics.height}"
+        print(f"\n{size}: {len(views)} views from {folder}")
+        order = [*STAGES, "wall", "total, unrefined", "wall, unrefined", *sorted(k for k in timings if k.startswith("http")), "contact_graspnet", "cluster + NMS, ours", "cluster + NMS, sklearn + loop"]
+        report["sizes"][size] = {name: _stats(timings[name]) for name in order if name in timings}
+        for name, figures in report["sizes"][size].items():
+            print(f"{name:34s} median {figures['median_ms']:8.1f} ms   p90 {figures['p90_ms']:8.1f} ms")
+        if args.reference:
+            ratio = np.median(timings["contact_graspnet"]) / np.median(timings["wall"])
+            report["sizes"][size]["contact_graspnet / ours"] = float(ratio)
+            print(f"Contact-GraspNet / ours (in-process wall, medians, same run): {ratio:.2f}x")
+        if args.unrefined:
+            added = float(np.median(timings["total"]) - np.median(timings["total, unrefined"]))
+            report["sizes"][size]["refinement adds to the median total, ms"] = added
+            print(f"the refinement adds {added:.1f} ms to the median total (same run, interleaved)")
+        print(f"grasps per view: median {np.median(timings['grasps']):.0f}")
     report["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     print(f"peak RSS of this process: {report['peak_rss_mb']:.0f} MB" + (" (the service ran inside it)" if args.http else ""))
     if args.out is not None:
