@@ -18,7 +18,6 @@ from model.pipeline.planner import (
     GraspPlanner,
     OperatingPoint,
     PlannerOptions,
-    instance_confidence,
     prepare_cloud,
     run_network,
 )
@@ -107,15 +106,15 @@ def test_planner_returns_the_50_best_grasps_and_never_nothing(network, gripper, 
     assert len(result.grasps) == min(50, len(every.grasps)) > 0 and not result.below_operating_point
     np.testing.assert_allclose(result.grasps.scores, every.grasps.scores[: len(result.grasps)])  # the best of them
     assert np.all(np.diff(result.grasps.scores) <= 1e-12)  # ranked by graspable x collision-free x the instance's confidence
-    confidence = instance_confidence(result.point_instances, result.network_output.object_probability)
-    by_instance = {int(i): confidence[result.point_instances == i][0] for i in np.unique(result.grasps.object_ids)}
     power = PlannerOptions().instance_confidence_power
+    by_instance = {instance.id: instance.confidence for instance in result.instances}
     confidences = np.array([by_instance[int(i)] for i in result.grasps.object_ids]) ** power
     np.testing.assert_allclose(result.grasps.scores, result.graspable * result.collision_free * confidences, rtol=1e-5)
     # Refined (the default): the network's best candidates re-ranked by the fit's quality squared.
     refined = planner.plan(observation)
     assert len(refined.grasps) == 50 and refined.refined.all() and np.all(np.diff(refined.grasps.scores) <= 1e-12)
-    confidences = np.array([confidence[refined.point_instances == i][0] for i in refined.grasps.object_ids]) ** power
+    by_instance = {instance.id: instance.confidence for instance in refined.instances}
+    confidences = np.array([by_instance[int(i)] for i in refined.grasps.object_ids]) ** power
     np.testing.assert_allclose(refined.grasps.scores, refined.graspable * refined.collision_free * confidences * refined.quality**2, rtol=1e-5)
     # thresholds nothing can pass: the best grasps below them, flagged, rather than an empty answer
     strict = planner.plan(observation, PlannerOptions(graspable_threshold=1.0, collision_threshold=1.0))
