@@ -201,3 +201,16 @@ def test_the_benchmark_times_the_pipeline_with_and_without_the_refinement(random
     timings = in_process(random_planner, [sample_view], PlannerOptions(num_points=2048, graspable_threshold=0.0), 2, unrefined=True)
     assert len(timings["wall"]) == len(timings["wall, unrefined"]) == len(timings["total, unrefined"]) == 2
     assert "refine" in timings and all(u <= w for u, w in zip(timings["total, unrefined"], timings["wall, unrefined"]))
+
+
+def test_the_benchmark_serves_from_a_process_of_its_own():
+    import httpx
+
+    from model.net.checkpoint import BUNDLED_WEIGHTS
+    from tools.bench.pipeline import served
+
+    with served(BUNDLED_WEIGHTS, 1) as (url, service_peak_rss):
+        assert httpx.get(f"{url}/readyz", timeout=10).status_code == 200
+        assert 100 < service_peak_rss() < 4000  # the model is loaded: far more than an empty interpreter
+    with pytest.raises(httpx.ConnectError):  # stopped with the block
+        httpx.get(f"{url}/readyz", timeout=2)

@@ -7,7 +7,7 @@ Contact-GraspNet's CPU port on the same frames, all in one run (a benchmark, not
 For each view folder (default: the committed 640 x 480 sample and the two 1280 x 720 views,
 ``model.SAMPLE_VIEWS`` and ``model.SAMPLE_VIEWS_1280X720``) it prints the median and p90 of each
 pipeline stage over every (view, run) and the wall time RGB-D in -> grasps out. ``--http`` serves the
-same weights on loopback (uvicorn, one worker) and times ``POST /grasps`` as JSON and as multipart,
+same weights on loopback (``python -m service`` in its own process, as deployed) and times ``POST /grasps`` as JSON and as multipart,
 client-side wall and the server's own total. ``--reference`` times Contact-GraspNet
 (``model.evaluation.peers``) on the same frames and prints our in-process median as a ratio of its
 own. ``--unrefined`` also times the pipeline without the refinement (``refine=False``) on the same
@@ -25,7 +25,8 @@ import os
 import platform
 import resource
 import socket
-import threading
+import subprocess
+import sys
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -134,32 +135,43 @@ def reference(views: list[View], runs: int, gripper) -> list[float]:
 
 
 @contextlib.contextmanager
-def served(weights: Path):
-    """The service on a free loopback port in this process (uvicorn in a thread)."""
+def served(weights: Path, threads: int):
+    """``python -m service`` in a process of its own on a free loopback port, as it is deployed:
+    beside this process's torch threads, a service in a thread ran slower than it serves
+    (session 15). Yields its URL and a callable that reads the service's peak RSS (MB) so far."""
     import httpx
-    import uvicorn
-
-    from service.app import create_app
-    from service.core import Settings
 
     with socket.socket() as probe:
         probe.bind(("127.0.0.1", 0))
         port = probe.getsockname()[1]
-    server = uvicorn.Server(uvicorn.Config(create_app(Settings(weights=weights)), host="127.0.0.1", port=port, log_level="warning"))
-    thread = threading.Thread(target=server.run, daemon=True)
-    thread.start()
+    environment = {**os.environ, "SSCL_WEIGHTS": str(weights), "SSCL_HOST": "127.0.0.1", "SSCL_PORT": str(port)}
+    environment |= {"SSCL_TORCH_THREADS": str(threads), "SSCL_LOG_LEVEL": "WARNING"}
+    process = subprocess.Popen([sys.executable, "-m", "service"], cwd=ROOT, env=environment)
     url = f"http://127.0.0.1:{port}"
     deadline = time.monotonic() + 120
-    while time.monotonic() < deadline:
-        with contextlib.suppress(httpx.HTTPError):
-            if httpx.get(f"{url}/readyz", timeout=2).status_code == 200:
-                break
-        time.sleep(0.2)
     try:
-        yield url
+        while True:
+            with contextlib.suppress(httpx.HTTPError):
+                if httpx.get(f"{url}/readyz", timeout=2).status_code == 200:
+                    break
+            if process.poll() is not None or time.monotonic() > deadline:
+                raise RuntimeError(f"the service did not turn ready on {url} (exit status {process.poll()})")
+            time.sleep(0.2)
+        yield url, lambda: peak_rss_mb(process.pid)
     finally:
-        server.should_exit = True
-        thread.join(timeout=30)
+        process.terminate()
+        try:
+            process.wait(timeout=60)
+        except subprocess.TimeoutExpired:
+            process.kill()
+
+
+def peak_rss_mb(pid: int) -> float:
+    """A live process's peak resident set (VmHWM), MB."""
+    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+        if line.startswith("VmHWM:"):
+            return int(line.split()[1]) / 1024
+    raise RuntimeError(f"no VmHWM in /proc/{pid}/status")
 
 
 def over_http(url: str, views: list[View], options: PlannerOptions, runs: int) -> dict[str, list[float]]:
@@ -227,12 +239,11 @@ def main(argv: list[str] | None = None) -> int:
         ours, theirs = paper_way(planner, views, options)
         timings["cluster + NMS, ours"], timings["cluster + NMS, sklearn + loop"] = ours, theirs
         measured[folder] = views, timings
-    # The service starts only after every in-process figure: beside its threads, idle as they are,
-    # this process's own forward ran about twice as slow (session 15, docs/INFERENCE.md).
     if args.http:
-        with served(args.weights) as url:
+        with served(args.weights, args.threads) as (url, service_peak_rss):
             for views, timings in measured.values():
                 timings.update(over_http(url, views, options, args.runs))
+            report["service_peak_rss_mb"] = service_peak_rss()
     for folder, (views, timings) in measured.items():
         size = f"{views[0].intrinsics.width}x{views[0].intrinsics.height}"
         print(f"\n{size}: {len(views)} views from {folder}")
@@ -250,7 +261,9 @@ def main(argv: list[str] | None = None) -> int:
             print(f"the refinement adds {added:.1f} ms to the median total (same run, interleaved)")
         print(f"grasps per view: median {np.median(timings['grasps']):.0f}")
     report["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-    print(f"peak RSS of this process: {report['peak_rss_mb']:.0f} MB" + (" (the service ran inside it)" if args.http else ""))
+    print(f"peak RSS of this process: {report['peak_rss_mb']:.0f} MB")
+    if args.http:
+        print(f"peak RSS of the service (its own process, every frame above served): {report['service_peak_rss_mb']:.0f} MB")
     if args.out is not None:
         write_json(report, args.out)
     return 0
