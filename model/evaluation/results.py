@@ -122,7 +122,8 @@ def bench_section(entry: dict) -> list[str]:
         table.append([name, *cells])
     header = ["stage (ms)", *(f"{size} {statistic}" for size in sizes for statistic in ("median", "p90"))]
     ratios = [f"{size}: {report['sizes'][size]['contact_graspnet / ours']:.2f}x" for size in sizes if "contact_graspnet / ours" in report["sizes"][size]]
-    notes = [f"Machine: {report['machine']}; {report['points']} points, {report['runs']} runs per view; peak RSS {report['peak_rss_mb']:.0f} MB."]
+    served = f"; the service's own process {report['service_peak_rss_mb']:.0f} MB" if "service_peak_rss_mb" in report else ""
+    notes = [f"Machine: {report['machine']}; {report['points']} points, {report['runs']} runs per view; peak RSS {report['peak_rss_mb']:.0f} MB{served}."]
     if ratios:
         notes.append(f"Contact-GraspNet's in-process wall over ours (medians, same run): {', '.join(ratios)}.")
     return [f"## {entry['title']}", "", entry["about"], "", *_table(header, table), *notes, "", *_provenance(entry)]
