@@ -26,6 +26,11 @@
       command: python -m model.evaluation --out results/s16_more --data data --splits novel,seen,similar --scenes 30 --views-per-scene 2 --methods sscl --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0 --weights model/weights/candidates/varied_more_1800/sscl.safetensors (the same file as runs/varied_more_1800/card/sscl.safetensors)
       commit: 14dc294
     - method: sscl
+      label: "the same candidate at foreground threshold 0.9 (chosen on val_varied + val_classic; novel only)"
+      scores: docs/evaluation/issue23/s16_fg09/scores_graspnet.csv
+      command: python -m model.evaluation --out results/s16_fg09 --data data --splits novel --scenes 30 --views-per-scene 2 --methods sscl --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0 --weights runs/s16_fg/candidate_fg0.9.safetensors (the candidate with operating_point.foreground_threshold 0.9; docs/lab/2026-12-17-the-run-continued.md)
+      commit: f85ff3c
+    - method: sscl
       label: "the same at confidence ^ 30 (not kept: chosen on val_varied alone)"
       scores: docs/evaluation/issue24/confidence30/scores_graspnet.csv
       command: "python -m model.evaluation --out results/s15_conf --data data --splits wild,novel,seen,similar --scenes 30 --views-per-scene 2 --methods sscl --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0 (PlannerOptions.instance_confidence_power 30)"
