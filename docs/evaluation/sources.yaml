@@ -109,6 +109,11 @@
       scores: docs/evaluation/issue23/s16_continued/scores_graspnet.csv
       command: python -m model.evaluation --out results/s16_more --data data --splits wild --scenes 30 --views-per-scene 2 --methods sscl,sscl_no_guard --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0 --weights model/weights/candidates/varied_more_1800/sscl.safetensors
       commit: 14dc294
+    - method: sscl
+      label: "the same candidate at foreground threshold 0.9 (chosen on val_varied + val_classic)"
+      scores: docs/evaluation/issue23/s16_fg09/scores_graspnet.csv
+      command: python -m model.evaluation --out results/s16_fg09 --data data --splits wild --scenes 30 --views-per-scene 2 --methods sscl --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0 --weights runs/s16_fg/candidate_fg0.9.safetensors (docs/lab/2026-12-17-the-run-continued.md)
+      commit: 2ed1986
     - method: sscl_no_guard
       label: the same candidate, support guard off
       scores: docs/evaluation/issue23/s16_continued/scores_graspnet.csv
