@@ -207,10 +207,11 @@ def test_the_benchmark_serves_from_a_process_of_its_own():
     import httpx
 
     from model.net.checkpoint import BUNDLED_WEIGHTS
-    from tools.bench.pipeline import served
+    from tools.bench.pipeline import peak_rss_mb
+    from tools.serving import running_service
 
-    with served(BUNDLED_WEIGHTS, 1) as (url, service_peak_rss):
+    with running_service({"SSCL_WEIGHTS": str(BUNDLED_WEIGHTS), "SSCL_TORCH_THREADS": "1"}) as (url, service):
         assert httpx.get(f"{url}/readyz", timeout=10).status_code == 200
-        assert 100 < service_peak_rss() < 4000  # the model is loaded: far more than an empty interpreter
+        assert 100 < peak_rss_mb(service.pid) < 4000  # the model is loaded: far more than an empty interpreter
     with pytest.raises(httpx.ConnectError):  # stopped with the block
         httpx.get(f"{url}/readyz", timeout=2)

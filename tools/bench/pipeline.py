@@ -24,9 +24,6 @@ import logging
 import os
 import platform
 import resource
-import socket
-import subprocess
-import sys
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -43,6 +40,7 @@ from model.net.network import SSCLNet
 from model.pipeline.nms import pose_nms, pose_nms_reference
 from model.pipeline.observation import Observation
 from model.pipeline.planner import GraspPlanner, OperatingPoint, PlannerOptions, group_instances, select_grasps
+from tools.serving import running_service
 
 ROOT = Path(__file__).resolve().parents[2]
 STAGES = ("observation", "support", "prepare", "forward", "cluster", "nms", "refine", "recheck", "total")
@@ -134,38 +132,6 @@ def reference(views: list[View], runs: int, gripper) -> list[float]:
     return seconds
 
 
-@contextlib.contextmanager
-def served(weights: Path, threads: int):
-    """``python -m service`` in a process of its own on a free loopback port, as it is deployed:
-    beside this process's torch threads, a service in a thread ran slower than it serves
-    (session 15). Yields its URL and a callable that reads the service's peak RSS (MB) so far."""
-    import httpx
-
-    with socket.socket() as probe:
-        probe.bind(("127.0.0.1", 0))
-        port = probe.getsockname()[1]
-    environment = {**os.environ, "SSCL_WEIGHTS": str(weights), "SSCL_HOST": "127.0.0.1", "SSCL_PORT": str(port)}
-    environment |= {"SSCL_TORCH_THREADS": str(threads), "SSCL_LOG_LEVEL": "WARNING"}
-    process = subprocess.Popen([sys.executable, "-m", "service"], cwd=ROOT, env=environment)
-    url = f"http://127.0.0.1:{port}"
-    deadline = time.monotonic() + 120
-    try:
-        while True:
-            with contextlib.suppress(httpx.HTTPError):
-                if httpx.get(f"{url}/readyz", timeout=2).status_code == 200:
-                    break
-            if process.poll() is not None or time.monotonic() > deadline:
-                raise RuntimeError(f"the service did not turn ready on {url} (exit status {process.poll()})")
-            time.sleep(0.2)
-        yield url, lambda: peak_rss_mb(process.pid)
-    finally:
-        process.terminate()
-        try:
-            process.wait(timeout=60)
-        except subprocess.TimeoutExpired:
-            process.kill()
-
-
 def peak_rss_mb(pid: int) -> float:
     """A live process's peak resident set (VmHWM), MB."""
     for line in Path(f"/proc/{pid}/status").read_text().splitlines():
@@ -240,10 +206,12 @@ def main(argv: list[str] | None = None) -> int:
         timings["cluster + NMS, ours"], timings["cluster + NMS, sklearn + loop"] = ours, theirs
         measured[folder] = views, timings
     if args.http:
-        with served(args.weights, args.threads) as (url, service_peak_rss):
+        # The service as deployed, in a process of its own: beside this process's torch threads, a
+        # service in a thread ran slower than it serves (session 15).
+        with running_service({"SSCL_WEIGHTS": str(args.weights), "SSCL_TORCH_THREADS": str(args.threads)}) as (url, service):
             for views, timings in measured.values():
                 timings.update(over_http(url, views, options, args.runs))
-            report["service_peak_rss_mb"] = service_peak_rss()
+            report["service_peak_rss_mb"] = peak_rss_mb(service.pid)
     for folder, (views, timings) in measured.items():
         size = f"{views[0].intrinsics.width}x{views[0].intrinsics.height}"
         print(f"\n{size}: {len(views)} views from {folder}")

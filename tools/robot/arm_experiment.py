@@ -41,15 +41,11 @@ import argparse
 import contextlib
 import functools
 import logging
-import os
-import socket
-import subprocess
 import sys
 import time
 from collections import Counter
 from pathlib import Path
 
-import httpx
 import numpy as np
 import pybullet
 
@@ -81,6 +77,7 @@ from tools.robot.jaco2_sim import (
     service_source,
     world_from_arm_base,
 )
+from tools.serving import running_service
 
 log = logging.getLogger(__name__)
 # The floating experiment's columns, with the outcome and its reason, and the whole attempt's wall time.
@@ -203,37 +200,6 @@ def save_picture(simulation: TableSimulation, arm: SimulatedJaco2, pile: Pile, p
     partial = path.with_suffix(".partial.png")
     Image.fromarray(np.asarray(rgba, np.uint8).reshape(size[1], size[0], 4)[..., :3]).save(partial)
     partial.replace(path)
-
-
-def _free_port() -> int:
-    with socket.socket() as probe:
-        probe.bind(("127.0.0.1", 0))
-        return probe.getsockname()[1]
-
-
-@contextlib.contextmanager
-def running_service(ready_seconds: float = 120.0):
-    """``python -m service`` with the bundled weights on a free loopback port; yields its URL and
-    stops it with SIGTERM (its drain) at the end."""
-    port = _free_port()
-    environment = {**os.environ, "SSCL_PORT": str(port), "SSCL_LOG_LEVEL": "WARNING"}
-    process = subprocess.Popen([sys.executable, "-m", "service"], env=environment)
-    url = f"http://127.0.0.1:{port}"
-    try:
-        deadline = time.monotonic() + ready_seconds
-        while True:
-            if process.poll() is not None:
-                raise RuntimeError(f"the service exited with status {process.returncode} before it was ready")
-            with contextlib.suppress(httpx.HTTPError):
-                if httpx.get(f"{url}/readyz", timeout=2).status_code == 200:
-                    break
-            if time.monotonic() > deadline:
-                raise RuntimeError(f"the service was not ready within {ready_seconds:.0f} s")
-            time.sleep(0.5)
-        yield url
-    finally:
-        process.terminate()
-        process.wait(timeout=60)
 
 
 def summarize_arm(rows: list[dict[str, str]]) -> dict[tuple[str, int], dict[str, float]]:
@@ -369,7 +335,7 @@ def main(argv: list[str] | None = None) -> int:
         sources = {}
         for name in methods:
             if PEERS[name].served:
-                client = stack.enter_context(GraspClient(stack.enter_context(running_service()), timeout=120))
+                client = stack.enter_context(GraspClient(stack.enter_context(running_service())[0], timeout=120))
                 sources[name] = service_source(client)
             else:
                 sources[name] = method_source(make_method(name, args.gripper))
