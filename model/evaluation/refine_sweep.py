@@ -9,6 +9,8 @@ the best 50 grasps that have an object between the jaws (``world_figures``).
         --variants slide_turns_rank2,confidence10,confidence30,confidence60,confidence100
     python -m model.evaluation.refine_sweep --out results/s15_conf_classic --split val_classic --scenes 15 \
         --variants slide_turns_rank2,confidence10,confidence30
+    python -m model.evaluation.refine_sweep --out results/s17_points12000 --split val_varied --scenes 22 \
+        --variants confidence10 --num-points 12000
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ from model.evaluation import world_figures
 from model.evaluation.ap import benchmark
 from model.evaluation.ap.precision import summarize
 from model.geometry.gripper import add_gripper_option
+from model.geometry.pointcloud import DEFAULT_NUM_POINTS
 from model.net.checkpoint import BUNDLED_WEIGHTS, load_network, read_metadata
 from model.pipeline.planner import GraspPlanner, OperatingPoint, PlannerOptions
 from model.pipeline.refine import RefineConfig
@@ -71,18 +74,25 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--views-per-scene", type=int, default=2)
     parser.add_argument("--weights", type=Path, default=BUNDLED_WEIGHTS)
     parser.add_argument("--variants", default=",".join(VARIANTS), help=f"comma-separated, of: {', '.join(VARIANTS)}")
+    parser.add_argument(
+        "--num-points", type=int, default=DEFAULT_NUM_POINTS, help="points the planner samples from each view (PlannerOptions.num_points)"
+    )
     add_gripper_option(parser, "the gripper the planner checks grasps with")
     args = parser.parse_args(argv)
     unknown = sorted(set(args.variants.split(",")) - set(VARIANTS))
     if unknown:
         parser.error(f"--variants: unknown {', '.join(unknown)}; choose from {', '.join(VARIANTS)}")
+    if args.num_points < 1:
+        parser.error(f"--num-points must be at least 1, got {args.num_points}")
     logging.basicConfig(level=logging.WARNING)
     network, gripper = load_network(args.weights), args.gripper
     point = OperatingPoint.from_metadata(read_metadata(args.weights))
 
     def method(config: RefineConfig | None, confidence_power: float):
         planner = GraspPlanner(network, gripper, operating_point=point, refine_config=config or RefineConfig())
-        options = PlannerOptions(max_grasps=100, refine=config is not None, instance_confidence_power=confidence_power)
+        options = PlannerOptions(
+            max_grasps=100, refine=config is not None, instance_confidence_power=confidence_power, num_points=args.num_points
+        )
         return lambda frame: planner.plan(frame.observation(), options).grasps
 
     methods = {name: method(*VARIANTS[name]) for name in args.variants.split(",")}

@@ -90,16 +90,17 @@ def calibrate(figures: dict[int, dict[str, float]]) -> dict:
     return point
 
 
-def operating_point_line(point: dict) -> str:
+def operating_point_line(point: dict, foreground_chosen_by_ap: bool = False) -> str:
     foreground = point.get("foreground_threshold")
+    why = "chosen by validation AP, given to this command" if foreground_chosen_by_ap else "the most accurate foreground on these views"
     return (
         f"- Operating point (stored in the weights, used by the planner): graspable probability >= "
         f"{point['graspable_threshold']} (recall {OPERATING_RECALL} on these views), collision-free probability >= 0.5"
-        + ("." if foreground is None else f", object probability > {foreground} (the most accurate foreground on these views).")
+        + ("." if foreground is None else f", object probability > {foreground} ({why}).")
     )
 
 
-def recalibrate(weights: Path, val: Path, val_views: int) -> int:
+def recalibrate(weights: Path, val: Path, val_views: int, foreground_threshold: float | None = None) -> int:
     """Measure committed weights again on the validation views and store the operating point
     calibrated from those figures (the tensors unchanged): for a decoding knob added after the
     weights were bundled. Rewrites the weights' metadata, the ``validation.json`` beside them and
@@ -108,14 +109,20 @@ def recalibrate(weights: Path, val: Path, val_views: int) -> int:
     network = load_network(weights)
     figures = measure(network, view_paths(val)[:val_views], metadata.get("train_width_mean_m") or 0.05)
     point = calibrate(figures)
+    if foreground_threshold is not None:
+        point["foreground_threshold"] = foreground_threshold
     stored = {key: value for key, value in metadata.items() if key != "network_config"}
     save_weights(weights, network, {**stored, "operating_point": point})
     (weights.parent / "validation.json").write_text(json.dumps({str(k): v for k, v in figures.items()}, indent=1))
     card = weights.parent / "MODEL_CARD.md"
     if card.exists():
-        command = f"python -m model.training.card --recalibrate {weights} --val {val} --val-views {val_views}"
+        command = f"python -m model.training.card --recalibrate {weights} --val {val} --val-views {val_views}" + (
+            "" if foreground_threshold is None else f" --foreground-threshold {foreground_threshold:g}"
+        )
         lines = [
-            f"{operating_point_line(point)} Recalibrated by `{command}`." if line.startswith("- Operating point") else line
+            f"{operating_point_line(point, foreground_chosen_by_ap=foreground_threshold is not None)} Recalibrated by `{command}`."
+            if line.startswith("- Operating point")
+            else line
             for line in card.read_text().splitlines()
         ]
         card.write_text("\n".join(lines) + "\n")
@@ -127,7 +134,9 @@ def recalibrate(weights: Path, val: Path, val_views: int) -> int:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m model.training.card", description=__doc__.splitlines()[0])
     parser.add_argument("--run", type=Path, help="the training run to bundle (its weights, losses and validation history)")
-    parser.add_argument("--recalibrate", type=Path, metavar="WEIGHTS", help="instead: measure committed weights again and store their operating point")
+    parser.add_argument(
+        "--recalibrate", type=Path, metavar="WEIGHTS", help="instead: measure committed weights again and store their operating point"
+    )
     parser.add_argument("--val", type=Path, default=Path("data/seen"))
     parser.add_argument("--val-views", type=int, default=80)
     parser.add_argument(
@@ -158,10 +167,19 @@ def main(argv: list[str] | None = None) -> int:
         action="store_true",
         help="v_A as the mean direction of the chosen bin's neighbourhood (network.refine_approach)",
     )
+    parser.add_argument(
+        "--foreground-threshold",
+        type=float,
+        default=None,
+        help="the object-probability threshold to store, chosen by validation AP (python -m model.evaluation.refine_sweep); "
+        "default: the most accurate per point on the --val views",
+    )
     args = parser.parse_args(argv)
+    if args.foreground_threshold is not None and not 0.0 < args.foreground_threshold < 1.0:
+        parser.error(f"--foreground-threshold must lie in (0, 1), got {args.foreground_threshold}")
     torch.set_num_threads(2)
     if args.recalibrate is not None:
-        return recalibrate(args.recalibrate, args.val, args.val_views)
+        return recalibrate(args.recalibrate, args.val, args.val_views, args.foreground_threshold)
     if args.run is None:
         parser.error("--run (or --recalibrate WEIGHTS) is required")
     out = args.out
@@ -184,12 +202,16 @@ def main(argv: list[str] | None = None) -> int:
     baseline_width = metadata.get("train_width_mean_m") or 0.05
     figures = measure(network, paths, baseline_width)
     operating_point = calibrate(figures)
+    if args.foreground_threshold is not None:
+        operating_point["foreground_threshold"] = args.foreground_threshold
     bundle(weights, network, operating_point, out / BUNDLED_WEIGHTS.name)
     plot_losses(args.run / "losses.csv", out / "loss_curve.png")
     history = list(csv.DictReader(open(args.run / "validation.csv"))) if (args.run / "validation.csv").exists() else []
     config = metadata.get("train_config", {})
     lines = [
-        "# Model card: SSCL (sscl-grasp bundled weights)" if out == BUNDLED_WEIGHTS.parent else f"# Model card: SSCL, candidate `{out.name}` (not bundled)",
+        "# Model card: SSCL (sscl-grasp bundled weights)"
+        if out == BUNDLED_WEIGHTS.parent
+        else f"# Model card: SSCL, candidate `{out.name}` (not bundled)",
         "",
         f"- Architecture: the SSCL paper's Table I, {parameter_count(network):,} parameters, pure PyTorch.",
         f"- Training data: `{', '.join(config.get('train', []))}` (synthetic scenes of pybullet_data meshes, docs/DATA.md), seed {config.get('seed')}.",
@@ -199,12 +221,13 @@ def main(argv: list[str] | None = None) -> int:
         f"- Command: `{args.train_command}`, then `python -m model.training.card --run {args.run} --val {args.val} --val-views {args.val_views}"
         + ("" if out == BUNDLED_WEIGHTS.parent else f" --out {out}")
         + "".join(f" {flag}" if value is True else f" {flag} {value:g}" for _, flag, value in given)
+        + ("" if args.foreground_threshold is None else f" --foreground-threshold {args.foreground_threshold:g}")
         + "`"
         + (f" (started from `{config['init_weights']}` as it was then)" if config.get("init_weights") else "")
         + ".",
         f"- Steps {metadata.get('steps')} of {metadata.get('planned_steps')} planned, "
         f"wall time {metadata.get('wall_seconds', 0) / 60:.0f} min on 2 CPU cores.",
-        operating_point_line(operating_point),
+        operating_point_line(operating_point, foreground_chosen_by_ap=args.foreground_threshold is not None),
         "",
         f"## Validation: {len(paths)} held-out views of `{args.val}`",
         "",

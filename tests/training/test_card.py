@@ -27,3 +27,24 @@ def test_recalibrating_weights_stores_the_foreground_threshold_and_keeps_the_ten
     assert f"object probability > {point['foreground_threshold']}" in card and "--recalibrate" in card and "- kept line" in card
     figures = json.loads((tmp_path / "validation.json").read_text())
     assert figures["20000"]["foreground_threshold_most_accurate"] == point["foreground_threshold"]
+
+
+def test_a_foreground_threshold_chosen_by_ap_is_stored_and_named_in_the_card(tmp_path):
+    weights = tmp_path / "sscl.safetensors"
+    shutil.copy(BUNDLED_WEIGHTS, weights)
+    (tmp_path / "MODEL_CARD.md").write_text("- Operating point (stored in the weights, used by the planner): old.\n")
+    args = ["--recalibrate", str(weights), "--val", str(SAMPLE_VIEWS), "--val-views", "1", "--foreground-threshold", "0.9"]
+    assert main(args) == 0
+    assert read_metadata(weights)["operating_point"]["foreground_threshold"] == 0.9
+    card = (tmp_path / "MODEL_CARD.md").read_text()
+    assert "object probability > 0.9 (chosen by validation AP" in card and "--foreground-threshold 0.9" in card
+
+
+def test_a_foreground_threshold_outside_zero_one_is_refused_by_name(tmp_path, capsys):
+    try:
+        main(["--recalibrate", str(BUNDLED_WEIGHTS), "--foreground-threshold", "1.5"])
+    except SystemExit as stop:
+        assert stop.code == 2
+    else:
+        raise AssertionError("a threshold of 1.5 was accepted")
+    assert "--foreground-threshold must lie in (0, 1), got 1.5" in capsys.readouterr().err
