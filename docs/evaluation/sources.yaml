@@ -16,22 +16,22 @@
   splits: [seen, similar, novel]
   rows:
     - method: sscl
-      label: "sscl, refined, ranked by the fit and the instance's confidence ^ 10 (the default since session 15), the same views"
+      label: "sscl, the weights bundled since session 17 (session 16's run continued 1,800 steps; foreground threshold 0.9, chosen by validation AP), refined, confidence ^ 10, the same views"
+      scores: docs/evaluation/issue23/s17_bundled/scores_graspnet.csv
+      command: "python -m model.evaluation --out results/s17_fg09_classic --data data --splits seen,similar --scenes 30 --views-per-scene 2 --methods sscl --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0 --weights runs/s16_fg/candidate_fg0.9.safetensors; novel: python -m model.evaluation --out results/s16_fg09 --data data --splits novel (the same options and weights; at f85ff3c). Those weights are the bundled file's tensors and operating point bit for bit"
+      commit: cb747f0
+    - method: sscl
+      label: "the same weights at the card's most accurate foreground threshold, 0.95 (not kept), the same views"
+      scores: docs/evaluation/issue23/s16_continued/scores_graspnet.csv
+      command: python -m model.evaluation --out results/s16_more --data data --splits novel,seen,similar --scenes 30 --views-per-scene 2 --methods sscl --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0 --weights model/weights/candidates/varied_more_1800/sscl.safetensors (then a candidate; its tensors are the bundled ones)
+      commit: 14dc294
+    - method: sscl
+      label: "the weights bundled before (sessions 12-16, 8215f8d), refined, ranked by the fit and the instance's confidence ^ 10, the same views"
       scores: docs/evaluation/issue24/confidence/scores_graspnet.csv
       command: python -m model.evaluation --out results/s15_conf10 --data data --splits wild,novel,seen,similar --scenes 30 --views-per-scene 2 --methods sscl --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0
       commit: a3449e0
     - method: sscl
-      label: "candidate varied_more_1800 (session 16: the bundled run continued 1,800 steps; not bundled: novel below 0.8x the antipodal baseline), the same views"
-      scores: docs/evaluation/issue23/s16_continued/scores_graspnet.csv
-      command: python -m model.evaluation --out results/s16_more --data data --splits novel,seen,similar --scenes 30 --views-per-scene 2 --methods sscl --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0 --weights model/weights/candidates/varied_more_1800/sscl.safetensors (the same file as runs/varied_more_1800/card/sscl.safetensors)
-      commit: 14dc294
-    - method: sscl
-      label: "the same candidate at foreground threshold 0.9 (chosen on val_varied + val_classic; novel only)"
-      scores: docs/evaluation/issue23/s16_fg09/scores_graspnet.csv
-      command: python -m model.evaluation --out results/s16_fg09 --data data --splits novel --scenes 30 --views-per-scene 2 --methods sscl --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0 --weights runs/s16_fg/candidate_fg0.9.safetensors (the candidate with operating_point.foreground_threshold 0.9; docs/lab/2026-12-17-the-run-continued.md)
-      commit: f85ff3c
-    - method: sscl
-      label: "the same at confidence ^ 30 (not kept: chosen on val_varied alone)"
+      label: "the weights bundled before at confidence ^ 30 (not kept: chosen on val_varied alone)"
       scores: docs/evaluation/issue24/confidence30/scores_graspnet.csv
       command: "python -m model.evaluation --out results/s15_conf --data data --splits wild,novel,seen,similar --scenes 30 --views-per-scene 2 --methods sscl --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0 (PlannerOptions.instance_confidence_power 30)"
       commit: f17f88b
@@ -100,32 +100,42 @@
   splits: [wild]
   rows:
     - method: sscl
-      label: "sscl, refined, ranked by the fit and the instance's confidence ^ 10 (the default since session 15)"
-      scores: docs/evaluation/issue24/confidence/scores_graspnet.csv
-      command: python -m model.evaluation --out results/s15_conf10 --data data --splits wild,novel,seen,similar --scenes 30 --views-per-scene 2 --methods sscl --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0
-      commit: a3449e0
-    - method: sscl
-      label: "candidate varied_more_1800 (session 16; not bundled), the same views"
-      scores: docs/evaluation/issue23/s16_continued/scores_graspnet.csv
-      command: python -m model.evaluation --out results/s16_more --data data --splits wild --scenes 30 --views-per-scene 2 --methods sscl,sscl_no_guard --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0 --weights model/weights/candidates/varied_more_1800/sscl.safetensors
-      commit: 14dc294
-    - method: sscl
-      label: "the same candidate at foreground threshold 0.9 (chosen on val_varied + val_classic)"
-      scores: docs/evaluation/issue23/s16_fg09/scores_graspnet.csv
-      command: python -m model.evaluation --out results/s16_fg09 --data data --splits wild --scenes 30 --views-per-scene 2 --methods sscl --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0 --weights runs/s16_fg/candidate_fg0.9.safetensors (docs/lab/2026-12-17-the-run-continued.md)
-      commit: 2ed1986
+      label: "sscl, the weights bundled since session 17 (foreground threshold 0.9), refined, confidence ^ 10"
+      scores: docs/evaluation/issue23/s17_bundled/scores_graspnet.csv
+      command: python -m model.evaluation --out results/s17_wild --data data --splits wild --scenes 30 --views-per-scene 2 --methods sscl,sscl_no_guard,sscl_no_color --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0
+      commit: cb747f0
     - method: sscl_no_guard
-      label: the same candidate, support guard off
+      label: the same, support guard off
+      scores: docs/evaluation/issue23/s17_bundled/scores_graspnet.csv
+      command: (the same run)
+      commit: cb747f0
+    - method: sscl_no_color
+      label: the same, colour removed
+      scores: docs/evaluation/issue23/s17_bundled/scores_graspnet.csv
+      command: (the same run)
+      commit: cb747f0
+    - method: sscl
+      label: "the same weights at the card's most accurate foreground threshold, 0.95 (not kept), the same views"
+      scores: docs/evaluation/issue23/s16_continued/scores_graspnet.csv
+      command: python -m model.evaluation --out results/s16_more --data data --splits wild --scenes 30 --views-per-scene 2 --methods sscl,sscl_no_guard --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0 --weights model/weights/candidates/varied_more_1800/sscl.safetensors (then a candidate)
+      commit: 14dc294
+    - method: sscl_no_guard
+      label: the same at 0.95, support guard off
       scores: docs/evaluation/issue23/s16_continued/scores_graspnet.csv
       command: (the same run)
       commit: 14dc294
+    - method: sscl
+      label: "the weights bundled before (sessions 12-16, 8215f8d), refined, ranked by the fit and the instance's confidence ^ 10"
+      scores: docs/evaluation/issue24/confidence/scores_graspnet.csv
+      command: python -m model.evaluation --out results/s15_conf10 --data data --splits wild,novel,seen,similar --scenes 30 --views-per-scene 2 --methods sscl --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0
+      commit: a3449e0
     - method: sscl_no_color
-      label: the same, colour removed
+      label: the weights bundled before, colour removed
       scores: docs/evaluation/issue24/confidence/scores_graspnet.csv
       command: python -m model.evaluation --out results/s15_conf10 --data data --splits wild --scenes 30 --views-per-scene 2 --methods sscl_no_color --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0 (into the same folder, after)
       commit: a3449e0
     - method: sscl
-      label: "the same at confidence ^ 30 (not kept)"
+      label: "the weights bundled before at confidence ^ 30 (not kept)"
       scores: docs/evaluation/issue24/confidence30/scores_graspnet.csv
       command: "python -m model.evaluation --out results/s15_conf --data data --splits wild,novel,seen,similar --scenes 30 --views-per-scene 2 --methods sscl --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0 (PlannerOptions.instance_confidence_power 30)"
       commit: f17f88b
@@ -205,10 +215,11 @@
     Per view, the share of a method's best 50 grasps that have an object point between the jaws, and
     the share of the support and background points the SSCL segmentation head labels object
     (model.evaluation.world_figures); means over the views of the AP run above.
-  files: [docs/evaluation/issue24/confidence/world_figures.csv, docs/evaluation/issue23/s16_continued/world_figures.csv, docs/evaluation/issue24/confidence30/world_figures.csv, docs/evaluation/issue24/ranked/world_figures.csv, docs/evaluation/issue23/wild_fg09_all/world_figures.csv, docs/evaluation/issue23/wild_fg05/world_figures.csv, docs/evaluation/issue23/wild_unit05/world_figures.csv, docs/evaluation/wild/world_figures.csv, docs/evaluation/issue23/wild23/world_figures.csv]
+  files: [docs/evaluation/issue23/s17_bundled/world_figures.csv, docs/evaluation/issue24/confidence/world_figures.csv, docs/evaluation/issue23/s16_continued/world_figures.csv, docs/evaluation/issue24/confidence30/world_figures.csv, docs/evaluation/issue24/ranked/world_figures.csv, docs/evaluation/issue23/wild_fg09_all/world_figures.csv, docs/evaluation/issue23/wild_fg05/world_figures.csv, docs/evaluation/issue23/wild_unit05/world_figures.csv, docs/evaluation/wild/world_figures.csv, docs/evaluation/issue23/wild23/world_figures.csv]
   labels:
-    docs/evaluation/issue24/confidence/world_figures.csv: "ranked with the instance's confidence ^ 10 (the default since session 15), the same views:"
-    docs/evaluation/issue23/s16_continued/world_figures.csv: "candidate varied_more_1800 (session 16, not bundled; its threshold 0.95), the same views:"
+    docs/evaluation/issue23/s17_bundled/world_figures.csv: "bundled since session 17 (foreground threshold 0.9), the same views:"
+    docs/evaluation/issue24/confidence/world_figures.csv: "the weights bundled before (8215f8d), ranked with the instance's confidence ^ 10, the same views:"
+    docs/evaluation/issue23/s16_continued/world_figures.csv: "the weights bundled since session 17 at threshold 0.95 (not kept), the same views:"
     docs/evaluation/issue24/confidence30/world_figures.csv: "the same at confidence ^ 30 (not kept):"
     docs/evaluation/issue24/ranked/world_figures.csv: "refined and ranked by the fit (session 13), the same views:"
     docs/evaluation/issue23/wild_fg09_all/world_figures.csv: "bundled, foreground threshold 0.9, unrefined (session 12's views):"
@@ -216,7 +227,7 @@
     docs/evaluation/issue23/wild_unit05/world_figures.csv: "bundled at threshold 0.5 (session 11's views):"
     docs/evaluation/wild/world_figures.csv: "bundled before (711096f):"
     docs/evaluation/issue23/wild23/world_figures.csv: "first candidate:"
-  command: python -m model.evaluation.world_figures --out results/s15_conf10 --data data --splits wild --methods sscl,sscl_no_color (commit a3449e0); python -m model.evaluation.world_figures --out results/s16_more --data data --splits wild --methods sscl,sscl_no_guard --weights model/weights/candidates/varied_more_1800/sscl.safetensors (commit 14dc294); python -m model.evaluation.world_figures --out results/s15_conf --data data --splits wild --methods sscl (power 30, commit 032718d); python -m model.evaluation.world_figures --out results/s13_sscl --data data --splits wild --methods sscl,sscl_no_color (commit 338a176); python -m model.evaluation.world_figures --out results/wild_fg09_all --data data --splits wild --methods sscl,sscl_no_color,geometric,contact_graspnet (commit 8215f8d); python -m model.evaluation.world_figures --out results/wild_fg0.5 --data data --splits wild --methods sscl --weights runs/fg_0.5.safetensors (commit 8215f8d); python -m model.evaluation.world_figures --out results/wild_unit05 --data data --splits wild --methods sscl,sscl_no_color --weights model/weights/candidates/varied_height_unit05/sscl.safetensors (bundled, commit fe2afc7); python -m model.evaluation.world_figures --out results/wild --data data --splits wild (bundled before, commit 5a5aacd); python -m model.evaluation.world_figures --out results/wild23 --data data --splits wild --methods sscl,sscl_no_color,geometric,contact_graspnet --weights model/weights/candidates/varied_height/sscl.safetensors (first candidate, commit f7aa03f)
+  command: python -m model.evaluation.world_figures --out results/s17_wild --data data --splits wild --methods sscl,sscl_no_guard,sscl_no_color (commit cb747f0); python -m model.evaluation.world_figures --out results/s15_conf10 --data data --splits wild --methods sscl,sscl_no_color (commit a3449e0); python -m model.evaluation.world_figures --out results/s16_more --data data --splits wild --methods sscl,sscl_no_guard --weights model/weights/candidates/varied_more_1800/sscl.safetensors (commit 14dc294); python -m model.evaluation.world_figures --out results/s15_conf --data data --splits wild --methods sscl (power 30, commit 032718d); python -m model.evaluation.world_figures --out results/s13_sscl --data data --splits wild --methods sscl,sscl_no_color (commit 338a176); python -m model.evaluation.world_figures --out results/wild_fg09_all --data data --splits wild --methods sscl,sscl_no_color,geometric,contact_graspnet (commit 8215f8d); python -m model.evaluation.world_figures --out results/wild_fg0.5 --data data --splits wild --methods sscl --weights runs/fg_0.5.safetensors (commit 8215f8d); python -m model.evaluation.world_figures --out results/wild_unit05 --data data --splits wild --methods sscl,sscl_no_color --weights model/weights/candidates/varied_height_unit05/sscl.safetensors (bundled, commit fe2afc7); python -m model.evaluation.world_figures --out results/wild --data data --splits wild (bundled before, commit 5a5aacd); python -m model.evaluation.world_figures --out results/wild23 --data data --splits wild --methods sscl,sscl_no_color,geometric,contact_graspnet --weights model/weights/candidates/varied_height/sscl.safetensors (first candidate, commit f7aa03f)
   commit: f7aa03f
 - kind: card
   title: The bundled weights' model card, held-out views of the varied world
@@ -230,16 +241,18 @@
     Measured again in session 12 on the views regenerated on a new machine (close to, not identical
     with, the first card's: its trivial baselines move by up to 1 %), with the foreground figures:
     background labelled object and object recall at 0.5 and at the stored foreground threshold.
+    Since session 17 the weights of session 16's continued run (docs/lab/2026-12-17-the-run-continued.md).
   files: [model/weights/validation.json]
+  command: python -m model.training.card --run runs/varied_more_1800 --val data/val_varied --val-views 44 --foreground-threshold 0.9
+  commit: cb747f0
+- kind: card
+  title: "The weights bundled before (sessions 12-16, 8215f8d), the same views"
+  about: >-
+    The same 44 views of `data/val_varied`: the card of the weights that the continued run started from
+    (`git show 8215f8d:model/weights/validation.json`).
+  files: [docs/evaluation/issue23/card_8215f8d/validation.json]
   command: python -m model.training.card --run runs/varied_height_unit05_2700 --val data/val_varied --val-views 44, then python -m model.training.card --recalibrate model/weights/sscl.safetensors --val data/val_varied --val-views 44
   commit: fe2afc7, recalibrated at 8215f8d
-- kind: card
-  title: "Candidate varied_more_1800's model card (session 16: the bundled run continued; not bundled), the same views"
-  about: >-
-    The same 44 views of `data/val_varied` (model/weights/candidates/varied_more_1800/MODEL_CARD.md).
-  files: [model/weights/candidates/varied_more_1800/validation.json]
-  command: python -m model.training.card --run runs/varied_more_1800 --val data/val_varied --val-views 44 --out model/weights/candidates/varied_more_1800
-  commit: 14dc294
 - kind: card
   title: The first varied-world candidate's model card (height in metres; not bundled), the same views
   about: >-
