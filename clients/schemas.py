@@ -114,6 +114,13 @@ class GraspOptions(Strict):
     collision_threshold: float | None = Field(
         None, ge=0.0, le=1.0, description="minimum predicted collision-free probability; default: the model's calibrated operating point"
     )
+    foreground_threshold: float | None = Field(
+        None,
+        ge=0.0,
+        le=1.0,
+        description="object probability a point must exceed to count as an object point; lower finds more of the objects and calls "
+        "more of the background object; default: the model's calibrated operating point",
+    )
     num_points: int = Field(20000, ge=1024, le=MAX_POINTS_OPTION)
     recheck: bool = Field(True, description="exact point-in-gripper re-check of the final grasps")
     refine: bool = Field(

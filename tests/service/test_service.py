@@ -17,7 +17,7 @@ from fastapi.testclient import TestClient
 from hypothesis import HealthCheck, given, settings
 
 from clients.schemas import GraspRequest
-from model.pipeline.planner import PlannerOptions
+from model.pipeline.planner import OperatingPoint, PlannerOptions
 from service.app import create_app
 from service.core import GraspService, Settings, scene_hash
 from service.grpc_gen import grasp_pb2, grasp_pb2_grpc
@@ -111,6 +111,7 @@ def _bad_bodies(view):
         "zero focal length": ({**good, "intrinsics": dict(good["intrinsics"], fx=0.0)}, "fx"),
         "negative focal length": ({**good, "intrinsics": dict(good["intrinsics"], fy=-5.0)}, "fy"),
         "too many points": ({**good, "options": {"num_points": 10_000_000}}, "num_points"),
+        "foreground threshold above 1": ({**good, "options": {"foreground_threshold": 1.5}}, "foreground_threshold"),
         "empty workspace": ({**good, "workspace": {"lower": [5, 5, 5], "upper": [6, 6, 6]}}, "workspace"),
         "unknown option": ({**good, "options": {"bogus": 1}}, "bogus"),
         "unknown field": ({**good, "dpeth": "x"}, "dpeth"),
@@ -134,6 +135,7 @@ BAD_CASES = [
     "zero focal length",
     "negative focal length",
     "too many points",
+    "foreground threshold above 1",
     "empty workspace",
     "unknown option",
     "unknown field",
@@ -335,6 +337,32 @@ def test_refinement_through_json_multipart_and_grpc(client, weights, view):
     assert all(g.HasField("refined") and (len(g.contacts) == 6) == g.refined for g in response.grasps)
     request.options.refine = False
     assert "refine" not in detect_over_grpc(weights, request).timings_ms
+
+
+def test_the_foreground_threshold_through_json_multipart_and_grpc(client, weights, view):
+    """options.foreground_threshold: unset is the model's own (GET /v1/model), and 1.0 leaves no
+    object point, so no grasp and the reason; the same option through every encoding."""
+    stored = client.get("/v1/model").json()["data_card"].get("operating_point", {})  # these test weights store none
+    model_threshold = stored.get("foreground_threshold", OperatingPoint().foreground_threshold)
+    body = rgbd_body(view, num_points=2048)
+    default = client.post("/grasps", json=body).json()
+    body["options"]["foreground_threshold"] = model_threshold
+    explicit = client.post("/grasps", json=body).json()
+    assert [explicit[key] for key in ("grasps", "instances", "reason")] == [default[key] for key in ("grasps", "instances", "reason")]
+    body["options"]["foreground_threshold"] = 0.0
+    assert client.post("/grasps", json=body).json()["instances"], "every point is an object point at 0"
+    body["options"]["foreground_threshold"] = 1.0
+    strict = client.post("/grasps", json=body).json()
+    assert strict["grasps"] == [] and strict["reason"] == "no object found in the cloud"
+    files = {"depth": ("depth.png", png_bytes(view.depth_image), "image/png")}
+    form = {"intrinsics": json.dumps(body["intrinsics"]), "options": json.dumps(body["options"])}
+    assert client.post("/grasps", files=files, data=form).json()["reason"] == "no object found in the cloud"
+    request = grasp_pb2.GraspRequest(
+        depth=png_bytes(view.depth_image), intrinsics=grasp_pb2.Intrinsics(**intrinsics_json(view)),
+        options=grasp_pb2.Options(num_points=2048, foreground_threshold=1.0),
+    )  # fmt: skip
+    response = detect_over_grpc(weights, request)
+    assert len(response.grasps) == 0 and response.reason == "no object found in the cloud"
 
 
 def test_an_uncoloured_point_cloud_is_served(client, view):
