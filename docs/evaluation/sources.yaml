@@ -26,6 +26,11 @@
       command: python -m model.evaluation --out results/s16_more --data data --splits novel,seen,similar --scenes 30 --views-per-scene 2 --methods sscl --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0 --weights model/weights/candidates/varied_more_1800/sscl.safetensors (then a candidate; its tensors are the bundled ones)
       commit: 14dc294
     - method: sscl
+      label: "candidate mixed_1400 (session 17: the bundled weights continued 1,400 steps with classic-world views mixed in, foreground threshold 0.9; not bundled: wild AP fell), the same views"
+      scores: docs/evaluation/issue23/s17_mixed/scores_graspnet.csv
+      command: "python -m model.evaluation --out results/s17_mixed --data data --splits wild,novel --scenes 30 --views-per-scene 2 --methods sscl --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0 --weights runs/mixed_1400/card/sscl.safetensors, then the same with --splits seen,similar (docs/lab/2026-12-17-the-run-continued.md)"
+      commit: e40666f
+    - method: sscl
       label: "the weights bundled before (sessions 12-16, 8215f8d), refined, ranked by the fit and the instance's confidence ^ 10, the same views"
       scores: docs/evaluation/issue24/confidence/scores_graspnet.csv
       command: python -m model.evaluation --out results/s15_conf10 --data data --splits wild,novel,seen,similar --scenes 30 --views-per-scene 2 --methods sscl --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0
@@ -125,6 +130,11 @@
       command: (the same run)
       commit: 14dc294
     - method: sscl
+      label: "candidate mixed_1400 (session 17: the bundled weights continued 1,400 steps with classic-world views mixed in, foreground threshold 0.9; not bundled: wild AP fell), the same views"
+      scores: docs/evaluation/issue23/s17_mixed/scores_graspnet.csv
+      command: "python -m model.evaluation --out results/s17_mixed --data data --splits wild,novel --scenes 30 --views-per-scene 2 --methods sscl --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0 --weights runs/mixed_1400/card/sscl.safetensors, then the same with --splits seen,similar (docs/lab/2026-12-17-the-run-continued.md)"
+      commit: e40666f
+    - method: sscl
       label: "the weights bundled before (sessions 12-16, 8215f8d), refined, ranked by the fit and the instance's confidence ^ 10"
       scores: docs/evaluation/issue24/confidence/scores_graspnet.csv
       command: python -m model.evaluation --out results/s15_conf10 --data data --splits wild,novel,seen,similar --scenes 30 --views-per-scene 2 --methods sscl --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0
@@ -215,9 +225,10 @@
     Per view, the share of a method's best 50 grasps that have an object point between the jaws, and
     the share of the support and background points the SSCL segmentation head labels object
     (model.evaluation.world_figures); means over the views of the AP run above.
-  files: [docs/evaluation/issue23/s17_bundled/world_figures.csv, docs/evaluation/issue24/confidence/world_figures.csv, docs/evaluation/issue23/s16_continued/world_figures.csv, docs/evaluation/issue24/confidence30/world_figures.csv, docs/evaluation/issue24/ranked/world_figures.csv, docs/evaluation/issue23/wild_fg09_all/world_figures.csv, docs/evaluation/issue23/wild_fg05/world_figures.csv, docs/evaluation/issue23/wild_unit05/world_figures.csv, docs/evaluation/wild/world_figures.csv, docs/evaluation/issue23/wild23/world_figures.csv]
+  files: [docs/evaluation/issue23/s17_bundled/world_figures.csv, docs/evaluation/issue23/s17_mixed/world_figures.csv, docs/evaluation/issue24/confidence/world_figures.csv, docs/evaluation/issue23/s16_continued/world_figures.csv, docs/evaluation/issue24/confidence30/world_figures.csv, docs/evaluation/issue24/ranked/world_figures.csv, docs/evaluation/issue23/wild_fg09_all/world_figures.csv, docs/evaluation/issue23/wild_fg05/world_figures.csv, docs/evaluation/issue23/wild_unit05/world_figures.csv, docs/evaluation/wild/world_figures.csv, docs/evaluation/issue23/wild23/world_figures.csv]
   labels:
     docs/evaluation/issue23/s17_bundled/world_figures.csv: "bundled since session 17 (foreground threshold 0.9), the same views:"
+    docs/evaluation/issue23/s17_mixed/world_figures.csv: "candidate mixed_1400 (session 17, classic views mixed in; not bundled), the same views:"
     docs/evaluation/issue24/confidence/world_figures.csv: "the weights bundled before (8215f8d), ranked with the instance's confidence ^ 10, the same views:"
     docs/evaluation/issue23/s16_continued/world_figures.csv: "the weights bundled since session 17 at threshold 0.95 (not kept), the same views:"
     docs/evaluation/issue24/confidence30/world_figures.csv: "the same at confidence ^ 30 (not kept):"
@@ -227,7 +238,7 @@
     docs/evaluation/issue23/wild_unit05/world_figures.csv: "bundled at threshold 0.5 (session 11's views):"
     docs/evaluation/wild/world_figures.csv: "bundled before (711096f):"
     docs/evaluation/issue23/wild23/world_figures.csv: "first candidate:"
-  command: python -m model.evaluation.world_figures --out results/s17_wild --data data --splits wild --methods sscl,sscl_no_guard,sscl_no_color (commit cb747f0); python -m model.evaluation.world_figures --out results/s15_conf10 --data data --splits wild --methods sscl,sscl_no_color (commit a3449e0); python -m model.evaluation.world_figures --out results/s16_more --data data --splits wild --methods sscl,sscl_no_guard --weights model/weights/candidates/varied_more_1800/sscl.safetensors (commit 14dc294); python -m model.evaluation.world_figures --out results/s15_conf --data data --splits wild --methods sscl (power 30, commit 032718d); python -m model.evaluation.world_figures --out results/s13_sscl --data data --splits wild --methods sscl,sscl_no_color (commit 338a176); python -m model.evaluation.world_figures --out results/wild_fg09_all --data data --splits wild --methods sscl,sscl_no_color,geometric,contact_graspnet (commit 8215f8d); python -m model.evaluation.world_figures --out results/wild_fg0.5 --data data --splits wild --methods sscl --weights runs/fg_0.5.safetensors (commit 8215f8d); python -m model.evaluation.world_figures --out results/wild_unit05 --data data --splits wild --methods sscl,sscl_no_color --weights model/weights/candidates/varied_height_unit05/sscl.safetensors (bundled, commit fe2afc7); python -m model.evaluation.world_figures --out results/wild --data data --splits wild (bundled before, commit 5a5aacd); python -m model.evaluation.world_figures --out results/wild23 --data data --splits wild --methods sscl,sscl_no_color,geometric,contact_graspnet --weights model/weights/candidates/varied_height/sscl.safetensors (first candidate, commit f7aa03f)
+  command: python -m model.evaluation.world_figures --out results/s17_wild --data data --splits wild --methods sscl,sscl_no_guard,sscl_no_color (commit cb747f0); python -m model.evaluation.world_figures --out results/s17_mixed --data data --splits wild --methods sscl --weights runs/mixed_1400/card/sscl.safetensors (commit e40666f); python -m model.evaluation.world_figures --out results/s15_conf10 --data data --splits wild --methods sscl,sscl_no_color (commit a3449e0); python -m model.evaluation.world_figures --out results/s16_more --data data --splits wild --methods sscl,sscl_no_guard --weights model/weights/candidates/varied_more_1800/sscl.safetensors (commit 14dc294); python -m model.evaluation.world_figures --out results/s15_conf --data data --splits wild --methods sscl (power 30, commit 032718d); python -m model.evaluation.world_figures --out results/s13_sscl --data data --splits wild --methods sscl,sscl_no_color (commit 338a176); python -m model.evaluation.world_figures --out results/wild_fg09_all --data data --splits wild --methods sscl,sscl_no_color,geometric,contact_graspnet (commit 8215f8d); python -m model.evaluation.world_figures --out results/wild_fg0.5 --data data --splits wild --methods sscl --weights runs/fg_0.5.safetensors (commit 8215f8d); python -m model.evaluation.world_figures --out results/wild_unit05 --data data --splits wild --methods sscl,sscl_no_color --weights model/weights/candidates/varied_height_unit05/sscl.safetensors (bundled, commit fe2afc7); python -m model.evaluation.world_figures --out results/wild --data data --splits wild (bundled before, commit 5a5aacd); python -m model.evaluation.world_figures --out results/wild23 --data data --splits wild --methods sscl,sscl_no_color,geometric,contact_graspnet --weights model/weights/candidates/varied_height/sscl.safetensors (first candidate, commit f7aa03f)
   commit: f7aa03f
 - kind: card
   title: The bundled weights' model card, held-out views of the varied world
@@ -245,6 +256,13 @@
   files: [model/weights/validation.json]
   command: python -m model.training.card --run runs/varied_more_1800 --val data/val_varied --val-views 44 --foreground-threshold 0.9
   commit: cb747f0
+- kind: card
+  title: "Candidate mixed_1400's model card (session 17: classic-world views mixed in; not bundled), the same views"
+  about: >-
+    The same 44 views of `data/val_varied`; the candidate's weights are not committed (docs/lab/2026-12-17-the-run-continued.md has the command that makes them).
+  files: [docs/evaluation/issue23/s17_mixed/validation.json]
+  command: python -m model.training.card --run runs/mixed_1400 --val data/val_varied --val-views 44 --out runs/mixed_1400/card --foreground-threshold 0.9
+  commit: e40666f
 - kind: card
   title: "The weights bundled before (sessions 12-16, 8215f8d), the same views"
   about: >-
