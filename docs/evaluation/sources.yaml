@@ -315,21 +315,20 @@
 - kind: bench
   title: Speed, RGB-D frame to grasps
   about: >-
-    The bundled weights at their operating point (as served), with the refinement (the default since
-    issue #24) and, interleaved run by run on the same frames, without it (`..., unrefined`), on the
+    The bundled weights (session 17's) at their operating point, as served (refinement on), on the
     committed 640 x 480 sample (3 views) and the two 1280 x 720 views, 20,000 points, 2 threads, with
-    every other process stopped: each stage in-process (`observation` is the back-projection of the
-    frame; `wall` is it and the plan, as Contact-GraspNet's figure includes its own), then POST
-    /grasps through the service on loopback (JSON and multipart; client wall and the server's own
-    total), Contact-GraspNet's CPU port on the same frames, and clustering + NMS the paper's way
-    (scikit-learn MeanShift, the loop pose-NMS) on the same network outputs. Peak RSS is the
-    benchmark's process with the service and Contact-GraspNet running inside it (one served frame
-    alone: the next section). This run's 640 x 480 forward read 501 ms where a rerun minutes later
-    read 346 (this VM drifts); the rerun, and the code before issue 25 (bc870e7) timed in the same
-    session for the issue's ratio: docs/lab/2026-12-16-inference-speed.md.
+    nothing else running (session 17, after training and evaluation had ended): each stage
+    in-process (`observation` is the back-projection of the frame; `wall` is it and the plan, as
+    Contact-GraspNet's figure includes its own), then POST /grasps through the service as deployed,
+    `python -m service` in a process of its own, on loopback (JSON and multipart; client wall and
+    the server's own total), Contact-GraspNet's CPU port on the same frames, and clustering + NMS the
+    paper's way (scikit-learn MeanShift, the loop pose-NMS) on the same network outputs. Peak RSS:
+    the benchmark's process (Contact-GraspNet inside it) and the service's own process, which served
+    every frame above. The code before issue 25 (bc870e7) timed against ours in one session, for the
+    issue's 0.6x ratio: docs/lab/2026-12-16-inference-speed.md.
   files: [docs/evaluation/bench/pipeline.json]
-  command: python -m tools.bench.pipeline --runs 5 --http --reference --unrefined --out docs/evaluation/bench/pipeline.json
-  commit: 0045d00
+  command: python -m tools.bench.pipeline --http --reference --runs 3 --out docs/evaluation/bench/pipeline.json
+  commit: 575e400
 - kind: service
   title: The service's worst cases and its container
   about: >-
