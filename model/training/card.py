@@ -78,14 +78,16 @@ def measure(network: SSCLNet, paths: list[Path], baseline_width: float) -> dict[
     }
 
 
-def calibrate(figures: dict[int, dict[str, float]]) -> dict:
+def calibrate(figures: dict[int, dict[str, float]], foreground_threshold: float | None = None) -> dict:
     """The operating point: the graspable threshold that keeps 90 % of the graspable points (at
     20,000 points), collision-free probability 0.5 (the classifier's own boundary), and the most
     accurate foreground threshold (the semantic head's training prior corrected). Recall 0.5 (where
     the card's precision target is set) left 1-18 grasps a view, too few for the AP's top 50."""
     dense = figures[DENSITIES[0]]
     point = {"graspable_threshold": round(dense[f"graspable_threshold_at_recall_{OPERATING_RECALL}"], 4), "collision_threshold": 0.5}
-    if "foreground_threshold_most_accurate" in dense:
+    if foreground_threshold is not None:  # chosen by validation AP, given to the card
+        point["foreground_threshold"] = foreground_threshold
+    elif "foreground_threshold_most_accurate" in dense:
         point["foreground_threshold"] = dense["foreground_threshold_most_accurate"]
     return point
 
@@ -108,9 +110,7 @@ def recalibrate(weights: Path, val: Path, val_views: int, foreground_threshold: 
     metadata = read_metadata(weights)
     network = load_network(weights)
     figures = measure(network, view_paths(val)[:val_views], metadata.get("train_width_mean_m") or 0.05)
-    point = calibrate(figures)
-    if foreground_threshold is not None:
-        point["foreground_threshold"] = foreground_threshold
+    point = calibrate(figures, foreground_threshold)
     stored = {key: value for key, value in metadata.items() if key != "network_config"}
     save_weights(weights, network, {**stored, "operating_point": point})
     (weights.parent / "validation.json").write_text(json.dumps({str(k): v for k, v in figures.items()}, indent=1))
@@ -201,9 +201,7 @@ def main(argv: list[str] | None = None) -> int:
     paths = view_paths(args.val)[: args.val_views]
     baseline_width = metadata.get("train_width_mean_m") or 0.05
     figures = measure(network, paths, baseline_width)
-    operating_point = calibrate(figures)
-    if args.foreground_threshold is not None:
-        operating_point["foreground_threshold"] = args.foreground_threshold
+    operating_point = calibrate(figures, args.foreground_threshold)
     bundle(weights, network, operating_point, out / BUNDLED_WEIGHTS.name)
     plot_losses(args.run / "losses.csv", out / "loss_curve.png")
     history = list(csv.DictReader(open(args.run / "validation.csv"))) if (args.run / "validation.csv").exists() else []

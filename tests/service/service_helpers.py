@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import socket
 import threading
 import time
 
@@ -11,6 +10,7 @@ import uvicorn
 from clients.encoding import b64, intrinsics_schema, jpeg_bytes, npy_bytes, png_bytes, rgbd_request  # noqa: F401
 from clients.schemas import GraspOptions
 from model.data.views import View
+from tools.serving import free_port  # noqa: F401  (the tests' import of it)
 
 
 def intrinsics_json(view: View) -> dict:
@@ -23,12 +23,6 @@ def rgbd_body(view: View, num_points: int = 2048, **extra) -> dict:
     body = request.model_dump(exclude_none=True)
     body.update(extra)
     return body
-
-
-def free_port() -> int:
-    with socket.socket() as probe:
-        probe.bind(("127.0.0.1", 0))
-        return probe.getsockname()[1]
 
 
 class ServerThread:
