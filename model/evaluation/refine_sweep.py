@@ -31,11 +31,14 @@ from model.pipeline.planner import GraspPlanner, OperatingPoint, PlannerOptions
 from model.pipeline.refine import RefineConfig
 
 # Every variant spelled out against the slide alone, so that a change of RefineConfig's defaults
-# leaves each name meaning what it meant; ``confidence_power`` is the planner's
-# instance_confidence_power (0 unless named: the variants before it ranked without it).
+# leaves each name meaning what it meant. The keys of PLANNER_KEYS are the planner's options, not
+# the fit's: ``confidence_power`` is its instance_confidence_power (0 unless named: the variants
+# before it ranked without it), ``nms_distance`` its pose-NMS radius (m), ``graspable_threshold``
+# its minimum graspable probability (the card's operating point unless named).
 SLIDE = {"turns_deg": (0.0,), "tilt_deg": 0.0, "quality_power": 0.0}
 SEARCH = {"turns_deg": (-12.0, -6.0, 0.0, 6.0, 12.0), "tilt_deg": 8.0}
 SMALL_SEARCH = {"turns_deg": (-6.0, 0.0, 6.0), "tilt_deg": 4.0, "prior": 0.005}
+SERVED = {"turns_deg": SEARCH["turns_deg"], "quality_power": 2.0, "confidence_power": 10.0}  # the planner's defaults since session 15
 SETTINGS: dict[str, dict | None] = {
     "off": None,
     "slide": {},
@@ -52,15 +55,30 @@ SETTINGS: dict[str, dict | None] = {
     "slide_wide_search_rank2": {"turns_deg": (-20.0, -12.0, -6.0, 0.0, 6.0, 12.0, 20.0), "tilt_deg": 12.0, "quality_power": 2.0},
     "slide_turns_rank2": {"turns_deg": SEARCH["turns_deg"], "quality_power": 2.0},  # RefineConfig's defaults since session 13
     "slide_search_rank2_no_prior": {**SEARCH, "prior": 0.0, "quality_power": 2.0},
+    **{f"confidence{power}": {**SERVED, "confidence_power": float(power)} for power in (3, 10, 30, 60, 100)},
+    # The served defaults with approach families toward the inward normal (RefineConfig.approach_families).
     **{
-        f"confidence{power}": {"turns_deg": SEARCH["turns_deg"], "quality_power": 2.0, "confidence_power": float(power)}
-        for power in (10, 30, 60, 100)
+        f"families_{name}": {**SERVED, "approach_families": blends}
+        for name, blends in (("normal", (0.0, 1.0)), ("halfway", (0.0, 0.5)), ("three", (0.0, 0.5, 1.0)))
     },
+    # The served defaults with a wider pose-NMS (the planner's is 1 cm; the benchmark's own, 3 cm).
+    **{f"nms{centimetres}cm": {**SERVED, "nms_distance": centimetres / 100} for centimetres in (2, 3, 4)},
+    # ... with a lower graspable threshold than the card's (more candidates for the fit to rank).
+    **{f"graspable{threshold}": {**SERVED, "graspable_threshold": threshold} for threshold in (0.3, 0.5, 0.6)},
+    "graspable0.5_nms3cm": {**SERVED, "graspable_threshold": 0.5, "nms_distance": 0.03},
+}
+PLANNER_KEYS = {
+    "confidence_power": "instance_confidence_power",
+    "nms_distance": "nms_distance",
+    "graspable_threshold": "graspable_threshold",
 }
 VARIANTS = {
-    name: (None, 0.0)
+    name: (None, {"instance_confidence_power": 0.0})
     if change is None
-    else (RefineConfig(**{**SLIDE, **{k: v for k, v in change.items() if k != "confidence_power"}}), change.get("confidence_power", 0.0))
+    else (
+        RefineConfig(**{**SLIDE, **{k: v for k, v in change.items() if k not in PLANNER_KEYS}}),
+        {"instance_confidence_power": 0.0, **{PLANNER_KEYS[k]: v for k, v in change.items() if k in PLANNER_KEYS}},
+    )
     for name, change in SETTINGS.items()
 }
 
@@ -88,11 +106,9 @@ def main(argv: list[str] | None = None) -> int:
     network, gripper = load_network(args.weights), args.gripper
     point = OperatingPoint.from_metadata(read_metadata(args.weights))
 
-    def method(config: RefineConfig | None, confidence_power: float):
+    def method(config: RefineConfig | None, planner_options: dict):
         planner = GraspPlanner(network, gripper, operating_point=point, refine_config=config or RefineConfig())
-        options = PlannerOptions(
-            max_grasps=100, refine=config is not None, instance_confidence_power=confidence_power, num_points=args.num_points
-        )
+        options = PlannerOptions(max_grasps=100, refine=config is not None, num_points=args.num_points, **planner_options)
         return lambda frame: planner.plan(frame.observation(), options).grasps
 
     methods = {name: method(*VARIANTS[name]) for name in args.variants.split(",")}

@@ -13,8 +13,12 @@ world. Two estimates:
 
 Either way the normal points to the camera's side (the camera has positive height). When no plane
 holds ``MIN_INLIER_SHARE`` of the points there is no dominant support: ``source`` is "none" and
-every height is 0. RANSAC is written here, vectorized over hypotheses, rather than taken from
-scikit-learn or Open3D: serving ships neither.
+every height is 0. The dominant plane need not be what the objects stand on (a shelf board that
+fills more of the view than the table under it): once the network has found the objects, the
+planner moves the plane down to the band beneath them (``support_beneath``) for the guard, the
+refinement and the response; the network's height input is the dominant plane's. RANSAC is
+written here, vectorized over hypotheses, rather than taken from scikit-learn or Open3D: serving
+ships neither.
 """
 
 from __future__ import annotations
@@ -28,6 +32,8 @@ MIN_INLIER_SHARE = 0.15
 FLOOR_GAP = 0.5  # metres: a large band this far above the densest one is a table over the floor
 RANSAC_HYPOTHESES = 256
 RANSAC_SAMPLE = 4000
+BENEATH_MIN_OBJECTS = 20  # found object points below which ``support_beneath`` keeps the plane as it is
+BENEATH_MIN_SHARE = 0.05  # a band beneath the objects holding this share of the points is their support
 HEIGHT_CLIP = (-0.5, 1.0)  # metres, the network's height feature is clipped to this
 
 
@@ -74,15 +80,26 @@ def ransac_sample(points: np.ndarray, rng: np.random.Generator, count: int = RAN
     return points if len(points) <= count else points[rng.choice(len(points), count, replace=False)]
 
 
+def height_bands(heights: np.ndarray, band: float) -> tuple[np.ndarray, np.ndarray]:
+    """Bin edges ``band`` apart over ``heights``, and the point count of each two-bin band starting
+    at an edge (a band may straddle two bins)."""
+    edges = np.arange(heights.min(), heights.max() + 2 * band, band)
+    counts, _ = np.histogram(heights, edges)
+    return edges, (counts[:-1] + counts[1:] if len(counts) > 1 else counts)
+
+
+def band_level(heights: np.ndarray, edges: np.ndarray, index: int) -> float:
+    """The median height of the points in the two-bin band starting at ``edges[index]``."""
+    return float(np.median(heights[(heights >= edges[index]) & (heights < edges[index + 2])]))
+
+
 def plane_from_up(points: np.ndarray, up: np.ndarray, band: float = SUPPORT_BAND) -> tuple[np.ndarray, float, float]:
     """Normal, offset and inlier share of the support along camera-frame ``up``: the densest height
     band below the camera, unless a band at least ``FLOOR_GAP`` higher holds half as many points:
     then the densest was the floor beyond a table, and the table (the lowest such band) is taken."""
     up = np.asarray(up, np.float64) / np.linalg.norm(up)
     heights = np.asarray(points, np.float64) @ up
-    edges = np.arange(heights.min(), heights.max() + 2 * band, band)
-    counts, _ = np.histogram(heights, edges)
-    paired = counts[:-1] + counts[1:] if len(counts) > 1 else counts  # a band may straddle two bins
+    edges, paired = height_bands(heights, band)
     levels = edges[: len(paired)] + band
     below_camera = levels < 0
     if not below_camera.any():
@@ -90,8 +107,7 @@ def plane_from_up(points: np.ndarray, up: np.ndarray, band: float = SUPPORT_BAND
     densest = int(np.argmax(np.where(below_camera, paired, -1)))
     above_floor = np.flatnonzero(below_camera & (levels >= levels[densest] + FLOOR_GAP) & (paired >= 0.5 * paired[densest]))
     best = int(above_floor.min()) if len(above_floor) else densest
-    inside = (heights >= edges[best]) & (heights < edges[best + 2])
-    level = float(np.median(heights[inside]))
+    level = band_level(heights, edges, best)
     share = float(np.mean(np.abs(heights - level) < band))
     return up, level, share
 
@@ -141,6 +157,30 @@ def estimate_support_plane(
     if share < min_share:
         return NO_SUPPORT
     return SupportPlane(normal, offset, source, share)
+
+
+def support_beneath(plane: SupportPlane, points: np.ndarray, objects: np.ndarray, band: float = SUPPORT_BAND) -> SupportPlane:
+    """``plane``, unless the ``objects`` points (a mask: what the network found) lie under it at
+    the median: then it is a board above what they stand on (a shelf over a table), and the support
+    is the highest band along the same normal beneath the objects' lowest points that holds
+    ``BENEATH_MIN_SHARE`` of ``points``; ``NO_SUPPORT`` when there is none."""
+    if not plane.found or int(np.sum(objects)) < BENEATH_MIN_OBJECTS:
+        return plane
+    heights = plane.heights(points).astype(np.float64)
+    if np.median(heights[objects]) >= -band:
+        return plane
+    lowest = float(np.percentile(heights[objects], 5))
+    beneath = heights[~objects & (heights < lowest + band)]
+    if len(beneath) == 0:
+        return NO_SUPPORT
+    edges, paired = height_bands(beneath, band)
+    large = np.flatnonzero(paired >= BENEATH_MIN_SHARE * len(points))
+    if len(large) == 0:
+        return NO_SUPPORT
+    highest = int(large.max())
+    level = band_level(beneath, edges, highest)
+    share = float(np.mean(np.abs(heights - level) < band))
+    return SupportPlane(plane.normal, plane.offset + level, plane.source, share)
 
 
 def camera_up(camera_pose: np.ndarray) -> np.ndarray:

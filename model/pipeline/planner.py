@@ -56,7 +56,7 @@ from model.geometry.pointcloud import (
     point_features,
     sample_indices,
 )
-from model.geometry.support import NO_SUPPORT, SupportPlane, estimate_support_plane, height_feature
+from model.geometry.support import NO_SUPPORT, SupportPlane, estimate_support_plane, height_feature, support_beneath
 from model.net.network import SSCLNet, fuse_for_inference
 from model.pipeline.clustering import mean_shift
 from model.pipeline.nms import pose_nms
@@ -477,6 +477,7 @@ class GraspPlanner:
             self.operating_point.graspable_threshold if options.graspable_threshold is None else options.graspable_threshold,
             self.operating_point.collision_threshold if options.collision_threshold is None else options.collision_threshold,
         )
+        support = support_beneath(support, cloud.points, output.foreground)  # a shelf above the objects is not their support
         off_support = ~support.on_support(cloud.points)
         selection, dropped = self._select(cloud, output, labels, options, thresholds, timings, off_support, normals)
         below = False

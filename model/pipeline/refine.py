@@ -25,6 +25,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 from scipy.spatial.transform import Rotation
 
+from model.geometry.frames import grasp_rotation, normalize
 from model.geometry.grasp import GraspSet
 from model.geometry.gripper import GripperGeometry
 
@@ -36,6 +37,11 @@ class RefineConfig:
     # times the poses (docs/lab/2026-12-16-ranked-by-the-fit.md).
     turns_deg: tuple[float, ...] = (-12.0, -6.0, 0.0, 6.0, 12.0)
     tilt_deg: float = 0.0  # e.g. 8: either way about the closing or the height axis (or none)
+    # Approach families searched, each a blend of the network's approach (0) toward the inward
+    # surface normal at the grasp point (1), the closing axis carried along: the antipodal
+    # baseline's approaches. Off: with them validation AP fell by about 1 on both worlds' views
+    # (docs/lab/2026-12-17-decoding-and-support.md); the network's approach ranks better once fitted.
+    approach_families: tuple[float, ...] = (0.0,)
     clearance: float = 0.012  # width = contact extent + this (6 mm a side)
     width_margin: float = 0.01  # the fit sees the points within the network's opening plus this a side
     contact_band: float = 0.003  # points this close to a jaw's extreme form its contact patch
@@ -70,6 +76,21 @@ def pose_offsets(config: RefineConfig) -> tuple[np.ndarray, np.ndarray]:
     return rotations, np.degrees(np.array([r.magnitude() for r in combined]))
 
 
+def family_rotations(rotations: np.ndarray, inward: np.ndarray, blends: tuple[float, ...]) -> tuple[np.ndarray, np.ndarray]:
+    """(G, F, 3, 3) base rotations, one per blend of each grasp's approach toward ``inward`` (G, 3)
+    with its closing axis made orthogonal to the new approach, and each one's approach change (G, F), deg."""
+    approach, closing = rotations[:, :, 0], rotations[:, :, 1]
+    blend = np.asarray(blends, np.float64)[None, :, None]
+    approaches = normalize((1 - blend) * approach[:, None] + blend * inward[:, None])  # (G, F, 3)
+    degenerate = np.linalg.norm(approaches, axis=-1) < 0.5  # an approach exactly against the normal: keep the network's
+    approaches = np.where(degenerate[..., None], approach[:, None], approaches)
+    closings = np.broadcast_to(closing[:, None], approaches.shape)
+    parallel = np.abs(np.sum(closings * approaches, axis=-1)) > 0.99  # the old closing along the new approach: the old height axis instead
+    closings = np.where(parallel[..., None], rotations[:, None, :, 2], closings)
+    degrees = np.degrees(np.arccos(np.clip(np.sum(approaches * approach[:, None], axis=-1), -1.0, 1.0)))
+    return grasp_rotation(approaches, closings), degrees
+
+
 def _masked_mean(values: np.ndarray, mask: np.ndarray) -> np.ndarray:
     """Mean of ``values`` (..., K, 3) over the points ``mask`` (..., K) selects."""
     count = mask.sum(axis=-1, keepdims=True)
@@ -91,6 +112,7 @@ def refine_grasps(
     tree = cKDTree(points, balanced_tree=False, compact_nodes=False)
     _, index = tree.query(grasps.translations, k=k, distance_upper_bound=reach, workers=-1)
     index = index.reshape(count, k)
+    nearest = index[:, 0]  # each grasp point's nearest observed point (len(points): none within reach)
     # Keep, per grasp, the points in a loose box around the gripper's widest volume (a few hundred):
     # every pose is then fitted to those only.
     found = index < len(points)
@@ -107,7 +129,16 @@ def refine_grasps(
     padded = padded_points.astype(np.float32)[index]  # (G, K, 3)
     padded_normals = np.vstack([normals, np.zeros((1, 3))]).astype(np.float32)[index]
     offsets, offset_deg = pose_offsets(config)
-    rotations = np.einsum("gij,pjk->gpik", grasps.rotations, offsets)  # (G, P, 3, 3), columns: approach, closing, height
+    if config.approach_families == (0.0,):
+        base, family_deg = grasps.rotations[:, None], np.zeros((count, 1))
+    else:
+        # The surface normal at each grasp point: its nearest observed point's, the camera ray where none.
+        has_neighbour = (nearest < len(points))[:, None]
+        surface = np.where(has_neighbour, normals[np.minimum(nearest, len(points) - 1)], -normalize(grasps.translations))
+        base, family_deg = family_rotations(grasps.rotations, -surface, config.approach_families)
+    # (G, F x P, 3, 3), columns: approach, closing, height; each pose's distance from the network's (an upper bound, deg)
+    rotations = np.einsum("gfij,pjk->gfpik", base, offsets).reshape(count, -1, 3, 3)
+    offset_deg = (family_deg[:, :, None] + offset_deg[None, None]).reshape(count, -1)
     relative = (padded - grasps.translations[:, None]).astype(np.float32)
     # Each pose's axes against the points, (G, P, 3, K): x, y and z come out contiguous along K.
     x, y, z = np.moveaxis(rotations.astype(np.float32).transpose(0, 1, 3, 2) @ relative.transpose(0, 2, 1)[:, None], 2, 0)
@@ -148,7 +179,7 @@ def refine_grasps(
     finger = (x > -gripper.base_depth) & (x < depth[..., None]) & (np.abs(centred) > half) & (np.abs(centred) < half + gripper.finger_width)
     palm = (x > -gripper.base_depth - gripper.finger_width) & (x < -gripper.base_depth) & (np.abs(centred) < half + gripper.finger_width)
     collides = np.any(tall & (finger | palm), axis=-1)
-    objective = np.where(occupied & ~collides, antipodal - config.prior * offset_deg[None], -np.inf)
+    objective = np.where(occupied & ~collides, antipodal - config.prior * offset_deg, -np.inf)
     best = np.argmax(objective, axis=1)
     rows = np.arange(count)
     chosen_ok = np.isfinite(objective[rows, best])

@@ -5,7 +5,7 @@ import pytest
 
 from model.geometry.frames import look_at
 from model.geometry.grasp import GraspSet
-from model.geometry.support import HEIGHT_CLIP, NO_SUPPORT, camera_up, estimate_support_plane, height_feature
+from model.geometry.support import HEIGHT_CLIP, NO_SUPPORT, camera_up, estimate_support_plane, height_feature, support_beneath
 from model.pipeline.planner import recheck
 
 RNG = np.random.default_rng(0)
@@ -113,3 +113,35 @@ def test_the_guard_drops_a_grasp_on_a_bare_plane_and_keeps_one_across_a_thin_box
     assert kept(low, everything) == [True, True], "without the guard's split the table fills the jaws"
     assert kept(low, off_support) == [False, True]
     assert not recheck(low, gripper, cloud, off_support, 0.2, 0, 5)[0].any()  # and the fingers in the table collide
+
+
+def test_a_shelf_board_above_the_objects_is_not_their_support(gripper):
+    # A z-up frame, the camera at its origin: a table 0.6 m below it with a thin box on it, and a shelf
+    # board 0.3 m above the table that fills more of the view. The dominant plane is the board.
+    table = grid([-0.3, -0.3, -0.601], [0.3, 0.3, -0.599], 8000)
+    board = grid([-0.4, -0.4, -0.301], [0.4, 0.4, -0.299], 12000)
+    box = grid([0.1 - 0.0075, -0.04, -0.6], [0.1 + 0.0075, 0.04, -0.5], 1500)
+    cloud = np.concatenate([table, board, box])
+    objects = np.arange(len(cloud)) >= len(table) + len(board)
+    for up in (np.array([0.0, 0.0, 1.0]), None):
+        dominant = estimate_support_plane(cloud, up)
+        assert dominant.offset == pytest.approx(-0.3, abs=0.005), "the premise: the board is the dominant plane"
+        support = support_beneath(dominant, cloud, objects)
+        assert support.offset == pytest.approx(-0.6, abs=0.005) and support.source == dominant.source
+        np.testing.assert_allclose(support.normal, dominant.normal)
+        assert 0.3 < support.inlier_share < 0.5  # the table's share of the points
+        grasp = _top_down_grasp([0.1, 0.0, -0.57])
+        assert recheck(grasp, gripper, cloud, ~dominant.on_support(cloud), 0.2, 0, 5)[1].tolist() == [False], "under the board: no object"
+        assert recheck(grasp, gripper, cloud, ~support.on_support(cloud), 0.2, 0, 5)[1].tolist() == [True]
+    assert support_beneath(dominant, cloud, np.zeros(len(cloud), bool)) is dominant, "nothing found: the plane as it was"
+    assert support_beneath(dominant, cloud[len(table) :], objects[len(table) :]) is NO_SUPPORT, "no band beneath the objects"
+
+
+def test_objects_on_the_dominant_plane_keep_it():
+    points = table_scene()
+    plane = estimate_support_plane(points, camera_up(CAMERA))
+    assert support_beneath(plane, points, np.arange(len(points)) >= 8000) is plane
+    thin = to_camera(np.concatenate([grid([-0.4, -0.4, -0.002], [0.4, 0.4, 0.002], 8000), grid([0.0, 0.0, 0.0], [0.1, 0.1, 0.006], 500)]))
+    flat = estimate_support_plane(thin, camera_up(CAMERA))
+    assert support_beneath(flat, thin, np.arange(len(thin)) >= 8000) is flat, "a flat object lies within the support's band, not under it"
+    assert support_beneath(NO_SUPPORT, points, np.ones(len(points), bool)) is NO_SUPPORT

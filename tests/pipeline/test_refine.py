@@ -111,3 +111,21 @@ def test_an_unrefined_grasp_ranks_last(gripper):
     result = refine_grasps(grasps, points, normals, gripper)
     assert result.refined.tolist() == [False, True]
     assert result.grasps.scores[0] == 0.0 < result.grasps.scores[1], "nothing observed between its jaws: no evidence of a grasp"
+
+
+def test_an_approach_family_turns_a_tilted_approach_onto_the_surface_normal(gripper):
+    # A 2 cm slab seen from above; the network's approach is tilted 30 degrees from the top face's
+    # inward normal (+z) about its height axis, so its jaws close 30 degrees off the slab's faces.
+    points, normals = box_surface([-0.01, -0.05, 0.49], [0.01, 0.05, 0.6])
+    tilt = np.radians(30.0)
+    approach, closing = np.array([np.sin(tilt), 0.0, np.cos(tilt)]), np.array([np.cos(tilt), 0.0, -np.sin(tilt)])
+    tilted = GraspSet(
+        np.array([[0.0, 0.0, 0.49]]), np.stack([approach, closing, np.cross(approach, closing)], axis=-1)[None], 0.06, 0.02, 0.02, 0.9, 1
+    )
+    families = refine_grasps(tilted, points, normals, gripper, RefineConfig(approach_families=(0.0, 1.0)))
+    assert families.refined.tolist() == [True]
+    assert np.degrees(np.arccos(families.grasps.rotations[0][:, 0] @ APPROACH)) < 3.0, "the approach is the inward normal"
+    assert abs(families.grasps.rotations[0][:, 1] @ CLOSING) > np.cos(np.radians(3.0)), "the jaws close across the slab"
+    assert families.quality[0] > 0.95
+    alone = refine_grasps(tilted, points, normals, gripper)  # the network's approach family only: turns about it
+    assert len(alone.grasps) == 0 or np.degrees(np.arccos(alone.grasps.rotations[0][:, 0] @ APPROACH)) == pytest.approx(30.0, abs=0.5)
