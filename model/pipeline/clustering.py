@@ -1,4 +1,5 @@
-"""Instance grouping: mean shift on the 16-D instance embeddings.
+"""Instance grouping: mean shift on the 16-D instance embeddings, optionally beside the points'
+coordinates (``instance_space``).
 
 scikit-learn's ``MeanShift`` (flat kernel) is the reference; at 10,000+ points it takes seconds.
 ``mean_shift`` follows the same algorithm on a random subsample, all seeds at once in torch:
@@ -14,6 +15,10 @@ from __future__ import annotations
 
 import numpy as np
 import torch
+
+# The served grouping, which the model card's ARI measures too (model.training.metrics).
+BANDWIDTH = 1.0
+SPATIAL_WEIGHT = 0.0  # per metre; 0: the embeddings alone
 
 
 @torch.no_grad()
@@ -58,3 +63,16 @@ def mean_shift(
         return np.zeros(count, dtype=np.int64), torch.nan_to_num(points).mean(0, keepdim=True).numpy()
     labels = torch.cdist(points, modes).argmin(1)
     return labels.numpy().astype(np.int64), modes.numpy()
+
+
+def instance_space(embeddings: np.ndarray, points: np.ndarray, spatial_weight: float) -> np.ndarray:
+    """The space that mean shift groups instances in: the embeddings (N, D), and where
+    ``spatial_weight`` > 0 the points' coordinates (N, 3, metres) times it beside them. Two objects
+    the embedding places close are then apart when they are apart in space (at weight 10, 10 cm
+    counts as one embedding unit); the embedding still separates touching objects."""
+    if not np.isfinite(spatial_weight) or spatial_weight < 0:
+        raise ValueError(f"spatial_weight must be finite and >= 0, got {spatial_weight}")
+    embeddings = np.asarray(embeddings, dtype=np.float32)
+    if spatial_weight == 0:
+        return embeddings
+    return np.hstack([embeddings, np.float32(spatial_weight) * np.asarray(points, dtype=np.float32)])

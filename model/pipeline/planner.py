@@ -58,7 +58,7 @@ from model.geometry.pointcloud import (
 )
 from model.geometry.support import NO_SUPPORT, SupportPlane, estimate_support_plane, height_feature, support_beneath
 from model.net.network import SSCLNet, fuse_for_inference
-from model.pipeline.clustering import mean_shift
+from model.pipeline.clustering import BANDWIDTH, SPATIAL_WEIGHT, instance_space, mean_shift
 from model.pipeline.nms import pose_nms
 from model.pipeline.observation import InvalidObservation, Observation, Workspace
 from model.pipeline.refine import RefineConfig, refine_grasps
@@ -113,7 +113,8 @@ class PlannerOptions:
     instance_confidence_power: float = 10.0
     nms_distance: float = 0.01
     nms_angle: float = float(np.radians(30.0))
-    bandwidth: float = 1.0
+    bandwidth: float = BANDWIDTH
+    spatial_weight: float = SPATIAL_WEIGHT  # the points' coordinates beside the embeddings in mean shift (clustering.instance_space)
     seed: int = 0
 
 
@@ -280,9 +281,10 @@ def run_network(
     ]
 
 
-def group_instances(output: NetworkOutput, bandwidth: float, seed: int = 0) -> np.ndarray:
-    """(N,) instance ids, 1..K by decreasing size, 0 for background. Without embeddings every
-    foreground point is one instance."""
+def group_instances(output: NetworkOutput, points: np.ndarray, bandwidth: float, spatial_weight: float = 0.0, seed: int = 0) -> np.ndarray:
+    """(N,) instance ids, 1..K by decreasing size, 0 for background, by mean shift on the
+    foreground's embeddings beside its ``points`` times ``spatial_weight`` (``instance_space``).
+    Without embeddings every foreground point is one instance."""
     labels = np.zeros(len(output.foreground), dtype=np.int64)
     foreground = np.flatnonzero(output.foreground)
     if len(foreground) == 0:
@@ -290,7 +292,7 @@ def group_instances(output: NetworkOutput, bandwidth: float, seed: int = 0) -> n
     if output.embedding is None:
         labels[foreground] = 1
         return labels
-    clusters, _ = mean_shift(output.embedding[foreground], bandwidth, seed=seed)
+    clusters, _ = mean_shift(instance_space(output.embedding[foreground], points[foreground], spatial_weight), bandwidth, seed=seed)
     sizes = np.bincount(clusters)
     rank = np.empty_like(sizes)
     rank[np.argsort(-sizes, kind="stable")] = np.arange(1, len(sizes) + 1)
@@ -471,7 +473,7 @@ class GraspPlanner:
         timings = dict(timings or {})
         started = time.perf_counter() if started is None else started
         clock = time.perf_counter()
-        labels = group_instances(output, options.bandwidth, options.seed)
+        labels = group_instances(output, cloud.points, options.bandwidth, options.spatial_weight, options.seed)
         timings["cluster"] = 1000 * (time.perf_counter() - clock)
         thresholds = OperatingPoint(
             self.operating_point.graspable_threshold if options.graspable_threshold is None else options.graspable_threshold,

@@ -93,15 +93,14 @@ def augment(arrays: dict[str, np.ndarray], config: AugmentConfig, rng: np.random
 def to_sample(arrays: dict[str, np.ndarray], normals: bool = False, height: bool = False, seed: int = 0) -> dict[str, torch.Tensor]:
     """Tensors for the network (``normals``: with normal features; ``height``: with the height above
     the support plane, estimated from the cloud by RANSAC as the planner does without a camera
-    pose) and the losses."""
+    pose, and ``off_support``: the points above that plane's band) and the losses."""
     features = point_features(arrays["points"], arrays["colors"], normals)
+    sample = {"xyz": torch.from_numpy(np.ascontiguousarray(arrays["points"], dtype=np.float32))}
     if height:
         support = estimate_support_plane(arrays["points"], rng=np.random.default_rng(seed))
         features = np.concatenate([features, height_feature(support.heights(arrays["points"]))], axis=1)
-    sample = {
-        "xyz": torch.from_numpy(np.ascontiguousarray(arrays["points"], dtype=np.float32)),
-        "features": torch.from_numpy(features),
-    }
+        sample["off_support"] = torch.from_numpy(~support.on_support(arrays["points"]) if support.found else np.zeros(len(features), bool))
+    sample["features"] = torch.from_numpy(features)
     for key in LABEL_KEYS:
         value = np.ascontiguousarray(arrays[key])
         sample[key] = torch.from_numpy(value.astype(np.int64) if key in ("semantic", "instance") else value)

@@ -70,6 +70,10 @@ class LossConfig:
     # decodes half of its rows on objects, so the plain mean teaches a prior of one object point in
     # two where a view holds one in ten or fewer, and the head calls background "object".
     semantic_per_point: bool = False
+    # The semantic loss's weight on background points off the support (``off_support``: bin walls,
+    # pedestals, large boxes, walls): the background whose edges look graspable and reach the best
+    # grasps on held-out worlds. 1: every point alike.
+    off_support_background_weight: float = 1.0
     segmentation: bool = True
     collision: bool = True
 
@@ -78,6 +82,8 @@ class LossConfig:
             raise ValueError(f"loss.rotation must be 'decomposed' or 'quaternion', got {self.rotation!r}")
         if self.labels not in ("multi", "single"):
             raise ValueError(f"loss.labels must be 'multi' or 'single', got {self.labels!r}")
+        if not math.isfinite(self.off_support_background_weight) or self.off_support_background_weight <= 0:
+            raise ValueError(f"loss.off_support_background_weight must be finite and > 0, got {self.off_support_background_weight}")
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -319,11 +325,11 @@ def sscl_loss(outputs: dict[str, torch.Tensor], batch: dict[str, torch.Tensor], 
 
     if config.segmentation:
         semantic = F.cross_entropy(outputs["semantic_logits"].reshape(-1, 2), batch["semantic"].reshape(-1).long(), reduction="none")
-        if config.semantic_per_point and "row_weights" in batch:
-            weights = batch["row_weights"].reshape(-1)
-            terms["sem"] = (semantic * weights).sum() / weights.sum()
-        else:
-            terms["sem"] = semantic.mean()
+        weights = batch["row_weights"].reshape(-1) if config.semantic_per_point and "row_weights" in batch else torch.ones_like(semantic)
+        if config.off_support_background_weight != 1.0 and "off_support" in batch:
+            structure = batch["off_support"].reshape(-1).bool() & (batch["semantic"].reshape(-1) == 0)
+            weights = torch.where(structure, weights * config.off_support_background_weight, weights)
+        terms["sem"] = (semantic * weights).sum() / weights.sum().clamp(min=1e-12)
         parts = [
             discriminative_loss(embedding, instance, config.delta_v, config.delta_d, config.alpha)
             for embedding, instance in zip(outputs["embedding"], batch["instance"])

@@ -18,7 +18,7 @@ import torch
 from sklearn.metrics import adjusted_rand_score, precision_recall_curve
 
 from model.geometry.pointcloud import NORMAL_FEATURES, estimate_normals
-from model.pipeline.clustering import mean_shift
+from model.pipeline.clustering import BANDWIDTH, SPATIAL_WEIGHT, instance_space, mean_shift
 
 TARGETS = {
     "graspable_precision_at_recall_0.5": ">= 0.6",
@@ -76,11 +76,20 @@ def nearest_candidate_errors(
     return np.take_along_axis(approach_error, nearest, 1)[:, 0], np.take_along_axis(closing_error, nearest, 1)[:, 0]
 
 
+def instance_rand_index(embedding: np.ndarray, points: np.ndarray, instance: np.ndarray, bandwidth: float, spatial_weight: float) -> float:
+    """Adjusted Rand index of mean shift's grouping of the object points (``instance`` > 0) against
+    their instance labels (one view)."""
+    objects = instance > 0
+    clusters, _ = mean_shift(instance_space(embedding[objects], points[objects], spatial_weight), bandwidth)
+    return float(adjusted_rand_score(instance[objects], clusters))
+
+
 class ValidationMetrics:
     """Accumulates per-view predictions; ``summary()`` gives the figures of the model card."""
 
-    def __init__(self, bandwidth: float = 1.0, baseline_width: float = 0.05):
+    def __init__(self, bandwidth: float = BANDWIDTH, baseline_width: float = 0.05, spatial_weight: float = SPATIAL_WEIGHT):
         self.bandwidth = bandwidth
+        self.spatial_weight = spatial_weight
         self.baseline_width = baseline_width
         self.errors: dict[str, list[np.ndarray]] = {}
         self.true_positive = self.false_positive = self.false_negative = 0
@@ -123,10 +132,8 @@ class ValidationMetrics:
             self.semantic_correct.append((out["semantic_logits"][:, 1] > out["semantic_logits"][:, 0]) == (labels["semantic"] > 0))
             self.object_probabilities.append(1.0 / (1.0 + np.exp(out["semantic_logits"][:, 0] - out["semantic_logits"][:, 1])))
             self.object_labels.append(labels["semantic"] > 0)
-            foreground = labels["instance"] > 0
-            if foreground.sum() > 1:
-                clusters, _ = mean_shift(out["embedding"][foreground], self.bandwidth)
-                self.rand_indices.append(float(adjusted_rand_score(labels["instance"][foreground], clusters)))
+            if (labels["instance"] > 0).sum() > 1:
+                self.rand_indices.append(instance_rand_index(out["embedding"], labels["xyz"], labels["instance"], self.bandwidth, self.spatial_weight))
 
     def _record(self, name: str, values: np.ndarray) -> None:
         self.errors.setdefault(name, []).append(values)

@@ -12,7 +12,7 @@ from model.geometry.camera import Intrinsics
 from model.geometry.frames import random_rotations
 from model.geometry.grasp import GraspSet
 from model.net.network import SSCLNet
-from model.pipeline.clustering import mean_shift
+from model.pipeline.clustering import instance_space, mean_shift
 from model.pipeline.nms import pose_nms, pose_nms_reference
 from model.pipeline.observation import InvalidObservation, Observation, Workspace
 from model.pipeline.planner import GraspPlanner, PlannerOptions, instance_confidence, top_k
@@ -82,6 +82,23 @@ def test_fast_mean_shift_agrees_with_scikit_learn_on_synthetic_clusters():
     assert adjusted_rand_score(reference, ours) >= 0.95
     assert adjusted_rand_score(truth, ours) >= 0.95
     assert len(modes) == 6
+
+
+def test_spatial_weight_separates_objects_the_embedding_confuses_and_keeps_touching_ones_apart():
+    """Two objects 30 cm apart share an embedding; a third touches the first with its own."""
+    rng = np.random.default_rng(2)
+    centres = np.array([[0.0, 0.0, 0.7], [0.3, 0.0, 0.7], [0.05, 0.0, 0.7]])
+    codes = np.array([[0.0] * 16, [0.0] * 16, [3.0] + [0.0] * 15])
+    truth = np.repeat([0, 1, 2], 400)
+    points = centres[truth] + rng.normal(0, 0.01, (1200, 3))
+    embeddings = codes[truth] + rng.normal(0, 0.15, (1200, 16))
+    alone, _ = mean_shift(instance_space(embeddings, points, 0.0), bandwidth=1.0)
+    beside, _ = mean_shift(instance_space(embeddings, points, 10.0), bandwidth=1.0)
+    assert len(np.unique(alone)) == 2 and adjusted_rand_score(truth, alone) < 0.7
+    assert adjusted_rand_score(truth, beside) >= 0.95
+    assert instance_space(embeddings, points, 10.0).shape == (1200, 19)
+    with pytest.raises(ValueError, match="spatial_weight"):
+        instance_space(embeddings, points, float("nan"))
 
 
 def test_points_in_gripper(gripper):

@@ -395,3 +395,19 @@ def test_semantic_loss_as_a_per_point_mean_weighs_each_row():
     assert sscl_loss(outputs, batch, LossConfig())["sem"].item() == pytest.approx(
         F.cross_entropy(outputs["semantic_logits"][0], batch["semantic"][0]).item(), rel=1e-6
     )
+
+
+def test_off_support_background_weight_scales_only_the_background_off_the_support():
+    outputs, batch = _fake_batch_and_outputs()
+    batch["semantic"][0, 10:40] = 0
+    semantic = batch["semantic"][0]
+    batch["off_support"] = torch.zeros(1, 50, dtype=torch.bool)
+    batch["off_support"][0, :25] = True  # objects and background both, half of the rows
+    per_row = F.cross_entropy(outputs["semantic_logits"][0], semantic, reduction="none")
+    weights = torch.where(batch["off_support"][0] & (semantic == 0), 4.0, 1.0)
+    terms = sscl_loss(outputs, batch, LossConfig(off_support_background_weight=4.0))
+    assert terms["sem"].item() == pytest.approx(((per_row * weights).sum() / weights.sum()).item(), rel=1e-6)
+    assert bool((batch["off_support"][0] & (semantic == 0)).any()) and bool((batch["off_support"][0] & (semantic > 0)).any())
+    assert terms["sem"].item() != pytest.approx(sscl_loss(outputs, batch, LossConfig())["sem"].item(), rel=1e-4)
+    with pytest.raises(ValueError, match="off_support_background_weight"):
+        LossConfig(off_support_background_weight=0.0)

@@ -104,7 +104,7 @@ def paper_way(planner: GraspPlanner, views: list[View], options: PlannerOptions)
         cloud, features = planner.prepare(observation, options, rng, planner.support(observation, options, rng))
         output = planner.forward([cloud], [features], options)[0]
         started = time.perf_counter()
-        labels = group_instances(output, options.bandwidth)
+        labels = group_instances(output, cloud.points, options.bandwidth, options.spatial_weight)
         candidates, _, _ = select_grasps(cloud, output, labels, planner.gripper, options, planner.operating_point)
         pose_nms(candidates, options.nms_distance, options.nms_angle)
         ours.append(1000 * (time.perf_counter() - started))
