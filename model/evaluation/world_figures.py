@@ -19,11 +19,13 @@ with no object between the jaws that it removes and of grasps on objects (thin o
 from __future__ import annotations
 
 import argparse
+import json
 import logging
 from pathlib import Path
 
 import numpy as np
 
+from model.data.generate import manifest_path
 from model.data.views import View, load_view
 from model.evaluation.ap.benchmark import ViewSet, prediction_path, select_views
 from model.evaluation.peers import Frame
@@ -87,7 +89,9 @@ def measure(
             points = object_points(view)
             for method in pending:
                 grasps = GraspSet.from_graspnet_array(np.load(prediction_path(out, method, views.split, path), allow_pickle=False))
-                background = background_as_object(planner, view, no_color=method == "sscl_no_color") if method in SEGMENTING else float("nan")
+                background = (
+                    background_as_object(planner, view, no_color=method == "sscl_no_color") if method in SEGMENTING else float("nan")
+                )
                 table.append(
                     method=method,
                     split=views.split,
@@ -131,6 +135,46 @@ def guard_sweep(planner: GraspPlanner, paths: list[Path], thresholds: list[int],
     return rows
 
 
+def by_scene_parts(out: Path, view_sets: list[ViewSet], method: str, gripper: GripperGeometry, top_k: int = TOP_K) -> list[dict]:
+    """Where ``method``'s saved best ``top_k`` grasps hold no object, per kind of scene (the parts of
+    its world in the scene manifest, the support's own left out): the share on an object, and the
+    heights above the support (world z; z = 0 is the table top or bin floor) of those that are not."""
+    groups: dict[str, dict] = {}
+    for views in view_sets:
+        for path in views.paths:
+            saved = prediction_path(out, method, views.split, path)
+            if not saved.exists():
+                continue
+            view = load_view(path)
+            grasps = GraspSet.from_graspnet_array(np.load(saved, allow_pickle=False))
+            if len(grasps) == 0:
+                continue
+            best = grasps[np.argsort(-grasps.scores, kind="stable")[:top_k]]
+            _, inside = points_in_gripper(best, gripper, object_points(view))
+            world = json.loads(manifest_path(path.parent, int(view.scene_index)).read_text()).get("world", {})
+            parts = sorted({part for part in world.get("parts", []) if part not in ("table", "floor", "bin_floor")})
+            group = groups.setdefault(f"{world.get('kind', 'classic')}: {', '.join(parts) or 'nothing else'}", {"on": [], "heights": []})
+            group["on"].append(float(np.mean(inside > 0)))
+            rotation, origin = view.camera_pose[:3, :3], view.camera_pose[:3, 3]
+            group["heights"].append(best.translations[inside == 0] @ rotation[2] + origin[2])
+    rows = []
+    for name, group in sorted(groups.items()):
+        heights = np.concatenate(group["heights"])
+        low, median, high = np.percentile(heights, [10, 50, 90]) if len(heights) else (np.nan,) * 3
+        rows.append(
+            {
+                "scene": name,
+                "views": len(group["on"]),
+                "on_object": float(np.mean(group["on"])),
+                "off_object": len(heights),
+                "height_p10": low,
+                "height_median": median,
+                "height_p90": high,
+            }
+        )
+    return rows
+
+
 def summary(rows: list[dict]) -> list[str]:
     """Markdown lines: per method and split, the mean of each figure over views (NaN views left out)."""
     lines = ["| method | split | views | best 50 on an object | background labelled object |", "|---|---|---|---|---|"]
@@ -158,6 +202,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--background-only", action="store_true", help="only the share of background labelled object, for --weights (no predictions needed)"
     )
+    parser.add_argument(
+        "--by-scene-parts", metavar="METHOD", help="where METHOD's saved best 50 hold no object, per kind of scene (its manifest's parts)"
+    )
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(message)s")
     view_sets = [select_views(args.data / s, s, args.scenes, args.views_per_scene) for s in args.splits.split(",") if s]
@@ -178,6 +225,17 @@ def main(argv: list[str] | None = None) -> int:
             print(
                 f"| {row['min_points']} | {row['grasps']} | {row['off_object']} | {100 * row['off_object_removed']:.1f} % "
                 f"| {100 * row['on_object_kept']:.1f} % | {100 * row['narrow_on_object_kept']:.1f} % |"
+            )
+        return 0
+    if args.by_scene_parts:
+        print(
+            f"| scene ({args.by_scene_parts}) | views | best 50 on an object | grasps on no object | their height p10 / median / p90 (m) |"
+        )
+        print("|---|---|---|---|---|")
+        for row in by_scene_parts(args.out, view_sets, args.by_scene_parts, args.gripper):
+            print(
+                f"| {row['scene']} | {row['views']} | {100 * row['on_object']:.1f} % | {row['off_object']} "
+                f"| {row['height_p10']:.2f} / {row['height_median']:.2f} / {row['height_p90']:.2f} |"
             )
         return 0
     rows = measure(args.out, view_sets, [m for m in args.methods.split(",") if m], args.gripper, args.weights)

@@ -36,3 +36,30 @@ def test_figures_of_a_sample_view(view, weights, gripper):
     ]
     table = "\n".join(summary(rows))
     assert "| geometric | seen | 1 | 100.0 % | - |" in table and "| sscl | seen | 1 | 50.0 % |" in table
+
+
+def test_grasps_on_no_object_by_kind_of_scene(tmp_path, sample_paths, view, gripper):
+    """One sample view as a bin scene with a pedestal: of its two saved grasps the one on an object
+    counts, the other's height is its centre's world z."""
+    import json
+    import shutil
+
+    from model.evaluation.ap.benchmark import prediction_path, select_views
+    from model.evaluation.world_figures import by_scene_parts
+
+    views = tmp_path / "wild"
+    views.mkdir()
+    path = views / sample_paths[0].name
+    shutil.copy(sample_paths[0], path)
+    world = {"name": "wild", "kind": "bin", "parts": ["table", "floor", "bin_floor", "bin_wall", "pedestal"]}
+    (views / f"scene_{int(view.scene_index):06d}.json").write_text(json.dumps({"world": world}))
+    on_object = object_points(view).mean(axis=0)
+    away = on_object + [0.0, 0.5, 0.0]  # half a metre beside the objects, nothing between the jaws
+    saved = prediction_path(tmp_path / "out", "m", "wild", path)
+    saved.parent.mkdir(parents=True)
+    np.save(saved, _grasps([on_object, away], [0.9, 0.8]).to_graspnet_array())
+    [row] = by_scene_parts(tmp_path / "out", [select_views(views, "wild", 1, 1)], "m", gripper)
+    assert row["scene"] == "bin: bin_wall, pedestal" and row["views"] == 1 and row["off_object"] == 1
+    assert row["on_object"] == 0.5
+    expected = (view.camera_pose @ np.append(away, 1.0))[2]
+    assert abs(row["height_median"] - expected) < 1e-6
