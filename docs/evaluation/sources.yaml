@@ -342,6 +342,19 @@
   files: [docs/evaluation/bench/pipeline.json]
   command: python -m tools.bench.pipeline --http --reference --runs 3 --out docs/evaluation/bench/pipeline.json
   commit: 575e400
+- kind: bench
+  title: Speed on another machine (session 19)
+  about: >-
+    The same benchmark on session 19's machine (AMD EPYC, Zen 2, AVX2 without AVX-512, where the run
+    above was on an Intel Xeon with AVX-512), the same weights, frames and protocol, with
+    training and data generation stopped (SIGSTOP) for the run, and the pipeline without the
+    refinement interleaved on the same frames (`total, unrefined`, `wall, unrefined`): the
+    refinement adds 13.2 ms to the 640 x 480 median total and 1.6 ms to the 1280 x 720 one (issue
+    #24 allows 40; its own stage median is 22 and 28 ms, the rest is the two runs' noise). A first quiet run on the same machine an hour earlier read 454 against 517 ms
+    for the 1280 x 720 wall: read these figures as ratios within one run.
+  files: [docs/evaluation/bench/pipeline_s19.json]
+  command: python -m tools.bench.pipeline --http --reference --unrefined --runs 3 --out docs/evaluation/bench/pipeline_s19.json
+  commit: 4afcfc0
 - kind: service
   title: The service's worst cases and its container
   about: >-
