@@ -27,6 +27,7 @@ import numpy as np
 
 from model.data.generate import manifest_path
 from model.data.views import View, load_view
+from model.data.world import BELOW_SUPPORT
 from model.evaluation.ap.benchmark import ViewSet, prediction_path, select_views
 from model.evaluation.peers import Frame
 from model.evaluation.peers.sscl import calibrated_planner
@@ -49,11 +50,16 @@ def object_points(view: View) -> np.ndarray:
     return observation.points[view.instance_image.reshape(-1)[observation.pixels] > 0]
 
 
+def best_grasps(grasps: GraspSet, top_k: int = TOP_K) -> GraspSet:
+    """The ``top_k`` grasps of highest score, best first."""
+    return grasps[np.argsort(-grasps.scores, kind="stable")[:top_k]]
+
+
 def on_object_share(grasps: GraspSet, points: np.ndarray, gripper: GripperGeometry, top_k: int = TOP_K) -> float:
     """Share of the ``top_k`` best grasps with at least one of ``points`` in their closing region."""
     if len(grasps) == 0:
         return float("nan")
-    best = grasps[np.argsort(-grasps.scores, kind="stable")[:top_k]]
+    best = best_grasps(grasps, top_k)
     if len(points) == 0:
         return 0.0
     _, inside = points_in_gripper(best, gripper, points)
@@ -149,10 +155,10 @@ def by_scene_parts(out: Path, view_sets: list[ViewSet], method: str, gripper: Gr
             grasps = GraspSet.from_graspnet_array(np.load(saved, allow_pickle=False))
             if len(grasps) == 0:
                 continue
-            best = grasps[np.argsort(-grasps.scores, kind="stable")[:top_k]]
+            best = best_grasps(grasps, top_k)
             _, inside = points_in_gripper(best, gripper, object_points(view))
             world = json.loads(manifest_path(path.parent, int(view.scene_index)).read_text()).get("world", {})
-            parts = sorted({part for part in world.get("parts", []) if part not in ("table", "floor", "bin_floor")})
+            parts = sorted({part for part in world.get("parts", []) if part not in BELOW_SUPPORT})
             group = groups.setdefault(f"{world.get('kind', 'classic')}: {', '.join(parts) or 'nothing else'}", {"on": [], "heights": []})
             group["on"].append(float(np.mean(inside > 0)))
             rotation, origin = view.camera_pose[:3, :3], view.camera_pose[:3, 3]

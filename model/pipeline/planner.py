@@ -281,7 +281,9 @@ def run_network(
     ]
 
 
-def group_instances(output: NetworkOutput, points: np.ndarray, bandwidth: float, spatial_weight: float = 0.0, seed: int = 0) -> np.ndarray:
+def group_instances(
+    output: NetworkOutput, points: np.ndarray, bandwidth: float = BANDWIDTH, spatial_weight: float = SPATIAL_WEIGHT, seed: int = 0
+) -> np.ndarray:
     """(N,) instance ids, 1..K by decreasing size, 0 for background, by mean shift on the
     foreground's embeddings beside its ``points`` times ``spatial_weight`` (``instance_space``).
     Without embeddings every foreground point is one instance."""

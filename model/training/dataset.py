@@ -99,7 +99,7 @@ def to_sample(arrays: dict[str, np.ndarray], normals: bool = False, height: bool
     if height:
         support = estimate_support_plane(arrays["points"], rng=np.random.default_rng(seed))
         features = np.concatenate([features, height_feature(support.heights(arrays["points"]))], axis=1)
-        sample["off_support"] = torch.from_numpy(~support.on_support(arrays["points"]) if support.found else np.zeros(len(features), bool))
+        sample["off_support"] = torch.from_numpy(support.found & ~support.on_support(arrays["points"]))
     sample["features"] = torch.from_numpy(features)
     for key in LABEL_KEYS:
         value = np.ascontiguousarray(arrays[key])
