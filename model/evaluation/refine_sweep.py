@@ -34,7 +34,8 @@ from model.pipeline.refine import RefineConfig
 # leaves each name meaning what it meant. The keys of PLANNER_KEYS are the planner's options, not
 # the fit's: ``confidence_power`` is its instance_confidence_power (0 unless named: the variants
 # before it ranked without it), ``nms_distance`` its pose-NMS radius (m), ``graspable_threshold``
-# its minimum graspable probability (the card's operating point unless named), ``bandwidth`` and
+# its minimum graspable probability (the card's operating point unless named), ``foreground_threshold``
+# its object-probability threshold (likewise), ``bandwidth`` and
 # ``spatial_weight`` its instance grouping's (PlannerOptions).
 SLIDE = {"turns_deg": (0.0,), "tilt_deg": 0.0, "quality_power": 0.0}
 SEARCH = {"turns_deg": (-12.0, -6.0, 0.0, 6.0, 12.0), "tilt_deg": 8.0}
@@ -67,6 +68,9 @@ SETTINGS: dict[str, dict | None] = {
     # ... with a lower graspable threshold than the card's (more candidates for the fit to rank).
     **{f"graspable{threshold}": {**SERVED, "graspable_threshold": threshold} for threshold in (0.3, 0.5, 0.6)},
     "graspable0.5_nms3cm": {**SERVED, "graspable_threshold": 0.5, "nms_distance": 0.03},
+    # ... at another foreground (object-probability) threshold than the one the weights store: the
+    # threshold protocol of a new run, every candidate threshold in one pass over the views.
+    **{f"foreground{threshold}": {**SERVED, "foreground_threshold": threshold} for threshold in (0.2, 0.3, 0.5, 0.7, 0.9)},
     # ... with instances grouped at another mean-shift bandwidth, beside the points' coordinates
     # times a spatial weight (per metre; clustering.instance_space).
     **{
@@ -80,6 +84,7 @@ PLANNER_KEYS = {
     "graspable_threshold": "graspable_threshold",
     "bandwidth": "bandwidth",
     "spatial_weight": "spatial_weight",
+    "foreground_threshold": "foreground_threshold",
 }
 VARIANTS = {
     name: (None, {"instance_confidence_power": 0.0})
