@@ -10,6 +10,7 @@ Two measurements, each with the largest difference from the eager outputs:
 """
 
 import argparse
+import copy
 import statistics
 import time
 
@@ -36,10 +37,10 @@ def median_ms(function, runs: int) -> float:
     return 1000 * statistics.median(times)
 
 
-def compiled_copy(weights: str, kinds: tuple[type, ...], encoder: bool):
-    """The served network with each module of ``kinds`` (outermost only), and its encoder when
+def compiled_copy(eager: torch.nn.Module, kinds: tuple[type, ...], encoder: bool):
+    """A copy of ``eager`` with each module of ``kinds`` (outermost only), and its encoder when
     ``encoder``, compiled for dynamic shapes: each module instance is its own compiled graph."""
-    network = GraspPlanner(load_network(weights), load_gripper()).network
+    network = copy.deepcopy(eager)
     done: list[str] = []
     for name, module in network.named_modules():
         if isinstance(module, kinds) and not any(name.startswith(outer + ".") for outer in done):
@@ -93,9 +94,10 @@ def main() -> None:
         def planner_forward(network):
             return [run_network(network, [c], [f], torch.device("cpu"), threshold)[0] for c, f in prepared]
 
+        eager_outputs = planner_forward(eager)
         trials = {"every shared MLP": ((PointMLP,), False), "the encoder, each decoder and head whole": ((Decoder, PointMLP), True)}
         for label, (kinds, encoder) in trials.items():
-            network = compiled_copy(args.weights, kinds, encoder)
+            network = compiled_copy(eager, kinds, encoder)
             started = time.perf_counter()
             compiled_outputs = planner_forward(network)  # each view once: the compilations
             compile_s = time.perf_counter() - started
@@ -108,7 +110,7 @@ def main() -> None:
             print(
                 f"planner forward, {label} compiled: eager {statistics.median(times['eager']):.0f} ms, "
                 f"compiled {statistics.median(times['compiled']):.0f} ms per view over {len(prepared)} views "
-                f"(first pass {compile_s:.0f} s, max |difference| {largest_difference(planner_forward(eager), compiled_outputs):.2e})"
+                f"(first pass {compile_s:.0f} s, max |difference| {largest_difference(eager_outputs, compiled_outputs):.2e})"
             )
 
 
