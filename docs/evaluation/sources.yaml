@@ -120,6 +120,11 @@
       command: "python -m model.evaluation --out results/s21_wild_A --data data --splits wild --scenes 30 --views-per-scene 2 --methods sscl,sscl_no_guard --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0 --weights runs/more_scenes_1200/fg0.7/sscl.safetensors (model/weights/candidates/more_scenes_1200 recalibrated at 0.7)"
       commit: d7d7c17
     - method: sscl
+      label: "more_scenes_1200's seed replicate (seed 1, the only change; threshold 0.7 as that run's; not bundled): the run-to-run difference"
+      scores: docs/evaluation/issue23/s21_wild_seed1/scores_graspnet.csv
+      command: "python -m model.evaluation --out results/s21_wild_seed1 --data data --splits wild --scenes 30 --views-per-scene 2 --methods sscl --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0 --weights runs/more_scenes_seed1_1200/card/sscl.safetensors"
+      commit: c3b69a7
+    - method: sscl
       label: "candidate more_scenes_lr1e4_1200 (the same at peak lr 1e-4; threshold 0.9; not bundled: wild AP fell)"
       scores: docs/evaluation/issue23/s21_wild_B/scores_graspnet.csv
       command: "python -m model.evaluation --out results/s21_wild_B --data data --splits wild --scenes 30 --views-per-scene 2 --methods sscl,sscl_no_guard --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0 --weights runs/more_scenes_lr1e4_1200/card/sscl.safetensors"
