@@ -16,6 +16,16 @@
   splits: [seen, similar, novel]
   rows:
     - method: sscl
+      label: "bundled since session 17 (threshold 0.9), session 21's views (regenerated from their seeds)"
+      scores: docs/evaluation/issue23/s21_classic_bundled/scores_graspnet.csv
+      command: "python -m model.evaluation --out results/s21_ssn2_bundled --data data --splits seen,similar,novel --scenes 30 --views-per-scene 2 --methods sscl --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0"
+      commit: 3dbfd41
+    - method: sscl
+      label: "candidate midpoint (session 21: halfway between the bundled weights and more_scenes_1200, threshold 0.9; not bundled: wild AP not above the bundled), the same views"
+      scores: docs/evaluation/issue23/s21_classic_mid/scores_graspnet.csv
+      command: "python -m model.evaluation --out results/s21_ssn2_mid --data data --splits seen,similar,novel --scenes 30 --views-per-scene 2 --methods sscl --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0 --weights runs/mid_A05/sscl.safetensors"
+      commit: 3dbfd41
+    - method: sscl
       label: "sscl, the weights bundled since session 17 (session 16's run continued 1,800 steps; foreground threshold 0.9, chosen by validation AP), refined, confidence ^ 10, the same views"
       scores: docs/evaluation/issue23/s17_bundled/scores_graspnet.csv
       command: "python -m model.evaluation --out results/s17_fg09_classic --data data --splits seen,similar --scenes 30 --views-per-scene 2 --methods sscl --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0 --weights runs/s16_fg/candidate_fg0.9.safetensors; novel: python -m model.evaluation --out results/s16_fg09 --data data --splits novel (the same options and weights; at f85ff3c). Those weights are the bundled file's tensors and operating point bit for bit"
