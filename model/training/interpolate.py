@@ -55,8 +55,8 @@ def interpolate_weights(start: Path, end: Path, alpha: float, out: Path) -> None
             if start_config.get(key) != end_metadata["network_config"].get(key)
         )
         raise IncompatibleWeights(f"network_config differs in {differing}")
-    network = load_network(end)
-    network.load_state_dict(interpolate_states(load_file(str(start)), load_file(str(end)), alpha))
+    network = load_network(end)  # the end's tensors, read once: they are the interpolation's end state
+    network.load_state_dict(interpolate_states(load_file(str(start)), network.state_dict(), alpha))
     metadata = {key: value for key, value in end_metadata.items() if key != "network_config"}
     metadata["interpolation"] = {"start": str(start), "end": str(end), "alpha": alpha}
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -75,7 +75,7 @@ def main(argv: list[str] | None = None) -> int:
             parser.error(f"--{name}: {getattr(args, name)} is not a file")
     try:
         interpolate_weights(args.start, args.end, args.alpha, args.out)
-    except (IncompatibleWeights, ValueError) as error:
+    except ValueError as error:  # IncompatibleWeights too
         parser.error(str(error))
     print(f"wrote {args.out} ({args.alpha:g} of the way from {args.start} to {args.end})")
     return 0
