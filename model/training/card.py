@@ -1,9 +1,10 @@
 """Bundle a training run: copy its weights into the package and write the model card.
 
     python -m model.training.card --run runs/cpu [--val data/seen --val-views 80] [--out model/weights/candidates/NAME]
+    python -m model.training.card --weights runs/mid/sscl.safetensors --val data/val_varied --val-views 44
 
 Writes ``model/weights/sscl.safetensors`` (with the operating point calibrated here in its
-metadata), ``model/weights/loss_curve.png`` and ``model/weights/MODEL_CARD.md``: figures measured
+metadata), ``model/weights/loss_curve.png`` (``--run`` only) and ``model/weights/MODEL_CARD.md``: figures measured
 by this command on held-out views at 20,000 and 4,096 points into ``validation.json`` (its table
 is on docs/RESULTS.md, not restated in the card). ``model/weights/CARD_NOTES.md`` (hand-written) is
 appended.
@@ -28,6 +29,7 @@ from model.data.views import view_paths  # noqa: E402
 from model.geometry.gripper import gripper_from_metadata  # noqa: E402
 from model.net.checkpoint import BUNDLED_WEIGHTS, load_network, read_metadata, save_weights  # noqa: E402
 from model.net.network import SSCLNet, parameter_count  # noqa: E402
+from model.storage import atomic_save_json, atomic_write_bytes  # noqa: E402
 from model.training.dataset import ViewDataset  # noqa: E402
 from model.training.metrics import validation_table  # noqa: E402
 from model.training.train import validate  # noqa: E402
@@ -131,10 +133,42 @@ def recalibrate(weights: Path, val: Path, val_views: int, foreground_threshold: 
     return 0
 
 
+def made_by_lines(args: argparse.Namespace, metadata: dict, card_flags: str) -> list[str]:
+    """The card's lines on how the weights were made: a training run's command and length, or the
+    interpolation recorded in a weights file's metadata (the end's training recipe above it)."""
+    card_command = f"python -m model.training.card {card_flags}"
+    config = metadata.get("train_config", {})
+    if args.run is not None:
+        return [
+            f"- Command: `{args.train_command}`, then `{card_command}`"
+            + (f" (started from `{config['init_weights']}` as it was then)" if config.get("init_weights") else "")
+            + ".",
+            f"- Steps {metadata.get('steps')} of {metadata.get('planned_steps')} planned, "
+            f"wall time {metadata.get('wall_seconds', 0) / 60:.0f} min on 2 CPU cores.",
+        ]
+    mix = metadata.get("interpolation")
+    if mix is None:
+        return [f"- Command: `{card_command}` (the weights file's origin is not recorded in its metadata)."]
+    return [
+        f"- Made without training: {mix['alpha']:g} of the way from `{mix['start']}` (as it was then) to `{mix['end']}` "
+        f"(that run's recipe above: {metadata.get('steps')} steps from `{config.get('init_weights')}`, "
+        f"{metadata.get('wall_seconds', 0) / 60:.0f} min on 2 CPU cores), every tensor on the straight line between them.",
+        f"- Command: `python -m model.training.interpolate --start {mix['start']} --end {mix['end']} --alpha {mix['alpha']:g} "
+        f"--out {args.weights}`, then `{card_command}`.",
+    ]
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m model.training.card", description=__doc__.splitlines()[0])
-    parser.add_argument("--run", type=Path, help="the training run to bundle (its weights, losses and validation history)")
-    parser.add_argument(
+    source = parser.add_mutually_exclusive_group()
+    source.add_argument("--run", type=Path, help="the training run to bundle (its weights, losses and validation history)")
+    source.add_argument(
+        "--weights",
+        type=Path,
+        help="instead: bundle a weights file made without a run of its own (python -m model.training.interpolate's); "
+        "its card says how it was made, from its metadata",
+    )
+    source.add_argument(
         "--recalibrate", type=Path, metavar="WEIGHTS", help="instead: measure committed weights again and store their operating point"
     )
     parser.add_argument("--val", type=Path, default=Path("data/seen"))
@@ -180,11 +214,13 @@ def main(argv: list[str] | None = None) -> int:
     torch.set_num_threads(2)
     if args.recalibrate is not None:
         return recalibrate(args.recalibrate, args.val, args.val_views, args.foreground_threshold)
-    if args.run is None:
-        parser.error("--run (or --recalibrate WEIGHTS) is required")
+    if args.run is None and args.weights is None:
+        parser.error("one of --run, --weights or --recalibrate is required")
+    weights = args.run / "weights.safetensors" if args.run is not None else args.weights
+    if not weights.is_file():
+        parser.error(f"{'--run' if args.run is not None else '--weights'}: {weights} is not a file")
     out = args.out
     out.mkdir(parents=True, exist_ok=True)
-    weights = args.run / "weights.safetensors"
     metadata = read_metadata(weights)
     # (network field, command-line flag, value given): one list for the network and the card's command
     given = [
@@ -203,9 +239,21 @@ def main(argv: list[str] | None = None) -> int:
     figures = measure(network, paths, baseline_width)
     operating_point = calibrate(figures, args.foreground_threshold)
     bundle(weights, network, operating_point, out / BUNDLED_WEIGHTS.name)
-    plot_losses(args.run / "losses.csv", out / "loss_curve.png")
-    history = list(csv.DictReader(open(args.run / "validation.csv"))) if (args.run / "validation.csv").exists() else []
+    if args.run is not None:
+        plot_losses(args.run / "losses.csv", out / "loss_curve.png")
+    else:  # no losses of its own: a curve left from the weights bundled before would describe others
+        (out / "loss_curve.png").unlink(missing_ok=True)
+    history = (
+        list(csv.DictReader(open(args.run / "validation.csv"))) if args.run is not None and (args.run / "validation.csv").exists() else []
+    )
     config = metadata.get("train_config", {})
+    card_flags = (
+        (f"--run {args.run}" if args.run is not None else f"--weights {args.weights}")
+        + f" --val {args.val} --val-views {args.val_views}"
+        + ("" if out == BUNDLED_WEIGHTS.parent else f" --out {out}")
+        + "".join(f" {flag}" if value is True else f" {flag} {value:g}" for _, flag, value in given)
+        + ("" if args.foreground_threshold is None else f" --foreground-threshold {args.foreground_threshold:g}")
+    )
     lines = [
         "# Model card: SSCL (sscl-grasp bundled weights)"
         if out == BUNDLED_WEIGHTS.parent
@@ -216,15 +264,7 @@ def main(argv: list[str] | None = None) -> int:
         f"- Recipe (docs/TRAINING.md): {config.get('num_points')} points per view, batch {config.get('batch_size')}, "
         f"decoding {config.get('decode_points') or 'every'} points per view, labels `{config.get('loss', {}).get('labels', 'multi')}`, "
         f"Adam lr {config.get('lr')} (warm-up {config.get('warmup_steps')} steps, flat, cosine from {config.get('decay_start')} of the plan to {config.get('min_lr')}).",
-        f"- Command: `{args.train_command}`, then `python -m model.training.card --run {args.run} --val {args.val} --val-views {args.val_views}"
-        + ("" if out == BUNDLED_WEIGHTS.parent else f" --out {out}")
-        + "".join(f" {flag}" if value is True else f" {flag} {value:g}" for _, flag, value in given)
-        + ("" if args.foreground_threshold is None else f" --foreground-threshold {args.foreground_threshold:g}")
-        + "`"
-        + (f" (started from `{config['init_weights']}` as it was then)" if config.get("init_weights") else "")
-        + ".",
-        f"- Steps {metadata.get('steps')} of {metadata.get('planned_steps')} planned, "
-        f"wall time {metadata.get('wall_seconds', 0) / 60:.0f} min on 2 CPU cores.",
+        *made_by_lines(args, metadata, card_flags),
         operating_point_line(operating_point, foreground_chosen_by_ap=args.foreground_threshold is not None),
         "",
         f"## Validation: {len(paths)} held-out views of `{args.val}`",
@@ -247,12 +287,12 @@ def main(argv: list[str] | None = None) -> int:
                 f"| {row['step']} | {float(row['graspable_precision_at_recall_0.5']):.3f} | {float(row.get('approach_error_nearest_median_deg', 'nan')):.1f} | "
                 f"{float(row.get('closing_error_nearest_median_deg', 'nan')):.1f} | {float(row['collision_accuracy']):.3f} | {float(row['instance_ari']):.3f} |"
             )
-    lines += ["", "![loss curve](loss_curve.png)", ""]
+    lines += ["", "![loss curve](loss_curve.png)", ""] if args.run is not None else [""]
     notes = out / "CARD_NOTES.md"
     if notes.exists():
         lines += [notes.read_text()]
-    (out / "MODEL_CARD.md").write_text("\n".join(lines))
-    (out / "validation.json").write_text(json.dumps({str(k): v for k, v in figures.items()}, indent=1))
+    atomic_write_bytes(out / "MODEL_CARD.md", "\n".join(lines).encode())
+    atomic_save_json(out / "validation.json", {str(k): v for k, v in figures.items()})
     print("\n".join(validation_table(figures)))
     return 0
 

@@ -48,3 +48,33 @@ def test_a_foreground_threshold_outside_zero_one_is_refused_by_name(tmp_path, ca
     else:
         raise AssertionError("a threshold of 1.5 was accepted")
     assert "--foreground-threshold must lie in (0, 1), got 1.5" in capsys.readouterr().err
+
+
+def test_an_interpolated_weights_file_is_bundled_with_a_card_that_says_how_it_was_made(tmp_path):
+    from model.training.interpolate import main as interpolate
+
+    mixed = tmp_path / "mid" / "sscl.safetensors"
+    assert interpolate(["--start", str(BUNDLED_WEIGHTS), "--end", str(BUNDLED_WEIGHTS), "--alpha", "0.5", "--out", str(mixed)]) == 0
+    out = tmp_path / "card"
+    out.mkdir()
+    (out / "loss_curve.png").write_bytes(b"a curve of other weights")
+    args = ["--weights", str(mixed), "--val", str(SAMPLE_VIEWS), "--val-views", "1", "--out", str(out), "--foreground-threshold", "0.9"]
+    assert main(args) == 0
+    bundled = read_metadata(out / "sscl.safetensors")
+    assert bundled["interpolation"]["alpha"] == 0.5 and bundled["operating_point"]["foreground_threshold"] == 0.9
+    card = (out / "MODEL_CARD.md").read_text()
+    assert "Made without training: 0.5 of the way from" in card
+    assert f"python -m model.training.interpolate --start {BUNDLED_WEIGHTS} --end {BUNDLED_WEIGHTS} --alpha 0.5 --out {mixed}" in card
+    assert f"--weights {mixed} --val {SAMPLE_VIEWS} --val-views 1 --out {out} --foreground-threshold 0.9" in card
+    assert not (out / "loss_curve.png").exists() and "loss curve" not in card
+    assert set(json.loads((out / "validation.json").read_text())) == {"20000", "4096"}
+
+
+def test_bundling_a_missing_weights_file_is_refused_by_name(tmp_path, capsys):
+    try:
+        main(["--weights", str(tmp_path / "none.safetensors"), "--out", str(tmp_path / "card")])
+    except SystemExit as stop:
+        assert stop.code == 2
+    else:
+        raise AssertionError("a missing weights file was accepted")
+    assert f"--weights: {tmp_path / 'none.safetensors'} is not a file" in capsys.readouterr().err
