@@ -6,8 +6,10 @@
   title: AP on the classic views (seen / similar / novel)
   about: >-
     GraspNet-1Billion's AP (graspnetAPI's eval_grasp) on this project's synthetic views of the classic
-    world, 30 scenes x 2 views per split; docs/EVALUATION.md describes the benchmark. The first six
-    rows are on one machine's views, every method on the same views: the rank with the instance's
+    world, 30 scenes x 2 views per split; docs/EVALUATION.md describes the benchmark. The first four
+    rows are on session 21's views (every split made again from its seeds): the bundled weights
+    with the antipodal baseline and Contact-GraspNet in one folder, then the weights bundled before
+    them. Further down, six rows on one machine's views, every method on the same views: the rank with the instance's
     confidence (session 15, docs/lab/2026-12-16-instance-confidence.md) and the refinement's
     ablation (issue #24) (the unrefined pipeline's predictions are bit for bit those of its session-12 run, whose
     scores it shows; the scorer is seeded); the older rows are of their own runs and views (the
@@ -16,14 +18,24 @@
   splits: [seen, similar, novel]
   rows:
     - method: sscl
-      label: "bundled since session 17 (threshold 0.9), session 21's views (regenerated from their seeds)"
+      label: "bundled since session 22: the midpoint (halfway between the weights bundled before and more_scenes_1200, threshold 0.9), session 21's views, every method in one folder"
+      scores: docs/evaluation/issue23/s22_classic_bundled/scores_graspnet.csv
+      command: "python -m model.evaluation --out results/s21_ssn2_mid --data data --splits seen,similar,novel --scenes 30 --views-per-scene 2 --methods sscl --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0 --weights runs/mid_A05/sscl.safetensors (commit 3dbfd41), then, in a copy of that folder, the same command with --out results/s22_classic_mid_peers --methods sscl,geometric,contact_graspnet (it adds the missing methods; commit b5cf96d); runs/mid_A05 is the bundled file's tensors and operating point bit for bit"
+      commit: 3dbfd41, b5cf96d
+    - method: geometric
+      label: "antipodal baseline, the same views (the same folder)"
+      scores: docs/evaluation/issue23/s22_classic_bundled/scores_graspnet.csv
+      command: "(the same folder)"
+      commit: b5cf96d
+    - method: contact_graspnet
+      label: "Contact-GraspNet, the same views (the same folder)"
+      scores: docs/evaluation/issue23/s22_classic_bundled/scores_graspnet.csv
+      command: "(the same folder)"
+      commit: b5cf96d
+    - method: sscl
+      label: "bundled in sessions 17-21 (threshold 0.9), session 21's views (regenerated from their seeds)"
       scores: docs/evaluation/issue23/s21_classic_bundled/scores_graspnet.csv
       command: "python -m model.evaluation --out results/s21_ssn2_bundled --data data --splits seen,similar,novel --scenes 30 --views-per-scene 2 --methods sscl --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0"
-      commit: 3dbfd41
-    - method: sscl
-      label: "candidate midpoint (session 21: halfway between the bundled weights and more_scenes_1200, threshold 0.9; not bundled: wild AP not above the bundled), the same views"
-      scores: docs/evaluation/issue23/s21_classic_mid/scores_graspnet.csv
-      command: "python -m model.evaluation --out results/s21_ssn2_mid --data data --splits seen,similar,novel --scenes 30 --views-per-scene 2 --methods sscl --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0 --weights runs/mid_A05/sscl.safetensors"
       commit: 3dbfd41
     - method: sscl
       label: "sscl, the weights bundled since session 17 (session 16's run continued 1,800 steps; foreground threshold 0.9, chosen by validation AP), refined, confidence ^ 10, the same views"
@@ -120,7 +132,32 @@
   splits: [wild]
   rows:
     - method: sscl
-      label: "bundled since session 17 (threshold 0.9), session 21's views (regenerated from their seeds: the same AP on 60 of 60 views as session 19's)"
+      label: "bundled since session 22 (the midpoint of the weights bundled before and more_scenes_1200, threshold 0.9), session 21's views, every method in one run"
+      scores: docs/evaluation/issue23/s22_wild_bundled/scores_graspnet.csv
+      command: "python -m model.evaluation --out results/s22_wild_mid_peers --data data --splits wild --scenes 30 --views-per-scene 2 --methods sscl,sscl_no_guard,geometric,contact_graspnet --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0 --weights runs/mid_A05/sscl.safetensors, then the same command with --methods sscl,sscl_no_guard,sscl_no_color,geometric,contact_graspnet into the same folder (it adds the missing method); runs/mid_A05 is the bundled file's tensors and operating point bit for bit (docs/lab/2026-12-18-more-scenes-and-the-midpoint.md)"
+      commit: b5cf96d
+    - method: sscl_no_guard
+      label: "the same, support guard off"
+      scores: docs/evaluation/issue23/s22_wild_bundled/scores_graspnet.csv
+      command: "(the same run)"
+      commit: b5cf96d
+    - method: sscl_no_color
+      label: "the same, colour removed"
+      scores: docs/evaluation/issue23/s22_wild_bundled/scores_graspnet.csv
+      command: "(the same run)"
+      commit: b5cf96d
+    - method: geometric
+      label: "antipodal baseline, the same views (the same run)"
+      scores: docs/evaluation/issue23/s22_wild_bundled/scores_graspnet.csv
+      command: "(the same run)"
+      commit: b5cf96d
+    - method: contact_graspnet
+      label: "Contact-GraspNet, the same views (the same run)"
+      scores: docs/evaluation/issue23/s22_wild_bundled/scores_graspnet.csv
+      command: "(the same run)"
+      commit: b5cf96d
+    - method: sscl
+      label: "bundled in sessions 17-21 (threshold 0.9), the same views (regenerated from their seeds: the same AP on 60 of 60 views as session 19's)"
       scores: docs/evaluation/issue23/s21_wild_bundled/scores_graspnet.csv
       command: "python -m model.evaluation --out results/s21_wild_bundled --data data --splits wild --scenes 30 --views-per-scene 2 --methods sscl,sscl_no_guard --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0 (docs/lab/2026-12-18-more-scenes-and-the-midpoint.md)"
       commit: d7d7c17
@@ -140,7 +177,7 @@
       command: "python -m model.evaluation --out results/s21_wild_B --data data --splits wild --scenes 30 --views-per-scene 2 --methods sscl,sscl_no_guard --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0 --weights runs/more_scenes_lr1e4_1200/card/sscl.safetensors"
       commit: d7d7c17
     - method: sscl
-      label: "candidate midpoint (session 21: halfway between the bundled weights and more_scenes_1200, model.training.interpolate, no training; threshold 0.9; not bundled: wild AP within noise of the bundled, not above)"
+      label: "the midpoint in session 21's run (halfway between the weights then bundled and more_scenes_1200, model.training.interpolate, no training; threshold 0.9; bundled since session 22)"
       scores: docs/evaluation/issue23/s21_wild_mid/scores_graspnet.csv
       command: "python -m model.evaluation --out results/s21_wild_mid --data data --splits wild --scenes 30 --views-per-scene 2 --methods sscl,sscl_no_guard --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0 --weights runs/mid_A05/sscl.safetensors"
       commit: d7d7c17
@@ -315,12 +352,13 @@
     Per view, the share of a method's best 50 grasps that have an object point between the jaws, and
     the share of the support and background points the SSCL segmentation head labels object
     (model.evaluation.world_figures); means over the views of the AP run above.
-  files: [docs/evaluation/issue23/s21_wild_bundled/world_figures.csv, docs/evaluation/issue23/s21_wild_A/world_figures.csv, docs/evaluation/issue23/s21_wild_B/world_figures.csv, docs/evaluation/issue23/s21_wild_mid/world_figures.csv, docs/evaluation/issue23/s20_offsupport4_plain_fg03/world_figures.csv, docs/evaluation/issue23/s19_offsupport4_fg03/world_figures.csv, docs/evaluation/issue23/s19_offsupport4_fg02/world_figures.csv, docs/evaluation/issue23/s19_semantic_per_point_new_machine/world_figures.csv, docs/evaluation/issue23/s19_bundled_new_machine/world_figures.csv, docs/evaluation/issue23/s17_bundled/world_figures.csv, docs/evaluation/issue23/s17_mixed/world_figures.csv, docs/evaluation/issue23/s18_semantic_per_point/world_figures.csv, docs/evaluation/issue24/confidence/world_figures.csv, docs/evaluation/issue23/s16_continued/world_figures.csv, docs/evaluation/issue24/confidence30/world_figures.csv, docs/evaluation/issue24/ranked/world_figures.csv, docs/evaluation/issue23/wild_fg09_all/world_figures.csv, docs/evaluation/issue23/wild_fg05/world_figures.csv, docs/evaluation/issue23/wild_unit05/world_figures.csv, docs/evaluation/wild/world_figures.csv, docs/evaluation/issue23/wild23/world_figures.csv]
+  files: [docs/evaluation/issue23/s22_wild_bundled/world_figures.csv, docs/evaluation/issue23/s21_wild_bundled/world_figures.csv, docs/evaluation/issue23/s21_wild_A/world_figures.csv, docs/evaluation/issue23/s21_wild_B/world_figures.csv, docs/evaluation/issue23/s21_wild_mid/world_figures.csv, docs/evaluation/issue23/s20_offsupport4_plain_fg03/world_figures.csv, docs/evaluation/issue23/s19_offsupport4_fg03/world_figures.csv, docs/evaluation/issue23/s19_offsupport4_fg02/world_figures.csv, docs/evaluation/issue23/s19_semantic_per_point_new_machine/world_figures.csv, docs/evaluation/issue23/s19_bundled_new_machine/world_figures.csv, docs/evaluation/issue23/s17_bundled/world_figures.csv, docs/evaluation/issue23/s17_mixed/world_figures.csv, docs/evaluation/issue23/s18_semantic_per_point/world_figures.csv, docs/evaluation/issue24/confidence/world_figures.csv, docs/evaluation/issue23/s16_continued/world_figures.csv, docs/evaluation/issue24/confidence30/world_figures.csv, docs/evaluation/issue24/ranked/world_figures.csv, docs/evaluation/issue23/wild_fg09_all/world_figures.csv, docs/evaluation/issue23/wild_fg05/world_figures.csv, docs/evaluation/issue23/wild_unit05/world_figures.csv, docs/evaluation/wild/world_figures.csv, docs/evaluation/issue23/wild23/world_figures.csv]
   labels:
-    docs/evaluation/issue23/s21_wild_bundled/world_figures.csv: "bundled since session 17, session 21's views:"
+    docs/evaluation/issue23/s22_wild_bundled/world_figures.csv: "bundled since session 22 (the midpoint), session 21's views, with the peers:"
+    docs/evaluation/issue23/s21_wild_bundled/world_figures.csv: "bundled in sessions 17-21, the same views:"
     docs/evaluation/issue23/s21_wild_A/world_figures.csv: "candidate more_scenes_1200 (session 21, 957 scenes, threshold 0.7; not bundled):"
     docs/evaluation/issue23/s21_wild_B/world_figures.csv: "candidate more_scenes_lr1e4_1200 (session 21, peak lr 1e-4, threshold 0.9; not bundled):"
-    docs/evaluation/issue23/s21_wild_mid/world_figures.csv: "candidate midpoint of the bundled weights and more_scenes_1200 (session 21, threshold 0.9; not bundled):"
+    docs/evaluation/issue23/s21_wild_mid/world_figures.csv: "the midpoint in session 21's run (bundled since session 22):"
     docs/evaluation/issue23/s20_offsupport4_plain_fg03/world_figures.csv: "candidate offsupport4_plain_1200 (session 20, the weighting alone, threshold 0.3; not bundled), session 19's views:"
     docs/evaluation/issue23/s19_offsupport4_fg03/world_figures.csv: "candidate offsupport4_1200 (session 19, the background off the support weighted 4, threshold 0.3; not bundled), session 19's views:"
     docs/evaluation/issue23/s19_offsupport4_fg02/world_figures.csv: "the same at threshold 0.2:"
@@ -338,7 +376,7 @@
     docs/evaluation/issue23/wild_unit05/world_figures.csv: "bundled at threshold 0.5 (session 11's views):"
     docs/evaluation/wild/world_figures.csv: "bundled before (711096f):"
     docs/evaluation/issue23/wild23/world_figures.csv: "first candidate:"
-  command: python -m model.evaluation.world_figures --out results/s21_wild_<bundled | A | B | mid> --data data --splits wild --methods sscl,sscl_no_guard [--weights as in the AP rows] (commit d7d7c17); python -m model.evaluation.world_figures --out results/s20_wild_A --data data --splits wild --methods sscl,sscl_no_guard,geometric,contact_graspnet --weights runs/offsupport4_plain_1200/fg0.3.safetensors (commit 145c553); python -m model.evaluation.world_figures --out results/s19_wild_os4 --data data --splits wild --methods sscl --weights model/weights/candidates/offsupport4_1200/sscl.safetensors, the same on results/s19_wild_os4_fg02 with --weights runs/offsupport4_1200/fg0.2.safetensors, on results/s19_wild_spp with --weights model/weights/candidates/sem_per_point_1200/sscl.safetensors and on results/s19_wild with the bundled weights (commit 4afcfc0); python -m model.evaluation.world_figures --out results/s17_wild --data data --splits wild --methods sscl,sscl_no_guard,sscl_no_color (commit cb747f0); python -m model.evaluation.world_figures --out results/s17_mixed --data data --splits wild --methods sscl --weights runs/mixed_1400/card/sscl.safetensors (commit e40666f); python -m model.evaluation.world_figures --out results/s18_spp --data data --splits wild --methods sscl --weights runs/sem_per_point_1200/fg/fg0.3.safetensors (commit 8114cf6); python -m model.evaluation.world_figures --out results/s15_conf10 --data data --splits wild --methods sscl,sscl_no_color (commit a3449e0); python -m model.evaluation.world_figures --out results/s16_more --data data --splits wild --methods sscl,sscl_no_guard --weights model/weights/candidates/varied_more_1800/sscl.safetensors (commit 14dc294); python -m model.evaluation.world_figures --out results/s15_conf --data data --splits wild --methods sscl (power 30, commit 032718d); python -m model.evaluation.world_figures --out results/s13_sscl --data data --splits wild --methods sscl,sscl_no_color (commit 338a176); python -m model.evaluation.world_figures --out results/wild_fg09_all --data data --splits wild --methods sscl,sscl_no_color,geometric,contact_graspnet (commit 8215f8d); python -m model.evaluation.world_figures --out results/wild_fg0.5 --data data --splits wild --methods sscl --weights runs/fg_0.5.safetensors (commit 8215f8d); python -m model.evaluation.world_figures --out results/wild_unit05 --data data --splits wild --methods sscl,sscl_no_color --weights model/weights/candidates/varied_height_unit05/sscl.safetensors (bundled, commit fe2afc7); python -m model.evaluation.world_figures --out results/wild --data data --splits wild (bundled before, commit 5a5aacd); python -m model.evaluation.world_figures --out results/wild23 --data data --splits wild --methods sscl,sscl_no_color,geometric,contact_graspnet --weights model/weights/candidates/varied_height/sscl.safetensors (first candidate, commit f7aa03f)
+  command: python -m model.evaluation.world_figures --out results/s22_wild_mid_peers --data data --splits wild --methods sscl,sscl_no_guard,sscl_no_color,geometric,contact_graspnet --weights runs/mid_A05/sscl.safetensors (commit b5cf96d); python -m model.evaluation.world_figures --out results/s21_wild_<bundled | A | B | mid> --data data --splits wild --methods sscl,sscl_no_guard [--weights as in the AP rows] (commit d7d7c17); python -m model.evaluation.world_figures --out results/s20_wild_A --data data --splits wild --methods sscl,sscl_no_guard,geometric,contact_graspnet --weights runs/offsupport4_plain_1200/fg0.3.safetensors (commit 145c553); python -m model.evaluation.world_figures --out results/s19_wild_os4 --data data --splits wild --methods sscl --weights model/weights/candidates/offsupport4_1200/sscl.safetensors, the same on results/s19_wild_os4_fg02 with --weights runs/offsupport4_1200/fg0.2.safetensors, on results/s19_wild_spp with --weights model/weights/candidates/sem_per_point_1200/sscl.safetensors and on results/s19_wild with the bundled weights (commit 4afcfc0); python -m model.evaluation.world_figures --out results/s17_wild --data data --splits wild --methods sscl,sscl_no_guard,sscl_no_color (commit cb747f0); python -m model.evaluation.world_figures --out results/s17_mixed --data data --splits wild --methods sscl --weights runs/mixed_1400/card/sscl.safetensors (commit e40666f); python -m model.evaluation.world_figures --out results/s18_spp --data data --splits wild --methods sscl --weights runs/sem_per_point_1200/fg/fg0.3.safetensors (commit 8114cf6); python -m model.evaluation.world_figures --out results/s15_conf10 --data data --splits wild --methods sscl,sscl_no_color (commit a3449e0); python -m model.evaluation.world_figures --out results/s16_more --data data --splits wild --methods sscl,sscl_no_guard --weights model/weights/candidates/varied_more_1800/sscl.safetensors (commit 14dc294); python -m model.evaluation.world_figures --out results/s15_conf --data data --splits wild --methods sscl (power 30, commit 032718d); python -m model.evaluation.world_figures --out results/s13_sscl --data data --splits wild --methods sscl,sscl_no_color (commit 338a176); python -m model.evaluation.world_figures --out results/wild_fg09_all --data data --splits wild --methods sscl,sscl_no_color,geometric,contact_graspnet (commit 8215f8d); python -m model.evaluation.world_figures --out results/wild_fg0.5 --data data --splits wild --methods sscl --weights runs/fg_0.5.safetensors (commit 8215f8d); python -m model.evaluation.world_figures --out results/wild_unit05 --data data --splits wild --methods sscl,sscl_no_color --weights model/weights/candidates/varied_height_unit05/sscl.safetensors (bundled, commit fe2afc7); python -m model.evaluation.world_figures --out results/wild --data data --splits wild (bundled before, commit 5a5aacd); python -m model.evaluation.world_figures --out results/wild23 --data data --splits wild --methods sscl,sscl_no_color,geometric,contact_graspnet --weights model/weights/candidates/varied_height/sscl.safetensors (first candidate, commit f7aa03f)
   commit: f7aa03f
 - kind: card
   title: The bundled weights' model card, held-out views of the varied world
@@ -352,8 +390,17 @@
     Measured again in session 12 on the views regenerated on a new machine (close to, not identical
     with, the first card's: its trivial baselines move by up to 1 %), with the foreground figures:
     background labelled object and object recall at 0.5 and at the stored foreground threshold.
-    Since session 17 the weights of session 16's continued run (docs/lab/2026-12-17-the-run-continued.md).
+    Since session 22 the midpoint of session 16's continued run and its 957-scene continuation
+    (docs/lab/2026-12-18-more-scenes-and-the-midpoint.md).
   files: [model/weights/validation.json]
+  command: "git show ae55163:model/weights/sscl.safetensors > runs/init_ae55163.safetensors; python -m model.training.interpolate --start runs/init_ae55163.safetensors --end model/weights/candidates/more_scenes_1200/sscl.safetensors --alpha 0.5 --out runs/mid_s22/sscl.safetensors; python -m model.training.card --weights runs/mid_s22/sscl.safetensors --val data/val_varied --val-views 44 --foreground-threshold 0.9"
+  commit: 18bc3c0
+- kind: card
+  title: "The weights bundled in sessions 17-21 (session 16's run continued, ae55163), the same views"
+  about: >-
+    The same 44 views of `data/val_varied`: the card of the weights at the midpoint's start
+    (`git show ae55163:model/weights/validation.json`).
+  files: [docs/evaluation/issue23/card_ae55163/validation.json]
   command: python -m model.training.card --run runs/varied_more_1800 --val data/val_varied --val-views 44 --foreground-threshold 0.9
   commit: cb747f0
 - kind: card
