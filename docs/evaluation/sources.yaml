@@ -438,8 +438,10 @@
   about: >-
     PyBullet, 10 scenes per object count, the same piles for every method; success = lifted and still
     held, completion = objects removed / objects placed (docs/EVALUATION.md). The arm rows drive the
-    client's adapter on a simulated j2n6s300. The first rows are session 20's: the bundled weights
-    and the antipodal baseline with today's planner, on this machine (the same pile seeds; on another
+    client's adapter on a simulated j2n6s300. The first rows are session 22's: the weights bundled
+    since then, on the same piles as session 20's (each scene's placed objects the same), beside
+    session 20's antipodal rows. Then session 20's: the weights bundled then
+    and the antipodal baseline with today's planner, on that machine (the same pile seeds; on another
     processor the physics differs in its last digits, and so do the attempts). Then the weights bundled in session 17,
     on the same piles; then session 15's sscl with the
     instance's confidence in the rank, on the same piles as session 13's run on one machine:
@@ -451,8 +453,10 @@
     before the ranking, with and without the slide-only refinement; the older sscl rows are of
     the weights of each experiment's time: issue #7's for the floating gripper, cdfd308's for the arm.
   experiments:
-    docs/evaluation/issue24/arm_s20/arm_attempts.csv: "Jaco2 arm, the bundled weights and today's planner (refined, flat pads, the palm check), session 20, the same piles"
-    docs/evaluation/issue24/float_s20/attempts.csv: "floating gripper, the bundled weights and today's planner, session 20 (this machine's piles, both methods in one folder)"
+    docs/evaluation/issue24/arm_s22/arm_attempts.csv: "Jaco2 arm, the weights bundled since session 22 (the midpoint) and today's planner; the antipodal rows are session 20's, on the same piles"
+    docs/evaluation/issue24/float_s22/attempts.csv: "floating gripper, the weights bundled since session 22, session 22, the same piles (each scene's placed objects equal session 20's)"
+    docs/evaluation/issue24/arm_s20/arm_attempts.csv: "Jaco2 arm, the weights bundled in sessions 17-21 and today's planner (refined, flat pads, the palm check), session 20, the same piles"
+    docs/evaluation/issue24/float_s20/attempts.csv: "floating gripper, the weights bundled in sessions 17-21 and today's planner, session 20 (this machine's piles, both methods in one folder)"
     docs/evaluation/issue23/float_s17/attempts.csv: "floating gripper, the weights bundled in session 17 (the same piles)"
     docs/evaluation/issue24/float_confidence/attempts.csv: "floating gripper, the weights bundled before (8215f8d), ranked with the instance's confidence ^ 10 (session 15, the same piles)"
     docs/evaluation/issue24/float_ranked/attempts.csv: "floating gripper, refined and ranked (issue #24), session 13"
@@ -462,9 +466,22 @@
     docs/evaluation/issue23/float_unit05/attempts.csv: floating gripper, the bundled weights (7f9e930)
     docs/evaluation/attempts.csv: floating gripper
     docs/evaluation/arm/arm_attempts.csv: Jaco2 arm
-  files: [docs/evaluation/issue24/arm_s20/arm_attempts.csv, docs/evaluation/issue24/float_s20/attempts.csv, docs/evaluation/issue23/float_s17/attempts.csv, docs/evaluation/issue24/float_confidence/attempts.csv, docs/evaluation/issue24/float_ranked/attempts.csv, docs/evaluation/issue24/kg3_pads/arm_attempts.csv, docs/evaluation/issue24/kg3_capsules/arm_attempts.csv, docs/evaluation/issue24/arm_pads/arm_attempts.csv, docs/evaluation/issue23/float_unit05/attempts.csv, docs/evaluation/attempts.csv, docs/evaluation/arm/arm_attempts.csv]
-  command: python -m tools.robot.arm_experiment --out results/s20_arm --methods sscl,geometric --scenes 10 --minutes 75 (commit 92ffcbb; its first scenes at 5ea2a4a, the same planner); python -m model.evaluation --out results/s20_float --stages simulation --methods sscl --sim-scenes 10, then --methods geometric into the same folder (commit 92ffcbb); python -m model.evaluation --out results/s17_float --stages simulation --methods sscl --sim-scenes 10 (commit 879b8fa); python -m model.evaluation --out results/s15_float --stages simulation --methods sscl --sim-scenes 10 (commit a3449e0); python -m model.evaluation --out results/s13_float --stages simulation --methods sscl --sim-scenes 10, then --methods geometric into the same folder (commit 338a176; the geometric run finished at ed6e824, the simulation unchanged); python -m model.evaluation --out results/float_unit05 --stages simulation --methods sscl,sscl_refined --sim-scenes 10 (the bundled weights, commit 7f9e930); python -m model.evaluation --out results/eval --stages simulation --sim-scenes 10; python -m tools.robot.arm_experiment --out results/s14_kg3 --methods geometric,sscl --scenes 5 --hand-only and --out results/s14_arm --methods sscl,geometric --scenes 10 (commit 97aee24; the capsule rows by the same hand-only command at 734ee88); python -m tools.robot.arm_experiment --out results/arm10 --methods sscl,geometric --scenes 10 (commit 319205d)
-  commit: 92ffcbb, 879b8fa, a3449e0, 338a176, 97aee24, 734ee88, 7f9e930 and 319205d
+  files: [docs/evaluation/issue24/arm_s22/arm_attempts.csv, docs/evaluation/issue24/float_s22/attempts.csv, docs/evaluation/issue24/arm_s20/arm_attempts.csv, docs/evaluation/issue24/float_s20/attempts.csv, docs/evaluation/issue23/float_s17/attempts.csv, docs/evaluation/issue24/float_confidence/attempts.csv, docs/evaluation/issue24/float_ranked/attempts.csv, docs/evaluation/issue24/kg3_pads/arm_attempts.csv, docs/evaluation/issue24/kg3_capsules/arm_attempts.csv, docs/evaluation/issue24/arm_pads/arm_attempts.csv, docs/evaluation/issue23/float_unit05/attempts.csv, docs/evaluation/attempts.csv, docs/evaluation/arm/arm_attempts.csv]
+  command: python -m model.evaluation --out results/s22_float --stages simulation --methods sscl --sim-scenes 10 and python -m tools.robot.arm_experiment --out results/s22_arm --methods sscl,geometric --scenes 10 --minutes 70 --floating docs/evaluation/issue24/float_s20/attempts.csv --floating results/s22_float/attempts.csv --report results/s22_arm/report.md, its folder holding session 20's antipodal rows first (commit 39dd7de); python -m tools.robot.arm_experiment --out results/s20_arm --methods sscl,geometric --scenes 10 --minutes 75 (commit 92ffcbb; its first scenes at 5ea2a4a, the same planner); python -m model.evaluation --out results/s20_float --stages simulation --methods sscl --sim-scenes 10, then --methods geometric into the same folder (commit 92ffcbb); python -m model.evaluation --out results/s17_float --stages simulation --methods sscl --sim-scenes 10 (commit 879b8fa); python -m model.evaluation --out results/s15_float --stages simulation --methods sscl --sim-scenes 10 (commit a3449e0); python -m model.evaluation --out results/s13_float --stages simulation --methods sscl --sim-scenes 10, then --methods geometric into the same folder (commit 338a176; the geometric run finished at ed6e824, the simulation unchanged); python -m model.evaluation --out results/float_unit05 --stages simulation --methods sscl,sscl_refined --sim-scenes 10 (the bundled weights, commit 7f9e930); python -m model.evaluation --out results/eval --stages simulation --sim-scenes 10; python -m tools.robot.arm_experiment --out results/s14_kg3 --methods geometric,sscl --scenes 5 --hand-only and --out results/s14_arm --methods sscl,geometric --scenes 10 (commit 97aee24; the capsule rows by the same hand-only command at 734ee88); python -m tools.robot.arm_experiment --out results/arm10 --methods sscl,geometric --scenes 10 (commit 319205d)
+  commit: 39dd7de, 92ffcbb, 879b8fa, a3449e0, 338a176, 97aee24, 734ee88, 7f9e930 and 319205d
+- kind: bench
+  title: Speed with the weights bundled since session 22 (session 22's machine)
+  about: >-
+    The same benchmark and protocol as the next table (nothing else running), on session 22's
+    machine (AMD EPYC, 2 cores), the midpoint weights as served, with the pipeline without the
+    refinement interleaved on the same frames: the refinement adds 1.1 ms to the 640 x 480 median
+    total and 5.0 ms to the 1280 x 720 one (its own stage: 16-17 ms). Two in-process reruns in the
+    same session (`python -m tools.bench.pipeline --runs 3`): the weights bundled before read 390
+    ms at 1280 x 720 (their prepare, which does not depend on the weights, 20 % slower too: the
+    machine drifted), these weights again 318 ms (this run: 325).
+  files: [docs/evaluation/bench/pipeline_s22.json]
+  command: python -m tools.bench.pipeline --http --reference --unrefined --runs 3 --out results/bench_s22.json
+  commit: 39dd7de
 - kind: bench
   title: Speed, RGB-D frame to grasps
   about: >-
