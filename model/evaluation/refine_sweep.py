@@ -71,6 +71,9 @@ SETTINGS: dict[str, dict | None] = {
     # ... at another foreground (object-probability) threshold than the one the weights store: the
     # threshold protocol of a new run, every candidate threshold in one pass over the views.
     **{f"foreground{threshold}": {**SERVED, "foreground_threshold": threshold} for threshold in (0.2, 0.3, 0.5, 0.7, 0.9)},
+    # ... with a per-view foreground floor: a view with fewer foreground points than N takes its N
+    # most probable above 0.5 (PlannerOptions.min_foreground_points).
+    **{f"min_foreground{points}": {**SERVED, "min_foreground_points": points} for points in (200, 500, 1000, 2000)},
     # ... with instances grouped at another mean-shift bandwidth, beside the points' coordinates
     # times a spatial weight (per metre; clustering.instance_space).
     **{
@@ -85,6 +88,7 @@ PLANNER_KEYS = {
     "bandwidth": "bandwidth",
     "spatial_weight": "spatial_weight",
     "foreground_threshold": "foreground_threshold",
+    "min_foreground_points": "min_foreground_points",
 }
 VARIANTS = {
     name: (None, {"instance_confidence_power": 0.0})

@@ -95,6 +95,11 @@ class PlannerOptions:
     graspable_threshold: float | None = None  # None: the planner's calibrated operating point
     collision_threshold: float | None = None
     foreground_threshold: float | None = None
+    # A view whose foreground is smaller than this many points takes its most probable points up to
+    # this count as foreground too, those above ``foreground_floor``: unfamiliar objects often sit
+    # below the threshold, and a view with no foreground answers no grasp (0: off).
+    min_foreground_points: int = 0
+    foreground_floor: float = 0.5
     min_score: float = 0.0  # minimum predicted force-closure score
     max_grasps_per_instance: int | None = None
     max_grasps: int = 50
@@ -225,12 +230,33 @@ def _positive_probability(logits: torch.Tensor) -> np.ndarray:
     return torch.softmax(logits.float(), dim=-1)[..., 1].cpu().numpy()
 
 
+def foreground_mask(object_probability: np.ndarray, threshold: float, min_points: int = 0, floor: float = 0.5) -> np.ndarray:
+    """(B, N) object probabilities -> the flat (B * N,) foreground: above ``threshold``, and in each
+    view with fewer than ``min_points`` such points, its ``min_points`` most probable above ``floor``."""
+    foreground = object_probability > threshold
+    count = object_probability.shape[1]
+    if 0 < min_points:
+        k = min(min_points, count)
+        kth = np.partition(object_probability, count - k, axis=1)[:, count - k]  # each view's k-th highest
+        short = foreground.sum(axis=1) < min_points
+        foreground |= short[:, None] & (object_probability >= kth[:, None]) & (object_probability > floor)
+    return foreground.reshape(-1)
+
+
 @torch.no_grad()
 def run_network(
-    network: SSCLNet, clouds: list[Cloud], features: list[np.ndarray], device: torch.device, foreground_threshold: float = 0.5
+    network: SSCLNet,
+    clouds: list[Cloud],
+    features: list[np.ndarray],
+    device: torch.device,
+    foreground_threshold: float = 0.5,
+    min_foreground_points: int = 0,
+    foreground_floor: float = 0.5,
 ) -> list[NetworkOutput]:
     """One batched forward pass over observations sampled to the same N_p; a point is foreground
-    where its object probability exceeds ``foreground_threshold``.
+    where its object probability exceeds ``foreground_threshold``, and, in a view with fewer such
+    points than ``min_foreground_points``, where it is among that view's ``min_foreground_points``
+    most probable and above ``foreground_floor``.
 
     The grasp and collision decoders' last, per-point step, and the instance embedding, run only at
     predicted foreground points: their outputs elsewhere are never used (they are 0 there), and
@@ -247,7 +273,7 @@ def run_network(
         object_probability = _positive_probability(network.semantic_head(segmentation))
     else:
         object_probability = np.ones(batch * count, dtype=np.float32)
-    foreground = object_probability > foreground_threshold
+    foreground = foreground_mask(object_probability.reshape(batch, count), foreground_threshold, min_foreground_points, foreground_floor)
     rows = np.flatnonzero(foreground)
     selected = torch.from_numpy(rows).to(device)
     partial = network.grasp_at(geometry, encoded, selected)
@@ -436,7 +462,7 @@ class GraspPlanner:
     def forward(self, clouds: list[Cloud], features: list[np.ndarray], options: PlannerOptions = PlannerOptions()) -> list[NetworkOutput]:
         """The network on prepared clouds, foreground at this planner's (or the options') threshold."""
         threshold = self.operating_point.foreground_threshold if options.foreground_threshold is None else options.foreground_threshold
-        return run_network(self.network, clouds, features, self.device, threshold)
+        return run_network(self.network, clouds, features, self.device, threshold, options.min_foreground_points, options.foreground_floor)
 
     def plan(self, observation: Observation, options: PlannerOptions = PlannerOptions()) -> PlanResult:
         return self.plan_batch([observation], options)[0]

@@ -15,7 +15,7 @@ from model.net.network import SSCLNet
 from model.pipeline.clustering import instance_space, mean_shift
 from model.pipeline.nms import pose_nms, pose_nms_reference
 from model.pipeline.observation import InvalidObservation, Observation, Workspace
-from model.pipeline.planner import GraspPlanner, PlannerOptions, instance_confidence, top_k
+from model.pipeline.planner import GraspPlanner, PlannerOptions, foreground_mask, instance_confidence, top_k
 
 TOP_DOWN = np.stack([[0, 0, -1.0], [1.0, 0, 0], [0, -1.0, 0]], axis=1)  # approach -z, closing +x
 
@@ -70,6 +70,24 @@ def test_instance_confidence_is_each_instance_mean_object_probability():
     labels = np.array([0, 1, 1, 2, 2, 2, 0])
     probability = np.array([0.3, 0.9, 0.95, 0.99, 0.97, 0.98, 0.6])
     np.testing.assert_allclose(instance_confidence(labels, probability), [0.0, 0.925, 0.925, 0.98, 0.98, 0.98, 0.0])
+
+
+def test_a_sparse_view_takes_its_most_probable_points_above_the_floor_as_foreground():
+    probability = np.array(
+        [
+            [0.95, 0.97, 0.2, 0.6, 0.7, 0.4],  # two above 0.9: short of three, so 0.7 joins (the third highest)
+            [0.95, 0.96, 0.99, 0.6, 0.7, 0.8],  # three above 0.9: unchanged
+            [0.1, 0.2, 0.3, 0.45, 0.4, 0.3],  # nothing above the floor 0.5: still nothing
+        ]
+    )
+    assert foreground_mask(probability, 0.9).reshape(3, 6).sum(axis=1).tolist() == [2, 3, 0]  # off by default
+    mask = foreground_mask(probability, 0.9, min_points=3, floor=0.5).reshape(3, 6)
+    assert mask.tolist() == [
+        [True, True, False, False, True, False],
+        [True, True, True, False, False, False],
+        [False] * 6,
+    ]
+    assert foreground_mask(probability, 0.9, min_points=100, floor=0.5).reshape(3, 6).sum(axis=1).tolist() == [4, 6, 0]  # k capped at N
 
 
 def test_fast_mean_shift_agrees_with_scikit_learn_on_synthetic_clusters():

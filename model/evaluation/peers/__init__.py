@@ -63,6 +63,13 @@ PEERS: dict[str, Peer] = {
         Peer("sscl", "model.evaluation.peers.sscl:build", 0.65, "the bundled SSCL pipeline, refined against the observed surface", instances=True, served=True),
         Peer("sscl_unrefined", "model.evaluation.peers.sscl:build_unrefined", 0.6, "SSCL without the refinement: the network's poses and scores", instances=True),
         Peer("sscl_no_guard", "model.evaluation.peers.sscl:build_no_guard", 0.65, "SSCL with the support guard off", instances=True),
+        Peer(
+            "sscl_min_foreground",
+            "model.evaluation.peers.sscl:build_min_foreground",
+            0.65,
+            "SSCL with sparse views' most probable points added to the foreground",
+            instances=True,
+        ),
         Peer("sscl_grid_normals", "model.evaluation.peers.sscl:build_grid_normals", 0.5, "SSCL with the normals from the image grid", instances=True),
         Peer("sscl_no_color", "model.evaluation.peers.sscl:build_no_color", 0.6, "SSCL on the same frames with the colour removed", instances=True),
         Peer("sscl_camera_ray", "model.evaluation.peers.sscl:build_camera_ray", 0.6, "SSCL's points and instances with the trivial grasp axes"),

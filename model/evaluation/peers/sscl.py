@@ -3,7 +3,7 @@
 ``sscl`` is the planner as served, with the refinement against the observed surface
 (``model.pipeline.refine``, on by default since issue #24); ``sscl_unrefined`` the same pipeline
 without it (the network's poses and scores), ``sscl_no_guard`` without the support guard,
-``sscl_grid_normals`` with the normals from the image grid. ``sscl_camera_ray`` is the trivial baseline of the grasp head: the SSCL
+``sscl_grid_normals`` with the normals from the image grid, ``sscl_min_foreground`` with a per-view foreground floor. ``sscl_camera_ray`` is the trivial baseline of the grasp head: the SSCL
 pipeline (same points, instances, graspable and collision probabilities, NMS and re-check) with every
 rotation and width replaced by the trivial predictor of ``model.training.metrics`` (approach along
 the camera ray, closing along camera x, the training-mean width). SSCL beats it only where its grasp
@@ -48,6 +48,12 @@ def build_no_guard(gripper: GripperGeometry, weights: Path, seed: int) -> Method
     """The same pipeline with the support guard off (``guard_min_points=0``): issue #23's
     best-50-on-an-object figure is the network's and the ranking's, without the guard's help."""
     return _plan(calibrated_planner(gripper, weights), PlannerOptions(max_grasps=100, seed=seed, guard_min_points=0))
+
+
+def build_min_foreground(gripper: GripperGeometry, weights: Path, seed: int) -> Method:
+    """The planner as served, with a view short of 1,000 foreground points taking its 1,000 most
+    probable above 0.5 (PlannerOptions.min_foreground_points; the best of 500-2,000 on validation views)."""
+    return _plan(calibrated_planner(gripper, weights), PlannerOptions(max_grasps=100, seed=seed, min_foreground_points=1000))
 
 
 def build_grid_normals(gripper: GripperGeometry, weights: Path, seed: int) -> Method:
