@@ -32,6 +32,11 @@
       scores: docs/evaluation/issue23/s22_classic_bundled/scores_graspnet.csv
       command: "(the same folder)"
       commit: b5cf96d
+    - method: sscl_min_foreground
+      label: "the bundled weights with a per-view foreground floor (a view short of 1,000 foreground points takes its 1,000 most probable above 0.5; chosen on validation views; not kept), the same views"
+      scores: docs/evaluation/issue24/s22_min_foreground_classic/scores_graspnet.csv
+      command: "python -m model.evaluation --out results/s22_classic_minfg --data data --splits seen,similar,novel --scenes 30 --views-per-scene 2 --methods sscl,sscl_min_foreground --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0 --weights runs/mid_A05/sscl.safetensors, in a copy of results/s22_classic_mid_peers (its sscl rows are the first row's)"
+      commit: b83cf24
     - method: sscl
       label: "bundled in sessions 17-21 (threshold 0.9), session 21's views (regenerated from their seeds)"
       scores: docs/evaluation/issue23/s21_classic_bundled/scores_graspnet.csv
@@ -156,6 +161,11 @@
       scores: docs/evaluation/issue23/s22_wild_bundled/scores_graspnet.csv
       command: "(the same run)"
       commit: b5cf96d
+    - method: sscl_min_foreground
+      label: "the bundled weights with the per-view foreground floor of 1,000 points (not kept), the same views"
+      scores: docs/evaluation/issue24/s22_min_foreground_wild/scores_graspnet.csv
+      command: "python -m model.evaluation --out results/s22_wild_minfg --data data --splits wild --scenes 30 --views-per-scene 2 --methods sscl,sscl_min_foreground --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0 --weights runs/mid_A05/sscl.safetensors, in a copy of results/s22_wild_mid_peers"
+      commit: b83cf24
     - method: sscl
       label: "bundled in sessions 17-21 (threshold 0.9), the same views (regenerated from their seeds: the same AP on 60 of 60 views as session 19's)"
       scores: docs/evaluation/issue23/s21_wild_bundled/scores_graspnet.csv
