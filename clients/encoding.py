@@ -24,10 +24,16 @@ class PinholeIntrinsics(Protocol):
     height: int
 
 
+# zlib level 1, not Pillow's 6: a 1280 x 720 depth image encodes in 43 ms instead of 232 (colour:
+# 122 against 215) for 13 % more bytes, and the encoding is part of every request's latency
+# (docs/INFERENCE.md); PNG stays lossless at any level.
+PNG_COMPRESS_LEVEL = 1
+
+
 def png_bytes(array: np.ndarray) -> bytes:
     """PNG of an 8-bit RGB/grey image or a 16-bit single-channel image."""
     buffer = io.BytesIO()
-    Image.fromarray(np.ascontiguousarray(array)).save(buffer, format="PNG")
+    Image.fromarray(np.ascontiguousarray(array)).save(buffer, format="PNG", compress_level=PNG_COMPRESS_LEVEL)
     return buffer.getvalue()
 
 

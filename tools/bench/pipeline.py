@@ -142,7 +142,8 @@ def peak_rss_mb(pid: int) -> float:
 
 def over_http(url: str, views: list[View], options: PlannerOptions, runs: int) -> dict[str, list[float]]:
     """POST /grasps as JSON (base64 PNGs) and as multipart (the PNG files), each view a fresh
-    payload per run (an unseen depth pixel), so the scene cache never answers for the model."""
+    payload per run (an unseen depth pixel), so the scene cache never answers for the model. The
+    client's encoding of the frame (``client encode``) is timed apart from the request (``client wall``)."""
     import httpx
 
     from clients.encoding import png_bytes, rgbd_request
@@ -150,22 +151,26 @@ def over_http(url: str, views: list[View], options: PlannerOptions, runs: int) -
 
     timings: dict[str, list[float]] = {}
     wire = GraspOptions(num_points=options.num_points)
-    colors = [png_bytes(view.color_image) for view in views]  # encoded once: only the depth changes per run
     with httpx.Client(base_url=url, timeout=120) as client:
         for run in range(runs + 1):  # run 0 warms the server up
-            for view, color in zip(views, colors):
+            for view in views:
                 depth = view.depth_image.copy()
                 depth[0, 0] = run + 1  # a new payload: the cache hashes the request
+                started = time.perf_counter()
                 body = rgbd_request(depth, view.color_image, view.intrinsics, wire).model_dump(mode="json", exclude_none=True)
+                encoded = {"json": 1000 * (time.perf_counter() - started)}
                 form = {"intrinsics": json.dumps(body["intrinsics"]), "options": json.dumps(body["options"])}
                 depth[0, 1] = run + 1  # and another for the multipart request
-                files = {"depth": ("depth.png", png_bytes(depth), "image/png"), "color": ("color.png", color, "image/png")}
+                started = time.perf_counter()
+                files = {"depth": ("depth.png", png_bytes(depth), "image/png"), "color": ("color.png", png_bytes(view.color_image), "image/png")}
+                encoded["multipart"] = 1000 * (time.perf_counter() - started)
                 for kind, request in (("json", {"json": body}), ("multipart", {"files": files, "data": form})):
                     started = time.perf_counter()
                     response = client.post("/grasps", **request)
                     wall = 1000 * (time.perf_counter() - started)
                     response.raise_for_status()
                     if run:
+                        timings.setdefault(f"http {kind}, client encode", []).append(encoded[kind])
                         timings.setdefault(f"http {kind}, client wall", []).append(wall)
                         timings.setdefault(f"http {kind}, server total", []).append(response.json()["timings_ms"]["total"])
     return timings
