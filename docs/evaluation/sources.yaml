@@ -484,14 +484,15 @@
   about: >-
     The same benchmark and protocol as the next table (nothing else running), on session 22's
     machine (AMD EPYC, 2 cores), the midpoint weights as served, with the pipeline without the
-    refinement interleaved on the same frames: the refinement adds 1.1 ms to the 640 x 480 median
-    total and 5.0 ms to the 1280 x 720 one (its own stage: 16-17 ms). Two in-process reruns in the
-    same session (`python -m tools.bench.pipeline --runs 3`): the weights bundled before read 390
-    ms at 1280 x 720 (their prepare, which does not depend on the weights, 20 % slower too: the
-    machine drifted), these weights again 318 ms (this run: 325).
+    refinement interleaved on the same frames (the refinement adds 10.3 ms to the 640 x 480
+    median total and 7.7 ms to the 1280 x 720 one; its own stage 15-17 ms), and the client's
+    encoding of each frame timed apart from its request (`client encode`: PNG at zlib level 1
+    since this session, docs/INFERENCE.md). An earlier run of the same session, before the
+    encoding change and without its rows, read 341 ms for the 1280 x 720 wall (here 315) and
+    469-526 ms client wall through HTTP (here 394-404): read the figures as ratios within one run.
   files: [docs/evaluation/bench/pipeline_s22.json]
-  command: python -m tools.bench.pipeline --http --reference --unrefined --runs 3 --out results/bench_s22.json
-  commit: 39dd7de
+  command: python -m tools.bench.pipeline --http --reference --unrefined --runs 3 --out results/bench_s22b.json
+  commit: 6cf9d70
 - kind: bench
   title: Speed, RGB-D frame to grasps
   about: >-
