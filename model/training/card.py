@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import argparse
 import csv
-import json
 from pathlib import Path
 
 import matplotlib
@@ -104,6 +103,11 @@ def operating_point_line(point: dict, foreground_chosen_by_ap: bool = False) -> 
     )
 
 
+def write_figures(folder: Path, figures: dict[int, dict[str, float]]) -> None:
+    """``validation.json`` beside the weights, keyed by density."""
+    atomic_save_json(folder / "validation.json", {str(k): v for k, v in figures.items()})
+
+
 def recalibrate(weights: Path, val: Path, val_views: int, foreground_threshold: float | None = None) -> int:
     """Measure committed weights again on the validation views and store the operating point
     calibrated from those figures (the tensors unchanged): for a decoding knob added after the
@@ -115,7 +119,7 @@ def recalibrate(weights: Path, val: Path, val_views: int, foreground_threshold: 
     point = calibrate(figures, foreground_threshold)
     stored = {key: value for key, value in metadata.items() if key != "network_config"}
     save_weights(weights, network, {**stored, "operating_point": point})
-    (weights.parent / "validation.json").write_text(json.dumps({str(k): v for k, v in figures.items()}, indent=1))
+    write_figures(weights.parent, figures)
     card = weights.parent / "MODEL_CARD.md"
     if card.exists():
         command = f"python -m model.training.card --recalibrate {weights} --val {val} --val-views {val_views}" + (
@@ -127,20 +131,20 @@ def recalibrate(weights: Path, val: Path, val_views: int, foreground_threshold: 
             else line
             for line in card.read_text().splitlines()
         ]
-        card.write_text("\n".join(lines) + "\n")
+        atomic_write_bytes(card, ("\n".join(lines) + "\n").encode())
     print(f"{weights}: operating point {point}")
     print("\n".join(validation_table(figures)))
     return 0
 
 
-def made_by_lines(args: argparse.Namespace, metadata: dict, card_flags: str) -> list[str]:
-    """The card's lines on how the weights were made: a training run's command and length, or the
-    interpolation recorded in a weights file's metadata (the end's training recipe above it)."""
-    card_command = f"python -m model.training.card {card_flags}"
+def made_by_lines(metadata: dict, card_command: str, weights: Path, train_command: str | None) -> list[str]:
+    """The card's lines on how ``weights`` were made: a training run's command (``train_command``)
+    and length, or, without a run, the interpolation recorded in their metadata (the end's training
+    recipe above it)."""
     config = metadata.get("train_config", {})
-    if args.run is not None:
+    if train_command is not None:
         return [
-            f"- Command: `{args.train_command}`, then `{card_command}`"
+            f"- Command: `{train_command}`, then `{card_command}`"
             + (f" (started from `{config['init_weights']}` as it was then)" if config.get("init_weights") else "")
             + ".",
             f"- Steps {metadata.get('steps')} of {metadata.get('planned_steps')} planned, "
@@ -154,7 +158,7 @@ def made_by_lines(args: argparse.Namespace, metadata: dict, card_flags: str) -> 
         f"(that run's recipe above: {metadata.get('steps')} steps from `{config.get('init_weights')}`, "
         f"{metadata.get('wall_seconds', 0) / 60:.0f} min on 2 CPU cores), every tensor on the straight line between them.",
         f"- Command: `python -m model.training.interpolate --start {mix['start']} --end {mix['end']} --alpha {mix['alpha']:g} "
-        f"--out {args.weights}`, then `{card_command}`.",
+        f"--out {weights}`, then `{card_command}`.",
     ]
 
 
@@ -216,9 +220,10 @@ def main(argv: list[str] | None = None) -> int:
         return recalibrate(args.recalibrate, args.val, args.val_views, args.foreground_threshold)
     if args.run is None and args.weights is None:
         parser.error("one of --run, --weights or --recalibrate is required")
-    weights = args.run / "weights.safetensors" if args.run is not None else args.weights
+    from_run = args.run is not None
+    weights = args.run / "weights.safetensors" if from_run else args.weights
     if not weights.is_file():
-        parser.error(f"{'--run' if args.run is not None else '--weights'}: {weights} is not a file")
+        parser.error(f"{'--run' if from_run else '--weights'}: {weights} is not a file")
     out = args.out
     out.mkdir(parents=True, exist_ok=True)
     metadata = read_metadata(weights)
@@ -239,16 +244,15 @@ def main(argv: list[str] | None = None) -> int:
     figures = measure(network, paths, baseline_width)
     operating_point = calibrate(figures, args.foreground_threshold)
     bundle(weights, network, operating_point, out / BUNDLED_WEIGHTS.name)
-    if args.run is not None:
+    if from_run:
         plot_losses(args.run / "losses.csv", out / "loss_curve.png")
     else:  # no losses of its own: a curve left from the weights bundled before would describe others
         (out / "loss_curve.png").unlink(missing_ok=True)
-    history = (
-        list(csv.DictReader(open(args.run / "validation.csv"))) if args.run is not None and (args.run / "validation.csv").exists() else []
-    )
+    history_csv = args.run / "validation.csv" if from_run else None
+    history = list(csv.DictReader(open(history_csv))) if history_csv is not None and history_csv.exists() else []
     config = metadata.get("train_config", {})
-    card_flags = (
-        (f"--run {args.run}" if args.run is not None else f"--weights {args.weights}")
+    card_command = "python -m model.training.card " + (
+        (f"--run {args.run}" if from_run else f"--weights {args.weights}")
         + f" --val {args.val} --val-views {args.val_views}"
         + ("" if out == BUNDLED_WEIGHTS.parent else f" --out {out}")
         + "".join(f" {flag}" if value is True else f" {flag} {value:g}" for _, flag, value in given)
@@ -264,7 +268,7 @@ def main(argv: list[str] | None = None) -> int:
         f"- Recipe (docs/TRAINING.md): {config.get('num_points')} points per view, batch {config.get('batch_size')}, "
         f"decoding {config.get('decode_points') or 'every'} points per view, labels `{config.get('loss', {}).get('labels', 'multi')}`, "
         f"Adam lr {config.get('lr')} (warm-up {config.get('warmup_steps')} steps, flat, cosine from {config.get('decay_start')} of the plan to {config.get('min_lr')}).",
-        *made_by_lines(args, metadata, card_flags),
+        *made_by_lines(metadata, card_command, weights, args.train_command if from_run else None),
         operating_point_line(operating_point, foreground_chosen_by_ap=args.foreground_threshold is not None),
         "",
         f"## Validation: {len(paths)} held-out views of `{args.val}`",
@@ -287,12 +291,12 @@ def main(argv: list[str] | None = None) -> int:
                 f"| {row['step']} | {float(row['graspable_precision_at_recall_0.5']):.3f} | {float(row.get('approach_error_nearest_median_deg', 'nan')):.1f} | "
                 f"{float(row.get('closing_error_nearest_median_deg', 'nan')):.1f} | {float(row['collision_accuracy']):.3f} | {float(row['instance_ari']):.3f} |"
             )
-    lines += ["", "![loss curve](loss_curve.png)", ""] if args.run is not None else [""]
+    lines += ["", "![loss curve](loss_curve.png)", ""] if from_run else [""]
     notes = out / "CARD_NOTES.md"
     if notes.exists():
         lines += [notes.read_text()]
     atomic_write_bytes(out / "MODEL_CARD.md", "\n".join(lines).encode())
-    atomic_save_json(out / "validation.json", {str(k): v for k, v in figures.items()})
+    write_figures(out, figures)
     print("\n".join(validation_table(figures)))
     return 0
 
