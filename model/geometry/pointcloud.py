@@ -35,9 +35,14 @@ def cloud_from_rgbd(depth: np.ndarray, color: np.ndarray, intrinsics: Intrinsics
     if color.shape[:2] != depth.shape:
         raise ValueError(f"color is {color.shape[1]}x{color.shape[0]} but depth is {depth.shape[1]}x{depth.shape[0]}")
     flat_depth = depth.reshape(-1)
-    pixels = np.flatnonzero(np.isfinite(flat_depth) & (flat_depth >= min_depth) & (flat_depth <= max_depth))
+    pixels = valid_depth_pixels(flat_depth, min_depth, max_depth)
     points = backproject_pixels(flat_depth[pixels], pixels, intrinsics)  # the valid pixels only: a frame is mostly far or empty
     return Cloud(points.astype(np.float32), color.reshape(-1, 3)[pixels], pixels)
+
+
+def valid_depth_pixels(flat_depth: np.ndarray, min_depth: float = 0.1, max_depth: float = 2.0) -> np.ndarray:
+    """Flat indices of the pixels whose depth (metres) is finite and within [min, max]."""
+    return np.flatnonzero(np.isfinite(flat_depth) & (flat_depth >= min_depth) & (flat_depth <= max_depth))
 
 
 def box_mask(points: np.ndarray, lower: np.ndarray, upper: np.ndarray, transform: np.ndarray | None = None) -> np.ndarray:
@@ -107,6 +112,17 @@ def grid_normals(depth_points: np.ndarray, depth_pixels: np.ndarray, intrinsics:
         gathered, found = _grid_neighbours(grid, valid, width, height, rows[hard], cols[hard], stride[hard], centres[hard], *window)
         normals[hard] = _plane_normals(centres[hard].astype(np.float64), (gathered[..., 0], gathered[..., 1], gathered[..., 2]), found)
     return normals.astype(np.float32)
+
+
+def depth_image_normals(depth: np.ndarray, intrinsics: Intrinsics, pixels: np.ndarray) -> np.ndarray | None:
+    """``grid_normals`` of the points at flat ``pixels`` of a depth image (metres), as the planner
+    computes them for RGB-D input; None where one of those pixels has no depth in range."""
+    flat_depth = depth.reshape(-1)
+    valid = valid_depth_pixels(flat_depth)
+    query = np.minimum(np.searchsorted(valid, pixels), len(valid) - 1)
+    if len(valid) == 0 or np.any(valid[query] != pixels):
+        return None
+    return grid_normals(backproject_pixels(flat_depth[valid], valid, intrinsics), valid, intrinsics, query)
 
 
 def _grid_neighbours(grid, valid, width, height, rows, cols, stride, centres, offset_rows, offset_cols):

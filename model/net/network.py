@@ -57,6 +57,9 @@ class NetworkConfig:
     segmentation: bool = True
     collision: bool = True
     normals: bool = False  # estimated surface normals as three more input features
+    # with normals: trained on normals from the depth image's grid, which the planner then uses for
+    # RGB-D input (pointcloud.grid_normals; a k-d tree's are still used for point clouds)
+    grid_normals: bool = False
     height: bool = False  # each point's signed height above the support plane (model.geometry.support), one more, last
     # metres per unit of the height input: the network reads height / height_unit. Adam moves a
     # weight by about the learning rate per step whatever its input's scale, so a centimetre-scale
@@ -80,6 +83,8 @@ class NetworkConfig:
             raise ValueError("network.closing_bins needs network.approach_bins: the angle is measured about a chosen approach")
         if self.normal_prior and not (self.normals and self.approach_bins):
             raise ValueError("network.normal_prior needs network.normals and network.approach_bins: it weighs bins by the normal feature")
+        if self.grid_normals and not self.normals:
+            raise ValueError("network.grid_normals needs network.normals: it says where the normal features come from")
         if not self.height_unit > 0:
             raise ValueError(f"network.height_unit must be a positive length in metres, got {self.height_unit}")
 

@@ -37,7 +37,7 @@ from __future__ import annotations
 
 import copy
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import torch
@@ -108,7 +108,9 @@ class PlannerOptions:
     min_inner_points: int = 5  # a re-checked grasp must hold at least this many observed points
     guard_min_points: int = GUARD_MIN_POINTS  # ... this many of them off the support plane (0: no guard)
     refine: bool = True  # fit each candidate to the observed surface before the re-check, and rank by the fit (model.pipeline.refine)
-    grid_normals: bool = False  # normals of RGB-D input from the image grid (pointcloud.grid_normals), not a k-d tree
+    # normals of RGB-D input from the image grid (pointcloud.grid_normals), not a k-d tree; None:
+    # as the network was trained (NetworkConfig.grid_normals)
+    grid_normals: bool | None = None
     up: tuple[float, float, float] | None = None  # camera-frame "up" (from T_base_cam): the support plane along it
     # Scores are raised by each instance's confidence: its points' mean object probability to this
     # power. A cluster on a bin wall or a pedestal edge passes the foreground threshold at a lower
@@ -457,6 +459,8 @@ class GraspPlanner:
     ) -> tuple[Cloud, np.ndarray]:
         """The network's sampled cloud and its features, as this network reads them."""
         config = self.network.config
+        if options.grid_normals is None:
+            options = replace(options, grid_normals=config.grid_normals)
         return prepare_cloud(observation, options, rng, config.normals, support if config.height else None)
 
     def forward(self, clouds: list[Cloud], features: list[np.ndarray], options: PlannerOptions = PlannerOptions()) -> list[NetworkOutput]:

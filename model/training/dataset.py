@@ -23,8 +23,9 @@ from torch.utils.data import Dataset
 
 from model.data.labels import CandidateTable
 from model.data.views import check_format
+from model.geometry.camera import Intrinsics
 from model.geometry.frames import canonicalize_closing, grasp_rotation
-from model.geometry.pointcloud import point_features, sample_indices
+from model.geometry.pointcloud import depth_image_normals, point_features, sample_indices
 from model.geometry.support import estimate_support_plane, height_feature
 
 LABEL_KEYS = ("semantic", "instance", "graspable", "collision", "approach", "closing", "width", "depth", "score")
@@ -41,13 +42,18 @@ class AugmentConfig:
     color_jitter: float = 0.15
 
 
-def load_training_arrays(path: str | Path) -> dict[str, np.ndarray]:
-    """Points, colours, labels, candidate table and camera pose of one view file (no images)."""
+def load_training_arrays(path: str | Path, with_depth: bool = False) -> dict[str, np.ndarray]:
+    """Points, colours, labels, candidate table and camera pose of one view file; ``with_depth``:
+    also the points' pixels, the depth image in metres and the intrinsics (for grid normals)."""
     with np.load(path, allow_pickle=False) as stored:
         check_format(path, stored)
         arrays = {"points": stored["points"], "colors": stored["colors"], "camera_pose": stored["camera_pose"]}
         arrays.update({key: stored[f"label_{key}"] for key in (*LABEL_KEYS, "candidates")})
         arrays["table"] = CandidateTable.from_arrays(stored)
+        if with_depth:
+            arrays["pixels"] = stored["pixels"].astype(np.int64)
+            arrays["depth_image"] = stored["depth_image"].astype(np.float32) / 1000.0  # the views' millimetres (View.depth_metres)
+            arrays["intrinsics"] = Intrinsics.from_array(stored["intrinsics"])
     return arrays
 
 
@@ -57,6 +63,10 @@ def rotate_about_table_normal(arrays: dict[str, np.ndarray], angle: float) -> No
     rotation = Rotation.from_rotvec(angle * up).as_matrix()
     centre = arrays["points"].mean(axis=0)
     arrays["points"] = ((arrays["points"] - centre) @ rotation.T + centre).astype(np.float32)
+    if "normals" in arrays:  # turned toward the camera again, as estimate_normals turns them
+        normals = arrays["normals"] @ rotation.T
+        normals[np.sum(normals * arrays["points"], axis=1) > 0] *= -1
+        arrays["normals"] = normals.astype(np.float32)
     graspable = arrays["graspable"]
     arrays["approach"][graspable], arrays["closing"][graspable] = _rotated(
         rotation, arrays["approach"][graspable], arrays["closing"][graspable]
@@ -82,7 +92,7 @@ def augment(arrays: dict[str, np.ndarray], config: AugmentConfig, rng: np.random
         dropped = rng.random(count) < rng.uniform(0, config.max_dropout)
         if dropped.any() and not dropped.all():
             source = rng.choice(np.flatnonzero(~dropped), dropped.sum())
-            for key in PER_POINT_KEYS:
+            for key in PER_POINT_KEYS + (("normals",) if "normals" in arrays else ()):
                 arrays[key][dropped] = arrays[key][source]
     if config.color_jitter > 0:
         gain = rng.uniform(1 - config.color_jitter, 1 + config.color_jitter, 3)
@@ -91,10 +101,11 @@ def augment(arrays: dict[str, np.ndarray], config: AugmentConfig, rng: np.random
 
 
 def to_sample(arrays: dict[str, np.ndarray], normals: bool = False, height: bool = False, seed: int = 0) -> dict[str, torch.Tensor]:
-    """Tensors for the network (``normals``: with normal features; ``height``: with the height above
+    """Tensors for the network (``normals``: with normal features, ``arrays["normals"]`` where
+    given, else estimated from the points; ``height``: with the height above
     the support plane, estimated from the cloud by RANSAC as the planner does without a camera
     pose, and ``off_support``: the points above that plane's band) and the losses."""
-    features = point_features(arrays["points"], arrays["colors"], normals)
+    features = point_features(arrays["points"], arrays["colors"], arrays["normals"] if normals and "normals" in arrays else normals)
     sample = {"xyz": torch.from_numpy(np.ascontiguousarray(arrays["points"], dtype=np.float32))}
     if height:
         support = estimate_support_plane(arrays["points"], rng=np.random.default_rng(seed))
@@ -142,9 +153,15 @@ class ViewDataset(Dataset):
         decode_points: int | None = None,
         normals: bool = False,
         height: bool = False,
+        grid_normals: float = 0.0,
     ):
+        """``grid_normals``: the share of views whose normal features come from the depth image's
+        grid (``depth_image_normals``, the planner's for RGB-D input with
+        ``NetworkConfig.grid_normals``); the others' from a k-d tree on the sampled points."""
         if not paths:
             raise ValueError("no view files given")
+        if not 0.0 <= grid_normals <= 1.0 or (grid_normals and not normals):
+            raise ValueError(f"grid_normals must be a share in [0, 1] of views with normal features, got {grid_normals}")
         self.paths = list(paths)
         self.num_points = num_points
         self.augmentation = augmentation
@@ -152,6 +169,7 @@ class ViewDataset(Dataset):
         self.decode_points = decode_points
         self.normals = normals
         self.height = height
+        self.grid_normals = grid_normals
         self.epoch = 0
 
     def set_epoch(self, epoch: int) -> None:
@@ -162,11 +180,18 @@ class ViewDataset(Dataset):
         return len(self.paths)
 
     def __getitem__(self, index: int) -> dict[str, torch.Tensor]:
-        arrays = load_training_arrays(self.paths[index])
-        rng = np.random.default_rng((self.seed, self.epoch if self.augmentation else 0, index))
+        draw = (self.seed, self.epoch if self.augmentation else 0, index)
+        # Its own stream, so that the share of grid normals changes nothing else of the sample.
+        grid = self.grid_normals > 0 and np.random.default_rng((*draw, 1)).random() < self.grid_normals
+        arrays = load_training_arrays(self.paths[index], with_depth=grid)
+        rng = np.random.default_rng(draw)
         keep = sample_indices(len(arrays["points"]), self.num_points, rng)
         for key in PER_POINT_KEYS:
             arrays[key] = arrays[key][keep]
+        if grid:
+            normals = depth_image_normals(arrays.pop("depth_image"), arrays.pop("intrinsics"), arrays.pop("pixels")[keep])
+            if normals is not None:  # else the k-d tree's, from the points
+                arrays["normals"] = normals
         if self.augmentation is not None:
             augment(arrays, self.augmentation, rng)
         sample = to_sample(arrays, self.normals, self.height, seed=index)

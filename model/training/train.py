@@ -74,6 +74,9 @@ class TrainConfig:
     network: dict = field(default_factory=dict)
     loss: dict = field(default_factory=dict)
     augment: dict = field(default_factory=dict)
+    # the share of training views given grid normals (the rest a k-d tree's, as point clouds get);
+    # None: all of them with network.grid_normals, else none. Validation gets what the planner gives RGB-D.
+    grid_normals_share: float | None = None
 
     @classmethod
     def from_yaml(cls, path: str | Path, overrides: dict | None = None) -> TrainConfig:
@@ -207,9 +210,10 @@ def make_loaders(
 ) -> tuple[ViewDataset, DistributedSampler | None, DataLoader, DataLoader | None]:
     """The training set, its (distributed) sampler and loader, and the validation loader on rank 0."""
     network = config.network_config()
-    normals, height = network.normals, network.height
+    normals, height, served = network.normals, network.height, float(network.grid_normals)
+    share = served if config.grid_normals_share is None else config.grid_normals_share
     train_set = ViewDataset(
-        _collect(config.train), config.num_points, AugmentConfig(**config.augment), config.seed, config.decode_points, normals, height
+        _collect(config.train), config.num_points, AugmentConfig(**config.augment), config.seed, config.decode_points, normals, height, share
     )
     sampler = DistributedSampler(train_set, world, rank, shuffle=True, seed=config.seed) if world > 1 else None
     loader = DataLoader(
@@ -224,7 +228,7 @@ def make_loaders(
     )
     val_loader = None
     if config.val and rank == 0:
-        val_set = ViewDataset(_collect(config.val)[: config.val_views], config.val_num_points, normals=normals, height=height)
+        val_set = ViewDataset(_collect(config.val)[: config.val_views], config.val_num_points, normals=normals, height=height, grid_normals=served)
         val_loader = DataLoader(val_set, batch_size=1, num_workers=config.workers)
     return train_set, sampler, loader, val_loader
 
