@@ -176,18 +176,46 @@ class Metrics:
         ProcessCollector(registry=self.registry)  # process_resident_memory_bytes and friends
 
 
-def _heap_trimmer():
-    """glibc's malloc_trim, or nothing where the C library has none (musl)."""
-    trim = getattr(ctypes.CDLL(None), "malloc_trim", None)
-    if trim is None:
-        return lambda: None
-    trim.argtypes, trim.restype = [ctypes.c_size_t], ctypes.c_int
-    return lambda: trim(0)
+HEAP_KEPT_BYTES = 768 * 1024 * 1024  # the resident size up to which freed heap pages are kept for the next request
+_M_TRIM_THRESHOLD, _M_MMAP_THRESHOLD = -1, -3  # mallopt's parameter numbers (malloc.h)
+_LARGEST_HEAP_ALLOCATION = 32 * 1024 * 1024  # glibc's ceiling for M_MMAP_THRESHOLD on 64-bit
 
 
-# Each request's arrays and tensors differ in size from the last one's; glibc keeps the freed
-# pages, so without handing them back the resident size creeps up over hours of requests.
-release_free_heap = _heap_trimmer()
+class FreedMemory:
+    """Keeps freed heap pages for the next request, up to ``kept_bytes`` of resident size.
+
+    By default glibc maps every large block (a frame's arrays, each layer's activations) afresh and
+    unmaps it when freed, so each request page-faults its working set in again: 10,000-17,000
+    faults and 40-70 MB zeroed per 1280 x 720 plan. ``reuse`` raises the mmap threshold to its
+    ceiling and stops free() from trimming, so those blocks come from the heap and are reused.
+    ``release`` after a request hands the freed pages back only once the process is resident
+    above ``kept_bytes``: without any trimming, requests of varying size creep the heap up over
+    hours (docs/lab/2026-12-14-load-and-soak.md). A C library without mallopt (musl): no-ops."""
+
+    def __init__(self, kept_bytes: int = HEAP_KEPT_BYTES):
+        self.kept_bytes = kept_bytes
+        libc = ctypes.CDLL(None)
+        self._mallopt, self._trim = getattr(libc, "mallopt", None), getattr(libc, "malloc_trim", None)
+        if self._trim is not None:
+            self._trim.argtypes, self._trim.restype = [ctypes.c_size_t], ctypes.c_int
+        self._page = os.sysconf("SC_PAGE_SIZE")
+
+    def reuse(self) -> None:
+        """Large blocks from the heap, kept when freed (process-wide: call once, at start)."""
+        if self._mallopt is not None:
+            self._mallopt(_M_MMAP_THRESHOLD, _LARGEST_HEAP_ALLOCATION)
+            self._mallopt(_M_TRIM_THRESHOLD, self.kept_bytes)
+
+    def resident_bytes(self) -> int:
+        with open("/proc/self/statm") as statm:
+            return int(statm.read().split()[1]) * self._page
+
+    def release(self) -> bool:
+        """Hand the freed pages back if the process is resident above ``kept_bytes``; whether it did."""
+        if self._trim is None or self.resident_bytes() <= self.kept_bytes:
+            return False
+        self._trim(0)
+        return True
 
 
 def scene_hash(request: GraspRequest) -> str:
@@ -211,6 +239,9 @@ def _to_options(request: GraspRequest) -> PlannerOptions:
     return PlannerOptions(**named, workspace=workspace, up=up)
 
 
+_IMAGE_DECODER = ThreadPoolExecutor(max_workers=2, thread_name_prefix="decode")
+
+
 def decode_observation(request: GraspRequest, max_pixels: int = DEFAULT_MAX_PIXELS) -> tuple[Observation, np.ndarray | None]:
     """The request's observation and its colour image (None for point clouds)."""
     if request.points is not None:
@@ -219,11 +250,10 @@ def decode_observation(request: GraspRequest, max_pixels: int = DEFAULT_MAX_PIXE
     k = request.intrinsics
     intrinsics = Intrinsics(**k.model_dump(exclude={"depth_scale"}))  # the wire's pinhole fields are the core's
     check_pixels("intrinsics", k.width, k.height, max_pixels)
+    # The colour decodes beside the depth: zlib releases the GIL (1280 x 720: 20 ms each).
+    color = None if request.color is None else _IMAGE_DECODER.submit(decode_color, request.color, max_pixels=max_pixels)
     depth = decode_depth(request.depth, k.depth_scale, request.depth_format, max_pixels=max_pixels)
-    if request.color is not None:
-        color = decode_color(request.color, max_pixels=max_pixels)
-    else:
-        color = np.full(depth.shape + (3,), NO_COLOR_GREY, dtype=np.uint8)
+    color = np.full(depth.shape + (3,), NO_COLOR_GREY, dtype=np.uint8) if color is None else color.result()
     if request.camera_pose is not None and not np.all(np.isfinite(request.camera_pose)):
         raise InvalidObservation("camera_pose", "contains NaN or inf")
     return Observation.from_rgbd(depth, color, intrinsics), color
@@ -232,6 +262,8 @@ def decode_observation(request: GraspRequest, max_pixels: int = DEFAULT_MAX_PIXE
 class GraspService:
     def __init__(self, settings: Settings):
         self.settings = settings
+        self.freed_memory = FreedMemory()
+        self.freed_memory.reuse()
         torch.set_num_threads(settings.torch_threads)
         network = load_network(settings.weights, settings.device)
         self.metadata = read_metadata(settings.weights)
@@ -295,7 +327,7 @@ class GraspService:
                 self._in_flight -= 1
                 self.metrics.queue_depth.set(self._in_flight)
             self._slots.release()
-            release_free_heap()
+            self.freed_memory.release()
 
         future = self.executor.submit(function, *args)
         answer = asyncio.wrap_future(future)  # first, so that the answer does not wait for the heap trim

@@ -106,12 +106,17 @@ def backproject(depth: np.ndarray, intrinsics: Intrinsics) -> np.ndarray:
     return backproject_pixels(depth.reshape(-1), np.arange(depth.size), intrinsics).reshape(*depth.shape, 3)
 
 
-def backproject_pixels(depths: np.ndarray, pixels: np.ndarray, intrinsics: Intrinsics) -> np.ndarray:
-    """(N, 3) camera-frame points (float64) of the flat pixel indices ``pixels`` (row * width + col)
-    at their ``depths`` in metres: only the pixels asked for are computed."""
+def backproject_pixels(depths: np.ndarray, pixels: np.ndarray, intrinsics: Intrinsics, dtype=np.float64) -> np.ndarray:
+    """(N, 3) camera-frame points of the flat pixel indices ``pixels`` (row * width + col) at their
+    ``depths`` in metres: only the pixels asked for are computed, in float64, and stored as
+    ``dtype`` (each column written in place: a stack and a cast took 3x as long at 1280 x 720)."""
     rows, cols = np.divmod(pixels, intrinsics.width)
     z = np.asarray(depths, np.float64)
-    return np.stack([(cols - intrinsics.cx) * z / intrinsics.fx, (rows - intrinsics.cy) * z / intrinsics.fy, z], axis=-1)
+    points = np.empty((len(z), 3), dtype)
+    points[:, 0] = (cols - intrinsics.cx) * z / intrinsics.fx
+    points[:, 1] = (rows - intrinsics.cy) * z / intrinsics.fy
+    points[:, 2] = z
+    return points
 
 
 def project(points: np.ndarray, intrinsics: Intrinsics) -> tuple[np.ndarray, np.ndarray]:

@@ -152,6 +152,29 @@ def test_pipeline_runs_on_rgbd_and_is_deterministic(random_planner, sample_view)
     assert len(first.cloud.points) == 4096
 
 
+def test_a_network_trained_on_grid_normals_gets_them_for_rgbd_and_a_k_d_trees_for_clouds(gripper, sample_view):
+    """NetworkConfig.grid_normals picks the planner's normals (PlannerOptions.grid_normals None);
+    a point cloud has no image grid, so it keeps the k-d tree's, and the option overrides."""
+    from model.geometry.pointcloud import NORMAL_FEATURES, estimate_normals, grid_normals
+    from model.net.network import NetworkConfig
+
+    planner = GraspPlanner(SSCLNet(NetworkConfig(normals=True, grid_normals=True)), gripper)
+    observation = Observation.from_rgbd(sample_view.depth_metres, sample_view.color_image, sample_view.intrinsics)
+
+    def prepared(observation, **options):
+        options, rng = PlannerOptions(num_points=4096, **options), np.random.default_rng(0)
+        return planner.prepare(observation, options, rng, planner.support(observation, options, rng))
+
+    cloud, features = prepared(observation)
+    chosen = np.searchsorted(observation.pixels, cloud.pixels)
+    np.testing.assert_allclose(features[:, NORMAL_FEATURES], grid_normals(observation.points, observation.pixels, sample_view.intrinsics, chosen), atol=1e-6)
+    cloud, features = prepared(observation, grid_normals=False)
+    np.testing.assert_allclose(features[:, NORMAL_FEATURES], estimate_normals(cloud.points), atol=1e-6)
+    points = Observation.from_points(observation.points, observation.colors)
+    cloud, features = prepared(points)
+    np.testing.assert_allclose(features[:, NORMAL_FEATURES], estimate_normals(cloud.points), atol=1e-6)
+
+
 def test_pipeline_accepts_point_clouds_with_fewer_points_than_requested(random_planner, sample_view):
     observation = Observation.from_points(sample_view.points[:500], sample_view.colors[:500])
     result = random_planner.plan(observation, PlannerOptions(num_points=2048))

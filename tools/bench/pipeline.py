@@ -40,6 +40,7 @@ from model.net.network import SSCLNet
 from model.pipeline.nms import pose_nms, pose_nms_reference
 from model.pipeline.observation import Observation
 from model.pipeline.planner import GraspPlanner, OperatingPoint, PlannerOptions, group_instances, select_grasps
+from service.core import FreedMemory
 from tools.serving import running_service
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -190,6 +191,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     logging.getLogger("httpx").setLevel(logging.WARNING)  # not a line per request
     torch.set_num_threads(args.threads)
+    FreedMemory().reuse()  # the heap as the service keeps it
     if args.weights.is_file():
         label = str(args.weights.resolve().relative_to(ROOT)) if args.weights.resolve().is_relative_to(ROOT) else str(args.weights)
         network, gripper = load_network(args.weights), gripper_from_metadata(read_metadata(args.weights))
