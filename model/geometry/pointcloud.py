@@ -23,6 +23,15 @@ NORMAL_NEIGHBOURS = 24
 NORMAL_FEATURES = slice(6, 9)  # where ``point_features`` puts the normals: after RGB and xyz
 
 
+PARALLEL_QUERY_ROWS = 4096  # a k-d tree query of fewer rows runs on one thread: starting the others costs more
+
+
+def tree_workers(rows: int) -> int:
+    """cKDTree.query's ``workers`` for a query of ``rows`` points: every core for a large one, one
+    for a small one (256 rows against 64 points: 0.36 ms on one thread, 4 ms on two)."""
+    return -1 if rows >= PARALLEL_QUERY_ROWS else 1
+
+
 @dataclass
 class Cloud:
     points: np.ndarray  # (N, 3) float32, camera frame, metres
@@ -73,7 +82,7 @@ def estimate_normals(points: np.ndarray) -> np.ndarray:
     each point's ``NORMAL_NEIGHBOURS`` nearest within ``NORMAL_RADIUS`` (Open3D's hybrid search):
     the normal is its covariance's least eigenvector."""
     points = np.asarray(points, np.float64)
-    distances, neighbours = cKDTree(points).query(points, k=NORMAL_NEIGHBOURS, distance_upper_bound=NORMAL_RADIUS, workers=-1)
+    distances, neighbours = cKDTree(points).query(points, k=NORMAL_NEIGHBOURS, distance_upper_bound=NORMAL_RADIUS, workers=tree_workers(len(points)))
     found = np.isfinite(distances)  # a missing neighbour has index N and infinite distance
     padded = np.vstack([points, np.zeros((1, 3))]).T.copy()  # one row per axis: gathers 4x faster than (N+1, 3)
     return _plane_normals(points, (padded[0][neighbours], padded[1][neighbours], padded[2][neighbours]), found)
@@ -91,15 +100,19 @@ def grid_normals(depth_points: np.ndarray, depth_pixels: np.ndarray, intrinsics:
     window instead (the k-d tree path's fit)."""
     width, height = intrinsics.width, intrinsics.height
     depth_points = np.asarray(depth_points, np.float32)
-    grid = np.zeros((height * width + 1, 3), np.float32)  # the last row: outside the image or no depth
+    # One row per axis (the last column: outside the image or no depth): scattering and gathering
+    # single floats is several times faster than rows of three.
+    grid = np.zeros((3, height * width + 1), np.float32)
+    for axis in range(3):
+        grid[axis, depth_pixels] = depth_points[:, axis]
     valid = np.zeros(height * width + 1, bool)
-    grid[depth_pixels], valid[depth_pixels] = depth_points, True
+    valid[depth_pixels] = True
     centres = depth_points[query]
     rows, cols = np.divmod(depth_pixels[query], width)
     stride = np.clip(np.round(NORMAL_RADIUS * intrinsics.fx / np.maximum(centres[:, 2], 1e-3) / GRID_HALF_WINDOW), 1, 16).astype(np.int64)
     reach = np.array([0, 0, -1, 1]) * GRID_HALF_WINDOW, np.array([-1, 1, 0, 0]) * GRID_HALF_WINDOW
     cross, usable = _grid_neighbours(grid, valid, width, height, rows, cols, stride, centres, *reach)
-    normals = np.cross(cross[:, 1] - cross[:, 0], cross[:, 3] - cross[:, 2])
+    normals = np.cross((cross[:, :, 1] - cross[:, :, 0]).T, (cross[:, :, 3] - cross[:, :, 2]).T)
     length = np.linalg.norm(normals, axis=1, keepdims=True)
     simple = usable.all(axis=1) & (length[:, 0] > 1e-12)
     normals = normals / np.maximum(length, 1e-12)
@@ -110,7 +123,7 @@ def grid_normals(depth_points: np.ndarray, depth_pixels: np.ndarray, intrinsics:
         steps = np.arange(-GRID_HALF_WINDOW, GRID_HALF_WINDOW + 1)
         window = np.repeat(steps, len(steps)), np.tile(steps, len(steps))
         gathered, found = _grid_neighbours(grid, valid, width, height, rows[hard], cols[hard], stride[hard], centres[hard], *window)
-        normals[hard] = _plane_normals(centres[hard].astype(np.float64), (gathered[..., 0], gathered[..., 1], gathered[..., 2]), found)
+        normals[hard] = _plane_normals(centres[hard].astype(np.float64), tuple(gathered), found)
     return normals.astype(np.float32)
 
 
@@ -126,13 +139,15 @@ def depth_image_normals(depth: np.ndarray, intrinsics: Intrinsics, pixels: np.nd
 
 
 def _grid_neighbours(grid, valid, width, height, rows, cols, stride, centres, offset_rows, offset_cols):
-    """Each point's pixels at the given offsets (times its stride): their points (Q, K, 3), and
-    whether each has depth within 2 x NORMAL_RADIUS of the point (not across a depth edge)."""
+    """Each point's pixels at the given offsets (times its stride): their coordinates (3, Q, K), one
+    row per axis of ``grid``, and whether each has depth within 2 x NORMAL_RADIUS of the point (not
+    across a depth edge)."""
     r = rows[:, None] + offset_rows[None] * stride[:, None]
     c = cols[:, None] + offset_cols[None] * stride[:, None]
     flat = np.where((r >= 0) & (r < height) & (c >= 0) & (c < width), r * width + c, height * width)
-    gathered = grid[flat]
-    close = np.sum((gathered - centres[:, None]) ** 2, axis=-1) <= (2 * NORMAL_RADIUS) ** 2
+    gathered = np.stack([grid[axis][flat] for axis in range(3)])
+    squared = [(gathered[axis] - centres[:, axis, None]) ** 2 for axis in range(3)]
+    close = squared[0] + squared[1] + squared[2] <= (2 * NORMAL_RADIUS) ** 2
     return gathered, valid[flat] & close
 
 

@@ -157,7 +157,24 @@ def choose_bin(logits: torch.Tensor, neighbours: torch.Tensor | None, probabilit
     logits = logits.detach()
     if neighbours is None:
         return logits.argmax(-1)
-    return ((logits.softmax(-1) if probabilities is None else probabilities) @ neighbours).argmax(-1)
+    return neighbourhood_sums(logits.softmax(-1) if probabilities is None else probabilities, neighbours).argmax(-1)
+
+
+def neighbourhood_sums(probabilities: torch.Tensor, neighbours: torch.Tensor) -> torch.Tensor:
+    """``probabilities`` (..., K) @ ``neighbours`` (K, K, a symmetric 0/1 ``neighbourhood``) as a
+    sparse product: an approach bin has about 8 of the 300 as neighbours, so the dense product
+    (9.7 ms of a 1280 x 720 forward) was 97 % multiplications by zero."""
+    flat = probabilities.reshape(-1, probabilities.shape[-1])
+    return torch.sparse.mm(neighbours.to_sparse_csr(), flat.T.contiguous()).T.reshape(probabilities.shape)
+
+
+def neighbour_table(neighbours: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """Each bin's neighbours (a ``neighbourhood``) as indices (K, M), padded with the bin itself,
+    and 1 where an index is a neighbour, 0 where it is padding (K, M)."""
+    counts = neighbours.sum(1).long()
+    inside = torch.arange(int(counts.max()))[None] < counts[:, None]
+    first = torch.argsort(-neighbours, dim=1, stable=True)[:, : inside.shape[1]]  # the neighbours first, in bin order
+    return torch.where(inside, first, torch.arange(len(neighbours))[:, None]), inside.float()
 
 
 def head(outputs: int) -> PointMLP:
@@ -196,6 +213,9 @@ class SSCLNet(nn.Module):
                     apart = torch.minimum(apart, config.closing_bins - apart) * (math.pi / config.closing_bins)  # 180 deg periodic
                     closing_neighbours = neighbourhood(apart, config.choice_radius_deg)
             self.register_buffer("approach_neighbours", approach_neighbours, persistent=False)
+            table = (None, None) if approach_neighbours is None else neighbour_table(approach_neighbours)
+            self.register_buffer("approach_neighbour_index", table[0], persistent=False)
+            self.register_buffer("approach_neighbour_inside", table[1], persistent=False)
             self.register_buffer("closing_neighbours", closing_neighbours, persistent=False)
         else:
             self.rotation_head = head(6)
@@ -265,8 +285,10 @@ class SSCLNet(nn.Module):
         chosen = choose_bin(weighed, self.approach_neighbours, probabilities)
         approach = self.approach_directions[chosen]
         if self.config.refine_approach and probabilities is not None:
-            mass = probabilities * self.approach_neighbours[chosen]
-            approach = F.normalize(mass @ self.approach_directions, dim=-1)
+            # The chosen bin's neighbours only: gathering all 300 bins' rows cost 5x as long.
+            index = self.approach_neighbour_index[chosen]
+            mass = probabilities.gather(-1, index) * self.approach_neighbour_inside[chosen]
+            approach = F.normalize((mass.unsqueeze(-1) * self.approach_directions[index]).sum(-2), dim=-1)
         about = approach
         if closing_about is not None:
             closing_about = closing_about.reshape(approach.shape)

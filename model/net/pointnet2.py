@@ -24,6 +24,8 @@ import torch
 from scipy.spatial import cKDTree
 from torch import nn
 
+from model.geometry.pointcloud import tree_workers
+
 warnings.filterwarnings("ignore", message="Sparse CSR tensor support is in beta state")
 
 FPS_TREE_HEIGHT = 5  # the k-d line tree's height: 5 was the fastest tried (3-9) on the 20,000-point sample, 6 % of the loop's time
@@ -89,7 +91,7 @@ def three_nn(dense: torch.Tensor, sparse: torch.Tensor) -> tuple[torch.Tensor, t
     inverse-distance weights (B, N, 3) that sum to 1. A k-d tree (scipy) on the CPU."""
     k = min(3, sparse.shape[1])
     if dense.device.type == "cpu":
-        results = [cKDTree(s).query(d, k=k, workers=-1) for d, s in zip(dense.numpy(), sparse.numpy())]
+        results = [cKDTree(s).query(d, k=k, workers=tree_workers(len(d))) for d, s in zip(dense.numpy(), sparse.numpy())]
         distance = torch.from_numpy(np.stack([r[0] for r in results]).reshape(dense.shape[0], -1, k)).float()
         index = torch.from_numpy(np.stack([r[1] for r in results]).reshape(dense.shape[0], -1, k)).long()
     else:

@@ -28,6 +28,7 @@ from scipy.spatial.transform import Rotation
 from model.geometry.frames import grasp_rotation, normalize
 from model.geometry.grasp import GraspSet
 from model.geometry.gripper import GripperGeometry
+from model.geometry.pointcloud import tree_workers
 
 
 @dataclass(frozen=True)
@@ -110,7 +111,7 @@ def refine_grasps(
     k = min(config.neighbours, len(points))
     # An unbalanced tree builds faster and answers the same; the query runs on every core.
     tree = cKDTree(points, balanced_tree=False, compact_nodes=False)
-    _, index = tree.query(grasps.translations, k=k, distance_upper_bound=reach, workers=-1)
+    _, index = tree.query(grasps.translations, k=k, distance_upper_bound=reach, workers=tree_workers(len(grasps)))
     index = index.reshape(count, k)
     nearest = index[:, 0]  # each grasp point's nearest observed point (len(points): none within reach)
     # Keep, per grasp, the points in a loose box around the gripper's widest volume (a few hundred):

@@ -282,6 +282,19 @@ def test_choice_radius_sets_each_bins_neighbourhood_and_picks_from_it():
     assert torch.allclose(angle, picked, atol=1e-4)
 
 
+def test_the_sparse_neighbourhood_sums_and_table_equal_the_dense_matrix():
+    from model.net.network import neighbour_table, neighbourhood_sums
+
+    network = SSCLNet(NetworkConfig(approach_bins=300, closing_bins=12, choice_radius_deg=20.0))
+    neighbours = network.approach_neighbours
+    probabilities = torch.softmax(torch.randn(2, 700, 300) * 3, -1)
+    torch.testing.assert_close(neighbourhood_sums(probabilities, neighbours), probabilities @ neighbours)
+    index, inside = neighbour_table(neighbours)
+    rebuilt = torch.zeros_like(neighbours).scatter_add_(1, index, inside)
+    assert torch.equal(rebuilt, neighbours)  # every neighbour once, the padding weighs nothing
+    assert torch.all(index[inside == 0] == torch.arange(300)[:, None].expand_as(index)[inside == 0])
+
+
 def test_a_refined_approach_is_the_mean_of_the_chosen_neighbourhood():
     torch.manual_seed(0)
     config = NetworkConfig(approach_bins=300, closing_bins=12, choice_radius_deg=20.0)
