@@ -480,6 +480,23 @@
   command: python -m model.evaluation --out results/s22_float --stages simulation --methods sscl --sim-scenes 10 and python -m tools.robot.arm_experiment --out results/s22_arm --methods sscl,geometric --scenes 10 --minutes 70 --floating docs/evaluation/issue24/float_s20/attempts.csv --floating results/s22_float/attempts.csv --report results/s22_arm/report.md, its folder holding session 20's antipodal rows first (commit 39dd7de); python -m tools.robot.arm_experiment --out results/s20_arm --methods sscl,geometric --scenes 10 --minutes 75 (commit 92ffcbb; its first scenes at 5ea2a4a, the same planner); python -m model.evaluation --out results/s20_float --stages simulation --methods sscl --sim-scenes 10, then --methods geometric into the same folder (commit 92ffcbb); python -m model.evaluation --out results/s17_float --stages simulation --methods sscl --sim-scenes 10 (commit 879b8fa); python -m model.evaluation --out results/s15_float --stages simulation --methods sscl --sim-scenes 10 (commit a3449e0); python -m model.evaluation --out results/s13_float --stages simulation --methods sscl --sim-scenes 10, then --methods geometric into the same folder (commit 338a176; the geometric run finished at ed6e824, the simulation unchanged); python -m model.evaluation --out results/float_unit05 --stages simulation --methods sscl,sscl_refined --sim-scenes 10 (the bundled weights, commit 7f9e930); python -m model.evaluation --out results/eval --stages simulation --sim-scenes 10; python -m tools.robot.arm_experiment --out results/s14_kg3 --methods geometric,sscl --scenes 5 --hand-only and --out results/s14_arm --methods sscl,geometric --scenes 10 (commit 97aee24; the capsule rows by the same hand-only command at 734ee88); python -m tools.robot.arm_experiment --out results/arm10 --methods sscl,geometric --scenes 10 (commit 319205d)
   commit: 39dd7de, 92ffcbb, 879b8fa, a3449e0, 338a176, 97aee24, 734ee88, 7f9e930 and 319205d
 - kind: bench
+  title: Speed after session 23's changes (session 24's machine)
+  about: >-
+    The same benchmark and protocol (nothing else running; a new machine of the same kind, AMD
+    EPYC, 2 cores), the weights bundled since session 22, at commit 7492e95: the freed heap kept
+    for the next request, the colour decoded beside the depth, the back-projection in place
+    (docs/lab/2026-12-16-inference-speed.md, "Session 23"). On this machine Contact-GraspNet's
+    CPU port runs 2.1-2.6x faster than on session 22's (992 against 2627 ms at 640 x 480) while
+    ours runs 1.1-1.5x faster (225 against 340 ms at 640 x 480, 283 against 315 at 1280 x 720), so the ratio fell from 7.0x to 3.7x at 1280 x 720 with no
+    change of ours: read it within one run. Four more runs of the same session without HTTP, the
+    commit before session 23 (f3b705e) interleaved with this one, read 241-283 ms (this commit)
+    and 240-296 ms (f3b705e) for the 1280 x 720 wall, and the issue's reference code (bc870e7,
+    `python -m model.pipeline.bench --runs 5`) 363 and 283 ms for the 640 x 480 total, before and
+    after.
+  files: [docs/evaluation/bench/pipeline_s24.json]
+  command: python -m tools.bench.pipeline --runs 5 --http --reference --unrefined --out results/bench_s24.json
+  commit: 7492e95
+- kind: bench
   title: Speed with the weights bundled since session 22 (session 22's machine)
   about: >-
     The same benchmark and protocol as the next table (nothing else running), on session 22's
