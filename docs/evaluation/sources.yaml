@@ -485,10 +485,12 @@
     The same benchmark and protocol (nothing else running; a new machine of the same kind, AMD
     EPYC, 2 cores), the weights bundled since session 22, at commit 7492e95: the freed heap kept
     for the next request, the colour decoded beside the depth, the back-projection in place
-    (docs/lab/2026-12-16-inference-speed.md, "Session 23"). On this machine Contact-GraspNet's
-    CPU port runs 2.1-2.6x faster than on session 22's (992 against 2627 ms at 640 x 480) while
-    ours runs 1.1-1.5x faster (225 against 340 ms at 640 x 480, 283 against 315 at 1280 x 720), so the ratio fell from 7.0x to 3.7x at 1280 x 720 with no
-    change of ours: read it within one run. Four more runs of the same session without HTTP, the
+    (docs/lab/2026-12-16-inference-speed.md, "Session 23"). Its Contact-GraspNet row is not
+    the port as it runs on its own: session 23 made the benchmark keep its freed heap as the
+    service does, for the whole process, and the port, timed in that process, ran 1.5-2.2x
+    faster for it (992-1380 against 2113-2300 ms a frame, the same session). Its ratios
+    (4.4x and 3.7x) are therefore too low; the benchmark now times the port in a fresh process.
+    Four more runs of the same session without HTTP, the
     commit before session 23 (f3b705e) interleaved with this one, read 241-283 ms (this commit)
     and 240-296 ms (f3b705e) for the 1280 x 720 wall, and the issue's reference code (bc870e7,
     `python -m model.pipeline.bench --runs 5`) 363 and 283 ms for the 640 x 480 total, before and

@@ -9,7 +9,7 @@ For each view folder (default: the committed 640 x 480 sample and the two 1280 x
 pipeline stage over every (view, run) and the wall time RGB-D in -> grasps out. ``--http`` serves the
 same weights on loopback (``python -m service`` in its own process, as deployed) and times ``POST /grasps`` as JSON and as multipart,
 client-side wall and the server's own total. ``--reference`` times Contact-GraspNet
-(``model.evaluation.peers``) on the same frames and prints our in-process median as a ratio of its
+(``model.evaluation.peers``, in a process of its own with glibc's default heap) on the same frames and prints our in-process median as a ratio of its
 own. ``--unrefined`` also times the pipeline without the refinement (``refine=False``) on the same
 frames, interleaved run by run, and prints what the refinement adds to the median. Then clustering and NMS the paper's way on the same network outputs (scikit-learn MeanShift and
 the plain-loop pose-NMS), and the process's peak RSS. The first line states the machine.
@@ -21,10 +21,12 @@ import argparse
 import contextlib
 import json
 import logging
+import multiprocessing
 import os
 import platform
 import resource
 import time
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import replace
 from pathlib import Path
 
@@ -117,12 +119,12 @@ def paper_way(planner: GraspPlanner, views: list[View], options: PlannerOptions)
     return ours, theirs
 
 
-def reference(views: list[View], runs: int, gripper) -> list[float]:
-    """Contact-GraspNet's CPU port on the same frames (its own sampling of 20,000 points)."""
+def _time_reference(view_files: list[Path], runs: int, gripper, threads: int) -> list[float]:
     from model.evaluation.peers import Frame, make_method
 
+    torch.set_num_threads(threads)
     method = make_method("contact_graspnet", gripper)
-    frames = [Frame.from_view(view) for view in views]
+    frames = [Frame.from_view(load_view(path)) for path in view_files]
     method(frames[0])  # warm-up
     seconds = []
     for _ in range(runs):
@@ -131,6 +133,14 @@ def reference(views: list[View], runs: int, gripper) -> list[float]:
             method(frame)
             seconds.append(1000 * (time.perf_counter() - started))
     return seconds
+
+
+def reference(view_files: list[Path], runs: int, gripper, threads: int) -> list[float]:
+    """Contact-GraspNet's CPU port on the same frames (its own sampling of 20,000 points), in a
+    fresh process with glibc's default heap, as the port runs on its own: in this process, which
+    keeps its freed pages as the service does, it ran 1.5-2.2x faster (session 24)."""
+    with ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn")) as pool:
+        return pool.submit(_time_reference, view_files, runs, gripper, threads).result()
 
 
 def peak_rss_mb(pid: int) -> float:
@@ -163,7 +173,10 @@ def over_http(url: str, views: list[View], options: PlannerOptions, runs: int) -
                 form = {"intrinsics": json.dumps(body["intrinsics"]), "options": json.dumps(body["options"])}
                 depth[0, 1] = run + 1  # and another for the multipart request
                 started = time.perf_counter()
-                files = {"depth": ("depth.png", png_bytes(depth), "image/png"), "color": ("color.png", png_bytes(view.color_image), "image/png")}
+                files = {
+                    "depth": ("depth.png", png_bytes(depth), "image/png"),
+                    "color": ("color.png", png_bytes(view.color_image), "image/png"),
+                }
                 encoded["multipart"] = 1000 * (time.perf_counter() - started)
                 for kind, request in (("json", {"json": body}), ("multipart", {"files": files, "data": form})):
                     started = time.perf_counter()
@@ -205,10 +218,11 @@ def main(argv: list[str] | None = None) -> int:
     print(f"weights: {label}; {args.points} points; {args.runs} runs per view")
     measured = {}
     for folder in folders:
-        views = [load_view(path) for path in view_paths(folder)]
+        view_files = view_paths(folder)
+        views = [load_view(path) for path in view_files]
         timings = in_process(planner, views, options, args.runs, args.unrefined)
         if args.reference:
-            timings["contact_graspnet"] = reference(views, args.runs, gripper)
+            timings["contact_graspnet"] = reference(view_files, args.runs, gripper, args.threads)
         ours, theirs = paper_way(planner, views, options)
         timings["cluster + NMS, ours"], timings["cluster + NMS, sklearn + loop"] = ours, theirs
         measured[folder] = views, timings
@@ -222,7 +236,16 @@ def main(argv: list[str] | None = None) -> int:
     for folder, (views, timings) in measured.items():
         size = f"{views[0].intrinsics.width}x{views[0].intrinsics.height}"
         print(f"\n{size}: {len(views)} views from {folder}")
-        order = [*STAGES, "wall", "total, unrefined", "wall, unrefined", *sorted(k for k in timings if k.startswith("http")), "contact_graspnet", "cluster + NMS, ours", "cluster + NMS, sklearn + loop"]
+        order = [
+            *STAGES,
+            "wall",
+            "total, unrefined",
+            "wall, unrefined",
+            *sorted(k for k in timings if k.startswith("http")),
+            "contact_graspnet",
+            "cluster + NMS, ours",
+            "cluster + NMS, sklearn + loop",
+        ]
         report["sizes"][size] = {name: _stats(timings[name]) for name in order if name in timings}
         for name, figures in report["sizes"][size].items():
             print(f"{name:34s} median {figures['median_ms']:8.1f} ms   p90 {figures['p90_ms']:8.1f} ms")
