@@ -74,6 +74,8 @@ SETTINGS: dict[str, dict | None] = {
     # ... with a per-view foreground floor: a view with fewer foreground points than N takes its N
     # most probable above 0.5 (PlannerOptions.min_foreground_points).
     **{f"min_foreground{points}": {**SERVED, "min_foreground_points": points} for points in (200, 500, 1000, 2000)},
+    # ... with a view short of grasps filled by its candidates turned 90 degrees about the approach (PlannerOptions.crosswise_fill).
+    "crosswise": {**SERVED, "crosswise_fill": True},
     # ... with instances grouped at another mean-shift bandwidth, beside the points' coordinates
     # times a spatial weight (per metre; clustering.instance_space).
     **{
@@ -89,6 +91,7 @@ PLANNER_KEYS = {
     "spatial_weight": "spatial_weight",
     "foreground_threshold": "foreground_threshold",
     "min_foreground_points": "min_foreground_points",
+    "crosswise_fill": "crosswise_fill",
 }
 VARIANTS = {
     name: (None, {"instance_confidence_power": 0.0})

@@ -22,7 +22,9 @@ Stages (each a small function with arrays in and out, timed in ``result.timings`
 7. the support guard: a grasp is kept only when at least ``guard_min_points`` observed points off
    the support plane (``model.geometry.support``, estimated once per observation before stage 1)
    lie between its jaws, so that no grasp closes on a bare table, wall or bin floor. It backs the
-   network's segmentation; it does not replace it.
+   network's segmentation; it does not replace it. With ``crosswise_fill``, a view whose candidates
+   give fewer than ``max_grasps`` grasps is filled by the same candidates turned 90 degrees about
+   the approach, through stages 6-7 again and ranked below the rest.
 
 Objects are visible but no grasp passes the thresholds and the re-check: the planner then ranks
 every point of a found instance the same way, so a client gets the best the network has (flagged
@@ -108,6 +110,10 @@ class PlannerOptions:
     min_inner_points: int = 5  # a re-checked grasp must hold at least this many observed points
     guard_min_points: int = GUARD_MIN_POINTS  # ... this many of them off the support plane (0: no guard)
     refine: bool = True  # fit each candidate to the observed surface before the re-check, and rank by the fit (model.pipeline.refine)
+    # When the network's candidates give fewer than ``max_grasps`` grasps, offer each again with its
+    # jaws turned 90 degrees about the approach (across the object the other way), fitted and
+    # re-checked like the rest and ranked below every one of them (``crosswise``).
+    crosswise_fill: bool = False
     # normals of RGB-D input from the image grid (pointcloud.grid_normals), not a k-d tree; None:
     # as the network was trained (NetworkConfig.grid_normals)
     grid_normals: bool | None = None
@@ -373,6 +379,15 @@ def select_grasps(
     return grasps, output.collision_free[index], output.graspable[index]
 
 
+def crosswise(selection: Selection) -> Selection:
+    """The same candidates with their jaws turned 90 degrees about the approach: the closing axis
+    becomes the height axis, so that the jaws close across the object the other way."""
+    grasps = selection.grasps[:]
+    approach, closing, height = np.moveaxis(grasps.rotations, 2, 0)
+    grasps.rotations = canonicalize_closing(np.stack([approach, height, -closing], axis=2))
+    return Selection(grasps, selection.collision_free, selection.graspable)
+
+
 def top_k(grasps: GraspSet, per_instance: int | None, overall: int) -> np.ndarray:
     """Indices of the best ``per_instance`` grasps of each instance (None: no cap), then the best
     ``overall``."""
@@ -571,49 +586,71 @@ class GraspPlanner:
         selection = Selection(grasps, collision_free, graspable)
         dropped, refine_seconds = 0, 0.0
         if options.recheck and len(grasps):
-            # The exact test is (grasps x points), so it runs on the ranked candidates in chunks of
-            # twice the grasps asked for, each against the points near it, until enough pass or
-            # MAX_RECHECKED have been tried; refinement, when asked for, fits each chunk first.
             ranked = top_k(grasps, None, MAX_RECHECKED)
-            guarded = options.guard_min_points > 0 and not off_support.all()
-            object_points = cloud.points[off_support]
             if options.refine and normals is None:
                 refine_started = time.perf_counter()
                 normals = estimate_normals(cloud.points)
                 refine_seconds += time.perf_counter() - refine_started
-            passed: list[Selection] = []
-            for start in range(0, len(ranked), 2 * options.max_grasps):
-                chunk = selection[ranked[start : start + 2 * options.max_grasps]]
-                if options.refine:
-                    refine_started = time.perf_counter()
-                    # Fitted to the points off the support: a table between the fingertips is not a contact.
-                    fitted = refine_grasps(chunk.grasps, object_points, normals[off_support], self.gripper, self.refine_config)
-                    chunk = Selection(
-                        fitted.grasps,
-                        chunk.collision_free[fitted.kept],
-                        chunk.graspable[fitted.kept],
-                        fitted.refined,
-                        fitted.contacts,
-                        fitted.quality,
-                    )
-                    refine_seconds += time.perf_counter() - refine_started
-                clear, guard_keeps = recheck(
-                    chunk.grasps,
-                    self.gripper,
-                    cloud.points,
-                    off_support,
-                    self.reach,
-                    options.min_inner_points,
-                    options.guard_min_points if guarded else 0,
+            candidates = selection
+            selection, dropped, refine_seconds = self._fit_and_check(
+                candidates[ranked], cloud, options, off_support, normals, refine_seconds
+            )
+            if options.crosswise_fill and len(selection) < options.max_grasps:
+                turned, turned_dropped, refine_seconds = self._fit_and_check(
+                    crosswise(candidates[ranked]), cloud, options, off_support, normals, refine_seconds
                 )
-                dropped += int(np.sum(clear & ~guard_keeps))
-                chunk = chunk[clear & guard_keeps]
-                passed.append(chunk)
-                if sum(map(len, passed)) >= options.max_grasps and options.max_grasps_per_instance is None:
-                    break
-            selection = Selection.concatenate(passed)
+                # Below every grasp of the network's own: scores in [0, 1] times the least of those.
+                turned.grasps.scores *= selection.grasps.scores.min() if len(selection) else 1.0
+                selection, dropped = Selection.concatenate([selection, turned]), dropped + turned_dropped
         best = top_k(selection.grasps, options.max_grasps_per_instance, options.max_grasps)
         timings["recheck"] = 1000 * (time.perf_counter() - clock - refine_seconds)
         if options.refine and options.recheck:  # the fit runs inside the re-check's loop
             timings["refine"] = timings.get("refine", 0.0) + 1000 * refine_seconds
         return selection[best], dropped
+
+    def _fit_and_check(
+        self,
+        ranked: Selection,
+        cloud: Cloud,
+        options: PlannerOptions,
+        off_support: np.ndarray,
+        normals: np.ndarray | None,
+        refine_seconds: float,
+    ) -> tuple[Selection, int, float]:
+        """The refinement (when asked for), the exact re-check and the support guard on ``ranked``
+        candidates, best first: the kept ones, how many the guard dropped, and the refinement's
+        running time. The exact test is (grasps x points), so it runs in chunks of twice the grasps
+        asked for, each against the points near it, until enough pass."""
+        guarded = options.guard_min_points > 0 and not off_support.all()
+        object_points = cloud.points[off_support]
+        passed: list[Selection] = []
+        dropped = 0
+        for start in range(0, len(ranked), 2 * options.max_grasps):
+            chunk = ranked[start : start + 2 * options.max_grasps]
+            if options.refine:
+                refine_started = time.perf_counter()
+                # Fitted to the points off the support: a table between the fingertips is not a contact.
+                fitted = refine_grasps(chunk.grasps, object_points, normals[off_support], self.gripper, self.refine_config)
+                chunk = Selection(
+                    fitted.grasps,
+                    chunk.collision_free[fitted.kept],
+                    chunk.graspable[fitted.kept],
+                    fitted.refined,
+                    fitted.contacts,
+                    fitted.quality,
+                )
+                refine_seconds += time.perf_counter() - refine_started
+            clear, guard_keeps = recheck(
+                chunk.grasps,
+                self.gripper,
+                cloud.points,
+                off_support,
+                self.reach,
+                options.min_inner_points,
+                options.guard_min_points if guarded else 0,
+            )
+            dropped += int(np.sum(clear & ~guard_keeps))
+            passed.append(chunk[clear & guard_keeps])
+            if sum(map(len, passed)) >= options.max_grasps and options.max_grasps_per_instance is None:
+                break
+        return Selection.concatenate(passed), dropped, refine_seconds

@@ -129,3 +129,52 @@ def test_an_approach_family_turns_a_tilted_approach_onto_the_surface_normal(grip
     assert families.quality[0] > 0.95
     alone = refine_grasps(tilted, points, normals, gripper)  # the network's approach family only: turns about it
     assert len(alone.grasps) == 0 or np.degrees(np.arccos(alone.grasps.rotations[0][:, 0] @ APPROACH)) == pytest.approx(30.0, abs=0.5)
+
+
+def test_a_view_short_of_grasps_is_filled_crosswise_below_the_networks_own(gripper):
+    """PlannerOptions.crosswise_fill: a 14 cm bar that the network's jaws close along (too long for
+    the 10 cm opening) and a 3 cm cube. Alone, the planner finds the cube's grasps only; filled, the
+    same candidates turned 90 degrees about the approach hold the bar too, ranked below every
+    grasp of the network's own."""
+    import torch
+
+    from model.geometry.pointcloud import Cloud
+    from model.net.network import SSCLNet
+    from model.pipeline.planner import GraspPlanner, NetworkOutput, PlannerOptions
+
+    bar, bar_normals = box_surface([-0.015, -0.07, 0.49], [0.015, 0.07, 0.6], 3000)
+    cube, cube_normals = box_surface([0.2, -0.015, 0.49], [0.23, 0.015, 0.6])
+    points = np.concatenate([bar, cube]).astype(np.float32)
+    count = len(points)
+    top = np.abs(points[:, 2] - 0.49) < 1e-6  # the network's candidates: the top faces, approached from above, closing along y
+    output = NetworkOutput(
+        foreground=top,
+        embedding=None,
+        graspable=np.ones(count, np.float32),
+        approach=np.tile(APPROACH, (count, 1)).astype(np.float32),
+        closing=np.tile([0.0, 1.0, 0.0], (count, 1)).astype(np.float32),
+        width=np.full(count, 0.06, np.float32),
+        depth=np.full(count, 0.02, np.float32),
+        score=np.ones(count, np.float32),
+        collision_free=np.ones(count, np.float32),
+        object_probability=np.ones(count, np.float32),
+    )
+    torch.manual_seed(0)
+    planner = GraspPlanner(SSCLNet(), gripper)
+    cloud = Cloud(points, np.zeros((count, 3), np.uint8), np.full(count, -1))
+    normals = np.concatenate([bar_normals, cube_normals])
+
+    def planned(**options):
+        return planner.finish(
+            cloud, output, PlannerOptions(max_grasps=100, graspable_threshold=0.0, collision_threshold=0.0, **options), normals=normals
+        )
+
+    on_bar = lambda grasps: np.abs(grasps.translations[:, 0]) < 0.1  # noqa: E731
+    along_y = lambda grasps: np.abs(grasps.closings[:, 1]) > np.cos(np.radians(15.0))  # noqa: E731
+    alone, filled = planned().grasps, planned(crosswise_fill=True).grasps
+    assert len(alone) > 0 and not on_bar(alone).any() and along_y(alone).all()
+    assert on_bar(filled).any() and not along_y(filled[on_bar(filled)]).any(), "the bar is held across its 3 cm"
+    turned = ~along_y(filled)
+    assert turned.any() and filled.scores[turned].max() <= filled.scores[~turned].min()
+    np.testing.assert_array_equal(np.sort(filled.scores[~turned]), np.sort(alone.scores))
+    assert np.allclose(np.linalg.det(filled.rotations), 1.0)
