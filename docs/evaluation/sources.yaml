@@ -32,6 +32,11 @@
       scores: docs/evaluation/issue23/s22_classic_bundled/scores_graspnet.csv
       command: "(the same folder)"
       commit: b5cf96d
+    - method: sscl
+      label: "session 26: candidate s26_grid_mix_1200 (the bundled weights continued 1,200 steps, half the views' normals from the image grid, served with them; not bundled), the same views made again from their seeds"
+      scores: docs/evaluation/issue25/s26_classic_grid/scores_graspnet.csv
+      command: "python -m model.evaluation --out results/s26_classic_grid --data data --splits novel,seen,similar --scenes 30 --views-per-scene 2 --methods sscl --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0 --weights runs/s26_grid_mix_1200/card/sscl.safetensors (model/weights/candidates/s26_grid_mix_1200/sscl.safetensors)"
+      commit: 7f4844a
     - method: sscl_min_foreground
       label: "the bundled weights with a per-view foreground floor (a view short of 1,000 foreground points takes its 1,000 most probable above 0.5; chosen on validation views; not kept), the same views"
       scores: docs/evaluation/issue24/s22_min_foreground_classic/scores_graspnet.csv
@@ -161,6 +166,26 @@
       scores: docs/evaluation/issue23/s22_wild_bundled/scores_graspnet.csv
       command: "(the same run)"
       commit: b5cf96d
+    - method: sscl
+      label: "session 26: the bundled weights again, on the views made again from their seeds (54 of 60 views score as in session 22's run; the other 6 moved with the code since)"
+      scores: docs/evaluation/issue25/s26_wild_bundled/scores_graspnet.csv
+      command: "python -m model.evaluation --out results/s26_wild_bundled --data data --splits wild --scenes 30 --views-per-scene 2 --methods sscl,sscl_no_guard --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0"
+      commit: 7f4844a
+    - method: sscl
+      label: "session 26: candidate s26_grid_mix_1200 (the bundled weights continued 1,200 steps, half the views' normals from the image grid, served with them; threshold 0.9; not bundled: classic AP fell), the same views"
+      scores: docs/evaluation/issue25/s26_wild_grid/scores_graspnet.csv
+      command: "python -m model.evaluation --out results/s26_wild_grid --data data --splits wild --scenes 30 --views-per-scene 2 --methods sscl,sscl_no_guard --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0 --weights runs/s26_grid_mix_1200/card/sscl.safetensors (model/weights/candidates/s26_grid_mix_1200/sscl.safetensors)"
+      commit: 7f4844a
+    - method: sscl_no_guard
+      label: "the same candidate, support guard off"
+      scores: docs/evaluation/issue25/s26_wild_grid/scores_graspnet.csv
+      command: "(the same run)"
+      commit: 7f4844a
+    - method: sscl
+      label: "session 26: its control s26_kd_1200 (the same run with the k-d tree's normals; threshold 0.9; not bundled), the same views"
+      scores: docs/evaluation/issue25/s26_wild_kd/scores_graspnet.csv
+      command: "python -m model.evaluation --out results/s26_wild_kd --data data --splits wild --scenes 30 --views-per-scene 2 --methods sscl,sscl_no_guard --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0 --weights runs/s26_kd_1200/card/sscl.safetensors"
+      commit: 7f4844a
     - method: sscl_min_foreground
       label: "the bundled weights with the per-view foreground floor of 1,000 points (not kept), the same views"
       scores: docs/evaluation/issue24/s22_min_foreground_wild/scores_graspnet.csv
@@ -362,8 +387,11 @@
     Per view, the share of a method's best 50 grasps that have an object point between the jaws, and
     the share of the support and background points the SSCL segmentation head labels object
     (model.evaluation.world_figures); means over the views of the AP run above.
-  files: [docs/evaluation/issue23/s22_wild_bundled/world_figures.csv, docs/evaluation/issue23/s21_wild_bundled/world_figures.csv, docs/evaluation/issue23/s21_wild_A/world_figures.csv, docs/evaluation/issue23/s21_wild_B/world_figures.csv, docs/evaluation/issue23/s21_wild_mid/world_figures.csv, docs/evaluation/issue23/s20_offsupport4_plain_fg03/world_figures.csv, docs/evaluation/issue23/s19_offsupport4_fg03/world_figures.csv, docs/evaluation/issue23/s19_offsupport4_fg02/world_figures.csv, docs/evaluation/issue23/s19_semantic_per_point_new_machine/world_figures.csv, docs/evaluation/issue23/s19_bundled_new_machine/world_figures.csv, docs/evaluation/issue23/s17_bundled/world_figures.csv, docs/evaluation/issue23/s17_mixed/world_figures.csv, docs/evaluation/issue23/s18_semantic_per_point/world_figures.csv, docs/evaluation/issue24/confidence/world_figures.csv, docs/evaluation/issue23/s16_continued/world_figures.csv, docs/evaluation/issue24/confidence30/world_figures.csv, docs/evaluation/issue24/ranked/world_figures.csv, docs/evaluation/issue23/wild_fg09_all/world_figures.csv, docs/evaluation/issue23/wild_fg05/world_figures.csv, docs/evaluation/issue23/wild_unit05/world_figures.csv, docs/evaluation/wild/world_figures.csv, docs/evaluation/issue23/wild23/world_figures.csv]
+  files: [docs/evaluation/issue25/s26_wild_grid/world_figures.csv, docs/evaluation/issue25/s26_wild_kd/world_figures.csv, docs/evaluation/issue25/s26_wild_bundled/world_figures.csv, docs/evaluation/issue23/s22_wild_bundled/world_figures.csv, docs/evaluation/issue23/s21_wild_bundled/world_figures.csv, docs/evaluation/issue23/s21_wild_A/world_figures.csv, docs/evaluation/issue23/s21_wild_B/world_figures.csv, docs/evaluation/issue23/s21_wild_mid/world_figures.csv, docs/evaluation/issue23/s20_offsupport4_plain_fg03/world_figures.csv, docs/evaluation/issue23/s19_offsupport4_fg03/world_figures.csv, docs/evaluation/issue23/s19_offsupport4_fg02/world_figures.csv, docs/evaluation/issue23/s19_semantic_per_point_new_machine/world_figures.csv, docs/evaluation/issue23/s19_bundled_new_machine/world_figures.csv, docs/evaluation/issue23/s17_bundled/world_figures.csv, docs/evaluation/issue23/s17_mixed/world_figures.csv, docs/evaluation/issue23/s18_semantic_per_point/world_figures.csv, docs/evaluation/issue24/confidence/world_figures.csv, docs/evaluation/issue23/s16_continued/world_figures.csv, docs/evaluation/issue24/confidence30/world_figures.csv, docs/evaluation/issue24/ranked/world_figures.csv, docs/evaluation/issue23/wild_fg09_all/world_figures.csv, docs/evaluation/issue23/wild_fg05/world_figures.csv, docs/evaluation/issue23/wild_unit05/world_figures.csv, docs/evaluation/wild/world_figures.csv, docs/evaluation/issue23/wild23/world_figures.csv]
   labels:
+    docs/evaluation/issue25/s26_wild_grid/world_figures.csv: "candidate s26_grid_mix_1200 (session 26, normals from the image grid; not bundled), session 26's views (made again from the seeds):"
+    docs/evaluation/issue25/s26_wild_kd/world_figures.csv: "its control s26_kd_1200 (the k-d tree's normals; not bundled), the same views:"
+    docs/evaluation/issue25/s26_wild_bundled/world_figures.csv: "the bundled weights, the same views:"
     docs/evaluation/issue23/s22_wild_bundled/world_figures.csv: "bundled since session 22 (the midpoint), session 21's views, with the peers:"
     docs/evaluation/issue23/s21_wild_bundled/world_figures.csv: "bundled in sessions 17-21, the same views:"
     docs/evaluation/issue23/s21_wild_A/world_figures.csv: "candidate more_scenes_1200 (session 21, 957 scenes, threshold 0.7; not bundled):"
@@ -413,6 +441,22 @@
   files: [docs/evaluation/issue23/card_ae55163/validation.json]
   command: python -m model.training.card --run runs/varied_more_1800 --val data/val_varied --val-views 44 --foreground-threshold 0.9
   commit: cb747f0
+- kind: card
+  title: "Candidate s26_grid_mix_1200's model card (session 26: half the training views' normals from the image grid, served with them; not bundled), the same views"
+  about: >-
+    The same 44 views of `data/val_varied`, the normal features from the depth image's grid as the
+    planner gives them to this network on RGB-D (model/weights/candidates/s26_grid_mix_1200/MODEL_CARD.md;
+    docs/lab/2026-12-22-grid-normals-and-the-crosswise-fill.md).
+  files: [model/weights/candidates/s26_grid_mix_1200/validation.json]
+  command: python -m model.training.card --run runs/s26_grid_mix_1200 --val data/val_varied --val-views 44 --foreground-threshold 0.9 --out runs/s26_grid_mix_1200/card
+  commit: 7f4844a
+- kind: card
+  title: "Its control s26_kd_1200's model card (session 26: the same run with the k-d tree's normals; not bundled), the same views"
+  about: >-
+    The same 44 views of `data/val_varied`; the weights are not committed (the lab entry above has the command that makes them).
+  files: [docs/evaluation/issue25/s26_kd_card/validation.json]
+  command: python -m model.training.card --run runs/s26_kd_1200 --val data/val_varied --val-views 44 --foreground-threshold 0.9 --out runs/s26_kd_1200/card
+  commit: 7f4844a
 - kind: card
   title: "Candidate mixed_1400's model card (session 17: classic-world views mixed in; not bundled), the same views"
   about: >-
