@@ -37,6 +37,21 @@
       scores: docs/evaluation/issue25/s26_classic_grid/scores_graspnet.csv
       command: "python -m model.evaluation --out results/s26_classic_grid --data data --splits novel,seen,similar --scenes 30 --views-per-scene 2 --methods sscl --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0 --weights runs/s26_grid_mix_1200/card/sscl.safetensors (model/weights/candidates/s26_grid_mix_1200/sscl.safetensors)"
       commit: 7f4844a
+    - method: sscl
+      label: "session 26: its control s26_kd_1200 (the same run with the k-d tree's normals; not bundled), the same views"
+      scores: docs/evaluation/issue25/s26_classic_kd/scores_graspnet.csv
+      command: "python -m model.evaluation --out results/s26_classic_kd --data data --splits novel,seen,similar --scenes 30 --views-per-scene 2 --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0 --methods sscl --weights runs/s26_kd_1200/card/sscl.safetensors"
+      commit: 7f4844a
+    - method: sscl
+      label: "session 26: the bundled weights again, the same views (within 0.35 of session 22's run of them, first row)"
+      scores: docs/evaluation/issue25/s26_classic_bundled/scores_graspnet.csv
+      command: "python -m model.evaluation --out results/s26_classic_bundled --data data --splits novel,seen,similar --scenes 30 --views-per-scene 2 --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0 --methods sscl,sscl_crosswise"
+      commit: 7f4844a
+    - method: sscl_crosswise
+      label: "session 26: the bundled weights with a view short of grasps filled by its candidates turned crosswise (PlannerOptions.crosswise_fill; off by default this session), the same run"
+      scores: docs/evaluation/issue25/s26_classic_bundled/scores_graspnet.csv
+      command: "(the same run)"
+      commit: 7f4844a
     - method: sscl_min_foreground
       label: "the bundled weights with a per-view foreground floor (a view short of 1,000 foreground points takes its 1,000 most probable above 0.5; chosen on validation views; not kept), the same views"
       scores: docs/evaluation/issue24/s22_min_foreground_classic/scores_graspnet.csv
@@ -185,6 +200,11 @@
       label: "session 26: its control s26_kd_1200 (the same run with the k-d tree's normals; threshold 0.9; not bundled), the same views"
       scores: docs/evaluation/issue25/s26_wild_kd/scores_graspnet.csv
       command: "python -m model.evaluation --out results/s26_wild_kd --data data --splits wild --scenes 30 --views-per-scene 2 --methods sscl,sscl_no_guard --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0 --weights runs/s26_kd_1200/card/sscl.safetensors"
+      commit: 7f4844a
+    - method: sscl_crosswise
+      label: "session 26: the bundled weights with a view short of grasps filled by its candidates turned crosswise (PlannerOptions.crosswise_fill; off by default this session), the same views"
+      scores: docs/evaluation/issue24/s26_wild_crosswise/scores_graspnet.csv
+      command: "python -m model.evaluation --out results/s26_wild_bundled_cw --data data --splits wild --scenes 30 --views-per-scene 2 --methods sscl,sscl_crosswise --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0, in a copy of results/s26_wild_bundled (its sscl rows are the bundled row's above)"
       commit: 7f4844a
     - method: sscl_min_foreground
       label: "the bundled weights with the per-view foreground floor of 1,000 points (not kept), the same views"
@@ -387,8 +407,9 @@
     Per view, the share of a method's best 50 grasps that have an object point between the jaws, and
     the share of the support and background points the SSCL segmentation head labels object
     (model.evaluation.world_figures); means over the views of the AP run above.
-  files: [docs/evaluation/issue25/s26_wild_grid/world_figures.csv, docs/evaluation/issue25/s26_wild_kd/world_figures.csv, docs/evaluation/issue25/s26_wild_bundled/world_figures.csv, docs/evaluation/issue23/s22_wild_bundled/world_figures.csv, docs/evaluation/issue23/s21_wild_bundled/world_figures.csv, docs/evaluation/issue23/s21_wild_A/world_figures.csv, docs/evaluation/issue23/s21_wild_B/world_figures.csv, docs/evaluation/issue23/s21_wild_mid/world_figures.csv, docs/evaluation/issue23/s20_offsupport4_plain_fg03/world_figures.csv, docs/evaluation/issue23/s19_offsupport4_fg03/world_figures.csv, docs/evaluation/issue23/s19_offsupport4_fg02/world_figures.csv, docs/evaluation/issue23/s19_semantic_per_point_new_machine/world_figures.csv, docs/evaluation/issue23/s19_bundled_new_machine/world_figures.csv, docs/evaluation/issue23/s17_bundled/world_figures.csv, docs/evaluation/issue23/s17_mixed/world_figures.csv, docs/evaluation/issue23/s18_semantic_per_point/world_figures.csv, docs/evaluation/issue24/confidence/world_figures.csv, docs/evaluation/issue23/s16_continued/world_figures.csv, docs/evaluation/issue24/confidence30/world_figures.csv, docs/evaluation/issue24/ranked/world_figures.csv, docs/evaluation/issue23/wild_fg09_all/world_figures.csv, docs/evaluation/issue23/wild_fg05/world_figures.csv, docs/evaluation/issue23/wild_unit05/world_figures.csv, docs/evaluation/wild/world_figures.csv, docs/evaluation/issue23/wild23/world_figures.csv]
+  files: [docs/evaluation/issue24/s26_wild_crosswise/world_figures.csv, docs/evaluation/issue25/s26_wild_grid/world_figures.csv, docs/evaluation/issue25/s26_wild_kd/world_figures.csv, docs/evaluation/issue25/s26_wild_bundled/world_figures.csv, docs/evaluation/issue23/s22_wild_bundled/world_figures.csv, docs/evaluation/issue23/s21_wild_bundled/world_figures.csv, docs/evaluation/issue23/s21_wild_A/world_figures.csv, docs/evaluation/issue23/s21_wild_B/world_figures.csv, docs/evaluation/issue23/s21_wild_mid/world_figures.csv, docs/evaluation/issue23/s20_offsupport4_plain_fg03/world_figures.csv, docs/evaluation/issue23/s19_offsupport4_fg03/world_figures.csv, docs/evaluation/issue23/s19_offsupport4_fg02/world_figures.csv, docs/evaluation/issue23/s19_semantic_per_point_new_machine/world_figures.csv, docs/evaluation/issue23/s19_bundled_new_machine/world_figures.csv, docs/evaluation/issue23/s17_bundled/world_figures.csv, docs/evaluation/issue23/s17_mixed/world_figures.csv, docs/evaluation/issue23/s18_semantic_per_point/world_figures.csv, docs/evaluation/issue24/confidence/world_figures.csv, docs/evaluation/issue23/s16_continued/world_figures.csv, docs/evaluation/issue24/confidence30/world_figures.csv, docs/evaluation/issue24/ranked/world_figures.csv, docs/evaluation/issue23/wild_fg09_all/world_figures.csv, docs/evaluation/issue23/wild_fg05/world_figures.csv, docs/evaluation/issue23/wild_unit05/world_figures.csv, docs/evaluation/wild/world_figures.csv, docs/evaluation/issue23/wild23/world_figures.csv]
   labels:
+    docs/evaluation/issue24/s26_wild_crosswise/world_figures.csv: "session 26, the bundled weights, filled crosswise (off by default) beside the served planner, session 26's views:"
     docs/evaluation/issue25/s26_wild_grid/world_figures.csv: "candidate s26_grid_mix_1200 (session 26, normals from the image grid; not bundled), session 26's views (made again from the seeds):"
     docs/evaluation/issue25/s26_wild_kd/world_figures.csv: "its control s26_kd_1200 (the k-d tree's normals; not bundled), the same views:"
     docs/evaluation/issue25/s26_wild_bundled/world_figures.csv: "the bundled weights, the same views:"
