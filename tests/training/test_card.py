@@ -8,6 +8,7 @@ import torch
 
 from model import SAMPLE_VIEWS
 from model.net.checkpoint import BUNDLED_WEIGHTS, load_network, read_metadata
+from model.net.network import NetworkConfig
 from model.training.card import main
 
 
@@ -18,8 +19,11 @@ def test_recalibrating_weights_stores_the_foreground_threshold_and_keeps_the_ten
     assert main(["--recalibrate", str(weights), "--val", str(SAMPLE_VIEWS), "--val-views", "1"]) == 0
     point = read_metadata(weights)["operating_point"]
     assert 0.5 <= point["foreground_threshold"] <= 0.95 and 0 < point["graspable_threshold"] < 1
-    assert {key: value for key, value in read_metadata(weights).items() if key != "operating_point"} == {
-        key: value for key, value in read_metadata(BUNDLED_WEIGHTS).items() if key != "operating_point"
+    recalibrated, bundled = read_metadata(weights), read_metadata(BUNDLED_WEIGHTS)
+    # The same network: a field added to NetworkConfig since the weights were made is written out at its default.
+    assert NetworkConfig.from_dict(recalibrated.pop("network_config")) == NetworkConfig.from_dict(bundled.pop("network_config"))
+    assert {key: value for key, value in recalibrated.items() if key != "operating_point"} == {
+        key: value for key, value in bundled.items() if key != "operating_point"
     }
     for a, b in zip(load_network(weights).state_dict().values(), load_network(BUNDLED_WEIGHTS).state_dict().values()):
         assert torch.equal(a, b)
