@@ -591,14 +591,12 @@ class GraspPlanner:
                 refine_started = time.perf_counter()
                 normals = estimate_normals(cloud.points)
                 refine_seconds += time.perf_counter() - refine_started
-            candidates = selection
-            selection, dropped, refine_seconds = self._fit_and_check(
-                candidates[ranked], cloud, options, off_support, normals, refine_seconds
-            )
+            candidates = selection[ranked]
+            selection, dropped, fitting = self._fit_and_check(candidates, cloud, options, off_support, normals)
+            refine_seconds += fitting
             if options.crosswise_fill and len(selection) < options.max_grasps:
-                turned, turned_dropped, refine_seconds = self._fit_and_check(
-                    crosswise(candidates[ranked]), cloud, options, off_support, normals, refine_seconds
-                )
+                turned, turned_dropped, fitting = self._fit_and_check(crosswise(candidates), cloud, options, off_support, normals)
+                refine_seconds += fitting
                 # Below every grasp of the network's own: scores in [0, 1] times the least of those.
                 turned.grasps.scores *= selection.grasps.scores.min() if len(selection) else 1.0
                 selection, dropped = Selection.concatenate([selection, turned]), dropped + turned_dropped
@@ -615,22 +613,22 @@ class GraspPlanner:
         options: PlannerOptions,
         off_support: np.ndarray,
         normals: np.ndarray | None,
-        refine_seconds: float,
     ) -> tuple[Selection, int, float]:
         """The refinement (when asked for), the exact re-check and the support guard on ``ranked``
-        candidates, best first: the kept ones, how many the guard dropped, and the refinement's
-        running time. The exact test is (grasps x points), so it runs in chunks of twice the grasps
-        asked for, each against the points near it, until enough pass."""
+        candidates, best first: the kept ones, how many the guard dropped, and the seconds the
+        refinement took. The exact test is (grasps x points), so it runs in chunks of twice the
+        grasps asked for, each against the points near it, until enough pass."""
         guarded = options.guard_min_points > 0 and not off_support.all()
+        # Fitted to the points off the support: a table between the fingertips is not a contact.
         object_points = cloud.points[off_support]
+        object_normals = normals[off_support] if options.refine else None
         passed: list[Selection] = []
-        dropped = 0
+        dropped, refine_seconds = 0, 0.0
         for start in range(0, len(ranked), 2 * options.max_grasps):
             chunk = ranked[start : start + 2 * options.max_grasps]
             if options.refine:
                 refine_started = time.perf_counter()
-                # Fitted to the points off the support: a table between the fingertips is not a contact.
-                fitted = refine_grasps(chunk.grasps, object_points, normals[off_support], self.gripper, self.refine_config)
+                fitted = refine_grasps(chunk.grasps, object_points, object_normals, self.gripper, self.refine_config)
                 chunk = Selection(
                     fitted.grasps,
                     chunk.collision_free[fitted.kept],
