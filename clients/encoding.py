@@ -87,7 +87,9 @@ def pointcloud2_request(message: dict | bytes, options: GraspOptions | None = No
     base64, or the ROS 1 serialized bytes (rosbag, rospy's ``serialize``). The service reads the
     fields, byte order and row layout of the message itself."""
     if isinstance(message, dict):
-        return GraspRequest(points=json.dumps(message).encode(), points_format="pointcloud2_json", options=options or GraspOptions(), **fields)
+        return GraspRequest(
+            points=json.dumps(message).encode(), points_format="pointcloud2_json", options=options or GraspOptions(), **fields
+        )
     return GraspRequest(points=bytes(message), points_format="pointcloud2", options=options or GraspOptions(), **fields)
 
 

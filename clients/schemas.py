@@ -128,6 +128,12 @@ class GraspOptions(Strict):
         description="fit each candidate to the observed surface before the re-check (turns about the approach, centring, width) "
         "and rank the grasps by the fit; false: the network's poses and scores; needs recheck",
     )
+    crosswise_fill: bool = Field(
+        True,
+        description="when the candidates give fewer than max_grasps grasps, offer each again with its jaws turned 90 degrees "
+        "about the approach, fitted and re-checked like the rest, flagged crosswise and ranked below every other grasp; "
+        "false: only the network's own candidates",
+    )
     guard_min_points: int | None = Field(
         None,
         ge=0,
@@ -222,7 +228,7 @@ class GraspOut(Strict):
     graspable_probability: float | None = Field(
         None,
         description="predicted graspable probability; score = graspable_probability x collision_free_probability "
-        "x the instance's confidence^10 (x quality^2 when refined), the rank",
+        "x the instance's confidence^10 (x quality^2 when refined; x the least score of the others when crosswise), the rank",
     )
     width: float
     depth: float
@@ -240,6 +246,11 @@ class GraspOut(Strict):
     )
     quality: float | None = Field(
         None, description="the fit's antipodal figure in [0, 1]: how squarely both contact patches face the closing axis (refined grasps)"
+    )
+    crosswise: bool = Field(
+        False,
+        description="a candidate turned 90 degrees about its approach to fill a view short of grasps (options.crosswise_fill); "
+        "ranked below every grasp that is not",
     )
 
 

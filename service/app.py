@@ -95,7 +95,8 @@ async def parse_grasp_request(request: Request) -> GraspRequest:
                     fields["points_format"] = format_from_filename(upload[1], POINT_FORMATS)
                     if fields["points_format"] is None and os.path.splitext(upload[1])[1]:
                         raise InvalidObservation(
-                            "points_format", f"the file name {upload[1]!r} names no known format; send points_format ({', '.join(POINT_FORMATS)})"
+                            "points_format",
+                            f"the file name {upload[1]!r} names no known format; send points_format ({', '.join(POINT_FORMATS)})",
                         )
         for name in ("points_format", "depth_format"):
             if name in form:

@@ -43,7 +43,7 @@ from model.net.network import parameter_count
 from model.pipeline.observation import NO_COLOR_GREY, InvalidObservation, Observation, Workspace
 from model.pipeline.planner import GraspPlanner, OperatingPoint, PlannerOptions, PlanResult
 from service.decoding import DEFAULT_MAX_PIXELS, check_pixels, decode_color, decode_depth, decode_points
-from service.grasp_out import grasp_outs
+from service.grasp_out import plan_grasp_outs
 from service.viewer import support_plane_out, viewer_data
 
 log = logging.getLogger("service")
@@ -422,9 +422,7 @@ class GraspService:
 
     # -- responses ----------------------------------------------------------------------------
     def response(self, scene_id: str, scene: CachedScene, result: PlanResult) -> GraspResponse:
-        out = grasp_outs(
-            result.grasps, result.collision_free, result.graspable, scene.camera_pose, result.refined, result.contacts, result.quality
-        )
+        out = plan_grasp_outs(result, scene.camera_pose)
         instances = []
         for instance in result.instances:
             box = None

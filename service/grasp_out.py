@@ -8,6 +8,7 @@ from scipy.spatial.transform import Rotation
 
 from clients.schemas import GraspOut
 from model.geometry.grasp import GraspSet
+from model.pipeline.planner import PlanResult
 
 
 def grasp_outs(
@@ -18,9 +19,11 @@ def grasp_outs(
     refined: np.ndarray | None = None,
     contacts: np.ndarray | None = None,
     quality: np.ndarray | None = None,
+    crosswise: np.ndarray | None = None,
 ) -> list[GraspOut]:
     """Camera-frame ``grasps`` with their probabilities; base-frame poses too when
-    ``base_from_camera`` (T_base_cam) is given; the refinement's fit when it ran (``refined``)."""
+    ``base_from_camera`` (T_base_cam) is given; the refinement's fit when it ran (``refined``);
+    which were filled crosswise (``crosswise``; None: none)."""
     quaternions = Rotation.from_matrix(grasps.rotations).as_quat() if len(grasps) else np.zeros((0, 4))
     if base_from_camera is not None:
         base_rotations = base_from_camera[:3, :3] @ grasps.rotations
@@ -41,6 +44,7 @@ def grasp_outs(
             quaternion=tuple(quaternions[index].tolist()),
             approach=tuple(rotation[:, 0].tolist()),
             closing=tuple(rotation[:, 1].tolist()),
+            crosswise=crosswise is not None and bool(crosswise[index]),
         )
         if refined is not None:
             entry["refined"] = bool(refined[index])
@@ -52,3 +56,17 @@ def grasp_outs(
             entry["rotation_base"] = tuple(map(tuple, base_rotations[index].tolist()))
         out.append(GraspOut(**entry))
     return out
+
+
+def plan_grasp_outs(result: PlanResult, base_from_camera: np.ndarray | None = None) -> list[GraspOut]:
+    """A plan's grasps with every per-grasp figure it carries."""
+    return grasp_outs(
+        result.grasps,
+        result.collision_free,
+        result.graspable,
+        base_from_camera,
+        result.refined,
+        result.contacts,
+        result.quality,
+        result.crosswise,
+    )

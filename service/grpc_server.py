@@ -102,6 +102,7 @@ def response_to_proto(response: GraspResponse) -> grasp_pb2.GraspResponse:
                 refined=g.refined,
                 contacts=[value for point in g.contacts for value in (point or (float("nan"),) * 3)] if g.contacts else [],
                 quality=g.quality,
+                crosswise=g.crosswise,
             )
             for g in response.grasps
         ],

@@ -22,7 +22,7 @@ import numpy as np
 from clients.schemas import SupportPlaneOut, ViewerData, ViewerGrasp
 from model.geometry.boxes import box_corners
 from model.geometry.gripper import GripperGeometry
-from service.grasp_out import grasp_outs
+from service.grasp_out import plan_grasp_outs
 
 VIEWER_POINTS = 20000
 MAX_VIEWER_BYTES = 3_000_000
@@ -46,7 +46,7 @@ def viewer_data(scene_id: str, scene, gripper: GripperGeometry) -> ViewerData:
     has_colour = not np.all(colours == GREY)  # a missing colour arrives as the service's grey
     grasps = result.grasps
     corners = box_corners(grasps, gripper) if len(grasps) else np.zeros((0, 3, 8, 3))
-    outs = grasp_outs(grasps, result.collision_free, result.graspable, scene.camera_pose, result.refined, result.contacts, result.quality)
+    outs = plan_grasp_outs(result, scene.camera_pose)
     return ViewerData(
         scene_id=scene_id,
         point_count=len(keep),

@@ -135,7 +135,9 @@ def label_quality_table(args: argparse.Namespace) -> int:
         settings = [None]
     rows = []
     for setting in settings:
-        generator = SceneGenerator(GenerationConfig(split="train", scenes=0, labels=setting or LabelConfig()), args.dir, args.cache, args.gripper)
+        generator = SceneGenerator(
+            GenerationConfig(split="train", scenes=0, labels=setting or LabelConfig()), args.dir, args.cache, args.gripper
+        )
         views = [generator.relabelled(path) if setting else load_view(path) for path in paths]
         figures = [label_quality(view.points, view.labels) for view in views]
         row = {

@@ -50,7 +50,10 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
     parser.add_argument("--workers", type=int, default=2)
     add_gripper_option(parser, "the gripper the methods plan for (graspnetAPI's scorer keeps its own)")
     parser.add_argument(
-        "--weights", type=Path, default=BUNDLED_WEIGHTS, help="the SSCL methods' weights (a candidate before it is bundled; default: the bundled ones)"
+        "--weights",
+        type=Path,
+        default=BUNDLED_WEIGHTS,
+        help="the SSCL methods' weights (a candidate before it is bundled; default: the bundled ones)",
     )
     parser.add_argument("--ablation-steps", type=int, default=300, help="training budget of every ablation variant (0: skip)")
     parser.add_argument("--ablation-scenes", type=int, default=30, help="scenes per split (1 view each) to score ablations on")

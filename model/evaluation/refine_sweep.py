@@ -74,8 +74,9 @@ SETTINGS: dict[str, dict | None] = {
     # ... with a per-view foreground floor: a view with fewer foreground points than N takes its N
     # most probable above 0.5 (PlannerOptions.min_foreground_points).
     **{f"min_foreground{points}": {**SERVED, "min_foreground_points": points} for points in (200, 500, 1000, 2000)},
-    # ... with a view short of grasps filled by its candidates turned 90 degrees about the approach (PlannerOptions.crosswise_fill).
-    "crosswise": {**SERVED, "crosswise_fill": True},
+    # ... without the fill of a view short of grasps by its candidates turned 90 degrees about the
+    # approach (PlannerOptions.crosswise_fill, served since session 27; every variant above has it).
+    "no_crosswise": {**SERVED, "crosswise_fill": False},
     # ... with instances grouped at another mean-shift bandwidth, beside the points' coordinates
     # times a spatial weight (per metre; clustering.instance_space).
     **{

@@ -30,6 +30,8 @@ ROOT = Path(__file__).resolve().parents[2]
 SOURCES = Path("docs/evaluation/sources.yaml")
 PAGE = Path("docs/RESULTS.md")
 AP_COLUMNS = ("AP", "AP0.8", "AP0.4")
+
+
 def _rows(path: Path) -> list[dict[str, str]]:
     with open(ROOT / path, newline="") as stream:
         return list(csv.DictReader(stream))
@@ -121,9 +123,15 @@ def bench_section(entry: dict) -> list[str]:
             cells += [_number(figures["median_ms"], 1), _number(figures["p90_ms"], 1)] if figures else ["–", "–"]
         table.append([name, *cells])
     header = ["stage (ms)", *(f"{size} {statistic}" for size in sizes for statistic in ("median", "p90"))]
-    ratios = [f"{size}: {report['sizes'][size]['contact_graspnet / ours']:.2f}x" for size in sizes if "contact_graspnet / ours" in report["sizes"][size]]
+    ratios = [
+        f"{size}: {report['sizes'][size]['contact_graspnet / ours']:.2f}x"
+        for size in sizes
+        if "contact_graspnet / ours" in report["sizes"][size]
+    ]
     served = f"; the service's own process {report['service_peak_rss_mb']:.0f} MB" if "service_peak_rss_mb" in report else ""
-    notes = [f"Machine: {report['machine']}; {report['points']} points, {report['runs']} runs per view; peak RSS {report['peak_rss_mb']:.0f} MB{served}."]
+    notes = [
+        f"Machine: {report['machine']}; {report['points']} points, {report['runs']} runs per view; peak RSS {report['peak_rss_mb']:.0f} MB{served}."
+    ]
     if ratios:
         notes.append(f"Contact-GraspNet's in-process wall over ours (medians, same run): {', '.join(ratios)}.")
     return [f"## {entry['title']}", "", entry["about"], "", *_table(header, table), *notes, "", *_provenance(entry)]

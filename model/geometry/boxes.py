@@ -34,7 +34,9 @@ def below_plane(grasps: GraspSet, gripper: GripperGeometry, normal: np.ndarray, 
 
 def _gripper_masks(grasps: GraspSet, gripper: GripperGeometry, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(grasps x points) masks: inside a finger or the palm, and in the closing region between the fingers."""
-    local = np.matmul(points[None] - grasps.translations[:, None], grasps.rotations)  # R^T (p - t) as rows: matmul, about twice einsum's speed here
+    local = np.matmul(
+        points[None] - grasps.translations[:, None], grasps.rotations
+    )  # R^T (p - t) as rows: matmul, about twice einsum's speed here
     x, y, z = local[..., 0], local[..., 1], local[..., 2]
     half_width = grasps.widths[:, None] / 2
     depth = grasps.depths[:, None]

@@ -110,7 +110,10 @@ def gripper_argument(value: str) -> GripperGeometry:
 def add_gripper_option(parser: argparse.ArgumentParser, what: str) -> None:
     """The CLIs' ``--gripper``: ``args.gripper`` is a ``GripperGeometry``, the default one unless named."""
     parser.add_argument(
-        "--gripper", type=gripper_argument, default=DEFAULT_GRIPPER, help=f"{what}: a named gripper ({', '.join(gripper_names())}) or a YAML file"
+        "--gripper",
+        type=gripper_argument,
+        default=DEFAULT_GRIPPER,
+        help=f"{what}: a named gripper ({', '.join(gripper_names())}) or a YAML file",
     )
 
 

@@ -82,7 +82,9 @@ def estimate_normals(points: np.ndarray) -> np.ndarray:
     each point's ``NORMAL_NEIGHBOURS`` nearest within ``NORMAL_RADIUS`` (Open3D's hybrid search):
     the normal is its covariance's least eigenvector."""
     points = np.asarray(points, np.float64)
-    distances, neighbours = cKDTree(points).query(points, k=NORMAL_NEIGHBOURS, distance_upper_bound=NORMAL_RADIUS, workers=tree_workers(len(points)))
+    distances, neighbours = cKDTree(points).query(
+        points, k=NORMAL_NEIGHBOURS, distance_upper_bound=NORMAL_RADIUS, workers=tree_workers(len(points))
+    )
     found = np.isfinite(distances)  # a missing neighbour has index N and infinite distance
     padded = np.vstack([points, np.zeros((1, 3))]).T.copy()  # one row per axis: gathers 4x faster than (N+1, 3)
     return _plane_normals(points, (padded[0][neighbours], padded[1][neighbours], padded[2][neighbours]), found)

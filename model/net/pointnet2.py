@@ -45,7 +45,9 @@ def farthest_point_sample(xyz: torch.Tensor, count: int) -> torch.Tensor:
     if count >= points:
         return torch.arange(points, device=xyz.device).expand(batch, points).contiguous()
     if xyz.device.type == "cpu":
-        chosen = [np.sort(fpsample.bucket_fps_kdline_sampling(cloud, count, h=FPS_TREE_HEIGHT, start_idx=0)) for cloud in xyz.float().numpy()]
+        chosen = [
+            np.sort(fpsample.bucket_fps_kdline_sampling(cloud, count, h=FPS_TREE_HEIGHT, start_idx=0)) for cloud in xyz.float().numpy()
+        ]
         return torch.from_numpy(np.stack(chosen).astype(np.int64))
     chosen = torch.zeros(batch, count, dtype=torch.long, device=xyz.device)
     nearest = torch.full((batch, points), float("inf"), device=xyz.device)

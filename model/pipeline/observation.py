@@ -17,6 +17,7 @@ MIN_POINTS = 100  # fewer observed points cannot fill the network's neighbourhoo
 
 NO_COLOR_GREY = 128  # the colour of every pixel of an RGB-D observation sent without colour
 
+
 class InvalidObservation(ValueError):
     """The input cannot be used; the message names the field and the problem."""
 

@@ -22,9 +22,10 @@ Stages (each a small function with arrays in and out, timed in ``result.timings`
 7. the support guard: a grasp is kept only when at least ``guard_min_points`` observed points off
    the support plane (``model.geometry.support``, estimated once per observation before stage 1)
    lie between its jaws, so that no grasp closes on a bare table, wall or bin floor. It backs the
-   network's segmentation; it does not replace it. With ``crosswise_fill``, a view whose candidates
-   give fewer than ``max_grasps`` grasps is filled by the same candidates turned 90 degrees about
-   the approach, through stages 6-7 again and ranked below the rest.
+   network's segmentation; it does not replace it. With ``crosswise_fill`` (on by default), a view
+   whose candidates give fewer than ``max_grasps`` grasps is filled by the same candidates turned
+   90 degrees about the approach, through stages 6-7 again, flagged ``crosswise`` and ranked below
+   the rest.
 
 Objects are visible but no grasp passes the thresholds and the re-check: the planner then ranks
 every point of a found instance the same way, so a client gets the best the network has (flagged
@@ -112,8 +113,9 @@ class PlannerOptions:
     refine: bool = True  # fit each candidate to the observed surface before the re-check, and rank by the fit (model.pipeline.refine)
     # When the network's candidates give fewer than ``max_grasps`` grasps, offer each again with its
     # jaws turned 90 degrees about the approach (across the object the other way), fitted and
-    # re-checked like the rest and ranked below every one of them (``crosswise``).
-    crosswise_fill: bool = False
+    # re-checked like the rest and ranked below every one of them (``crosswise``): the benchmark
+    # counts a grasp not proposed as a failure, and these won on every held-out split (session 26).
+    crosswise_fill: bool = True
     # normals of RGB-D input from the image grid (pointcloud.grid_normals), not a k-d tree; None:
     # as the network was trained (NetworkConfig.grid_normals)
     grid_normals: bool | None = None
@@ -159,6 +161,7 @@ class PlanResult:
     refined: np.ndarray | None = None  # (K,) bool: fitted to the observed surface (None: refinement off)
     contacts: np.ndarray | None = None  # (K, 2, 3) the fitted contact patches' centres, NaN where not fitted
     quality: np.ndarray | None = None  # (K,) the fit's antipodal figure in [0, 1], NaN where not fitted
+    crosswise: np.ndarray | None = None  # (K,) bool: filled by a candidate turned crosswise (PlannerOptions.crosswise_fill)
 
 
 @dataclass
@@ -171,13 +174,18 @@ class Selection:
     refined: np.ndarray | None = None
     contacts: np.ndarray | None = None
     quality: np.ndarray | None = None
+    crosswise: np.ndarray | None = None  # (K,) bool: a candidate turned 90 degrees about its approach (None: none is)
 
     def __len__(self) -> int:
         return len(self.grasps)
 
     def __getitem__(self, index) -> Selection:
-        pick = [None if value is None else value[index] for value in (self.refined, self.contacts, self.quality)]
+        pick = [None if value is None else value[index] for value in (self.refined, self.contacts, self.quality, self.crosswise)]
         return Selection(self.grasps[index], self.collision_free[index], self.graspable[index], *pick)
+
+    def turned_flags(self) -> np.ndarray:
+        """(K,) bool: which grasps are candidates turned crosswise."""
+        return np.zeros(len(self), bool) if self.crosswise is None else self.crosswise
 
     @classmethod
     def concatenate(cls, parts: list[Selection]) -> Selection:
@@ -192,6 +200,7 @@ class Selection:
             joined("refined"),
             joined("contacts"),
             joined("quality"),
+            np.concatenate([part.turned_flags() for part in parts]),
         )
 
 
@@ -562,6 +571,7 @@ class GraspPlanner:
             selection.refined,
             selection.contacts,
             selection.quality,
+            selection.turned_flags(),
         )
 
     def _select(
@@ -594,11 +604,14 @@ class GraspPlanner:
             candidates = selection[ranked]
             selection, dropped, fitting = self._fit_and_check(candidates, cloud, options, off_support, normals)
             refine_seconds += fitting
-            if options.crosswise_fill and len(selection) < options.max_grasps:
+            # Not when the network's candidates give none: the planner's answer is then its best
+            # below the operating point (``finish``), filled in turn.
+            if options.crosswise_fill and 0 < len(selection) < options.max_grasps:
                 turned, turned_dropped, fitting = self._fit_and_check(crosswise(candidates), cloud, options, off_support, normals)
                 refine_seconds += fitting
+                turned.crosswise = np.ones(len(turned), bool)
                 # Below every grasp of the network's own: scores in [0, 1] times the least of those.
-                turned.grasps.scores *= selection.grasps.scores.min() if len(selection) else 1.0
+                turned.grasps.scores *= selection.grasps.scores.min()
                 selection, dropped = Selection.concatenate([selection, turned]), dropped + turned_dropped
         best = top_k(selection.grasps, options.max_grasps_per_instance, options.max_grasps)
         timings["recheck"] = 1000 * (time.perf_counter() - clock - refine_seconds)

@@ -69,7 +69,9 @@ class Refined:
 def pose_offsets(config: RefineConfig) -> tuple[np.ndarray, np.ndarray]:
     """(P, 3, 3) rotations in the grasp frame (x approach, y closing, z height): each turn about the
     approach, with no tilt or one of four; and each one's angle from the network's pose (deg)."""
-    tilts = [(0.0, 0.0)] + ([(config.tilt_deg, 0.0), (-config.tilt_deg, 0.0), (0.0, config.tilt_deg), (0.0, -config.tilt_deg)] if config.tilt_deg else [])
+    tilts = [(0.0, 0.0)] + (
+        [(config.tilt_deg, 0.0), (-config.tilt_deg, 0.0), (0.0, config.tilt_deg), (0.0, -config.tilt_deg)] if config.tilt_deg else []
+    )
     turns = Rotation.from_rotvec(np.radians(np.outer(config.turns_deg, [1.0, 0.0, 0.0])))
     tilted = Rotation.from_rotvec(np.radians([[0.0, a, b] for a, b in tilts]))
     combined = [tilt * turn for turn in turns for tilt in tilted]  # turn about the approach, then tilt it
@@ -119,10 +121,14 @@ def refine_grasps(
     found = index < len(points)
     padded_points = np.vstack([points, np.zeros((1, 3))])  # index len(points): "no neighbour", at the origin
     near = padded_points[index]
-    frame = (near - grasps.translations[:, None]) @ grasps.rotations  # (G, k, 3) in each grasp's frame; matmul, not einsum: several times faster
+    frame = (
+        near - grasps.translations[:, None]
+    ) @ grasps.rotations  # (G, k, 3) in each grasp's frame; matmul, not einsum: several times faster
     margin = 0.015
     loose = found & (frame[..., 0] > -gripper.base_depth - gripper.finger_width - margin) & (frame[..., 0] < gripper.max_depth + margin)
-    loose &= (np.abs(frame[..., 1]) < gripper.max_width / 2 + gripper.finger_width + margin) & (np.abs(frame[..., 2]) < gripper.height / 2 + margin)
+    loose &= (np.abs(frame[..., 1]) < gripper.max_width / 2 + gripper.finger_width + margin) & (
+        np.abs(frame[..., 2]) < gripper.height / 2 + margin
+    )
     keep = min(config.slab_points, k)
     order = np.argsort(~loose, axis=1, kind="stable")[:, :keep]  # the loose-box points first, nearest first
     index = np.where(np.take_along_axis(loose, order, 1), np.take_along_axis(index, order, 1), len(points))

@@ -71,7 +71,16 @@ def measure(network: SSCLNet, paths: list[Path], baseline_width: float) -> dict[
     return {
         density: validate(
             network,
-            DataLoader(ViewDataset(paths, density, normals=network.config.normals, height=network.config.height, grid_normals=float(network.config.grid_normals)), batch_size=1),
+            DataLoader(
+                ViewDataset(
+                    paths,
+                    density,
+                    normals=network.config.normals,
+                    height=network.config.height,
+                    grid_normals=float(network.config.grid_normals),
+                ),
+                batch_size=1,
+            ),
             torch.device("cpu"),
             baseline_width,
         )

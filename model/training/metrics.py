@@ -133,7 +133,9 @@ class ValidationMetrics:
             self.object_probabilities.append(1.0 / (1.0 + np.exp(out["semantic_logits"][:, 0] - out["semantic_logits"][:, 1])))
             self.object_labels.append(labels["semantic"] > 0)
             if (labels["instance"] > 0).sum() > 1:
-                self.rand_indices.append(instance_rand_index(out["embedding"], labels["xyz"], labels["instance"], self.bandwidth, self.spatial_weight))
+                self.rand_indices.append(
+                    instance_rand_index(out["embedding"], labels["xyz"], labels["instance"], self.bandwidth, self.spatial_weight)
+                )
 
     def _record(self, name: str, values: np.ndarray) -> None:
         self.errors.setdefault(name, []).append(values)

@@ -213,7 +213,14 @@ def make_loaders(
     normals, height, served = network.normals, network.height, float(network.grid_normals)
     share = served if config.grid_normals_share is None else config.grid_normals_share
     train_set = ViewDataset(
-        _collect(config.train), config.num_points, AugmentConfig(**config.augment), config.seed, config.decode_points, normals, height, share
+        _collect(config.train),
+        config.num_points,
+        AugmentConfig(**config.augment),
+        config.seed,
+        config.decode_points,
+        normals,
+        height,
+        share,
     )
     sampler = DistributedSampler(train_set, world, rank, shuffle=True, seed=config.seed) if world > 1 else None
     loader = DataLoader(
@@ -228,7 +235,9 @@ def make_loaders(
     )
     val_loader = None
     if config.val and rank == 0:
-        val_set = ViewDataset(_collect(config.val)[: config.val_views], config.val_num_points, normals=normals, height=height, grid_normals=served)
+        val_set = ViewDataset(
+            _collect(config.val)[: config.val_views], config.val_num_points, normals=normals, height=height, grid_normals=served
+        )
         val_loader = DataLoader(val_set, batch_size=1, num_workers=config.workers)
     return train_set, sampler, loader, val_loader
 

@@ -113,9 +113,11 @@ def test_planner_returns_the_50_best_grasps_and_never_nothing(network, gripper, 
     by_instance = {instance.id: instance.confidence for instance in result.instances}
     confidences = np.array([by_instance[int(i)] for i in result.grasps.object_ids]) ** power
     np.testing.assert_allclose(result.grasps.scores, result.graspable * result.collision_free * confidences, rtol=1e-5)
-    # Refined (the default): the network's best candidates re-ranked by the fit's quality squared.
+    # Refined (the default): the network's best candidates re-ranked by the fit's quality squared;
+    # this view has 50 of them, so none is filled crosswise.
     refined = planner.plan(observation)
     assert len(refined.grasps) == 50 and refined.refined.all() and np.all(np.diff(refined.grasps.scores) <= 1e-12)
+    assert not refined.crosswise.any()
     by_instance = {instance.id: instance.confidence for instance in refined.instances}
     confidences = np.array([by_instance[int(i)] for i in refined.grasps.object_ids]) ** power
     np.testing.assert_allclose(refined.grasps.scores, refined.graspable * refined.collision_free * confidences * refined.quality**2, rtol=1e-5)

@@ -132,7 +132,7 @@ def test_an_approach_family_turns_a_tilted_approach_onto_the_surface_normal(grip
 
 
 def test_a_view_short_of_grasps_is_filled_crosswise_below_the_networks_own(gripper):
-    """PlannerOptions.crosswise_fill: a 14 cm bar that the network's jaws close along (too long for
+    """PlannerOptions.crosswise_fill (on by default): a 14 cm bar that the network's jaws close along (too long for
     the 10 cm opening) and a 3 cm cube. Alone, the planner finds the cube's grasps only; filled, the
     same candidates turned 90 degrees about the approach hold the bar too, ranked below every
     grasp of the network's own."""
@@ -171,10 +171,14 @@ def test_a_view_short_of_grasps_is_filled_crosswise_below_the_networks_own(gripp
 
     on_bar = lambda grasps: np.abs(grasps.translations[:, 0]) < 0.1  # noqa: E731
     along_y = lambda grasps: np.abs(grasps.closings[:, 1]) > np.cos(np.radians(15.0))  # noqa: E731
-    alone, filled = planned().grasps, planned(crosswise_fill=True).grasps
+    result = planned()
+    alone, filled = planned(crosswise_fill=False), result.grasps
+    assert not alone.crosswise.any()
+    alone = alone.grasps
     assert len(alone) > 0 and not on_bar(alone).any() and along_y(alone).all()
     assert on_bar(filled).any() and not along_y(filled[on_bar(filled)]).any(), "the bar is held across its 3 cm"
     turned = ~along_y(filled)
     assert turned.any() and filled.scores[turned].max() <= filled.scores[~turned].min()
+    np.testing.assert_array_equal(result.crosswise, turned)  # each filled grasp flagged, and only those
     np.testing.assert_array_equal(np.sort(filled.scores[~turned]), np.sort(alone.scores))
     assert np.allclose(np.linalg.det(filled.rotations), 1.0)

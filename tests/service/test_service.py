@@ -17,6 +17,7 @@ from fastapi.testclient import TestClient
 from hypothesis import HealthCheck, given, settings
 
 from clients.schemas import GraspRequest
+from model.net.checkpoint import BUNDLED_WEIGHTS
 from model.pipeline.planner import OperatingPoint, PlannerOptions
 from service.app import create_app
 from service.core import GraspService, Settings, scene_hash
@@ -166,12 +167,15 @@ def test_target_queries_by_id_pixel_and_point(client, view):
     body = rgbd_body(view, options={"num_points": 2048, "collision_threshold": 0.0})
     scene = client.post("/grasps", json=body).json()
     assert scene["instances"], "the sample has objects"
-    # The rank: the network's probabilities x the instance's confidence^power x the fit's quality^2.
+    # The rank: the network's probabilities x the instance's confidence^power x the fit's quality^2,
+    # and for a grasp filled crosswise, x the least score of the network's own.
     confidence, power = {i["id"]: i["confidence"] for i in scene["instances"]}, PlannerOptions().instance_confidence_power
     assert all(0.0 < c <= 1.0 for c in confidence.values())
+    least_own = min((g["score"] for g in scene["grasps"] if not g["crosswise"]), default=1.0)
     for grasp in scene["grasps"]:
         expected = grasp["graspable_probability"] * grasp["collision_free_probability"] * confidence[grasp["instance_id"]] ** power
-        assert grasp["score"] == pytest.approx(expected * (grasp["quality"] ** 2 if grasp["refined"] else 0.0), rel=1e-4, abs=1e-9)
+        expected *= (grasp["quality"] ** 2 if grasp["refined"] else 0.0) * (least_own if grasp["crosswise"] else 1.0)
+        assert grasp["score"] == pytest.approx(expected, rel=1e-4, abs=1e-9)
     instance = scene["instances"][0]
     by_id = client.post(f"/grasps/{instance['id']}", json={"scene_id": scene["scene_id"]})
     assert by_id.status_code == 200 and all(g["instance_id"] == instance["id"] for g in by_id.json()["grasps"])
@@ -339,6 +343,45 @@ def test_refinement_through_json_multipart_and_grpc(client, weights, view):
     assert "refine" not in detect_over_grpc(weights, request).timings_ms
 
 
+@pytest.fixture(scope="module")
+def bundled_client():
+    """The service with the bundled weights: the untrained network's candidates are too few for
+    what needs many."""
+    with TestClient(create_app(Settings(weights=BUNDLED_WEIGHTS))) as test_client:
+        yield test_client
+
+
+def test_the_crosswise_fill_through_json_multipart_and_grpc(bundled_client, view):
+    """options.crosswise_fill (on by default): a view short of max_grasps is filled by candidates
+    turned 90 degrees about their approach, each flagged and ranked below every grasp that is not;
+    false returns the network's own only, the same grasps; the same option through every encoding."""
+    client = bundled_client
+    body = rgbd_body(view)
+    body["options"]["max_grasps"] = 1000  # far more than this view's candidates give
+    filled = client.post("/grasps", json=body).json()["grasps"]
+    flags = [g["crosswise"] for g in filled]
+    assert any(flags) and not all(flags)
+    assert flags == sorted(flags), "every filled grasp ranks below the network's own"
+    body["options"]["crosswise_fill"] = False
+    alone = client.post("/grasps", json=body).json()["grasps"]
+    assert alone == [g for g in filled if not g["crosswise"]]
+    files = {
+        "depth": ("depth.png", png_bytes(view.depth_image), "image/png"),
+        "color": ("color.png", png_bytes(view.color_image), "image/png"),
+    }
+    form = {"intrinsics": json.dumps(body["intrinsics"]), "options": json.dumps(body["options"])}
+    assert not any(g["crosswise"] for g in client.post("/grasps", files=files, data=form).json()["grasps"])
+    form["options"] = json.dumps({**body["options"], "crosswise_fill": True})
+    assert any(g["crosswise"] for g in client.post("/grasps", files=files, data=form).json()["grasps"])
+    request = grasp_pb2.GraspRequest(
+        depth=png_bytes(view.depth_image), color=png_bytes(view.color_image), intrinsics=grasp_pb2.Intrinsics(**intrinsics_json(view)),
+        options=grasp_pb2.Options(num_points=2048, max_grasps=1000),
+    )  # fmt: skip
+    assert [g.crosswise for g in detect_over_grpc(BUNDLED_WEIGHTS, request).grasps] == flags
+    request.options.crosswise_fill = False
+    assert not any(g.crosswise for g in detect_over_grpc(BUNDLED_WEIGHTS, request).grasps)
+
+
 def test_the_foreground_threshold_through_json_multipart_and_grpc(client, weights, view):
     """options.foreground_threshold: unset is the model's own (GET /v1/model), and 1.0 leaves no
     object point, so no grasp and the reason; the same option through every encoding."""
@@ -408,10 +451,15 @@ def test_a_pointcloud2_through_json_multipart_and_grpc(client, weights, view):
 
     points = view.points.astype(np.float32)
     msg = message(points, view.colors, height=1)
-    reference = client.post("/grasps", json={"points": b64(npy_bytes(np.column_stack([points, view.colors]).astype(np.float32))), "options": {"num_points": 2048}})
+    reference = client.post(
+        "/grasps",
+        json={"points": b64(npy_bytes(np.column_stack([points, view.colors]).astype(np.float32))), "options": {"num_points": 2048}},
+    )
     assert reference.status_code == 200, reference.text
     expected = [g["translation"] for g in reference.json()["grasps"]]
-    as_json = client.post("/grasps", json={"points": b64(rosbridge_json(msg)), "points_format": "pointcloud2_json", "options": {"num_points": 2048}})
+    as_json = client.post(
+        "/grasps", json={"points": b64(rosbridge_json(msg)), "points_format": "pointcloud2_json", "options": {"num_points": 2048}}
+    )
     assert as_json.status_code == 200, as_json.text
     np.testing.assert_allclose([g["translation"] for g in as_json.json()["grasps"]], expected, atol=1e-5)
     form = {"points_format": "pointcloud2", "options": json.dumps({"num_points": 2048})}

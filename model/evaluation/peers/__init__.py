@@ -84,10 +84,10 @@ PEERS: dict[str, Peer] = {
             instances=True,
         ),
         Peer(
-            "sscl_crosswise",
-            "model.evaluation.peers.sscl:build_crosswise",
+            "sscl_no_crosswise",
+            "model.evaluation.peers.sscl:build_no_crosswise",
             0.7,
-            "SSCL with a view short of grasps filled by its candidates turned 90 degrees about the approach",
+            "SSCL without the crosswise fill: a view short of grasps returns only the network's candidates",
             instances=True,
         ),
         Peer(

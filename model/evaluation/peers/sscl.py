@@ -4,8 +4,7 @@
 (``model.pipeline.refine``, on by default since issue #24); ``sscl_unrefined`` the same pipeline
 without it (the network's poses and scores), ``sscl_no_guard`` without the support guard,
 ``sscl_grid_normals`` with the normals from the image grid, ``sscl_min_foreground`` with a per-view
-foreground floor, ``sscl_crosswise`` with a view short of grasps filled by its candidates turned
-crosswise. ``sscl_camera_ray`` is the trivial baseline of the grasp head: the SSCL
+foreground floor, ``sscl_no_crosswise`` without the crosswise fill of a view short of grasps. ``sscl_camera_ray`` is the trivial baseline of the grasp head: the SSCL
 pipeline (same points, instances, graspable and collision probabilities, NMS and re-check) with every
 rotation and width replaced by the trivial predictor of ``model.training.metrics`` (approach along
 the camera ray, closing along camera x, the training-mean width). SSCL beats it only where its grasp
@@ -58,11 +57,11 @@ def build_min_foreground(gripper: GripperGeometry, weights: Path, seed: int) -> 
     return _plan(calibrated_planner(gripper, weights), PlannerOptions(max_grasps=100, seed=seed, min_foreground_points=1000))
 
 
-def build_crosswise(gripper: GripperGeometry, weights: Path, seed: int) -> Method:
-    """The planner as served, with a view whose candidates give fewer than the grasps asked for
-    filled by the same candidates turned 90 degrees about the approach, ranked below the rest
-    (``PlannerOptions.crosswise_fill``): the benchmark counts a missing grasp as a failure."""
-    return _plan(calibrated_planner(gripper, weights), PlannerOptions(max_grasps=100, seed=seed, crosswise_fill=True))
+def build_no_crosswise(gripper: GripperGeometry, weights: Path, seed: int) -> Method:
+    """The planner as served but for the crosswise fill (``PlannerOptions.crosswise_fill``, on by
+    default since session 27): a view whose candidates give fewer than the grasps asked for returns
+    only those."""
+    return _plan(calibrated_planner(gripper, weights), PlannerOptions(max_grasps=100, seed=seed, crosswise_fill=False))
 
 
 def build_grid_normals(gripper: GripperGeometry, weights: Path, seed: int) -> Method:
