@@ -545,6 +545,18 @@
   command: python -m model.evaluation --out results/s22_float --stages simulation --methods sscl --sim-scenes 10 and python -m tools.robot.arm_experiment --out results/s22_arm --methods sscl,geometric --scenes 10 --minutes 70 --floating docs/evaluation/issue24/float_s20/attempts.csv --floating results/s22_float/attempts.csv --report results/s22_arm/report.md, its folder holding session 20's antipodal rows first (commit 39dd7de); python -m tools.robot.arm_experiment --out results/s20_arm --methods sscl,geometric --scenes 10 --minutes 75 (commit 92ffcbb; its first scenes at 5ea2a4a, the same planner); python -m model.evaluation --out results/s20_float --stages simulation --methods sscl --sim-scenes 10, then --methods geometric into the same folder (commit 92ffcbb); python -m model.evaluation --out results/s17_float --stages simulation --methods sscl --sim-scenes 10 (commit 879b8fa); python -m model.evaluation --out results/s15_float --stages simulation --methods sscl --sim-scenes 10 (commit a3449e0); python -m model.evaluation --out results/s13_float --stages simulation --methods sscl --sim-scenes 10, then --methods geometric into the same folder (commit 338a176; the geometric run finished at ed6e824, the simulation unchanged); python -m model.evaluation --out results/float_unit05 --stages simulation --methods sscl,sscl_refined --sim-scenes 10 (the bundled weights, commit 7f9e930); python -m model.evaluation --out results/eval --stages simulation --sim-scenes 10; python -m tools.robot.arm_experiment --out results/s14_kg3 --methods geometric,sscl --scenes 5 --hand-only and --out results/s14_arm --methods sscl,geometric --scenes 10 (commit 97aee24; the capsule rows by the same hand-only command at 734ee88); python -m tools.robot.arm_experiment --out results/arm10 --methods sscl,geometric --scenes 10 (commit 319205d)
   commit: 39dd7de, 92ffcbb, 879b8fa, a3449e0, 338a176, 97aee24, 734ee88, 7f9e930 and 319205d
 - kind: bench
+  title: Speed with the crosswise fill on by default (session 27's machine)
+  about: >-
+    The same benchmark and protocol (nothing else running), the weights bundled since session 22,
+    at commit c5f7632, the crosswise fill on (it did not run: every benchmark view gives 50
+    grasps of the network's own). Session 26's and 27's machine (AMD EPYC, 2 cores) is slower than
+    session 24's: the issue's reference code (bc870e7, `python -m model.pipeline.bench --runs 5`
+    in a worktree of it) read 526 ms before this run and 584 ms after it for the 640 x 480 total
+    (session 24's machine: 363 and 283), so the 640 x 480 total is 0.49-0.54x of it here.
+  files: [docs/evaluation/bench/pipeline_s27.json]
+  command: python -m tools.bench.pipeline --runs 5 --http --reference --unrefined --out results/bench_s27.json
+  commit: c5f7632
+- kind: bench
   title: Speed after session 23's changes (session 24's machine)
   about: >-
     The same benchmark and protocol (nothing else running; a new machine of the same kind, AMD

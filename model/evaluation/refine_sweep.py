@@ -77,6 +77,8 @@ SETTINGS: dict[str, dict | None] = {
     # ... without the fill of a view short of grasps by its candidates turned 90 degrees about the
     # approach (PlannerOptions.crosswise_fill, served since session 27; every variant above has it).
     "no_crosswise": {**SERVED, "crosswise_fill": False},
+    # ... with a second pose-NMS over the fitted, re-checked grasps (PlannerOptions.distinct_distance).
+    **{f"distinct{centimetres}cm": {**SERVED, "distinct_distance": centimetres / 100} for centimetres in (2, 3, 4, 5)},
     # ... with instances grouped at another mean-shift bandwidth, beside the points' coordinates
     # times a spatial weight (per metre; clustering.instance_space).
     **{
@@ -93,6 +95,7 @@ PLANNER_KEYS = {
     "foreground_threshold": "foreground_threshold",
     "min_foreground_points": "min_foreground_points",
     "crosswise_fill": "crosswise_fill",
+    "distinct_distance": "distinct_distance",
 }
 VARIANTS = {
     name: (None, {"instance_confidence_power": 0.0})

@@ -128,6 +128,10 @@ class PlannerOptions:
     instance_confidence_power: float = 10.0
     nms_distance: float = 0.01
     nms_angle: float = float(np.radians(30.0))
+    # A second pose-NMS over the fitted and re-checked grasps at this distance (metres; 0: none), so
+    # that the list holds distinct grasps: the first, at ``nms_distance``, must stay fine, because
+    # the fit moves the grasps and the re-check drops many of them.
+    distinct_distance: float = 0.0
     bandwidth: float = BANDWIDTH
     spatial_weight: float = SPATIAL_WEIGHT  # the points' coordinates beside the embeddings in mean shift (clustering.instance_space)
     seed: int = 0
@@ -397,6 +401,14 @@ def crosswise(selection: Selection) -> Selection:
     return Selection(grasps, selection.collision_free, selection.graspable)
 
 
+def distinct(selection: Selection, options: PlannerOptions) -> Selection:
+    """``selection`` less the grasps within ``options.distinct_distance`` and ``nms_angle`` of a better
+    one of their instance (all of it when the distance is 0)."""
+    if options.distinct_distance <= 0 or len(selection) == 0:
+        return selection
+    return selection[np.sort(pose_nms(selection.grasps, options.distinct_distance, options.nms_angle, max_candidates=MAX_RECHECKED))]
+
+
 def top_k(grasps: GraspSet, per_instance: int | None, overall: int) -> np.ndarray:
     """Indices of the best ``per_instance`` grasps of each instance (None: no cap), then the best
     ``overall``."""
@@ -612,7 +624,7 @@ class GraspPlanner:
                 turned.crosswise = np.ones(len(turned), bool)
                 # Below every grasp of the network's own: scores in [0, 1] times the least of those.
                 turned.grasps.scores *= selection.grasps.scores.min()
-                selection, dropped = Selection.concatenate([selection, turned]), dropped + turned_dropped
+                selection, dropped = distinct(Selection.concatenate([selection, turned]), options), dropped + turned_dropped
         best = top_k(selection.grasps, options.max_grasps_per_instance, options.max_grasps)
         timings["recheck"] = 1000 * (time.perf_counter() - clock - refine_seconds)
         if options.refine and options.recheck:  # the fit runs inside the re-check's loop
@@ -661,7 +673,7 @@ class GraspPlanner:
                 options.guard_min_points if guarded else 0,
             )
             dropped += int(np.sum(clear & ~guard_keeps))
-            passed.append(chunk[clear & guard_keeps])
-            if sum(map(len, passed)) >= options.max_grasps and options.max_grasps_per_instance is None:
+            passed = [distinct(Selection.concatenate([*passed, chunk[clear & guard_keeps]]), options)]
+            if len(passed[0]) >= options.max_grasps and options.max_grasps_per_instance is None:
                 break
-        return Selection.concatenate(passed), dropped, refine_seconds
+        return passed[0], dropped, refine_seconds

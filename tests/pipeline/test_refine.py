@@ -131,11 +131,10 @@ def test_an_approach_family_turns_a_tilted_approach_onto_the_surface_normal(grip
     assert len(alone.grasps) == 0 or np.degrees(np.arccos(alone.grasps.rotations[0][:, 0] @ APPROACH)) == pytest.approx(30.0, abs=0.5)
 
 
-def test_a_view_short_of_grasps_is_filled_crosswise_below_the_networks_own(gripper):
-    """PlannerOptions.crosswise_fill (on by default): a 14 cm bar that the network's jaws close along (too long for
-    the 10 cm opening) and a 3 cm cube. Alone, the planner finds the cube's grasps only; filled, the
-    same candidates turned 90 degrees about the approach hold the bar too, ranked below every
-    grasp of the network's own."""
+def bar_and_cube_planner(gripper):
+    """A 14 cm bar and a 3 cm cube, and a stand-in network whose candidates are their top faces,
+    approached from above and closing along y (along the bar, too long for the 10 cm opening):
+    ``plan(**options)`` runs the planner's stages after the forward on them."""
     import torch
 
     from model.geometry.pointcloud import Cloud
@@ -146,7 +145,7 @@ def test_a_view_short_of_grasps_is_filled_crosswise_below_the_networks_own(gripp
     cube, cube_normals = box_surface([0.2, -0.015, 0.49], [0.23, 0.015, 0.6])
     points = np.concatenate([bar, cube]).astype(np.float32)
     count = len(points)
-    top = np.abs(points[:, 2] - 0.49) < 1e-6  # the network's candidates: the top faces, approached from above, closing along y
+    top = np.abs(points[:, 2] - 0.49) < 1e-6
     output = NetworkOutput(
         foreground=top,
         embedding=None,
@@ -164,11 +163,19 @@ def test_a_view_short_of_grasps_is_filled_crosswise_below_the_networks_own(gripp
     cloud = Cloud(points, np.zeros((count, 3), np.uint8), np.full(count, -1))
     normals = np.concatenate([bar_normals, cube_normals])
 
-    def planned(**options):
+    def plan(**options):
         return planner.finish(
             cloud, output, PlannerOptions(max_grasps=100, graspable_threshold=0.0, collision_threshold=0.0, **options), normals=normals
         )
 
+    return plan
+
+
+def test_a_view_short_of_grasps_is_filled_crosswise_below_the_networks_own(gripper):
+    """PlannerOptions.crosswise_fill (on by default), on ``bar_and_cube_planner``'s scene. Alone,
+    the planner finds the cube's grasps only; filled, the same candidates turned 90 degrees about
+    the approach hold the bar too, ranked below every grasp of the network's own."""
+    planned = bar_and_cube_planner(gripper)
     on_bar = lambda grasps: np.abs(grasps.translations[:, 0]) < 0.1  # noqa: E731
     along_y = lambda grasps: np.abs(grasps.closings[:, 1]) > np.cos(np.radians(15.0))  # noqa: E731
     result = planned()
@@ -182,3 +189,21 @@ def test_a_view_short_of_grasps_is_filled_crosswise_below_the_networks_own(gripp
     np.testing.assert_array_equal(result.crosswise, turned)  # each filled grasp flagged, and only those
     np.testing.assert_array_equal(np.sort(filled.scores[~turned]), np.sort(alone.scores))
     assert np.allclose(np.linalg.det(filled.rotations), 1.0)
+
+
+def test_distinct_grasps_are_apart_by_the_distance_or_the_angle(gripper):
+    """PlannerOptions.distinct_distance: after the fit and the re-check, no two grasps of an
+    instance are within 3 cm and 30 degrees of each other; at 0 (the default) many are."""
+    from model.pipeline.nms import rotation_distance
+
+    planned = bar_and_cube_planner(gripper)
+
+    def close_pairs(grasps, distance):
+        near = np.linalg.norm(grasps.translations[:, None] - grasps.translations[None], axis=-1) < distance
+        near &= rotation_distance(grasps.rotations, grasps.rotations) < np.radians(30.0)
+        near &= grasps.object_ids[:, None] == grasps.object_ids[None]
+        return int(np.triu(near, 1).sum())
+
+    plain, spread = planned().grasps, planned(distinct_distance=0.03).grasps
+    assert close_pairs(plain, 0.03) > 0 and close_pairs(spread, 0.03) == 0
+    assert len(spread) > 0 and set(np.unique(spread.object_ids)) == set(np.unique(plain.object_ids)), "every object keeps grasps"

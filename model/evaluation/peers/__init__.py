@@ -91,6 +91,13 @@ PEERS: dict[str, Peer] = {
             instances=True,
         ),
         Peer(
+            "sscl_distinct",
+            "model.evaluation.peers.sscl:build_distinct",
+            0.7,
+            "SSCL with a second pose-NMS at 3 cm over the fitted, re-checked grasps",
+            instances=True,
+        ),
+        Peer(
             "sscl_grid_normals",
             "model.evaluation.peers.sscl:build_grid_normals",
             0.5,
