@@ -134,6 +134,21 @@ class GraspOptions(Strict):
         "about the approach, fitted and re-checked like the rest, flagged crosswise and ranked below every other grasp; "
         "false: only the network's own candidates",
     )
+    distinct_distance: float = Field(
+        0.03,
+        ge=0.0,
+        le=0.2,
+        description="metres: no two returned grasps of an instance lie closer than this with their rotations within 30 degrees "
+        "(a pose-NMS over the fitted, re-checked grasps); 0: near neighbours stay in the list",
+    )
+    instance_height_limit: float = Field(
+        0.15,
+        ge=0.0,
+        le=5.0,
+        description="metres: an instance whose points' median height above the support plane exceeds this ranks lower, its "
+        "scores times exp(-excess / 0.05 m) (what stands high above the support is mostly a shelf, a wall or a pedestal); "
+        "0: no such rank, for objects taller than about twice this or on a board above the support",
+    )
     guard_min_points: int | None = Field(
         None,
         ge=0,
@@ -228,7 +243,8 @@ class GraspOut(Strict):
     graspable_probability: float | None = Field(
         None,
         description="predicted graspable probability; score = graspable_probability x collision_free_probability "
-        "x the instance's confidence^10 (x quality^2 when refined; x the least score of the others when crosswise), the rank",
+        "x the instance's confidence^10 (x quality^2 when refined; x the least score of the others when crosswise; x the height "
+        "rank of an instance high above the support, options.instance_height_limit), the rank",
     )
     width: float
     depth: float

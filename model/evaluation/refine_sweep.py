@@ -77,8 +77,12 @@ SETTINGS: dict[str, dict | None] = {
     # ... without the fill of a view short of grasps by its candidates turned 90 degrees about the
     # approach (PlannerOptions.crosswise_fill, served since session 27; every variant above has it).
     "no_crosswise": {**SERVED, "crosswise_fill": False},
-    # ... with a second pose-NMS over the fitted, re-checked grasps (PlannerOptions.distinct_distance).
-    **{f"distinct{centimetres}cm": {**SERVED, "distinct_distance": centimetres / 100} for centimetres in (2, 3, 4, 5)},
+    # ... with the second pose-NMS over the fitted, re-checked grasps at other distances
+    # (PlannerOptions.distinct_distance, 3 cm since session 27; 0: none).
+    **{f"distinct{centimetres}cm": {**SERVED, "distinct_distance": centimetres / 100} for centimetres in (0, 2, 3, 4, 5)},
+    # ... with instances standing high above the support ranked lower at other heights
+    # (PlannerOptions.instance_height_limit, 15 cm since session 27; 0: none).
+    **{f"height{centimetres}cm": {**SERVED, "instance_height_limit": centimetres / 100} for centimetres in (0, 8, 10, 15, 20)},
     # ... with instances grouped at another mean-shift bandwidth, beside the points' coordinates
     # times a spatial weight (per metre; clustering.instance_space).
     **{
@@ -96,6 +100,7 @@ PLANNER_KEYS = {
     "min_foreground_points": "min_foreground_points",
     "crosswise_fill": "crosswise_fill",
     "distinct_distance": "distinct_distance",
+    "instance_height_limit": "instance_height_limit",
 }
 VARIANTS = {
     name: (None, {"instance_confidence_power": 0.0})

@@ -44,6 +44,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 import torch
+from scipy import ndimage
 
 from model.geometry.boxes import points_in_gripper_local
 from model.geometry.frames import canonicalize_closing, grasp_rotation
@@ -130,8 +131,15 @@ class PlannerOptions:
     nms_angle: float = float(np.radians(30.0))
     # A second pose-NMS over the fitted and re-checked grasps at this distance (metres; 0: none), so
     # that the list holds distinct grasps: the first, at ``nms_distance``, must stay fine, because
-    # the fit moves the grasps and the re-check drops many of them.
-    distinct_distance: float = 0.0
+    # the fit moves the grasps and the re-check drops many of them. 3 cm: the best of 2-5 on both
+    # validation worlds, and +0.52 +- 0.19 AP held out (session 27).
+    distinct_distance: float = 0.03
+    # Instances whose points' median height above the support exceeds this (metres; 0: off) rank
+    # lower, their scores times exp(-excess / HEIGHT_DECAY): objects stand on the support, and what
+    # the network calls object high above it is mostly a shelf board, a bin wall or a pedestal
+    # (``instance_height_factor``). 15 cm: the best of 8-20 on both validation worlds (8 and 10 cost
+    # the classic world 0.7 AP); held out, wild +0.30 +- 0.11 AP, classic -0.04 +- 0.03 (session 27).
+    instance_height_limit: float = 0.15
     bandwidth: float = BANDWIDTH
     spatial_weight: float = SPATIAL_WEIGHT  # the points' coordinates beside the embeddings in mean shift (clustering.instance_space)
     seed: int = 0
@@ -357,6 +365,20 @@ def instance_confidence(instances: np.ndarray, object_probability: np.ndarray) -
     return means[instances]
 
 
+HEIGHT_DECAY = 0.05  # metres of median height past ``instance_height_limit`` that divide a score by e
+
+
+def instance_height_factor(instances: np.ndarray, heights: np.ndarray, limit: float) -> np.ndarray:
+    """(N,) each point's rank factor from its instance's median height above the support
+    (``heights``, metres): 1 up to ``limit``, then exp(-excess / HEIGHT_DECAY); 1 everywhere at limit 0."""
+    if limit <= 0 or not (instances > 0).any():
+        return np.ones(len(instances))
+    ids = np.arange(instances.max() + 1)
+    medians = np.nan_to_num(np.asarray(ndimage.median(heights, instances, ids), float))  # an id without points: 0
+    medians[0] = 0.0  # background: no rank
+    return np.exp(-np.maximum(medians - limit, 0.0) / HEIGHT_DECAY)[instances]
+
+
 def select_grasps(
     cloud: Cloud,
     output: NetworkOutput,
@@ -364,10 +386,12 @@ def select_grasps(
     gripper: GripperGeometry,
     options: PlannerOptions,
     thresholds: OperatingPoint,
+    support: SupportPlane = NO_SUPPORT,
 ) -> tuple[GraspSet, np.ndarray, np.ndarray]:
     """Grasps at the points of found instances that pass ``thresholds`` (G_C of Algorithm 1), with
     their collision-free and graspable probabilities; scores = their product times the instance's
-    confidence to ``options.instance_confidence_power`` (``instance_confidence``)."""
+    confidence to ``options.instance_confidence_power`` (``instance_confidence``), times its height
+    factor over ``support`` (``instance_height_factor``)."""
     chosen = (
         (output.graspable >= thresholds.graspable_threshold)
         & (output.collision_free >= thresholds.collision_threshold)
@@ -386,7 +410,8 @@ def select_grasps(
         heights=gripper.height,
         scores=output.graspable[index]
         * output.collision_free[index]
-        * instance_confidence(instances, output.object_probability)[index] ** options.instance_confidence_power,
+        * instance_confidence(instances, output.object_probability)[index] ** options.instance_confidence_power
+        * instance_height_factor(instances, support.heights(cloud.points), options.instance_height_limit)[index],
         object_ids=instances[index],
     )
     return grasps, output.collision_free[index], output.graspable[index]
@@ -548,11 +573,10 @@ class GraspPlanner:
             self.operating_point.collision_threshold if options.collision_threshold is None else options.collision_threshold,
         )
         support = support_beneath(support, cloud.points, output.foreground)  # a shelf above the objects is not their support
-        off_support = ~support.on_support(cloud.points)
-        selection, dropped = self._select(cloud, output, labels, options, thresholds, timings, off_support, normals)
+        selection, dropped = self._select(cloud, output, labels, options, thresholds, timings, support, normals)
         below = False
         if len(selection) == 0 and (labels > 0).any():
-            selection, dropped = self._select(cloud, output, labels, options, OperatingPoint(0.0, 0.0), timings, off_support, normals)
+            selection, dropped = self._select(cloud, output, labels, options, OperatingPoint(0.0, 0.0), timings, support, normals)
             below = len(selection) > 0
         grasps = selection.grasps
         instances = describe_instances(cloud, labels, output.object_probability)
@@ -594,13 +618,14 @@ class GraspPlanner:
         options: PlannerOptions,
         thresholds: OperatingPoint,
         timings: dict,
-        off_support: np.ndarray,
+        support: SupportPlane,
         normals: np.ndarray | None = None,
     ) -> tuple[Selection, int]:
         """Stages 4-7: the final grasps with their probabilities (and fits, when refined), and how
         many candidates the support guard dropped."""
         clock = time.perf_counter()
-        candidates, collision_free, graspable = select_grasps(cloud, output, labels, self.gripper, options, thresholds)
+        off_support = ~support.on_support(cloud.points)
+        candidates, collision_free, graspable = select_grasps(cloud, output, labels, self.gripper, options, thresholds, support)
         survivors = pose_nms(candidates, options.nms_distance, options.nms_angle)
         grasps, collision_free, graspable = candidates[survivors], collision_free[survivors], graspable[survivors]
         timings["nms"] = 1000 * (time.perf_counter() - clock)

@@ -15,7 +15,7 @@ from model.net.network import SSCLNet
 from model.pipeline.clustering import instance_space, mean_shift
 from model.pipeline.nms import pose_nms, pose_nms_reference
 from model.pipeline.observation import InvalidObservation, Observation, Workspace
-from model.pipeline.planner import GraspPlanner, PlannerOptions, foreground_mask, instance_confidence, top_k
+from model.pipeline.planner import GraspPlanner, PlannerOptions, foreground_mask, instance_confidence, instance_height_factor, top_k
 
 TOP_DOWN = np.stack([[0, 0, -1.0], [1.0, 0, 0], [0, -1.0, 0]], axis=1)  # approach -z, closing +x
 
@@ -70,6 +70,16 @@ def test_instance_confidence_is_each_instance_mean_object_probability():
     labels = np.array([0, 1, 1, 2, 2, 2, 0])
     probability = np.array([0.3, 0.9, 0.95, 0.99, 0.97, 0.98, 0.6])
     np.testing.assert_allclose(instance_confidence(labels, probability), [0.0, 0.925, 0.925, 0.98, 0.98, 0.98, 0.0])
+
+
+def test_an_instance_high_above_the_support_ranks_lower_by_its_median_height():
+    """instance_height_factor: 1 up to the limit, then e^-1 per 5 cm of median height past it; the
+    median, so a tall object's few high points do not count; background and limit 0 are untouched."""
+    labels = np.array([0, 1, 1, 1, 2, 2, 2])
+    heights = np.array([0.5, 0.02, 0.04, 0.40, 0.25, 0.30, 0.35])  # instance 1: median 4 cm; instance 2: 30 cm
+    np.testing.assert_allclose(instance_height_factor(labels, heights, 0.10), [1, 1, 1, 1, *[np.exp(-4.0)] * 3])
+    np.testing.assert_allclose(instance_height_factor(labels, heights, 0.0), np.ones(7))
+    np.testing.assert_allclose(instance_height_factor(np.zeros(3, int), heights[:3], 0.1), np.ones(3))
 
 
 def test_a_sparse_view_takes_its_most_probable_points_above_the_floor_as_foreground():

@@ -192,8 +192,8 @@ def test_a_view_short_of_grasps_is_filled_crosswise_below_the_networks_own(gripp
 
 
 def test_distinct_grasps_are_apart_by_the_distance_or_the_angle(gripper):
-    """PlannerOptions.distinct_distance: after the fit and the re-check, no two grasps of an
-    instance are within 3 cm and 30 degrees of each other; at 0 (the default) many are."""
+    """PlannerOptions.distinct_distance (3 cm by default): after the fit and the re-check, no two
+    grasps of an instance are within 3 cm and 30 degrees of each other; at 0 many are."""
     from model.pipeline.nms import rotation_distance
 
     planned = bar_and_cube_planner(gripper)
@@ -204,6 +204,6 @@ def test_distinct_grasps_are_apart_by_the_distance_or_the_angle(gripper):
         near &= grasps.object_ids[:, None] == grasps.object_ids[None]
         return int(np.triu(near, 1).sum())
 
-    plain, spread = planned().grasps, planned(distinct_distance=0.03).grasps
+    plain, spread = planned(distinct_distance=0.0).grasps, planned().grasps
     assert close_pairs(plain, 0.03) > 0 and close_pairs(spread, 0.03) == 0
     assert len(spread) > 0 and set(np.unique(spread.object_ids)) == set(np.unique(plain.object_ids)), "every object keeps grasps"

@@ -18,6 +18,7 @@ from hypothesis import HealthCheck, given, settings
 
 from clients.schemas import GraspRequest
 from model.net.checkpoint import BUNDLED_WEIGHTS
+from model.pipeline.nms import rotation_distance
 from model.pipeline.planner import OperatingPoint, PlannerOptions
 from service.app import create_app
 from service.core import GraspService, Settings, scene_hash
@@ -164,7 +165,8 @@ def test_unsupported_content_type_and_oversized_bodies(client, weights, view):
 
 
 def test_target_queries_by_id_pixel_and_point(client, view):
-    body = rgbd_body(view, options={"num_points": 2048, "collision_threshold": 0.0})
+    # Without the height rank (options.instance_height_limit, its own test): the rest of the rank from the response alone.
+    body = rgbd_body(view, options={"num_points": 2048, "collision_threshold": 0.0, "instance_height_limit": 0.0})
     scene = client.post("/grasps", json=body).json()
     assert scene["instances"], "the sample has objects"
     # The rank: the network's probabilities x the instance's confidence^power x the fit's quality^2,
@@ -380,6 +382,69 @@ def test_the_crosswise_fill_through_json_multipart_and_grpc(bundled_client, view
     assert [g.crosswise for g in detect_over_grpc(BUNDLED_WEIGHTS, request).grasps] == flags
     request.options.crosswise_fill = False
     assert not any(g.crosswise for g in detect_over_grpc(BUNDLED_WEIGHTS, request).grasps)
+
+
+def _near_pairs(translations, rotations, instances, distance=0.03) -> int:
+    """Pairs of grasps of one instance within ``distance`` and 30 degrees of each other."""
+    translations, rotations, instances = np.asarray(translations), np.asarray(rotations).reshape(-1, 3, 3), np.asarray(instances)
+    near = np.linalg.norm(translations[:, None] - translations[None], axis=-1) < distance
+    near &= (rotation_distance(rotations, rotations) < np.radians(30.0)) & (instances[:, None] == instances[None])
+    return int(np.triu(near, 1).sum())
+
+
+def test_distinct_grasps_through_json_multipart_and_grpc(bundled_client, view):
+    """options.distinct_distance (3 cm by default): no two grasps of an instance within it and 30
+    degrees; 0 keeps near neighbours; the same option through every encoding."""
+    client, body = bundled_client, rgbd_body(view)
+
+    def near(grasps) -> int:
+        return _near_pairs([g["translation"] for g in grasps], [g["rotation"] for g in grasps], [g["instance_id"] for g in grasps])
+
+    spread = client.post("/grasps", json=body).json()["grasps"]
+    body["options"]["distinct_distance"] = 0.0
+    crowded = client.post("/grasps", json=body).json()["grasps"]
+    assert len(spread) > 0 and near(spread) == 0 < near(crowded)
+    files = {
+        "depth": ("depth.png", png_bytes(view.depth_image), "image/png"),
+        "color": ("color.png", png_bytes(view.color_image), "image/png"),
+    }
+    form = {"intrinsics": json.dumps(body["intrinsics"]), "options": json.dumps(body["options"])}
+    assert near(client.post("/grasps", files=files, data=form).json()["grasps"]) > 0
+    request = grasp_pb2.GraspRequest(
+        depth=png_bytes(view.depth_image), color=png_bytes(view.color_image), intrinsics=grasp_pb2.Intrinsics(**intrinsics_json(view)),
+        options=grasp_pb2.Options(num_points=2048, distinct_distance=0.0),
+    )  # fmt: skip
+    grasps = detect_over_grpc(BUNDLED_WEIGHTS, request).grasps
+    assert _near_pairs([g.translation for g in grasps], [g.rotation for g in grasps], [g.instance_id for g in grasps]) > 0
+    request.options.ClearField("distinct_distance")
+    grasps = detect_over_grpc(BUNDLED_WEIGHTS, request).grasps
+    assert _near_pairs([g.translation for g in grasps], [g.rotation for g in grasps], [g.instance_id for g in grasps]) == 0
+
+
+def test_the_height_rank_through_json_multipart_and_grpc(bundled_client, view):
+    """options.instance_height_limit (15 cm by default): every object of the sample stands lower, so
+    the default ranks as 0 (off) does; at 1 mm every instance stands higher and every score falls
+    by exp(-excess / 5 cm); the same option through every encoding."""
+    client, body = bundled_client, rgbd_body(view)
+
+    def best(options: dict) -> float:
+        return client.post("/grasps", json={**body, "options": {**body["options"], **options}}).json()["grasps"][0]["score"]
+
+    assert best({}) == best({"instance_height_limit": 0.0}) > 0
+    assert best({"instance_height_limit": 0.001}) < best({}) * np.exp(-0.01 / 0.05), "the sample's objects stand over 1 cm high"
+    files = {
+        "depth": ("depth.png", png_bytes(view.depth_image), "image/png"),
+        "color": ("color.png", png_bytes(view.color_image), "image/png"),
+    }
+    form = {"intrinsics": json.dumps(body["intrinsics"]), "options": json.dumps({**body["options"], "instance_height_limit": 0.001})}
+    assert client.post("/grasps", files=files, data=form).json()["grasps"][0]["score"] == pytest.approx(
+        best({"instance_height_limit": 0.001})
+    )
+    request = grasp_pb2.GraspRequest(
+        depth=png_bytes(view.depth_image), color=png_bytes(view.color_image), intrinsics=grasp_pb2.Intrinsics(**intrinsics_json(view)),
+        options=grasp_pb2.Options(num_points=2048, instance_height_limit=0.001),
+    )  # fmt: skip
+    assert detect_over_grpc(BUNDLED_WEIGHTS, request).grasps[0].score == pytest.approx(best({"instance_height_limit": 0.001}))
 
 
 def test_the_foreground_threshold_through_json_multipart_and_grpc(client, weights, view):

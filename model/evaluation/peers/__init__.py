@@ -91,10 +91,17 @@ PEERS: dict[str, Peer] = {
             instances=True,
         ),
         Peer(
-            "sscl_distinct",
-            "model.evaluation.peers.sscl:build_distinct",
+            "sscl_no_distinct",
+            "model.evaluation.peers.sscl:build_no_distinct",
             0.7,
-            "SSCL with a second pose-NMS at 3 cm over the fitted, re-checked grasps",
+            "SSCL without the second pose-NMS over the fitted, re-checked grasps",
+            instances=True,
+        ),
+        Peer(
+            "sscl_no_height",
+            "model.evaluation.peers.sscl:build_no_height",
+            0.7,
+            "SSCL without the lower rank of instances whose median height above the support exceeds 15 cm",
             instances=True,
         ),
         Peer(

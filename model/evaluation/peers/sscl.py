@@ -4,8 +4,9 @@
 (``model.pipeline.refine``, on by default since issue #24); ``sscl_unrefined`` the same pipeline
 without it (the network's poses and scores), ``sscl_no_guard`` without the support guard,
 ``sscl_grid_normals`` with the normals from the image grid, ``sscl_min_foreground`` with a per-view
-foreground floor, ``sscl_no_crosswise`` without the crosswise fill of a view short of grasps, ``sscl_distinct`` with
-a second pose-NMS after the re-check. ``sscl_camera_ray`` is the trivial baseline of the grasp head: the SSCL
+foreground floor, ``sscl_no_crosswise`` without the crosswise fill of a view short of grasps, ``sscl_no_distinct`` without
+the second pose-NMS after the re-check, ``sscl_no_height`` without the lower rank of instances high
+above the support. ``sscl_camera_ray`` is the trivial baseline of the grasp head: the SSCL
 pipeline (same points, instances, graspable and collision probabilities, NMS and re-check) with every
 rotation and width replaced by the trivial predictor of ``model.training.metrics`` (approach along
 the camera ray, closing along camera x, the training-mean width). SSCL beats it only where its grasp
@@ -65,10 +66,16 @@ def build_no_crosswise(gripper: GripperGeometry, weights: Path, seed: int) -> Me
     return _plan(calibrated_planner(gripper, weights), PlannerOptions(max_grasps=100, seed=seed, crosswise_fill=False))
 
 
-def build_distinct(gripper: GripperGeometry, weights: Path, seed: int) -> Method:
-    """The planner as served, with a second pose-NMS at 3 cm over the fitted, re-checked grasps
-    (``PlannerOptions.distinct_distance``; the best of 2-5 cm on both validation worlds)."""
-    return _plan(calibrated_planner(gripper, weights), PlannerOptions(max_grasps=100, seed=seed, distinct_distance=0.03))
+def build_no_distinct(gripper: GripperGeometry, weights: Path, seed: int) -> Method:
+    """The planner as served but without the second pose-NMS over the fitted, re-checked grasps
+    (``PlannerOptions.distinct_distance``, 3 cm since session 27): near neighbours stay in the list."""
+    return _plan(calibrated_planner(gripper, weights), PlannerOptions(max_grasps=100, seed=seed, distinct_distance=0.0))
+
+
+def build_no_height(gripper: GripperGeometry, weights: Path, seed: int) -> Method:
+    """The planner as served but without the rank of instances high above the support
+    (``PlannerOptions.instance_height_limit``, 15 cm since session 27)."""
+    return _plan(calibrated_planner(gripper, weights), PlannerOptions(max_grasps=100, seed=seed, instance_height_limit=0.0))
 
 
 def build_grid_normals(gripper: GripperGeometry, weights: Path, seed: int) -> Method:
