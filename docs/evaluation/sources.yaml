@@ -18,6 +18,31 @@
   splits: [seen, similar, novel]
   rows:
     - method: sscl
+      label: "served since session 27 (the bundled weights; the crosswise fill, distinct grasps, the height rank), session 26's views, with the antipodal baseline in one folder"
+      scores: docs/evaluation/issue24/s27_classic_final/scores_graspnet.csv
+      command: "python -m model.evaluation --out results/s27_classic_final --data data --splits novel,seen,similar --scenes 30 --views-per-scene 2 --methods sscl,geometric --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0"
+      commit: fa2ce79
+    - method: geometric
+      label: "antipodal baseline, the same views (the same folder)"
+      scores: docs/evaluation/issue24/s27_classic_final/scores_graspnet.csv
+      command: "(the same folder)"
+      commit: fa2ce79
+    - method: sscl_distinct
+      label: "session 27: the crosswise fill with distinct grasps (a 3 cm pose-NMS after the fit; the peer of 14a9924, served since fa2ce79 with the height rank), the same views"
+      scores: docs/evaluation/issue24/s27_classic/scores_graspnet.csv
+      command: "python -m model.evaluation --out results/s27_classic --data data --splits novel,seen,similar --scenes 30 --views-per-scene 2 --methods sscl,sscl_distinct,sscl_no_crosswise --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0"
+      commit: 14a9924
+    - method: sscl
+      label: "session 27: the crosswise fill alone (served at c5f7632-14a9924), the same run"
+      scores: docs/evaluation/issue24/s27_classic/scores_graspnet.csv
+      command: "(the same run)"
+      commit: 14a9924
+    - method: sscl_no_crosswise
+      label: "session 27: neither (the planner served before session 27), the same run"
+      scores: docs/evaluation/issue24/s27_classic/scores_graspnet.csv
+      command: "(the same run)"
+      commit: 14a9924
+    - method: sscl
       label: "bundled since session 22: the midpoint (halfway between the weights bundled before and more_scenes_1200, threshold 0.9), session 21's views, every method in one folder"
       scores: docs/evaluation/issue23/s22_classic_bundled/scores_graspnet.csv
       command: "python -m model.evaluation --out results/s21_ssn2_mid --data data --splits seen,similar,novel --scenes 30 --views-per-scene 2 --methods sscl --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0 --weights runs/mid_A05/sscl.safetensors (commit 3dbfd41), then, in a copy of that folder, the same command with --out results/s22_classic_mid_peers --methods sscl,geometric,contact_graspnet (it adds the missing methods; commit b5cf96d); runs/mid_A05 is the bundled file's tensors and operating point bit for bit"
@@ -156,6 +181,36 @@
     The first rows are the rank with the instance's confidence (session 15) and the refinement's ablation (issue #24) on the views of session 12's run below.
   splits: [wild]
   rows:
+    - method: sscl
+      label: "served since session 27 (the bundled weights; the crosswise fill, distinct grasps, the height rank), session 26's views, every method in one run"
+      scores: docs/evaluation/issue23/s27_wild_final/scores_graspnet.csv
+      command: "python -m model.evaluation --out results/s27_wild_final --data data --splits wild --scenes 30 --views-per-scene 2 --methods sscl,sscl_no_guard,sscl_no_distinct,sscl_no_height,geometric,contact_graspnet --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0"
+      commit: fa2ce79
+    - method: sscl_no_guard
+      label: "the same, support guard off"
+      scores: docs/evaluation/issue23/s27_wild_final/scores_graspnet.csv
+      command: "(the same run)"
+      commit: fa2ce79
+    - method: sscl_no_distinct
+      label: "the same, without distinct grasps"
+      scores: docs/evaluation/issue23/s27_wild_final/scores_graspnet.csv
+      command: "(the same run)"
+      commit: fa2ce79
+    - method: sscl_no_height
+      label: "the same, without the height rank"
+      scores: docs/evaluation/issue23/s27_wild_final/scores_graspnet.csv
+      command: "(the same run)"
+      commit: fa2ce79
+    - method: geometric
+      label: "antipodal baseline, the same views (the same run)"
+      scores: docs/evaluation/issue23/s27_wild_final/scores_graspnet.csv
+      command: "(the same run)"
+      commit: fa2ce79
+    - method: contact_graspnet
+      label: "Contact-GraspNet, the same views (the same run)"
+      scores: docs/evaluation/issue23/s27_wild_final/scores_graspnet.csv
+      command: "(the same run)"
+      commit: fa2ce79
     - method: sscl
       label: "bundled since session 22 (the midpoint of the weights bundled before and more_scenes_1200, threshold 0.9), session 21's views, every method in one run"
       scores: docs/evaluation/issue23/s22_wild_bundled/scores_graspnet.csv
@@ -407,8 +462,9 @@
     Per view, the share of a method's best 50 grasps that have an object point between the jaws, and
     the share of the support and background points the SSCL segmentation head labels object
     (model.evaluation.world_figures); means over the views of the AP run above.
-  files: [docs/evaluation/issue24/s26_wild_crosswise/world_figures.csv, docs/evaluation/issue25/s26_wild_grid/world_figures.csv, docs/evaluation/issue25/s26_wild_kd/world_figures.csv, docs/evaluation/issue25/s26_wild_bundled/world_figures.csv, docs/evaluation/issue23/s22_wild_bundled/world_figures.csv, docs/evaluation/issue23/s21_wild_bundled/world_figures.csv, docs/evaluation/issue23/s21_wild_A/world_figures.csv, docs/evaluation/issue23/s21_wild_B/world_figures.csv, docs/evaluation/issue23/s21_wild_mid/world_figures.csv, docs/evaluation/issue23/s20_offsupport4_plain_fg03/world_figures.csv, docs/evaluation/issue23/s19_offsupport4_fg03/world_figures.csv, docs/evaluation/issue23/s19_offsupport4_fg02/world_figures.csv, docs/evaluation/issue23/s19_semantic_per_point_new_machine/world_figures.csv, docs/evaluation/issue23/s19_bundled_new_machine/world_figures.csv, docs/evaluation/issue23/s17_bundled/world_figures.csv, docs/evaluation/issue23/s17_mixed/world_figures.csv, docs/evaluation/issue23/s18_semantic_per_point/world_figures.csv, docs/evaluation/issue24/confidence/world_figures.csv, docs/evaluation/issue23/s16_continued/world_figures.csv, docs/evaluation/issue24/confidence30/world_figures.csv, docs/evaluation/issue24/ranked/world_figures.csv, docs/evaluation/issue23/wild_fg09_all/world_figures.csv, docs/evaluation/issue23/wild_fg05/world_figures.csv, docs/evaluation/issue23/wild_unit05/world_figures.csv, docs/evaluation/wild/world_figures.csv, docs/evaluation/issue23/wild23/world_figures.csv]
+  files: [docs/evaluation/issue23/s27_wild_final/world_figures.csv, docs/evaluation/issue24/s26_wild_crosswise/world_figures.csv, docs/evaluation/issue25/s26_wild_grid/world_figures.csv, docs/evaluation/issue25/s26_wild_kd/world_figures.csv, docs/evaluation/issue25/s26_wild_bundled/world_figures.csv, docs/evaluation/issue23/s22_wild_bundled/world_figures.csv, docs/evaluation/issue23/s21_wild_bundled/world_figures.csv, docs/evaluation/issue23/s21_wild_A/world_figures.csv, docs/evaluation/issue23/s21_wild_B/world_figures.csv, docs/evaluation/issue23/s21_wild_mid/world_figures.csv, docs/evaluation/issue23/s20_offsupport4_plain_fg03/world_figures.csv, docs/evaluation/issue23/s19_offsupport4_fg03/world_figures.csv, docs/evaluation/issue23/s19_offsupport4_fg02/world_figures.csv, docs/evaluation/issue23/s19_semantic_per_point_new_machine/world_figures.csv, docs/evaluation/issue23/s19_bundled_new_machine/world_figures.csv, docs/evaluation/issue23/s17_bundled/world_figures.csv, docs/evaluation/issue23/s17_mixed/world_figures.csv, docs/evaluation/issue23/s18_semantic_per_point/world_figures.csv, docs/evaluation/issue24/confidence/world_figures.csv, docs/evaluation/issue23/s16_continued/world_figures.csv, docs/evaluation/issue24/confidence30/world_figures.csv, docs/evaluation/issue24/ranked/world_figures.csv, docs/evaluation/issue23/wild_fg09_all/world_figures.csv, docs/evaluation/issue23/wild_fg05/world_figures.csv, docs/evaluation/issue23/wild_unit05/world_figures.csv, docs/evaluation/wild/world_figures.csv, docs/evaluation/issue23/wild23/world_figures.csv]
   labels:
+    docs/evaluation/issue23/s27_wild_final/world_figures.csv: "served since session 27 (the crosswise fill, distinct grasps, the height rank), session 26's views, with its ablations and the peers:"
     docs/evaluation/issue24/s26_wild_crosswise/world_figures.csv: "session 26, the bundled weights, filled crosswise (off by default) beside the served planner, session 26's views:"
     docs/evaluation/issue25/s26_wild_grid/world_figures.csv: "candidate s26_grid_mix_1200 (session 26, normals from the image grid; not bundled), session 26's views (made again from the seeds):"
     docs/evaluation/issue25/s26_wild_kd/world_figures.csv: "its control s26_kd_1200 (the k-d tree's normals; not bundled), the same views:"
@@ -544,6 +600,22 @@
   files: [docs/evaluation/issue24/arm_s22/arm_attempts.csv, docs/evaluation/issue24/float_s22/attempts.csv, docs/evaluation/issue24/arm_s20/arm_attempts.csv, docs/evaluation/issue24/float_s20/attempts.csv, docs/evaluation/issue23/float_s17/attempts.csv, docs/evaluation/issue24/float_confidence/attempts.csv, docs/evaluation/issue24/float_ranked/attempts.csv, docs/evaluation/issue24/kg3_pads/arm_attempts.csv, docs/evaluation/issue24/kg3_capsules/arm_attempts.csv, docs/evaluation/issue24/arm_pads/arm_attempts.csv, docs/evaluation/issue23/float_unit05/attempts.csv, docs/evaluation/attempts.csv, docs/evaluation/arm/arm_attempts.csv]
   command: python -m model.evaluation --out results/s22_float --stages simulation --methods sscl --sim-scenes 10 and python -m tools.robot.arm_experiment --out results/s22_arm --methods sscl,geometric --scenes 10 --minutes 70 --floating docs/evaluation/issue24/float_s20/attempts.csv --floating results/s22_float/attempts.csv --report results/s22_arm/report.md, its folder holding session 20's antipodal rows first (commit 39dd7de); python -m tools.robot.arm_experiment --out results/s20_arm --methods sscl,geometric --scenes 10 --minutes 75 (commit 92ffcbb; its first scenes at 5ea2a4a, the same planner); python -m model.evaluation --out results/s20_float --stages simulation --methods sscl --sim-scenes 10, then --methods geometric into the same folder (commit 92ffcbb); python -m model.evaluation --out results/s17_float --stages simulation --methods sscl --sim-scenes 10 (commit 879b8fa); python -m model.evaluation --out results/s15_float --stages simulation --methods sscl --sim-scenes 10 (commit a3449e0); python -m model.evaluation --out results/s13_float --stages simulation --methods sscl --sim-scenes 10, then --methods geometric into the same folder (commit 338a176; the geometric run finished at ed6e824, the simulation unchanged); python -m model.evaluation --out results/float_unit05 --stages simulation --methods sscl,sscl_refined --sim-scenes 10 (the bundled weights, commit 7f9e930); python -m model.evaluation --out results/eval --stages simulation --sim-scenes 10; python -m tools.robot.arm_experiment --out results/s14_kg3 --methods geometric,sscl --scenes 5 --hand-only and --out results/s14_arm --methods sscl,geometric --scenes 10 (commit 97aee24; the capsule rows by the same hand-only command at 734ee88); python -m tools.robot.arm_experiment --out results/arm10 --methods sscl,geometric --scenes 10 (commit 319205d)
   commit: 39dd7de, 92ffcbb, 879b8fa, a3449e0, 338a176, 97aee24, 734ee88, 7f9e930 and 319205d
+- kind: bench
+  title: Speed with distinct grasps and the height rank (session 27's machine)
+  about: >-
+    The same benchmark and protocol (nothing else running), at commit fa2ce79: the crosswise
+    fill, the distinct grasps (a 3 cm pose-NMS after the fit and the re-check) and the height rank
+    on by default. The distinct grasps cost time: to return 50 grasps 3 cm apart the re-check loop
+    fits and checks a second or third chunk of 100 candidates on most views (refine 18 -> 42 ms,
+    recheck 14 -> 32 ms at 640 x 480 against the next table, c5f7632, the same machine an hour
+    earlier). A filter that skipped candidates by an already kept grasp before their fit left the
+    refine stage's median where it was (41.6 against 40.0 ms, /tmp script of the session) and was
+    not kept. The issue's reference code (bc870e7, `python -m model.pipeline.bench --runs 5`) read
+    474 ms before this run and 578 ms after it for the 640 x 480 total: this commit's 343 ms is
+    0.59-0.72x of it.
+  files: [docs/evaluation/bench/pipeline_s27b.json]
+  command: python -m tools.bench.pipeline --runs 5 --http --reference --unrefined --out results/bench_s27b.json
+  commit: fa2ce79
 - kind: bench
   title: Speed with the crosswise fill on by default (session 27's machine)
   about: >-
