@@ -27,6 +27,11 @@
       scores: docs/evaluation/issue24/s27_classic_final/scores_graspnet.csv
       command: "(the same folder)"
       commit: fa2ce79
+    - method: contact_graspnet
+      label: "Contact-GraspNet, the same views (the same folder: the same command with --methods sscl,geometric,contact_graspnet adds it)"
+      scores: docs/evaluation/issue24/s27_classic_final/scores_graspnet.csv
+      command: "(the same folder)"
+      commit: 3ae7c4f
     - method: sscl_distinct
       label: "session 27: the crosswise fill with distinct grasps (a 3 cm pose-NMS after the fit; the peer of 14a9924, served since fa2ce79 with the height rank), the same views"
       scores: docs/evaluation/issue24/s27_classic/scores_graspnet.csv
