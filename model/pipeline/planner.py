@@ -634,6 +634,12 @@ class GraspPlanner:
         dropped, refine_seconds = 0, 0.0
         if options.recheck and len(grasps):
             ranked = top_k(grasps, None, MAX_RECHECKED)
+            if options.distinct_distance > 0:
+                # Each group of near neighbours' best first, the rest after as its stand-ins: the
+                # re-check loop then finds ``max_grasps`` distinct grasps in fewer chunks.
+                leaders = np.zeros(len(ranked), bool)
+                leaders[pose_nms(grasps[ranked], options.distinct_distance, options.nms_angle, max_candidates=MAX_RECHECKED)] = True
+                ranked = np.concatenate([ranked[leaders], ranked[~leaders]])
             if options.refine and normals is None:
                 refine_started = time.perf_counter()
                 normals = estimate_normals(cloud.points)

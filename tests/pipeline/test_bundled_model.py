@@ -103,9 +103,12 @@ def test_fast_mean_shift_finds_the_instances_at_least_as_well_as_scikit_learn(ne
 def test_planner_returns_the_50_best_grasps_and_never_nothing(network, gripper, views):
     planner = GraspPlanner(network, gripper, operating_point=OperatingPoint.from_metadata(read_metadata(BUNDLED_WEIGHTS)))
     observation = Observation.from_rgbd(views[0].depth_metres, views[0].color_image, views[0].intrinsics)
-    # The network's ranking alone (no refinement): the best 50 of all that pass the re-check.
-    result = planner.plan(observation, PlannerOptions(refine=False))
-    every = planner.plan(observation, PlannerOptions(max_grasps=MAX_RECHECKED, refine=False))  # all that pass, up to the re-check's cap
+    # The network's ranking alone (no refinement, near neighbours kept): the best 50 of all that
+    # pass the re-check. (Distinct grasps are tried group by group, best of each group first.)
+    result = planner.plan(observation, PlannerOptions(refine=False, distinct_distance=0.0))
+    every = planner.plan(
+        observation, PlannerOptions(max_grasps=MAX_RECHECKED, refine=False, distinct_distance=0.0)
+    )  # all that pass, up to the re-check's cap
     assert len(result.grasps) == min(50, len(every.grasps)) > 0 and not result.below_operating_point
     np.testing.assert_allclose(result.grasps.scores, every.grasps.scores[: len(result.grasps)])  # the best of them
     assert np.all(np.diff(result.grasps.scores) <= 1e-12)  # ranked by graspable x collision-free x the instance's confidence
@@ -120,7 +123,9 @@ def test_planner_returns_the_50_best_grasps_and_never_nothing(network, gripper, 
     assert not refined.crosswise.any()
     by_instance = {instance.id: instance.confidence for instance in refined.instances}
     confidences = np.array([by_instance[int(i)] for i in refined.grasps.object_ids]) ** power
-    np.testing.assert_allclose(refined.grasps.scores, refined.graspable * refined.collision_free * confidences * refined.quality**2, rtol=1e-5)
+    np.testing.assert_allclose(
+        refined.grasps.scores, refined.graspable * refined.collision_free * confidences * refined.quality**2, rtol=1e-5
+    )
     # thresholds nothing can pass: the best grasps below them, flagged, rather than an empty answer
     strict = planner.plan(observation, PlannerOptions(graspable_threshold=1.0, collision_threshold=1.0))
     assert len(strict.grasps) > 0 and strict.below_operating_point and strict.reason is None
@@ -160,7 +165,9 @@ def test_the_foreground_threshold_is_the_operating_points_or_the_options(network
     planner = GraspPlanner(network, gripper)
     cloud, features = planner.prepare(observation, options, rng, planner.support(observation, options, rng))
     default = planner.forward([cloud], [features])[0].foreground
-    strict = GraspPlanner(network, gripper, operating_point=OperatingPoint(foreground_threshold=0.95)).forward([cloud], [features])[0].foreground
+    strict = (
+        GraspPlanner(network, gripper, operating_point=OperatingPoint(foreground_threshold=0.95)).forward([cloud], [features])[0].foreground
+    )
     assert strict.sum() < default.sum() and not np.any(strict & ~default)
     np.testing.assert_array_equal(planner.forward([cloud], [features], PlannerOptions(foreground_threshold=0.95))[0].foreground, strict)
     background = view.instance_image.reshape(-1)[cloud.pixels] == 0
