@@ -606,6 +606,21 @@
   command: python -m model.evaluation --out results/s22_float --stages simulation --methods sscl --sim-scenes 10 and python -m tools.robot.arm_experiment --out results/s22_arm --methods sscl,geometric --scenes 10 --minutes 70 --floating docs/evaluation/issue24/float_s20/attempts.csv --floating results/s22_float/attempts.csv --report results/s22_arm/report.md, its folder holding session 20's antipodal rows first (commit 39dd7de); python -m tools.robot.arm_experiment --out results/s20_arm --methods sscl,geometric --scenes 10 --minutes 75 (commit 92ffcbb; its first scenes at 5ea2a4a, the same planner); python -m model.evaluation --out results/s20_float --stages simulation --methods sscl --sim-scenes 10, then --methods geometric into the same folder (commit 92ffcbb); python -m model.evaluation --out results/s17_float --stages simulation --methods sscl --sim-scenes 10 (commit 879b8fa); python -m model.evaluation --out results/s15_float --stages simulation --methods sscl --sim-scenes 10 (commit a3449e0); python -m model.evaluation --out results/s13_float --stages simulation --methods sscl --sim-scenes 10, then --methods geometric into the same folder (commit 338a176; the geometric run finished at ed6e824, the simulation unchanged); python -m model.evaluation --out results/float_unit05 --stages simulation --methods sscl,sscl_refined --sim-scenes 10 (the bundled weights, commit 7f9e930); python -m model.evaluation --out results/eval --stages simulation --sim-scenes 10; python -m tools.robot.arm_experiment --out results/s14_kg3 --methods geometric,sscl --scenes 5 --hand-only and --out results/s14_arm --methods sscl,geometric --scenes 10 (commit 97aee24; the capsule rows by the same hand-only command at 734ee88); python -m tools.robot.arm_experiment --out results/arm10 --methods sscl,geometric --scenes 10 (commit 319205d)
   commit: 39dd7de, 92ffcbb, 879b8fa, a3449e0, 338a176, 97aee24, 734ee88, 7f9e930 and 319205d
 - kind: bench
+  title: Speed with distinct grasps tried group by group (session 27's machine)
+  about: >-
+    The same benchmark and protocol (nothing else running), after the next table's commit: the
+    re-check loop now tries the best candidate of each 3 cm group first and the rest after them
+    as stand-ins, so that 50 distinct grasps pass in fewer chunks (refine 42 -> 20 ms and recheck
+    32 -> 22 ms at 640 x 480 against the next table; the validation AP moved -0.07 +- 0.05 on
+    val_varied and +0.04 +- 0.05 on val_classic, paired, fast scorer). The other stages read
+    slower than an hour before on the same code (prepare 92 against 84 ms, forward 172 against
+    159 ms): this machine's noise between runs. The issue's reference code (bc870e7, `python -m
+    model.pipeline.bench --runs 5`) read 603 ms before this run and 448 ms after it for the 640 x
+    480 total: this commit's 350 ms is 0.58-0.78x of it.
+  files: [docs/evaluation/bench/pipeline_s27c.json]
+  command: python -m tools.bench.pipeline --runs 5 --http --reference --unrefined --out results/bench_s27c.json
+  commit: 49a9a92
+- kind: bench
   title: Speed with distinct grasps and the height rank (session 27's machine)
   about: >-
     The same benchmark and protocol (nothing else running), at commit fa2ce79: the crosswise
