@@ -18,6 +18,11 @@
   splits: [seen, similar, novel]
   rows:
     - method: sscl
+      label: "served since 49a9a92 (distinct grasps tried group by group), the same views as the next rows"
+      scores: docs/evaluation/issue24/s27_classic_grouped/scores_graspnet.csv
+      command: "python -m model.evaluation --out results/s27_classic_grouped --data data --splits novel,seen,similar --scenes 30 --views-per-scene 2 --methods sscl --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0"
+      commit: 49a9a92
+    - method: sscl
       label: "served since session 27 (the bundled weights; the crosswise fill, distinct grasps, the height rank), session 26's views, with the antipodal baseline in one folder"
       scores: docs/evaluation/issue24/s27_classic_final/scores_graspnet.csv
       command: "python -m model.evaluation --out results/s27_classic_final --data data --splits novel,seen,similar --scenes 30 --views-per-scene 2 --methods sscl,geometric --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0"
@@ -186,6 +191,16 @@
     The first rows are the rank with the instance's confidence (session 15) and the refinement's ablation (issue #24) on the views of session 12's run below.
   splits: [wild]
   rows:
+    - method: sscl
+      label: "served since 49a9a92 (distinct grasps tried group by group), the same views as the next rows"
+      scores: docs/evaluation/issue23/s27_wild_grouped/scores_graspnet.csv
+      command: "python -m model.evaluation --out results/s27_wild_grouped --data data --splits wild --scenes 30 --views-per-scene 2 --methods sscl,sscl_no_guard --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0"
+      commit: 49a9a92
+    - method: sscl_no_guard
+      label: "the same, support guard off"
+      scores: docs/evaluation/issue23/s27_wild_grouped/scores_graspnet.csv
+      command: "(the same run)"
+      commit: 49a9a92
     - method: sscl
       label: "served since session 27 (the bundled weights; the crosswise fill, distinct grasps, the height rank), session 26's views, every method in one run"
       scores: docs/evaluation/issue23/s27_wild_final/scores_graspnet.csv
@@ -467,8 +482,9 @@
     Per view, the share of a method's best 50 grasps that have an object point between the jaws, and
     the share of the support and background points the SSCL segmentation head labels object
     (model.evaluation.world_figures); means over the views of the AP run above.
-  files: [docs/evaluation/issue23/s27_wild_final/world_figures.csv, docs/evaluation/issue24/s26_wild_crosswise/world_figures.csv, docs/evaluation/issue25/s26_wild_grid/world_figures.csv, docs/evaluation/issue25/s26_wild_kd/world_figures.csv, docs/evaluation/issue25/s26_wild_bundled/world_figures.csv, docs/evaluation/issue23/s22_wild_bundled/world_figures.csv, docs/evaluation/issue23/s21_wild_bundled/world_figures.csv, docs/evaluation/issue23/s21_wild_A/world_figures.csv, docs/evaluation/issue23/s21_wild_B/world_figures.csv, docs/evaluation/issue23/s21_wild_mid/world_figures.csv, docs/evaluation/issue23/s20_offsupport4_plain_fg03/world_figures.csv, docs/evaluation/issue23/s19_offsupport4_fg03/world_figures.csv, docs/evaluation/issue23/s19_offsupport4_fg02/world_figures.csv, docs/evaluation/issue23/s19_semantic_per_point_new_machine/world_figures.csv, docs/evaluation/issue23/s19_bundled_new_machine/world_figures.csv, docs/evaluation/issue23/s17_bundled/world_figures.csv, docs/evaluation/issue23/s17_mixed/world_figures.csv, docs/evaluation/issue23/s18_semantic_per_point/world_figures.csv, docs/evaluation/issue24/confidence/world_figures.csv, docs/evaluation/issue23/s16_continued/world_figures.csv, docs/evaluation/issue24/confidence30/world_figures.csv, docs/evaluation/issue24/ranked/world_figures.csv, docs/evaluation/issue23/wild_fg09_all/world_figures.csv, docs/evaluation/issue23/wild_fg05/world_figures.csv, docs/evaluation/issue23/wild_unit05/world_figures.csv, docs/evaluation/wild/world_figures.csv, docs/evaluation/issue23/wild23/world_figures.csv]
+  files: [docs/evaluation/issue23/s27_wild_grouped/world_figures.csv, docs/evaluation/issue23/s27_wild_final/world_figures.csv, docs/evaluation/issue24/s26_wild_crosswise/world_figures.csv, docs/evaluation/issue25/s26_wild_grid/world_figures.csv, docs/evaluation/issue25/s26_wild_kd/world_figures.csv, docs/evaluation/issue25/s26_wild_bundled/world_figures.csv, docs/evaluation/issue23/s22_wild_bundled/world_figures.csv, docs/evaluation/issue23/s21_wild_bundled/world_figures.csv, docs/evaluation/issue23/s21_wild_A/world_figures.csv, docs/evaluation/issue23/s21_wild_B/world_figures.csv, docs/evaluation/issue23/s21_wild_mid/world_figures.csv, docs/evaluation/issue23/s20_offsupport4_plain_fg03/world_figures.csv, docs/evaluation/issue23/s19_offsupport4_fg03/world_figures.csv, docs/evaluation/issue23/s19_offsupport4_fg02/world_figures.csv, docs/evaluation/issue23/s19_semantic_per_point_new_machine/world_figures.csv, docs/evaluation/issue23/s19_bundled_new_machine/world_figures.csv, docs/evaluation/issue23/s17_bundled/world_figures.csv, docs/evaluation/issue23/s17_mixed/world_figures.csv, docs/evaluation/issue23/s18_semantic_per_point/world_figures.csv, docs/evaluation/issue24/confidence/world_figures.csv, docs/evaluation/issue23/s16_continued/world_figures.csv, docs/evaluation/issue24/confidence30/world_figures.csv, docs/evaluation/issue24/ranked/world_figures.csv, docs/evaluation/issue23/wild_fg09_all/world_figures.csv, docs/evaluation/issue23/wild_fg05/world_figures.csv, docs/evaluation/issue23/wild_unit05/world_figures.csv, docs/evaluation/wild/world_figures.csv, docs/evaluation/issue23/wild23/world_figures.csv]
   labels:
+    docs/evaluation/issue23/s27_wild_grouped/world_figures.csv: "served since 49a9a92 (distinct grasps tried group by group), session 26's views:"
     docs/evaluation/issue23/s27_wild_final/world_figures.csv: "served since session 27 (the crosswise fill, distinct grasps, the height rank), session 26's views, with its ablations and the peers:"
     docs/evaluation/issue24/s26_wild_crosswise/world_figures.csv: "session 26, the bundled weights, filled crosswise (off by default) beside the served planner, session 26's views:"
     docs/evaluation/issue25/s26_wild_grid/world_figures.csv: "candidate s26_grid_mix_1200 (session 26, normals from the image grid; not bundled), session 26's views (made again from the seeds):"
