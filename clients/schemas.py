@@ -149,6 +149,13 @@ class GraspOptions(Strict):
         "scores times exp(-excess / 0.05 m) (what stands high above the support is mostly a shelf, a wall or a pedestal); "
         "0: no such rank, for objects taller than about twice this or on a board above the support",
     )
+    instance_sheet_factor: float = Field(
+        0.1,
+        ge=0.0,
+        le=1.0,
+        description="an instance whose points form a thin sheet standing upright on the support plane (a bin side, a wall, "
+        "a board's edge) has its scores multiplied by this; 1: no such rank",
+    )
     guard_min_points: int | None = Field(
         None,
         ge=0,
@@ -244,7 +251,8 @@ class GraspOut(Strict):
         None,
         description="predicted graspable probability; score = graspable_probability x collision_free_probability "
         "x the instance's confidence^10 (x quality^2 when refined; x the least score of the others when crosswise; x the height "
-        "rank of an instance high above the support, options.instance_height_limit), the rank",
+        "rank of an instance high above the support, options.instance_height_limit; x options.instance_sheet_factor for an "
+        "instance that is an upright sheet), the rank",
     )
     width: float
     depth: float

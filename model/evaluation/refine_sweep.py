@@ -83,6 +83,9 @@ SETTINGS: dict[str, dict | None] = {
     # ... with instances standing high above the support ranked lower at other heights
     # (PlannerOptions.instance_height_limit, 15 cm since session 27; 0: none).
     **{f"height{centimetres}cm": {**SERVED, "instance_height_limit": centimetres / 100} for centimetres in (0, 8, 10, 15, 20)},
+    # ... with instances that are thin upright sheets ranked lower by a factor
+    # (PlannerOptions.instance_sheet_factor; 1: none).
+    **{f"sheet{factor}": {**SERVED, "instance_sheet_factor": factor} for factor in (1.0, 0.3, 0.1, 0.01)},
     # ... with instances grouped at another mean-shift bandwidth, beside the points' coordinates
     # times a spatial weight (per metre; clustering.instance_space).
     **{
@@ -101,6 +104,7 @@ PLANNER_KEYS = {
     "crosswise_fill": "crosswise_fill",
     "distinct_distance": "distinct_distance",
     "instance_height_limit": "instance_height_limit",
+    "instance_sheet_factor": "instance_sheet_factor",
 }
 VARIANTS = {
     name: (None, {"instance_confidence_power": 0.0})

@@ -140,6 +140,13 @@ class PlannerOptions:
     # (``instance_height_factor``). 15 cm: the best of 8-20 on both validation worlds (8 and 10 cost
     # the classic world 0.7 AP); held out, wild +0.30 +- 0.11 AP, classic -0.04 +- 0.03 (session 27).
     instance_height_limit: float = 0.15
+    # Instances whose points form a thin upright sheet (``upright_sheets``) rank lower: their scores
+    # times this factor (1: off). Bin sides, walls and board edges that the network calls object
+    # are such sheets; an object seen from above is not, and a tall one shows a body, not a sheet.
+    # 0.1: 0.3, 0.1 and 0.01 read the same on both validation worlds (the best 50 on an object
+    # 83.6 -> 84.6 % on val_varied, AP within one view's noise on each); held out, wild +0.28 +-
+    # 0.12 AP (session 28).
+    instance_sheet_factor: float = 0.1
     bandwidth: float = BANDWIDTH
     spatial_weight: float = SPATIAL_WEIGHT  # the points' coordinates beside the embeddings in mean shift (clustering.instance_space)
     seed: int = 0
@@ -379,6 +386,45 @@ def instance_height_factor(instances: np.ndarray, heights: np.ndarray, limit: fl
     return np.exp(-np.maximum(medians - limit, 0.0) / HEIGHT_DECAY)[instances]
 
 
+SHEET_MAX_UPRIGHTNESS = 0.3  # |least-spread axis . support normal| below this: the instance stands upright
+SHEET_MAX_THICKNESS = 0.3  # its least spread over its middle spread below this: a sheet, not a body
+SHEET_MIN_POINTS = 10  # fewer points tell no shape
+
+
+def upright_sheets(instances: np.ndarray, points: np.ndarray, up: np.ndarray) -> np.ndarray:
+    """(max id + 1,) True for each instance whose ``points`` form a thin sheet standing upright
+    along ``up`` (the support's normal): the least-spread axis of its covariance is within
+    ``SHEET_MAX_UPRIGHTNESS`` of horizontal, and its spread there is under ``SHEET_MAX_THICKNESS``
+    of the middle axis's. Background (id 0) is never a sheet."""
+    size = int(instances.max()) + 1 if len(instances) else 1
+    counts = np.bincount(instances, minlength=size).astype(np.float64)
+    weight = 1.0 / np.maximum(counts, 1.0)
+    centred = np.asarray(points, np.float64)
+    means = np.stack([np.bincount(instances, weights=centred[:, a], minlength=size) for a in range(3)], axis=1) * weight[:, None]
+    centred = centred - means[instances]
+    covariance = np.empty((size, 3, 3))
+    for a in range(3):
+        for b in range(a, 3):
+            covariance[:, a, b] = covariance[:, b, a] = (
+                np.bincount(instances, weights=centred[:, a] * centred[:, b], minlength=size) * weight
+            )
+    spreads, axes = np.linalg.eigh(covariance)  # ascending
+    spreads = np.sqrt(np.maximum(spreads, 0.0))
+    upright = np.abs(axes[:, :, 0] @ np.asarray(up, np.float64)) < SHEET_MAX_UPRIGHTNESS
+    thin = spreads[:, 0] < SHEET_MAX_THICKNESS * spreads[:, 1]
+    sheets = upright & thin & (counts >= SHEET_MIN_POINTS)
+    sheets[0] = False
+    return sheets
+
+
+def instance_sheet_factor(instances: np.ndarray, points: np.ndarray, support: SupportPlane, factor: float) -> np.ndarray:
+    """(N,) each point's rank factor: ``factor`` on the instances that are upright sheets over
+    ``support`` (``upright_sheets``), 1 elsewhere; 1 everywhere at factor 1 or without a support."""
+    if factor == 1.0 or not support.found or not (instances > 0).any():
+        return np.ones(len(instances))
+    return np.where(upright_sheets(instances, points, support.normal)[instances], factor, 1.0)
+
+
 def select_grasps(
     cloud: Cloud,
     output: NetworkOutput,
@@ -391,7 +437,7 @@ def select_grasps(
     """Grasps at the points of found instances that pass ``thresholds`` (G_C of Algorithm 1), with
     their collision-free and graspable probabilities; scores = their product times the instance's
     confidence to ``options.instance_confidence_power`` (``instance_confidence``), times its height
-    factor over ``support`` (``instance_height_factor``)."""
+    factor over ``support`` (``instance_height_factor``) and its sheet factor (``instance_sheet_factor``)."""
     chosen = (
         (output.graspable >= thresholds.graspable_threshold)
         & (output.collision_free >= thresholds.collision_threshold)
@@ -411,7 +457,8 @@ def select_grasps(
         scores=output.graspable[index]
         * output.collision_free[index]
         * instance_confidence(instances, output.object_probability)[index] ** options.instance_confidence_power
-        * instance_height_factor(instances, support.heights(cloud.points), options.instance_height_limit)[index],
+        * instance_height_factor(instances, support.heights(cloud.points), options.instance_height_limit)[index]
+        * instance_sheet_factor(instances, cloud.points, support, options.instance_sheet_factor)[index],
         object_ids=instances[index],
     )
     return grasps, output.collision_free[index], output.graspable[index]

@@ -11,11 +11,22 @@ from model.geometry.boxes import points_in_gripper
 from model.geometry.camera import Intrinsics
 from model.geometry.frames import random_rotations
 from model.geometry.grasp import GraspSet
+from model.geometry.support import NO_SUPPORT, SupportPlane
 from model.net.network import SSCLNet
 from model.pipeline.clustering import instance_space, mean_shift
 from model.pipeline.nms import pose_nms, pose_nms_reference
 from model.pipeline.observation import InvalidObservation, Observation, Workspace
-from model.pipeline.planner import GraspPlanner, PlannerOptions, foreground_mask, instance_confidence, instance_height_factor, top_k
+from model.pipeline.planner import (
+    SHEET_MIN_POINTS,
+    GraspPlanner,
+    PlannerOptions,
+    foreground_mask,
+    instance_confidence,
+    instance_height_factor,
+    instance_sheet_factor,
+    top_k,
+    upright_sheets,
+)
 
 TOP_DOWN = np.stack([[0, 0, -1.0], [1.0, 0, 0], [0, -1.0, 0]], axis=1)  # approach -z, closing +x
 
@@ -80,6 +91,45 @@ def test_an_instance_high_above_the_support_ranks_lower_by_its_median_height():
     np.testing.assert_allclose(instance_height_factor(labels, heights, 0.10), [1, 1, 1, 1, *[np.exp(-4.0)] * 3])
     np.testing.assert_allclose(instance_height_factor(labels, heights, 0.0), np.ones(7))
     np.testing.assert_allclose(instance_height_factor(np.zeros(3, int), heights[:3], 0.1), np.ones(3))
+
+
+def _sheet_scene(up: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Four instances over a support of normal ``up`` (world z turned to ``up``): 1, a thin upright
+    wall; 2, a box's top seen from above; 3, a box's top and one side (a body); 4, a thin board
+    lying flat; and background (0) that is itself a wall."""
+    rng = np.random.default_rng(0)
+    n = 200
+    wall = np.c_[rng.uniform(0, 0.10, n), rng.normal(0, 0.002, n), rng.uniform(0, 0.08, n)]
+    top = np.c_[rng.uniform(0, 0.06, n), rng.uniform(0, 0.04, n), rng.normal(0.05, 0.002, n)]
+    side = np.c_[rng.uniform(0, 0.06, n), rng.normal(0, 0.002, n), rng.uniform(0, 0.05, n)]
+    board = np.c_[rng.uniform(0, 0.12, n), rng.uniform(0, 0.10, n), rng.normal(0.3, 0.002, n)]
+    points = np.concatenate([wall, wall + [0, 0.3, 0], top, np.concatenate([top[: n // 2], side[: n // 2]]), board])
+    labels = np.repeat([1, 0, 2, 3, 4], n)
+    z = np.asarray(up, float) / np.linalg.norm(up)
+    x = np.cross(z, [0.0, 1.0, 0.0]) if abs(z[1]) < 0.9 else np.cross(z, [1.0, 0.0, 0.0])
+    x /= np.linalg.norm(x)
+    frame = np.stack([x, np.cross(z, x), z], axis=1)  # world -> these coordinates: the support's normal is up
+    return points @ frame.T, labels
+
+
+@pytest.mark.parametrize("up", [[0.0, 0.0, 1.0], [0.0, -0.6, -0.8]])
+def test_a_thin_upright_sheet_is_told_from_a_top_a_body_and_a_flat_board(up):
+    """upright_sheets: the wall only, whatever the support's direction in the camera frame; the
+    background (id 0) never, though it is a wall too."""
+    points, labels = _sheet_scene(np.array(up))
+    assert upright_sheets(labels, points, np.array(up) / np.linalg.norm(up)).tolist() == [False, True, False, False, False]
+
+
+def test_the_sheet_factor_scales_the_sheets_scores_only_when_there_is_a_support():
+    points, labels = _sheet_scene(np.array([0.0, 0.0, 1.0]))
+    support = SupportPlane(np.array([0.0, 0.0, 1.0]), -0.01, "ransac", 0.5)
+    factor = instance_sheet_factor(labels, points, support, 0.1)
+    np.testing.assert_allclose(factor, np.where(labels == 1, 0.1, 1.0))
+    np.testing.assert_allclose(instance_sheet_factor(labels, points, support, 1.0), np.ones(len(labels)))
+    np.testing.assert_allclose(instance_sheet_factor(labels, points, NO_SUPPORT, 0.1), np.ones(len(labels)))
+    few = SHEET_MIN_POINTS - 1  # a wall of too few points tells no shape
+    labels_few = np.r_[labels[labels != 1], np.ones(few, int)]
+    assert not upright_sheets(labels_few, np.r_[points[labels != 1], points[labels == 1][:few]], support.normal)[1]
 
 
 def test_a_sparse_view_takes_its_most_probable_points_above_the_floor_as_foreground():
@@ -177,7 +227,9 @@ def test_a_network_trained_on_grid_normals_gets_them_for_rgbd_and_a_k_d_trees_fo
 
     cloud, features = prepared(observation)
     chosen = np.searchsorted(observation.pixels, cloud.pixels)
-    np.testing.assert_allclose(features[:, NORMAL_FEATURES], grid_normals(observation.points, observation.pixels, sample_view.intrinsics, chosen), atol=1e-6)
+    np.testing.assert_allclose(
+        features[:, NORMAL_FEATURES], grid_normals(observation.points, observation.pixels, sample_view.intrinsics, chosen), atol=1e-6
+    )
     cloud, features = prepared(observation, grid_normals=False)
     np.testing.assert_allclose(features[:, NORMAL_FEATURES], estimate_normals(cloud.points), atol=1e-6)
     points = Observation.from_points(observation.points, observation.colors)

@@ -19,6 +19,7 @@ from hypothesis import HealthCheck, given, settings
 from clients.schemas import GraspRequest
 from model.net.checkpoint import BUNDLED_WEIGHTS
 from model.pipeline.nms import rotation_distance
+from model.pipeline import planner as planner_module
 from model.pipeline.planner import OperatingPoint, PlannerOptions
 from service.app import create_app
 from service.core import GraspService, Settings, scene_hash
@@ -116,6 +117,7 @@ def _bad_bodies(view):
         "foreground threshold above 1": ({**good, "options": {"foreground_threshold": 1.5}}, "foreground_threshold"),
         "negative distinct distance": ({**good, "options": {"distinct_distance": -0.01}}, "distinct_distance"),
         "height limit not a number": ({**good, "options": {"instance_height_limit": "tall"}}, "instance_height_limit"),
+        "sheet factor above 1": ({**good, "options": {"instance_sheet_factor": 2.0}}, "instance_sheet_factor"),
         "crosswise fill not a boolean": ({**good, "options": {"crosswise_fill": "sometimes"}}, "crosswise_fill"),
         "empty workspace": ({**good, "workspace": {"lower": [5, 5, 5], "upper": [6, 6, 6]}}, "workspace"),
         "unknown option": ({**good, "options": {"bogus": 1}}, "bogus"),
@@ -451,6 +453,34 @@ def test_the_height_rank_through_json_multipart_and_grpc(bundled_client, view):
         options=grasp_pb2.Options(num_points=2048, instance_height_limit=0.001),
     )  # fmt: skip
     assert detect_over_grpc(BUNDLED_WEIGHTS, request).grasps[0].score == pytest.approx(best({"instance_height_limit": 0.001}))
+
+
+def test_the_sheet_rank_through_json_multipart_and_grpc(view, monkeypatch):
+    """options.instance_sheet_factor (0.1 by default): no instance of the sample is an upright
+    sheet, so the default ranks as 1 (off) does; with every instance taken for a sheet, each score
+    is the factor times its own; the same option through every encoding. A fresh service: its scene
+    cache holds no answer planned before the patch."""
+    body = rgbd_body(view)
+    with TestClient(create_app(Settings(weights=BUNDLED_WEIGHTS))) as client:
+
+        def best(options: dict) -> float:
+            return client.post("/grasps", json={**body, "options": {**body["options"], **options}}).json()["grasps"][0]["score"]
+
+        unranked = best({"instance_sheet_factor": 1.0})
+        assert best({}) == unranked > 0
+        monkeypatch.setattr(planner_module, "upright_sheets", lambda instances, points, up: np.arange(instances.max() + 1) > 0)
+        assert best({"instance_sheet_factor": 0.5}) == pytest.approx(0.5 * unranked)
+        files = {
+            "depth": ("depth.png", png_bytes(view.depth_image), "image/png"),
+            "color": ("color.png", png_bytes(view.color_image), "image/png"),
+        }
+        form = {"intrinsics": json.dumps(body["intrinsics"]), "options": json.dumps({**body["options"], "instance_sheet_factor": 0.25})}
+        assert client.post("/grasps", files=files, data=form).json()["grasps"][0]["score"] == pytest.approx(0.25 * unranked)
+    request = grasp_pb2.GraspRequest(
+        depth=png_bytes(view.depth_image), color=png_bytes(view.color_image), intrinsics=grasp_pb2.Intrinsics(**intrinsics_json(view)),
+        options=grasp_pb2.Options(num_points=2048, instance_sheet_factor=0.25),
+    )  # fmt: skip
+    assert detect_over_grpc(BUNDLED_WEIGHTS, request).grasps[0].score == pytest.approx(0.25 * unranked)
 
 
 def test_the_foreground_threshold_through_json_multipart_and_grpc(client, weights, view):

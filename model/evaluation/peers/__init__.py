@@ -105,6 +105,13 @@ PEERS: dict[str, Peer] = {
             instances=True,
         ),
         Peer(
+            "sscl_no_sheet",
+            "model.evaluation.peers.sscl:build_no_sheet",
+            0.7,
+            "SSCL without the lower rank of instances that are thin upright sheets (bin sides, walls)",
+            instances=True,
+        ),
+        Peer(
             "sscl_grid_normals",
             "model.evaluation.peers.sscl:build_grid_normals",
             0.5,

@@ -6,7 +6,7 @@ without it (the network's poses and scores), ``sscl_no_guard`` without the suppo
 ``sscl_grid_normals`` with the normals from the image grid, ``sscl_min_foreground`` with a per-view
 foreground floor, ``sscl_no_crosswise`` without the crosswise fill of a view short of grasps, ``sscl_no_distinct`` without
 the second pose-NMS after the re-check, ``sscl_no_height`` without the lower rank of instances high
-above the support. ``sscl_camera_ray`` is the trivial baseline of the grasp head: the SSCL
+above the support, ``sscl_no_sheet`` without the lower rank of instances that are upright sheets. ``sscl_camera_ray`` is the trivial baseline of the grasp head: the SSCL
 pipeline (same points, instances, graspable and collision probabilities, NMS and re-check) with every
 rotation and width replaced by the trivial predictor of ``model.training.metrics`` (approach along
 the camera ray, closing along camera x, the training-mean width). SSCL beats it only where its grasp
@@ -76,6 +76,12 @@ def build_no_height(gripper: GripperGeometry, weights: Path, seed: int) -> Metho
     """The planner as served but without the rank of instances high above the support
     (``PlannerOptions.instance_height_limit``, 15 cm since session 27)."""
     return _plan(calibrated_planner(gripper, weights), PlannerOptions(max_grasps=100, seed=seed, instance_height_limit=0.0))
+
+
+def build_no_sheet(gripper: GripperGeometry, weights: Path, seed: int) -> Method:
+    """The planner as served but without the lower rank of instances that are thin upright sheets
+    (``PlannerOptions.instance_sheet_factor``, 0.1 since session 28)."""
+    return _plan(calibrated_planner(gripper, weights), PlannerOptions(max_grasps=100, seed=seed, instance_sheet_factor=1.0))
 
 
 def build_grid_normals(gripper: GripperGeometry, weights: Path, seed: int) -> Method:
