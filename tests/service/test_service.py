@@ -18,8 +18,8 @@ from hypothesis import HealthCheck, given, settings
 
 from clients.schemas import GraspRequest
 from model.net.checkpoint import BUNDLED_WEIGHTS
-from model.pipeline.nms import rotation_distance
 from model.pipeline import planner as planner_module
+from model.pipeline.nms import rotation_distance
 from model.pipeline.planner import OperatingPoint, PlannerOptions
 from service.app import create_app
 from service.core import GraspService, Settings, scene_hash
