@@ -11,9 +11,13 @@ Two figures per view, beside the AP of the same evaluation folder (the predictio
     python -m model.evaluation --out results/wild --data data --splits wild --methods sscl,geometric,contact_graspnet --stages ap
     python -m model.evaluation.world_figures --out results/wild --data data --splits wild
     python -m model.evaluation.world_figures --out results/wild --data data --splits wild --guard-sweep 0,1,3,5,10,20
+    python -m model.evaluation.world_figures --out results/audit --data data --splits val_varied --scenes 24 --sheet-audit
 
 ``--guard-sweep`` calibrates the planner's support guard: at each threshold, the share of grasps
 with no object between the jaws that it removes and of grasps on objects (thin ones too) it keeps.
+``--sheet-audit`` tells where the planner's best 50 with no object between the jaws come from (the
+guard and the sheet rank off): the share from instances that are mostly background, and how many
+of those, and of the grasps on objects, the sheet test (``upright_sheets``) marks.
 """
 
 from __future__ import annotations
@@ -36,7 +40,7 @@ from model.geometry.boxes import points_in_gripper, points_in_gripper_local
 from model.geometry.grasp import GraspSet
 from model.geometry.gripper import GripperGeometry, add_gripper_option
 from model.net.checkpoint import BUNDLED_WEIGHTS
-from model.pipeline.planner import GraspPlanner, PlannerOptions
+from model.pipeline.planner import GraspPlanner, PlannerOptions, upright_sheets
 
 log = logging.getLogger(__name__)
 TOP_K = 50
@@ -141,6 +145,43 @@ def guard_sweep(planner: GraspPlanner, paths: list[Path], thresholds: list[int],
     return rows
 
 
+def sheet_audit(planner: GraspPlanner, paths: list[Path], seed: int = 0, top_k: int = TOP_K) -> dict:
+    """The planner's best ``top_k`` grasps per view with the guard and the sheet rank off: how many
+    hold no object; of those, the share whose instance is mostly background (under half its points
+    on an object in the noiseless mask) and the share whose instance the sheet test marks; and the
+    share of the grasps on an object that it marks."""
+    on_object, background_instance, on_sheet = [], [], []
+    for path in paths:
+        view = load_view(path)
+        options = PlannerOptions(max_grasps=2 * top_k, guard_min_points=0, instance_sheet_factor=1.0, seed=seed)
+        result = planner.plan(Frame.from_view(view).observation(), options)
+        if len(result.grasps) == 0:
+            continue
+        best = best_grasps(result.grasps, top_k)
+        labels = result.point_instances
+        truth = view.instance_image.reshape(-1)[result.cloud.pixels] > 0
+        object_share = np.bincount(labels, weights=truth, minlength=1) / np.maximum(np.bincount(labels, minlength=1), 1)
+        sheets = (
+            upright_sheets(labels, result.cloud.points, result.support.normal)
+            if result.support.found
+            else np.zeros(len(object_share), bool)
+        )
+        on_object.append(points_in_gripper(best, planner.gripper, object_points(view))[1] > 0)
+        background_instance.append(object_share[best.object_ids] < 0.5)
+        on_sheet.append(sheets[best.object_ids])
+    on_object, background_instance, on_sheet = (
+        np.concatenate(a) if a else np.zeros(0, bool) for a in (on_object, background_instance, on_sheet)
+    )
+    off = ~on_object
+    return {
+        "grasps": len(on_object),
+        "off_object": int(off.sum()),
+        "off_object_background_instance": float(np.mean(background_instance[off])) if off.any() else float("nan"),
+        "off_object_sheet": float(np.mean(on_sheet[off])) if off.any() else float("nan"),
+        "on_object_sheet": float(np.mean(on_sheet[on_object])) if on_object.any() else float("nan"),
+    }
+
+
 def by_scene_parts(out: Path, view_sets: list[ViewSet], method: str, gripper: GripperGeometry, top_k: int = TOP_K) -> list[dict]:
     """Where ``method``'s saved best ``top_k`` grasps hold no object, per kind of scene (the parts of
     its world in the scene manifest, the support's own left out): the share on an object, and the
@@ -206,6 +247,9 @@ def main(argv: list[str] | None = None) -> int:
     add_gripper_option(parser, "the gripper the planner checks grasps with")
     parser.add_argument("--guard-sweep", default=None, help="comma-separated guard thresholds: print what each would remove and keep")
     parser.add_argument(
+        "--sheet-audit", action="store_true", help="where the best 50 with no object come from, and what the sheet test marks"
+    )
+    parser.add_argument(
         "--background-only", action="store_true", help="only the share of background labelled object, for --weights (no predictions needed)"
     )
     parser.add_argument(
@@ -219,6 +263,19 @@ def main(argv: list[str] | None = None) -> int:
         shares = [background_as_object(planner, load_view(path)) for views in view_sets for path in views.paths]
         print(
             f"{args.weights}: support and background points labelled object, mean over {len(shares)} views: {100 * np.nanmean(shares):.1f} %"
+        )
+        return 0
+    if args.sheet_audit:
+        paths = [path for views in view_sets for path in views.paths]
+        row = sheet_audit(calibrated_planner(args.gripper, args.weights), paths)
+        print(f"sheet audit on {len(paths)} views (the planner's {TOP_K} best grasps per view, guard and sheet rank off)")
+        print(
+            "| grasps | off an object | of those, on a mostly-background instance | of those, on a sheet | of those on an object, on a sheet |"
+        )
+        print("|---|---|---|---|---|")
+        print(
+            f"| {row['grasps']} | {row['off_object']} | {100 * row['off_object_background_instance']:.1f} % "
+            f"| {100 * row['off_object_sheet']:.1f} % | {100 * row['on_object_sheet']:.1f} % |"
         )
         return 0
     if args.guard_sweep:
