@@ -63,3 +63,18 @@ def test_grasps_on_no_object_by_kind_of_scene(tmp_path, sample_paths, view, grip
     assert row["on_object"] == 0.5
     expected = (view.camera_pose @ np.append(away, 1.0))[2]
     assert abs(row["height_median"] - expected) < 1e-6
+
+
+def test_the_sheet_audit_counts_the_best_grasps_by_where_they_land(sample_paths, gripper, monkeypatch):
+    """On a sample view (objects on a table, no sheet among them) every best grasp is counted; with
+    every instance taken for a sheet, every grasp on an object is on one."""
+    from model.evaluation import world_figures
+    from model.evaluation.peers.sscl import calibrated_planner
+    from model.net.checkpoint import BUNDLED_WEIGHTS
+
+    planner = calibrated_planner(gripper, BUNDLED_WEIGHTS)
+    plain = world_figures.sheet_audit(planner, sample_paths[:1])
+    assert 0 < plain["grasps"] <= world_figures.TOP_K and plain["on_object_sheet"] == 0.0
+    monkeypatch.setattr(world_figures, "upright_sheets", lambda instances, points, up: np.arange(instances.max() + 1) > 0)
+    marked = world_figures.sheet_audit(planner, sample_paths[:1])
+    assert marked["grasps"] == plain["grasps"] and marked["on_object_sheet"] == 1.0
