@@ -86,6 +86,10 @@ SETTINGS: dict[str, dict | None] = {
     # ... with instances that are thin upright sheets ranked lower by a factor
     # (PlannerOptions.instance_sheet_factor; 1: none).
     **{f"sheet{factor}": {**SERVED, "instance_sheet_factor": factor} for factor in (1.0, 0.3, 0.1, 0.01)},
+    # ... with more grasps than the benchmark's 100 per view, or at most 10 per instance (the
+    # benchmark scores at most 10 per object; PlannerOptions.max_grasps, max_grasps_per_instance).
+    **{f"max{count}": {**SERVED, "max_grasps": count} for count in (200, 400)},
+    "per_instance10": {**SERVED, "max_grasps_per_instance": 10},
     # ... with instances grouped at another mean-shift bandwidth, beside the points' coordinates
     # times a spatial weight (per metre; clustering.instance_space).
     **{
@@ -105,6 +109,8 @@ PLANNER_KEYS = {
     "distinct_distance": "distinct_distance",
     "instance_height_limit": "instance_height_limit",
     "instance_sheet_factor": "instance_sheet_factor",
+    "max_grasps": "max_grasps",
+    "max_grasps_per_instance": "max_grasps_per_instance",
 }
 VARIANTS = {
     name: (None, {"instance_confidence_power": 0.0})
@@ -142,7 +148,7 @@ def main(argv: list[str] | None = None) -> int:
 
     def method(config: RefineConfig | None, planner_options: dict):
         planner = GraspPlanner(network, gripper, operating_point=point, refine_config=config or RefineConfig())
-        options = PlannerOptions(max_grasps=100, refine=config is not None, num_points=args.num_points, **planner_options)
+        options = PlannerOptions(**{"max_grasps": 100, "refine": config is not None, "num_points": args.num_points, **planner_options})
         return lambda frame: planner.plan(frame.observation(), options).grasps
 
     methods = {name: method(*VARIANTS[name]) for name in args.variants.split(",")}
