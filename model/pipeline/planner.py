@@ -144,8 +144,8 @@ class PlannerOptions:
     # times this factor (1: off). Bin sides, walls and board edges that the network calls object
     # are such sheets; an object seen from above is not, and a tall one shows a body, not a sheet.
     # 0.1: 0.3, 0.1 and 0.01 read the same on both validation worlds (the best 50 on an object
-    # 83.6 -> 84.6 % on val_varied, AP within one view's noise on each); held out, wild +0.28 +-
-    # 0.12 AP (session 28).
+    # 83.6 -> 84.6 % on val_varied, AP within one view's noise on each); held out, wild +0.29 +-
+    # 0.13 AP, classic unchanged (session 28).
     instance_sheet_factor: float = 0.1
     bandwidth: float = BANDWIDTH
     spatial_weight: float = SPATIAL_WEIGHT  # the points' coordinates beside the embeddings in mean shift (clustering.instance_space)
@@ -399,9 +399,9 @@ def upright_sheets(instances: np.ndarray, points: np.ndarray, up: np.ndarray) ->
     size = int(instances.max()) + 1 if len(instances) else 1
     counts = np.bincount(instances, minlength=size).astype(np.float64)
     weight = 1.0 / np.maximum(counts, 1.0)
-    centred = np.asarray(points, np.float64)
-    means = np.stack([np.bincount(instances, weights=centred[:, a], minlength=size) for a in range(3)], axis=1) * weight[:, None]
-    centred = centred - means[instances]
+    points = np.asarray(points, np.float64)
+    means = np.stack([np.bincount(instances, weights=points[:, a], minlength=size) for a in range(3)], axis=1) * weight[:, None]
+    centred = points - means[instances]
     covariance = np.empty((size, 3, 3))
     for a in range(3):
         for b in range(a, 3):
@@ -425,6 +425,20 @@ def instance_sheet_factor(instances: np.ndarray, points: np.ndarray, support: Su
     return np.where(upright_sheets(instances, points, support.normal)[instances], factor, 1.0)
 
 
+def instance_rank(
+    instances: np.ndarray, points: np.ndarray, object_probability: np.ndarray, support: SupportPlane, options: PlannerOptions
+) -> np.ndarray:
+    """(N,) each point's instance rank: the instance's confidence to
+    ``options.instance_confidence_power`` (``instance_confidence``), times its height factor over
+    ``support`` (``instance_height_factor``) and its sheet factor (``instance_sheet_factor``). It
+    depends on the instances alone, not on the thresholds: computed once per plan."""
+    return (
+        instance_confidence(instances, object_probability) ** options.instance_confidence_power
+        * instance_height_factor(instances, support.heights(points), options.instance_height_limit)
+        * instance_sheet_factor(instances, points, support, options.instance_sheet_factor)
+    )
+
+
 def select_grasps(
     cloud: Cloud,
     output: NetworkOutput,
@@ -432,12 +446,13 @@ def select_grasps(
     gripper: GripperGeometry,
     options: PlannerOptions,
     thresholds: OperatingPoint,
-    support: SupportPlane = NO_SUPPORT,
+    rank: np.ndarray | None = None,
 ) -> tuple[GraspSet, np.ndarray, np.ndarray]:
     """Grasps at the points of found instances that pass ``thresholds`` (G_C of Algorithm 1), with
-    their collision-free and graspable probabilities; scores = their product times the instance's
-    confidence to ``options.instance_confidence_power`` (``instance_confidence``), times its height
-    factor over ``support`` (``instance_height_factor``) and its sheet factor (``instance_sheet_factor``)."""
+    their collision-free and graspable probabilities; scores = their product times each point's
+    ``rank`` (``instance_rank``; None: computed here, without a support plane)."""
+    if rank is None:
+        rank = instance_rank(instances, cloud.points, output.object_probability, NO_SUPPORT, options)
     chosen = (
         (output.graspable >= thresholds.graspable_threshold)
         & (output.collision_free >= thresholds.collision_threshold)
@@ -454,11 +469,7 @@ def select_grasps(
         widths=np.clip(output.width[index], 0.0, gripper.max_width),
         depths=np.clip(output.depth[index], gripper.min_depth, gripper.max_depth),
         heights=gripper.height,
-        scores=output.graspable[index]
-        * output.collision_free[index]
-        * instance_confidence(instances, output.object_probability)[index] ** options.instance_confidence_power
-        * instance_height_factor(instances, support.heights(cloud.points), options.instance_height_limit)[index]
-        * instance_sheet_factor(instances, cloud.points, support, options.instance_sheet_factor)[index],
+        scores=output.graspable[index] * output.collision_free[index] * rank[index],
         object_ids=instances[index],
     )
     return grasps, output.collision_free[index], output.graspable[index]
@@ -619,12 +630,17 @@ class GraspPlanner:
             self.operating_point.graspable_threshold if options.graspable_threshold is None else options.graspable_threshold,
             self.operating_point.collision_threshold if options.collision_threshold is None else options.collision_threshold,
         )
+        clock = time.perf_counter()
         support = support_beneath(support, cloud.points, output.foreground)  # a shelf above the objects is not their support
-        selection, dropped = self._select(cloud, output, labels, options, thresholds, timings, support, normals)
+        off_support = ~support.on_support(cloud.points)
+        rank = instance_rank(labels, cloud.points, output.object_probability, support, options)
+        ranking_ms = 1000 * (time.perf_counter() - clock)
+        selection, dropped = self._select(cloud, output, labels, options, thresholds, timings, off_support, rank, normals)
         below = False
         if len(selection) == 0 and (labels > 0).any():
-            selection, dropped = self._select(cloud, output, labels, options, OperatingPoint(0.0, 0.0), timings, support, normals)
+            selection, dropped = self._select(cloud, output, labels, options, OperatingPoint(0.0, 0.0), timings, off_support, rank, normals)
             below = len(selection) > 0
+        timings["nms"] += ranking_ms  # the instances' rank belongs to the selection, which the NMS stage times
         grasps = selection.grasps
         instances = describe_instances(cloud, labels, output.object_probability)
         timings["total"] = 1000 * (time.perf_counter() - started)
@@ -665,14 +681,15 @@ class GraspPlanner:
         options: PlannerOptions,
         thresholds: OperatingPoint,
         timings: dict,
-        support: SupportPlane,
+        off_support: np.ndarray,
+        rank: np.ndarray,
         normals: np.ndarray | None = None,
     ) -> tuple[Selection, int]:
         """Stages 4-7: the final grasps with their probabilities (and fits, when refined), and how
-        many candidates the support guard dropped."""
+        many candidates the support guard dropped (``off_support``: the cloud's points off the
+        support plane; ``rank``: ``instance_rank``)."""
         clock = time.perf_counter()
-        off_support = ~support.on_support(cloud.points)
-        candidates, collision_free, graspable = select_grasps(cloud, output, labels, self.gripper, options, thresholds, support)
+        candidates, collision_free, graspable = select_grasps(cloud, output, labels, self.gripper, options, thresholds, rank)
         survivors = pose_nms(candidates, options.nms_distance, options.nms_angle)
         grasps, collision_free, graspable = candidates[survivors], collision_free[survivors], graspable[survivors]
         timings["nms"] = 1000 * (time.perf_counter() - clock)
