@@ -134,6 +134,12 @@ class GraspOptions(Strict):
         "about the approach, fitted and re-checked like the rest, flagged crosswise and ranked below every other grasp; "
         "false: only the network's own candidates",
     )
+    geometric_fill: bool = Field(
+        False,
+        description="when a view is still short of max_grasps after that, add antipodal grasps (the learning-free sampler's) "
+        "that hold points the segmentation calls likely object, re-checked like the rest, flagged geometric and ranked below "
+        "every other grasp; costs up to about a second on such a view; false: only the network's candidates",
+    )
     distinct_distance: float = Field(
         0.03,
         ge=0.0,
@@ -250,7 +256,7 @@ class GraspOut(Strict):
     graspable_probability: float | None = Field(
         None,
         description="predicted graspable probability; score = graspable_probability x collision_free_probability "
-        "x the instance's confidence^10 (x quality^2 when refined; x the least score of the others when crosswise; x the height "
+        "x the instance's confidence^10 (x quality^2 when refined; x the least score of the others when crosswise or geometric; x the height "
         "rank of an instance high above the support, options.instance_height_limit; x options.instance_sheet_factor for an "
         "instance that is an upright sheet), the rank",
     )
@@ -275,6 +281,11 @@ class GraspOut(Strict):
         False,
         description="a candidate turned 90 degrees about its approach to fill a view short of grasps (options.crosswise_fill); "
         "ranked below every grasp that is not",
+    )
+    geometric: bool = Field(
+        False,
+        description="an antipodal grasp of the learning-free sampler that fills a view short of grasps (options.geometric_fill): "
+        "its probabilities are 0 (no network prediction), its score the antipodal figure x the least score of the others",
     )
 
 

@@ -20,10 +20,11 @@ def grasp_outs(
     contacts: np.ndarray | None = None,
     quality: np.ndarray | None = None,
     crosswise: np.ndarray | None = None,
+    geometric: np.ndarray | None = None,
 ) -> list[GraspOut]:
     """Camera-frame ``grasps`` with their probabilities; base-frame poses too when
     ``base_from_camera`` (T_base_cam) is given; the refinement's fit when it ran (``refined``);
-    which were filled crosswise (``crosswise``; None: none)."""
+    which were filled crosswise (``crosswise``) and by the geometric fill (``geometric``; None: none)."""
     quaternions = Rotation.from_matrix(grasps.rotations).as_quat() if len(grasps) else np.zeros((0, 4))
     if base_from_camera is not None:
         base_rotations = base_from_camera[:3, :3] @ grasps.rotations
@@ -45,6 +46,7 @@ def grasp_outs(
             approach=tuple(rotation[:, 0].tolist()),
             closing=tuple(rotation[:, 1].tolist()),
             crosswise=crosswise is not None and bool(crosswise[index]),
+            geometric=geometric is not None and bool(geometric[index]),
         )
         if refined is not None:
             entry["refined"] = bool(refined[index])
@@ -69,4 +71,5 @@ def plan_grasp_outs(result: PlanResult, base_from_camera: np.ndarray | None = No
         result.contacts,
         result.quality,
         result.crosswise,
+        result.geometric,
     )

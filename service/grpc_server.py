@@ -103,6 +103,7 @@ def response_to_proto(response: GraspResponse) -> grasp_pb2.GraspResponse:
                 contacts=[value for point in g.contacts for value in (point or (float("nan"),) * 3)] if g.contacts else [],
                 quality=g.quality,
                 crosswise=g.crosswise,
+                geometric=g.geometric,
             )
             for g in response.grasps
         ],

@@ -1,4 +1,3 @@
-
 import numpy as np
 import open3d as o3d
 import pytest
@@ -39,6 +38,24 @@ def weights(tmp_path_factory):
     path = tmp_path_factory.mktemp("weights") / "random.safetensors"
     save_weights(path, SSCLNet().eval(), {"version": "test"})
     return path
+
+
+SURFACE_RNG = np.random.default_rng(0)
+
+
+def box_surface(lower, upper, count=1200):
+    """Points on a box's faces (about 4 per cm^2 on small boxes, as a 20,000-point view of a table), with outward normals."""
+    lower, upper = np.asarray(lower, float), np.asarray(upper, float)
+    points, normals = [], []
+    for axis in range(3):
+        for side, value in ((-1, lower[axis]), (1, upper[axis])):
+            face = SURFACE_RNG.uniform(lower, upper, (count // 6, 3))
+            face[:, axis] = value
+            normal = np.zeros((count // 6, 3))
+            normal[:, axis] = side
+            points.append(face)
+            normals.append(normal)
+    return np.concatenate(points), np.concatenate(normals)
 
 
 def box_mesh(size, centre=(0.0, 0.0, 0.0)) -> o3d.geometry.TriangleMesh:

@@ -69,6 +69,20 @@ def sample_indices(count: int, num_points: int, rng: np.random.Generator) -> np.
     return np.concatenate([np.arange(count), rng.choice(count, num_points - count, replace=True)])
 
 
+def voxel_average(points: np.ndarray, size: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The mean of the points in each occupied cube of ``size`` metres (Open3D's voxel
+    downsampling: it averages the sensor's noise out of a surface), with each point's voxel
+    (``inverse``) and one member point of each voxel (``member``)."""
+    points = np.asarray(points, np.float64)
+    cells = np.floor(points / size).astype(np.int64)
+    cells -= cells.min(axis=0)
+    span = cells.max(axis=0) + 1
+    keys = (cells[:, 0] * span[1] + cells[:, 1]) * span[2] + cells[:, 2]  # one integer per cube: a 1-D unique is several times faster
+    _, member, inverse, counts = np.unique(keys, return_index=True, return_inverse=True, return_counts=True)
+    centres = np.stack([np.bincount(inverse, points[:, axis]) for axis in range(3)], axis=1) / counts[:, None]
+    return centres, inverse, member
+
+
 def normalized_coordinates(points: np.ndarray) -> np.ndarray:
     """Coordinates centred on the bounding-box centre and scaled by its largest half-extent: [-1, 1]."""
     lower, upper = points.min(axis=0), points.max(axis=0)

@@ -46,6 +46,7 @@ import numpy as np
 import torch
 from scipy import ndimage
 
+from model.geometry.antipodal import AntipodalConfig, antipodal_grasps_near
 from model.geometry.boxes import points_in_gripper_local
 from model.geometry.frames import canonicalize_closing, grasp_rotation
 from model.geometry.grasp import GraspSet
@@ -59,6 +60,7 @@ from model.geometry.pointcloud import (
     grid_normals,
     point_features,
     sample_indices,
+    voxel_average,
 )
 from model.geometry.support import NO_SUPPORT, SupportPlane, estimate_support_plane, height_feature, support_beneath
 from model.net.network import SSCLNet, fuse_for_inference
@@ -117,6 +119,14 @@ class PlannerOptions:
     # re-checked like the rest and ranked below every one of them (``crosswise``): the benchmark
     # counts a grasp not proposed as a failure, and these won on every held-out split (session 26).
     crosswise_fill: bool = True
+    # When a view is still short of ``max_grasps`` after that, antipodal grasps (model.geometry.antipodal,
+    # the baseline's sampler) that hold a point the semantic head calls more likely object than
+    # ``fill_probability``, re-checked like the rest, flagged ``geometric`` and ranked below every
+    # grasp of the network's (``geometric_candidates``): the network finds novel objects only in
+    # part. Off by default: validation AP +0.14 +- 0.09 (classic) and +0.26 +- 0.13 (varied), but
+    # 0.4-0.8 s more on a short view of 2 cores (session 29; docs/lab/2026-12-22-the-geometric-fill.md).
+    geometric_fill: bool = False
+    fill_probability: float = 0.3
     # normals of RGB-D input from the image grid (pointcloud.grid_normals), not a k-d tree; None:
     # as the network was trained (NetworkConfig.grid_normals)
     grid_normals: bool | None = None
@@ -181,6 +191,7 @@ class PlanResult:
     contacts: np.ndarray | None = None  # (K, 2, 3) the fitted contact patches' centres, NaN where not fitted
     quality: np.ndarray | None = None  # (K,) the fit's antipodal figure in [0, 1], NaN where not fitted
     crosswise: np.ndarray | None = None  # (K,) bool: filled by a candidate turned crosswise (PlannerOptions.crosswise_fill)
+    geometric: np.ndarray | None = None  # (K,) bool: filled by an antipodal grasp (PlannerOptions.geometric_fill)
 
 
 @dataclass
@@ -194,17 +205,24 @@ class Selection:
     contacts: np.ndarray | None = None
     quality: np.ndarray | None = None
     crosswise: np.ndarray | None = None  # (K,) bool: a candidate turned 90 degrees about its approach (None: none is)
+    geometric: np.ndarray | None = None  # (K,) bool: an antipodal grasp of the geometric fill (None: none is)
 
     def __len__(self) -> int:
         return len(self.grasps)
 
     def __getitem__(self, index) -> Selection:
-        pick = [None if value is None else value[index] for value in (self.refined, self.contacts, self.quality, self.crosswise)]
-        return Selection(self.grasps[index], self.collision_free[index], self.graspable[index], *pick)
+        fields = (self.refined, self.contacts, self.quality, self.crosswise, self.geometric)
+        return Selection(
+            self.grasps[index], self.collision_free[index], self.graspable[index], *(None if v is None else v[index] for v in fields)
+        )
 
     def turned_flags(self) -> np.ndarray:
         """(K,) bool: which grasps are candidates turned crosswise."""
         return np.zeros(len(self), bool) if self.crosswise is None else self.crosswise
+
+    def geometric_flags(self) -> np.ndarray:
+        """(K,) bool: which grasps the geometric fill gave."""
+        return np.zeros(len(self), bool) if self.geometric is None else self.geometric
 
     @classmethod
     def concatenate(cls, parts: list[Selection]) -> Selection:
@@ -220,6 +238,7 @@ class Selection:
             joined("contacts"),
             joined("quality"),
             np.concatenate([part.turned_flags() for part in parts]),
+            np.concatenate([part.geometric_flags() for part in parts]),
         )
 
 
@@ -484,6 +503,52 @@ def crosswise(selection: Selection) -> Selection:
     return Selection(grasps, selection.collision_free, selection.graspable)
 
 
+FILL_SEEDS = 300  # seed points of the geometric fill, as the antipodal baseline draws: 36 candidates each (model.geometry.antipodal)
+FILL_CONFIG = AntipodalConfig()
+FILL_RECHECKED = 4  # of those, at most this many per grasp still missing go to the re-check
+
+
+def geometric_candidates(
+    cloud: Cloud,
+    object_probability: np.ndarray,
+    labels: np.ndarray,
+    off_support: np.ndarray,
+    normals: np.ndarray,
+    gripper: GripperGeometry,
+    options: PlannerOptions,
+) -> Selection:
+    """The geometric fill's grasps, best first: antipodal grasps at a draw of the points off the
+    support that hold a point more likely object than ``options.fill_probability`` between their
+    jaws, each of its seed's instance (0: none). They carry no network probability (0) and no fit
+    (they are fitted by construction). As the antipodal baseline does, on the cloud averaged over
+    3 mm voxels with its own normals: on the raw sample, validation AP gained a fifth as much. And
+    seeded anywhere off the support, not only at those points: the parts of an object that the
+    network missed are where the fill is needed (seeded at the likely points only, a third)."""
+    points, inverse, member = voxel_average(cloud.points, FILL_CONFIG.voxel)
+    share = lambda mask: np.bincount(inverse, mask, minlength=len(points)) / np.bincount(inverse, minlength=len(points))  # noqa: E731
+    seeds = np.flatnonzero(share(off_support) > 0.5)
+    if len(seeds) > FILL_SEEDS:
+        seeds = np.random.default_rng(options.seed).choice(seeds, FILL_SEEDS, replace=False)
+    likely = share(object_probability > options.fill_probability) > 0
+    if not likely.any():
+        return Selection(GraspSet.empty(), np.zeros(0, np.float32), np.zeros(0, np.float32))
+    grasps = antipodal_grasps_near(points, estimate_normals(points), seeds, gripper, FILL_CONFIG, required=likely)
+    grasps = grasps[np.argsort(-grasps.scores, kind="stable")]
+    grasps.object_ids = labels[member[grasps.object_ids]]
+    count = len(grasps)
+    unscored = np.zeros(count, np.float32)
+    return Selection(
+        grasps,
+        unscored,
+        unscored,
+        np.zeros(count, bool),
+        np.full((count, 2, 3), np.nan),
+        np.full(count, np.nan),
+        None,
+        np.ones(count, bool),
+    )
+
+
 def distinct(selection: Selection, options: PlannerOptions) -> Selection:
     """``selection`` less the grasps within ``options.distinct_distance`` and ``nms_angle`` of a better
     one of their instance (all of it when the distance is 0)."""
@@ -671,6 +736,7 @@ class GraspPlanner:
             selection.contacts,
             selection.quality,
             selection.turned_flags(),
+            selection.geometric_flags(),
         )
 
     def _select(
@@ -720,6 +786,21 @@ class GraspPlanner:
                 # Below every grasp of the network's own: scores in [0, 1] times the least of those.
                 turned.grasps.scores *= selection.grasps.scores.min()
                 selection, dropped = distinct(Selection.concatenate([selection, turned]), options), dropped + turned_dropped
+            if options.geometric_fill and 0 < len(selection) < options.max_grasps:
+                if normals is None:
+                    normals = estimate_normals(cloud.points)
+                candidates = geometric_candidates(cloud, output.object_probability, labels, off_support, normals, self.gripper, options)
+                # The distinct ones only, a few per grasp missing: the re-check is the costly part.
+                leaders = pose_nms(
+                    candidates.grasps, max(options.distinct_distance, options.nms_distance), options.nms_angle, MAX_RECHECKED
+                )
+                candidates = candidates[np.sort(leaders)[: FILL_RECHECKED * (options.max_grasps - len(selection))]]
+                # Not refined again: the antipodal sampler fitted their openings to the points already;
+                # re-checked until the grasps still missing pass.
+                missing = replace(options, refine=False, max_grasps=options.max_grasps - len(selection))
+                filled, filled_dropped, _ = self._fit_and_check(candidates, cloud, missing, off_support, normals)
+                filled.grasps.scores *= selection.grasps.scores.min()  # below every grasp of the network's own
+                selection, dropped = distinct(Selection.concatenate([selection, filled]), options), dropped + filled_dropped
         best = top_k(selection.grasps, options.max_grasps_per_instance, options.max_grasps)
         timings["recheck"] = 1000 * (time.perf_counter() - clock - refine_seconds)
         if options.refine and options.recheck:  # the fit runs inside the re-check's loop

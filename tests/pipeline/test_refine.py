@@ -6,29 +6,14 @@ from scipy.spatial.transform import Rotation
 
 from model.geometry.grasp import GraspSet
 from model.pipeline.refine import RefineConfig, refine_grasps
+from tests.conftest import box_surface
 
-RNG = np.random.default_rng(0)
 APPROACH, CLOSING = np.array([0.0, 0.0, 1.0]), np.array([1.0, 0.0, 0.0])  # camera looking down +z at a table
 
 
 def grasp_at(centre, closing=CLOSING, width=0.06, depth=0.02) -> GraspSet:
     rotation = np.stack([APPROACH, closing, np.cross(APPROACH, closing)], axis=-1)
     return GraspSet(np.asarray(centre, float)[None], rotation[None], width, depth, 0.02, 0.9, 1)
-
-
-def box_surface(lower, upper, count=1200):
-    """Points on a box's faces (about 4 per cm^2 on small boxes, as a 20,000-point view of a table), with outward normals."""
-    lower, upper = np.asarray(lower, float), np.asarray(upper, float)
-    points, normals = [], []
-    for axis in range(3):
-        for side, value in ((-1, lower[axis]), (1, upper[axis])):
-            face = RNG.uniform(lower, upper, (count // 6, 3))
-            face[:, axis] = value
-            normal = np.zeros((count // 6, 3))
-            normal[:, axis] = side
-            points.append(face)
-            normals.append(normal)
-    return np.concatenate(points), np.concatenate(normals)
 
 
 def test_a_box_under_a_jaw_is_moved_between_the_jaws(gripper):
@@ -131,10 +116,11 @@ def test_an_approach_family_turns_a_tilted_approach_onto_the_surface_normal(grip
     assert len(alone.grasps) == 0 or np.degrees(np.arccos(alone.grasps.rotations[0][:, 0] @ APPROACH)) == pytest.approx(30.0, abs=0.5)
 
 
-def bar_and_cube_planner(gripper):
+def bar_and_cube_planner(gripper, bar_probability: float = 1.0):
     """A 14 cm bar and a 3 cm cube, and a stand-in network whose candidates are their top faces,
     approached from above and closing along y (along the bar, too long for the 10 cm opening):
-    ``plan(**options)`` runs the planner's stages after the forward on them."""
+    ``plan(**options)`` runs the planner's stages after the forward on them. Below 1,
+    ``bar_probability`` is the bar's object probability, and the network finds the cube only."""
     import torch
 
     from model.geometry.pointcloud import Cloud
@@ -146,6 +132,10 @@ def bar_and_cube_planner(gripper):
     points = np.concatenate([bar, cube]).astype(np.float32)
     count = len(points)
     top = np.abs(points[:, 2] - 0.49) < 1e-6
+    probability = np.ones(count, np.float32)
+    if bar_probability < 1.0:
+        probability[: len(bar)] = bar_probability
+        top[: len(bar)] = False
     output = NetworkOutput(
         foreground=top,
         embedding=None,
@@ -156,7 +146,7 @@ def bar_and_cube_planner(gripper):
         depth=np.full(count, 0.02, np.float32),
         score=np.ones(count, np.float32),
         collision_free=np.ones(count, np.float32),
-        object_probability=np.ones(count, np.float32),
+        object_probability=probability,
     )
     torch.manual_seed(0)
     planner = GraspPlanner(SSCLNet(), gripper)
@@ -178,8 +168,8 @@ def test_a_view_short_of_grasps_is_filled_crosswise_below_the_networks_own(gripp
     planned = bar_and_cube_planner(gripper)
     on_bar = lambda grasps: np.abs(grasps.translations[:, 0]) < 0.1  # noqa: E731
     along_y = lambda grasps: np.abs(grasps.closings[:, 1]) > np.cos(np.radians(15.0))  # noqa: E731
-    result = planned()
-    alone, filled = planned(crosswise_fill=False), result.grasps
+    result = planned(geometric_fill=False)  # the fill after this one: its own test
+    alone, filled = planned(crosswise_fill=False, geometric_fill=False), result.grasps
     assert not alone.crosswise.any()
     alone = alone.grasps
     assert len(alone) > 0 and not on_bar(alone).any() and along_y(alone).all()
@@ -189,6 +179,30 @@ def test_a_view_short_of_grasps_is_filled_crosswise_below_the_networks_own(gripp
     np.testing.assert_array_equal(result.crosswise, turned)  # each filled grasp flagged, and only those
     np.testing.assert_array_equal(np.sort(filled.scores[~turned]), np.sort(alone.scores))
     assert np.allclose(np.linalg.det(filled.rotations), 1.0)
+
+
+def test_a_view_still_short_is_filled_by_antipodal_grasps_on_likely_object_points(gripper):
+    """PlannerOptions.geometric_fill (off by default), on ``bar_and_cube_planner``'s scene with the
+    network finding the cube only. Where the segmentation calls the bar likely object (0.6, below
+    its threshold), antipodal grasps hold it (across its 3 cm, never along it), flagged, of no instance (0), without
+    network probabilities and ranked below every grasp of the network's own, whose list is
+    unchanged; where it calls the bar background (0.1), none is on the bar; off, none at all."""
+    on_bar = lambda grasps: np.abs(grasps.translations[:, 0]) < 0.1  # noqa: E731
+    likely = bar_and_cube_planner(gripper, bar_probability=0.6)
+    alone = likely(crosswise_fill=False, geometric_fill=False)
+    result = likely(crosswise_fill=False, geometric_fill=True)
+    assert len(alone.grasps) > 0 and not on_bar(alone.grasps).any() and alone.geometric is not None and not alone.geometric.any()
+    filled = result.grasps[result.geometric]
+    bar = filled[on_bar(filled)]  # the fill seeds anywhere: the cube's other faces get some too
+    assert len(bar) > 0 and np.all(bar.object_ids == 0)
+    assert np.any(np.abs(bar.closings[:, 0]) > np.cos(np.radians(5.0))), "straight across the bar's 3 cm"
+    assert np.all(np.abs(bar.closings[:, 1]) < np.cos(np.radians(25.0))), "none along its 14 cm"
+    assert np.all(result.graspable[result.geometric] == 0) and np.all(result.collision_free[result.geometric] == 0)
+    own = result.grasps[~result.geometric]
+    assert filled.scores.max() <= own.scores.min()
+    np.testing.assert_array_equal(own.translations, alone.grasps.translations)
+    background = bar_and_cube_planner(gripper, bar_probability=0.1)(crosswise_fill=False, geometric_fill=True)
+    assert not on_bar(background.grasps).any()
 
 
 def test_distinct_grasps_are_apart_by_the_distance_or_the_angle(gripper):

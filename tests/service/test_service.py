@@ -119,6 +119,7 @@ def _bad_bodies(view):
         "height limit not a number": ({**good, "options": {"instance_height_limit": "tall"}}, "instance_height_limit"),
         "sheet factor above 1": ({**good, "options": {"instance_sheet_factor": 2.0}}, "instance_sheet_factor"),
         "crosswise fill not a boolean": ({**good, "options": {"crosswise_fill": "sometimes"}}, "crosswise_fill"),
+        "geometric fill not a boolean": ({**good, "options": {"geometric_fill": "maybe"}}, "geometric_fill"),
         "empty workspace": ({**good, "workspace": {"lower": [5, 5, 5], "upper": [6, 6, 6]}}, "workspace"),
         "unknown option": ({**good, "options": {"bogus": 1}}, "bogus"),
         "unknown field": ({**good, "dpeth": "x"}, "dpeth"),
@@ -146,6 +147,7 @@ BAD_CASES = [
     "negative distinct distance",
     "height limit not a number",
     "crosswise fill not a boolean",
+    "geometric fill not a boolean",
     "empty workspace",
     "unknown option",
     "unknown field",
@@ -173,8 +175,9 @@ def test_unsupported_content_type_and_oversized_bodies(client, weights, view):
 
 
 def test_target_queries_by_id_pixel_and_point(client, view):
-    # Without the height rank (options.instance_height_limit, its own test): the rest of the rank from the response alone.
-    body = rgbd_body(view, options={"num_points": 2048, "collision_threshold": 0.0, "instance_height_limit": 0.0})
+    # Without the height rank (options.instance_height_limit) and the geometric fill (its grasps carry
+    # no network figure), both tested apart: the rest of the rank from the response alone.
+    body = rgbd_body(view, options={"num_points": 2048, "collision_threshold": 0.0, "instance_height_limit": 0.0, "geometric_fill": False})
     scene = client.post("/grasps", json=body).json()
     assert scene["instances"], "the sample has objects"
     # The rank: the network's probabilities x the instance's confidence^power x the fit's quality^2,
@@ -368,6 +371,7 @@ def test_the_crosswise_fill_through_json_multipart_and_grpc(bundled_client, view
     client = bundled_client
     body = rgbd_body(view)
     body["options"]["max_grasps"] = 1000  # far more than this view's candidates give
+    body["options"]["geometric_fill"] = False  # the fill after this one: its own test
     filled = client.post("/grasps", json=body).json()["grasps"]
     flags = [g["crosswise"] for g in filled]
     assert any(flags) and not all(flags)
@@ -385,11 +389,47 @@ def test_the_crosswise_fill_through_json_multipart_and_grpc(bundled_client, view
     assert any(g["crosswise"] for g in client.post("/grasps", files=files, data=form).json()["grasps"])
     request = grasp_pb2.GraspRequest(
         depth=png_bytes(view.depth_image), color=png_bytes(view.color_image), intrinsics=grasp_pb2.Intrinsics(**intrinsics_json(view)),
-        options=grasp_pb2.Options(num_points=2048, max_grasps=1000),
+        options=grasp_pb2.Options(num_points=2048, max_grasps=1000, geometric_fill=False),
     )  # fmt: skip
     assert [g.crosswise for g in detect_over_grpc(BUNDLED_WEIGHTS, request).grasps] == flags
     request.options.crosswise_fill = False
     assert not any(g.crosswise for g in detect_over_grpc(BUNDLED_WEIGHTS, request).grasps)
+
+
+def test_the_geometric_fill_through_json_multipart_and_grpc(bundled_client, view):
+    """options.geometric_fill (off by default): a view still short of max_grasps after the crosswise
+    fill gets antipodal grasps, each flagged, without network probabilities and ranked below every
+    grasp that is not; false (the default) returns the same list without them; the same option
+    through every encoding."""
+    client = bundled_client
+    body = rgbd_body(view)
+    body["options"]["max_grasps"] = 1000  # far more than this view's candidates give
+    body["options"]["geometric_fill"] = True
+    filled = client.post("/grasps", json=body).json()["grasps"]
+    flags = [g["geometric"] for g in filled]
+    assert any(flags) and not all(flags)
+    assert flags == sorted(flags), "every geometric grasp ranks below the others"
+    geometric = [g for g in filled if g["geometric"]]
+    assert all(g["graspable_probability"] == 0.0 and g["collision_free_probability"] == 0.0 and not g["crosswise"] for g in geometric)
+    assert max(g["score"] for g in geometric) <= min(g["score"] for g in filled if not g["geometric"])
+    del body["options"]["geometric_fill"]
+    alone = client.post("/grasps", json=body).json()["grasps"]
+    assert alone == [g for g in filled if not g["geometric"]]
+    files = {
+        "depth": ("depth.png", png_bytes(view.depth_image), "image/png"),
+        "color": ("color.png", png_bytes(view.color_image), "image/png"),
+    }
+    form = {"intrinsics": json.dumps(body["intrinsics"]), "options": json.dumps(body["options"])}
+    assert not any(g["geometric"] for g in client.post("/grasps", files=files, data=form).json()["grasps"])
+    form["options"] = json.dumps({**body["options"], "geometric_fill": True})
+    assert [g["geometric"] for g in client.post("/grasps", files=files, data=form).json()["grasps"]] == flags
+    request = grasp_pb2.GraspRequest(
+        depth=png_bytes(view.depth_image), color=png_bytes(view.color_image), intrinsics=grasp_pb2.Intrinsics(**intrinsics_json(view)),
+        options=grasp_pb2.Options(num_points=2048, max_grasps=1000, geometric_fill=True),
+    )  # fmt: skip
+    assert [g.geometric for g in detect_over_grpc(BUNDLED_WEIGHTS, request).grasps] == flags
+    request.options.ClearField("geometric_fill")
+    assert not any(g.geometric for g in detect_over_grpc(BUNDLED_WEIGHTS, request).grasps)
 
 
 def _near_pairs(translations, rotations, instances, distance=0.03) -> int:

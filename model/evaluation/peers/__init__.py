@@ -112,6 +112,13 @@ PEERS: dict[str, Peer] = {
             instances=True,
         ),
         Peer(
+            "sscl_geometric_fill",
+            "model.evaluation.peers.sscl:build_geometric_fill",
+            1.0,
+            "SSCL with the geometric fill: a view still short of grasps gets antipodal grasps on likely object points too",
+            instances=True,
+        ),
+        Peer(
             "sscl_grid_normals",
             "model.evaluation.peers.sscl:build_grid_normals",
             0.5,
