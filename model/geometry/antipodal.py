@@ -144,17 +144,23 @@ def antipodal_grasps_near(
     box around a chunk; a point beyond those is not seen (the planner's exact re-check follows).
     ``required`` (N,) bool: only grasps that hold one of those points between their jaws."""
     points, normals = np.asarray(points, np.float64), np.asarray(normals, np.float64)
-    candidates = antipodal_candidates(points[seeds], normals[seeds], config)
-    if len(seeds) == 0:
-        return candidates
-    per_seed = len(candidates) // len(seeds)
-    candidates.object_ids = np.repeat(seeds, per_seed)
+    if len(seeds) == 0 or len(points) == 0:
+        return GraspSet.empty()
     reach = float(gripper.bounding_radius(np.array([gripper.max_width]), np.array([max(config.depths)]))[0])
     k = min(FILL_NEIGHBOURS, len(points))
     _, index = cKDTree(points).query(points[seeds], k=k, distance_upper_bound=reach, workers=tree_workers(len(seeds)))
     index = index.reshape(len(seeds), k)
-    valid = np.repeat(index < len(points), per_seed, axis=0)
+    found = index < len(points)
     index = np.minimum(index, len(points) - 1)
+    if required is not None:  # a seed with none of those points near it has no candidate to keep: not scored
+        hopeful = np.any(np.asarray(required, bool)[index] & found, axis=1)
+        seeds, index, found = seeds[hopeful], index[hopeful], found[hopeful]
+        if len(seeds) == 0:
+            return GraspSet.empty()
+    candidates = antipodal_candidates(points[seeds], normals[seeds], config)
+    per_seed = len(candidates) // len(seeds)
+    candidates.object_ids = np.repeat(seeds, per_seed)
+    valid = np.repeat(found, per_seed, axis=0)
     # Each seed's neighbourhood in each of its candidates' frames: one matrix product per seed (float32 is plenty here).
     rotations = candidates.rotations.reshape(len(seeds), per_seed, 3, 3).astype(np.float32)
     relative = (points[index] - points[seeds][:, None]).astype(np.float32)  # every candidate of a seed sits at it

@@ -73,7 +73,9 @@ def voxel_average(points: np.ndarray, size: float) -> tuple[np.ndarray, np.ndarr
     """The mean of the points in each occupied cube of ``size`` metres (Open3D's voxel
     downsampling: it averages the sensor's noise out of a surface), with each point's voxel
     (``inverse``) and one member point of each voxel (``member``)."""
-    points = np.asarray(points, np.float64)
+    points = np.asarray(points, np.float64).reshape(-1, 3)
+    if len(points) == 0:
+        return points, np.zeros(0, np.int64), np.zeros(0, np.int64)
     cells = np.floor(points / size).astype(np.int64)
     cells -= cells.min(axis=0)
     span = cells.max(axis=0) + 1

@@ -61,3 +61,5 @@ def test_voxel_average_is_the_mean_of_each_cube_s_points():
     np.testing.assert_array_equal(inverse[member], np.arange(len(centres)))
     for voxel in (0, len(centres) // 2, len(centres) - 1):
         np.testing.assert_allclose(centres[voxel], points[inverse == voxel].mean(axis=0))
+    empty = voxel_average(np.zeros((0, 3)), 0.01)
+    assert [len(part) for part in empty] == [0, 0, 0] and empty[0].shape == (0, 3)
