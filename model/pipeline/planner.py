@@ -123,8 +123,9 @@ class PlannerOptions:
     # the baseline's sampler) that hold a point the semantic head calls more likely object than
     # ``fill_probability``, re-checked like the rest, flagged ``geometric`` and ranked below every
     # grasp of the network's (``geometric_candidates``): the network finds novel objects only in
-    # part. Off by default: validation AP +0.14 +- 0.09 (classic) and +0.26 +- 0.13 (varied), but
-    # 0.4-0.8 s more on a short view of 2 cores (session 29; docs/lab/2026-12-22-the-geometric-fill.md).
+    # part. Off by default: validation AP +0.14 +- 0.09 (classic) and +0.26 +- 0.13 (varied), held
+    # out novel +0.54 +- 0.22, but 0.6-1.0 s more on a short view on 2 cores (session 29;
+    # docs/lab/2026-12-22-the-geometric-fill.md).
     geometric_fill: bool = False
     fill_probability: float = 0.3
     # normals of RGB-D input from the image grid (pointcloud.grid_normals), not a k-d tree; None:
