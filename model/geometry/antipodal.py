@@ -65,7 +65,7 @@ def antipodal_candidates(seeds: np.ndarray, normals: np.ndarray, config: Antipod
 
 def antipodal_scores(
     grasps: GraspSet,
-    local: np.ndarray,
+    local: tuple[np.ndarray, np.ndarray, np.ndarray],
     alignment: np.ndarray,
     gripper: GripperGeometry,
     config: AntipodalConfig,
@@ -73,32 +73,41 @@ def antipodal_scores(
     required: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Opening width and antipodal score per candidate (score -1 where rejected), from the points
-    near it in its own frame (``local``, (N, P, 3)) and the cosines of their outward normals with
+    near it in its own frame (``local``: their x, y and z, each (N, P)) and the cosines of their outward normals with
     its closing axis (``alignment``, (N, P)); ``valid`` (N, P) marks padding out; with ``required``
     (N, P), a candidate holding none of those points between its opened jaws is rejected too."""
-    x, y, z = local[..., 0], local[..., 1], local[..., 2]
+    x, y, z = local
     tall = np.abs(z) < gripper.height / 2
     if valid is not None:
         tall &= valid
-    along = (x > -gripper.base_depth) & (x < grasps.depths[:, None])
-    between = tall & along & (np.abs(y) <= gripper.max_width / 2)
+    inside = tall & (x > -gripper.base_depth) & (x < grasps.depths[:, None])  # between the fingertips and the palm
+    reach = np.abs(y)
+    between = inside & (reach <= gripper.max_width / 2)
     count = between.sum(axis=1)
     upper = np.where(between, y, -np.inf).max(axis=1)
     lower = np.where(between, y, np.inf).min(axis=1)
     widths = 2 * np.maximum(np.abs(upper), np.abs(lower)) + 2 * config.clearance
-    half = widths[:, None] / 2
-    finger = tall & along & (np.abs(y) > half) & (np.abs(y) < half + gripper.finger_width)
-    palm = tall & (x > -gripper.base_depth - gripper.finger_width) & (x < -gripper.base_depth) & (np.abs(y) < half + gripper.finger_width)
-    valid = (count >= config.min_inner_points) & (widths <= gripper.max_width) & ~np.any(finger | palm, axis=1)
+    scores = np.full(len(grasps), -1.0)
+    # The rest only for the candidates still standing: most fail on their opening or their points.
+    rows = np.flatnonzero((count >= config.min_inner_points) & (widths <= gripper.max_width))
+    if len(rows) == 0:
+        return widths, scores
+    x, y, reach, tall, inside, between = x[rows], y[rows], reach[rows], tall[rows], inside[rows], between[rows]
+    half = widths[rows, None] / 2
+    palm_x = (x > -gripper.base_depth - gripper.finger_width) & (x < -gripper.base_depth)
+    hits = (reach < half + gripper.finger_width) & ((inside & (reach > half)) | (tall & palm_x))  # a finger or the palm
+    clear = ~np.any(hits, axis=1)
     if required is not None:  # one of those between the jaws as opened, not just within the widest opening
-        valid &= np.any(tall & along & (np.abs(y) <= half) & required, axis=1)
+        clear &= np.any(inside & (reach <= half) & required[rows], axis=1)
     # Outward normals at the +y jaw contact should point along +v_C, at the -y contact along -v_C.
-    at_upper = between & (y >= upper[:, None] - config.contact_band)
-    at_lower = between & (y <= lower[:, None] + config.contact_band)
+    at_upper = between & (y >= upper[rows, None] - config.contact_band)
+    at_lower = between & (y <= lower[rows, None] + config.contact_band)
+    alignment = alignment[rows]
     cos_upper = np.where(at_upper, alignment, 0).sum(1) / np.maximum(at_upper.sum(1), 1)
     cos_lower = np.where(at_lower, -alignment, 0).sum(1) / np.maximum(at_lower.sum(1), 1)
     plausible = np.minimum(cos_upper, cos_lower) > -0.2
-    return widths, np.where(valid & plausible, np.maximum(cos_upper, cos_lower), -1.0)
+    scores[rows] = np.where(clear & plausible, np.maximum(cos_upper, cos_lower), -1.0)
+    return widths, scores
 
 
 def antipodal_grasps_at(
@@ -121,7 +130,7 @@ def antipodal_grasps_at(
         chunk = candidates[part]
         local = np.einsum("nji,npj->npi", chunk.rotations, points[near][None] - chunk.translations[:, None])
         alignment = np.einsum("npj,nj->np", normals[near][None].repeat(len(chunk), 0), chunk.closings)
-        widths[part], scores[part] = antipodal_scores(chunk, local, alignment, gripper, config)
+        widths[part], scores[part] = antipodal_scores(chunk, (local[..., 0], local[..., 1], local[..., 2]), alignment, gripper, config)
     keep = scores > 0
     result = candidates[keep]
     result.widths, result.scores, result.heights = widths[keep], scores[keep], np.full(int(keep.sum()), gripper.height)
@@ -161,14 +170,17 @@ def antipodal_grasps_near(
     per_seed = len(candidates) // len(seeds)
     candidates.object_ids = np.repeat(seeds, per_seed)
     valid = np.repeat(found, per_seed, axis=0)
-    # Each seed's neighbourhood in each of its candidates' frames: one matrix product per seed (float32 is plenty here).
+    # Each seed's neighbourhood in each of its candidates' frames, one matrix product per seed (float32
+    # is plenty here), laid out (S, candidates, axis, K): x, y and z come out contiguous along K.
     rotations = candidates.rotations.reshape(len(seeds), per_seed, 3, 3).astype(np.float32)
     relative = (points[index] - points[seeds][:, None]).astype(np.float32)  # every candidate of a seed sits at it
-    local = (relative[:, None] @ rotations).reshape(len(candidates), k, 3)
-    closings = rotations[..., 1].transpose(0, 2, 1)  # (S, 3, per_seed)
-    alignment = (normals[index].astype(np.float32) @ closings).transpose(0, 2, 1).reshape(len(candidates), k)
+    axes = rotations.transpose(0, 1, 3, 2).reshape(len(seeds), per_seed * 3, 3)  # each candidate's three axes as rows
+    local = (axes @ relative.transpose(0, 2, 1)).reshape(len(seeds), per_seed, 3, k)  # one product per seed, not per candidate
+    x, y, z = (local[:, :, axis].reshape(len(candidates), k) for axis in range(3))
+    closings = rotations[..., 1]  # (S, candidates, 3)
+    alignment = (closings @ normals[index].astype(np.float32).transpose(0, 2, 1)).reshape(len(candidates), k)
     needed = None if required is None else np.repeat(np.asarray(required, bool)[index], per_seed, axis=0)
-    widths, scores = antipodal_scores(candidates, local, alignment, gripper, config, valid, needed)
+    widths, scores = antipodal_scores(candidates, (x, y, z), alignment, gripper, config, valid, needed)
     keep = scores > 0
     result = candidates[keep]
     result.widths, result.scores, result.heights = widths[keep], scores[keep], np.full(int(keep.sum()), gripper.height)

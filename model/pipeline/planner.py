@@ -505,7 +505,7 @@ def crosswise(selection: Selection) -> Selection:
 
 
 FILL_SEEDS = 300  # seed points of the geometric fill, as the antipodal baseline draws: 36 candidates each (model.geometry.antipodal)
-FILL_CONFIG = AntipodalConfig()
+FILL_CONFIG = AntipodalConfig(depths=(0.02,))  # one depth, not the baseline's two: the same validation AP at half the cost
 FILL_RECHECKED = 4  # of those, at most this many per grasp still missing go to the re-check
 
 
