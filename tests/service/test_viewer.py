@@ -96,6 +96,7 @@ def test_the_json_stays_within_its_bound_on_the_largest_cloud(client, weights):
         contacts=np.full((1000, 2, 3), 0.123456),
         quality=np.full(1000, 0.912345),
         crosswise=np.ones(1000, bool),
+        geometric=np.zeros(1000, bool),  # "false" is the longer flag
     )
     worst = viewer_data("x" * 24, dataclasses.replace(scene, result=result, camera_pose=np.eye(4)), service.gripper)
     assert worst.point_count == VIEWER_POINTS and len(worst.model_dump_json()) <= MAX_VIEWER_BYTES
