@@ -135,10 +135,10 @@ class GraspOptions(Strict):
         "false: only the network's own candidates",
     )
     geometric_fill: bool = Field(
-        False,
+        True,
         description="when a view is still short of max_grasps after that, add antipodal grasps (the learning-free sampler's) "
         "that hold points the segmentation calls likely object, re-checked like the rest, flagged geometric and ranked below "
-        "every other grasp; costs up to about a second on such a view; false: only the network's candidates",
+        "every other grasp; up to half a second more on such a view; false: only the network's candidates",
     )
     distinct_distance: float = Field(
         0.03,

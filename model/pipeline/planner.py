@@ -25,7 +25,9 @@ Stages (each a small function with arrays in and out, timed in ``result.timings`
    network's segmentation; it does not replace it. With ``crosswise_fill`` (on by default), a view
    whose candidates give fewer than ``max_grasps`` grasps is filled by the same candidates turned
    90 degrees about the approach, through stages 6-7 again, flagged ``crosswise`` and ranked below
-   the rest.
+   the rest; with ``geometric_fill`` (on by default), one still short gets antipodal grasps that
+   hold likely object points (``geometric_candidates``), through stage 7, flagged ``geometric``
+   and ranked below those.
 
 Objects are visible but no grasp passes the thresholds and the re-check: the planner then ranks
 every point of a found instance the same way, so a client gets the best the network has (flagged
@@ -123,10 +125,10 @@ class PlannerOptions:
     # the baseline's sampler) that hold a point the semantic head calls more likely object than
     # ``fill_probability``, re-checked like the rest, flagged ``geometric`` and ranked below every
     # grasp of the network's (``geometric_candidates``): the network finds novel objects only in
-    # part. Off by default: validation AP +0.14 +- 0.09 (classic) and +0.26 +- 0.13 (varied), held
-    # out novel +0.54 +- 0.22, but 0.6-1.0 s more on a short view on 2 cores (session 29;
-    # docs/lab/2026-12-22-the-geometric-fill.md).
-    geometric_fill: bool = False
+    # part. Validation AP +0.17 +- 0.10 (classic) and +0.23 +- 0.11 (varied); held out +0.51 (seen),
+    # +0.54 (similar), +0.74 +- 0.25 (novel), +0.04 (wild); 0.15-0.5 s more on a short view on 2
+    # cores, nothing on the others (session 29; docs/lab/2026-12-22-the-geometric-fill.md).
+    geometric_fill: bool = True
     fill_probability: float = 0.3
     # normals of RGB-D input from the image grid (pointcloud.grid_normals), not a k-d tree; None:
     # as the network was trained (NetworkConfig.grid_normals)
@@ -514,7 +516,6 @@ def geometric_candidates(
     object_probability: np.ndarray,
     labels: np.ndarray,
     off_support: np.ndarray,
-    normals: np.ndarray,
     gripper: GripperGeometry,
     options: PlannerOptions,
 ) -> Selection:
@@ -787,10 +788,12 @@ class GraspPlanner:
                 # Below every grasp of the network's own: scores in [0, 1] times the least of those.
                 turned.grasps.scores *= selection.grasps.scores.min()
                 selection, dropped = distinct(Selection.concatenate([selection, turned]), options), dropped + turned_dropped
-            if options.geometric_fill and 0 < len(selection) < options.max_grasps:
-                if normals is None:
-                    normals = estimate_normals(cloud.points)
-                candidates = geometric_candidates(cloud, output.object_probability, labels, off_support, normals, self.gripper, options)
+            candidates = (
+                geometric_candidates(cloud, output.object_probability, labels, off_support, self.gripper, options)
+                if options.geometric_fill and 0 < len(selection) < options.max_grasps
+                else Selection(GraspSet.empty(), np.zeros(0), np.zeros(0))
+            )
+            if len(candidates):
                 # The distinct ones only, a few per grasp missing: the re-check is the costly part.
                 leaders = pose_nms(
                     candidates.grasps, max(options.distinct_distance, options.nms_distance), options.nms_angle, MAX_RECHECKED

@@ -182,7 +182,7 @@ def test_a_view_short_of_grasps_is_filled_crosswise_below_the_networks_own(gripp
 
 
 def test_a_view_still_short_is_filled_by_antipodal_grasps_on_likely_object_points(gripper):
-    """PlannerOptions.geometric_fill (off by default), on ``bar_and_cube_planner``'s scene with the
+    """PlannerOptions.geometric_fill (on by default), on ``bar_and_cube_planner``'s scene with the
     network finding the cube only. Where the segmentation calls the bar likely object (0.6, below
     its threshold), antipodal grasps hold it (across its 3 cm, never along it), flagged, of no instance (0), without
     network probabilities and ranked below every grasp of the network's own, whose list is

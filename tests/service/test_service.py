@@ -397,14 +397,14 @@ def test_the_crosswise_fill_through_json_multipart_and_grpc(bundled_client, view
 
 
 def test_the_geometric_fill_through_json_multipart_and_grpc(bundled_client, view):
-    """options.geometric_fill (off by default): a view still short of max_grasps after the crosswise
+    """options.geometric_fill (on by default): a view still short of max_grasps after the crosswise
     fill gets antipodal grasps, each flagged, without network probabilities and ranked below every
-    grasp that is not; false (the default) returns the same list without them; the same option
-    through every encoding."""
+    grasp that is not; false returns the same list without them; the same option through every
+    encoding."""
     client = bundled_client
     body = rgbd_body(view)
     body["options"]["max_grasps"] = 1000  # far more than this view's candidates give
-    body["options"]["geometric_fill"] = True
+    del body["options"]["geometric_fill"]  # the default
     filled = client.post("/grasps", json=body).json()["grasps"]
     flags = [g["geometric"] for g in filled]
     assert any(flags) and not all(flags)
@@ -412,7 +412,7 @@ def test_the_geometric_fill_through_json_multipart_and_grpc(bundled_client, view
     geometric = [g for g in filled if g["geometric"]]
     assert all(g["graspable_probability"] == 0.0 and g["collision_free_probability"] == 0.0 and not g["crosswise"] for g in geometric)
     assert max(g["score"] for g in geometric) <= min(g["score"] for g in filled if not g["geometric"])
-    del body["options"]["geometric_fill"]
+    body["options"]["geometric_fill"] = False
     alone = client.post("/grasps", json=body).json()["grasps"]
     assert alone == [g for g in filled if not g["geometric"]]
     files = {
@@ -421,14 +421,14 @@ def test_the_geometric_fill_through_json_multipart_and_grpc(bundled_client, view
     }
     form = {"intrinsics": json.dumps(body["intrinsics"]), "options": json.dumps(body["options"])}
     assert not any(g["geometric"] for g in client.post("/grasps", files=files, data=form).json()["grasps"])
-    form["options"] = json.dumps({**body["options"], "geometric_fill": True})
+    form["options"] = json.dumps({key: value for key, value in body["options"].items() if key != "geometric_fill"})
     assert [g["geometric"] for g in client.post("/grasps", files=files, data=form).json()["grasps"]] == flags
     request = grasp_pb2.GraspRequest(
         depth=png_bytes(view.depth_image), color=png_bytes(view.color_image), intrinsics=grasp_pb2.Intrinsics(**intrinsics_json(view)),
-        options=grasp_pb2.Options(num_points=2048, max_grasps=1000, geometric_fill=True),
+        options=grasp_pb2.Options(num_points=2048, max_grasps=1000),
     )  # fmt: skip
     assert [g.geometric for g in detect_over_grpc(BUNDLED_WEIGHTS, request).grasps] == flags
-    request.options.ClearField("geometric_fill")
+    request.options.geometric_fill = False
     assert not any(g.geometric for g in detect_over_grpc(BUNDLED_WEIGHTS, request).grasps)
 
 

@@ -112,10 +112,10 @@ PEERS: dict[str, Peer] = {
             instances=True,
         ),
         Peer(
-            "sscl_geometric_fill",
-            "model.evaluation.peers.sscl:build_geometric_fill",
-            1.0,
-            "SSCL with the geometric fill: a view still short of grasps gets antipodal grasps on likely object points too",
+            "sscl_no_geometric_fill",
+            "model.evaluation.peers.sscl:build_no_geometric_fill",
+            0.65,
+            "SSCL without the geometric fill: a view still short of grasps returns only the network's candidates",
             instances=True,
         ),
         Peer(

@@ -4,8 +4,8 @@
 (``model.pipeline.refine``, on by default since issue #24); ``sscl_unrefined`` the same pipeline
 without it (the network's poses and scores), ``sscl_no_guard`` without the support guard,
 ``sscl_grid_normals`` with the normals from the image grid, ``sscl_min_foreground`` with a per-view
-foreground floor, ``sscl_no_crosswise`` without the crosswise fill of a view short of grasps, ``sscl_geometric_fill``
-with the antipodal grasps that fill a view still short of them (off as served), ``sscl_no_distinct`` without
+foreground floor, ``sscl_no_crosswise`` without the crosswise fill of a view short of grasps, ``sscl_no_geometric_fill``
+without the antipodal grasps that fill a view still short of them, ``sscl_no_distinct`` without
 the second pose-NMS after the re-check, ``sscl_no_height`` without the lower rank of instances high
 above the support, ``sscl_no_sheet`` without the lower rank of instances that are upright sheets. ``sscl_camera_ray`` is the trivial baseline of the grasp head: the SSCL
 pipeline (same points, instances, graspable and collision probabilities, NMS and re-check) with every
@@ -67,10 +67,11 @@ def build_no_crosswise(gripper: GripperGeometry, weights: Path, seed: int) -> Me
     return _plan(calibrated_planner(gripper, weights), PlannerOptions(max_grasps=100, seed=seed, crosswise_fill=False))
 
 
-def build_geometric_fill(gripper: GripperGeometry, weights: Path, seed: int) -> Method:
-    """The planner as served with the geometric fill on (``PlannerOptions.geometric_fill``, off by
-    default): a view still short of grasps after the crosswise fill gets antipodal grasps too."""
-    return _plan(calibrated_planner(gripper, weights), PlannerOptions(max_grasps=100, seed=seed, geometric_fill=True))
+def build_no_geometric_fill(gripper: GripperGeometry, weights: Path, seed: int) -> Method:
+    """The planner as served but for the geometric fill (``PlannerOptions.geometric_fill``, on by
+    default since session 29): a view still short of grasps after the crosswise fill returns only
+    the network's candidates."""
+    return _plan(calibrated_planner(gripper, weights), PlannerOptions(max_grasps=100, seed=seed, geometric_fill=False))
 
 
 def build_no_distinct(gripper: GripperGeometry, weights: Path, seed: int) -> Method:
