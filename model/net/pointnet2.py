@@ -197,6 +197,25 @@ class PointMLP(nn.Sequential):
         out = super().forward(features.reshape(-1, shape[-1]))
         return out.reshape(*shape[:-1], out.shape[-1])
 
+    def split_first(self, moved: torch.Tensor, moved_to, kept: torch.Tensor, kept_first: bool = False) -> torch.Tensor:
+        """The MLP of ``cat([moved_to(moved), kept], -1)`` (``cat([kept, moved_to(moved)], -1)``
+        with ``kept_first``) for a linear ``moved_to`` (a gather or an interpolation), with its
+        first layer applied to ``moved`` before ``moved_to``: the same sums (up to float rounding)
+        at the fewer rows of ``moved``, and no concatenated copy. ``moved`` (M, C), ``kept`` (R, C2)
+        -> (R, C')."""
+        first, width = self[0], moved.shape[-1]
+        moved_columns, kept_columns = (slice(-width, None), slice(0, -width)) if kept_first else (slice(0, width), slice(width, None))
+        # The bias goes with the moved part: a gather keeps it, and interpolation weights sum to 1.
+        projected = (
+            moved @ first.weight[:, moved_columns].T
+            if first.bias is None
+            else torch.addmm(first.bias, moved, first.weight[:, moved_columns].T)
+        )
+        out = moved_to(projected).addmm_(kept, first.weight[:, kept_columns].T)
+        for layer in list(self)[1:]:
+            out = layer(out)
+        return out
+
 
 class SetAbstraction(nn.Module):
     """Group neighbours (relative xyz + features), shared MLP, max-pool over each group."""
@@ -212,10 +231,17 @@ class SetAbstraction(nn.Module):
         group = geometry.groups[depth]
         if group is None:  # group everything around the mean
             grouped = torch.cat([xyz - centres, features], dim=-1).unsqueeze(1)  # (B, 1, N, 3 + C)
-        else:
-            relative = gather(xyz, group) - centres.unsqueeze(2)
-            grouped = torch.cat([relative, gather(features, group)], dim=-1)  # (B, M, k, 3 + C)
-        return self.mlp(grouped).max(dim=2).values
+            return self.mlp(grouped).max(dim=2).values
+        relative = gather(xyz, group) - centres.unsqueeze(2)  # (B, M, k, 3)
+        # Each point's features are projected once, not once per ball that holds it (k times).
+        width = self.mlp[0].out_features
+        out = self.mlp.split_first(
+            features.reshape(-1, features.shape[-1]),
+            lambda projected: gather(projected.reshape(*features.shape[:2], width), group).reshape(-1, width),
+            relative.reshape(-1, 3),
+            kept_first=True,
+        )
+        return out.reshape(*group.shape, -1).max(dim=2).values
 
 
 class FeaturePropagation(nn.Module):
@@ -239,9 +265,10 @@ class FeaturePropagation(nn.Module):
         if rows is None:
             rows = torch.arange(batch * count, device=skip.device)
         if interpolation is None:  # a single global feature per cloud: broadcast it
-            dense = sparse.reshape(batch, -1)[torch.div(rows, count, rounding_mode="floor")]
+            spread = lambda projected: projected[torch.div(rows, count, rounding_mode="floor")]  # noqa: E731
         else:
             index, weight = interpolation
-            dense = interpolate(sparse.reshape(-1, sparse.shape[-1]), index[rows], weight[rows])
-        out = self.mlp(torch.cat([dense, skip_rows[rows]], dim=-1))
-        return out
+            spread = lambda projected: interpolate(projected, index[rows], weight[rows])  # noqa: E731
+        # The sparse features are projected by the first layer at the M sparse points, then
+        # interpolated: the same sums as interpolating first, at far fewer rows than the R dense ones.
+        return self.mlp.split_first(sparse.reshape(-1, sparse.shape[-1]), spread, skip_rows[rows])

@@ -13,8 +13,8 @@ import torch
 
 from model import SAMPLE_VIEWS
 from model.net.checkpoint import load_network, save_weights
-from model.net.network import NetworkConfig, SSCLNet, choose_bin, closing_bin_angles, closing_reference, parameter_count
-from model.net.pointnet2 import ball_query, farthest_point_sample, interpolate, three_nn
+from model.net.network import NetworkConfig, SSCLNet, choose_bin, closing_bin_angles, closing_reference, fuse_for_inference, parameter_count
+from model.net.pointnet2 import ball_query, farthest_point_sample, gather, interpolate, three_nn
 from model.training.train import TrainConfig, added_inputs, initialize_from, train
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -70,6 +70,61 @@ def test_interpolation_as_a_sparse_product_matches_a_gather():
     torch.testing.assert_close(interpolate(sparse, index, weight), expected)
     interpolate(sparse, index, weight).sum().backward()
     assert sparse.grad is not None and torch.isfinite(sparse.grad).all()
+
+
+def _concatenated_set_abstraction(layer, geometry, depth, features):
+    """SetAbstraction as the MLP of the concatenated relative positions and gathered features."""
+    group, centres = geometry.groups[depth], geometry.xyz[depth + 1]
+    if group is None:
+        grouped = torch.cat([geometry.xyz[depth] - centres, features], dim=-1).unsqueeze(1)
+    else:
+        grouped = torch.cat([gather(geometry.xyz[depth], group) - centres.unsqueeze(2), gather(features, group)], dim=-1)
+    return layer.mlp(grouped).max(dim=2).values
+
+
+def _concatenated_propagation(layer, interpolation, sparse, skip, rows):
+    """FeaturePropagation as the MLP of the interpolated sparse features beside the skip ones."""
+    batch, count = skip.shape[:2]
+    if interpolation is None:
+        dense = sparse.reshape(batch, -1)[rows // count]
+    else:
+        dense = interpolate(sparse.reshape(-1, sparse.shape[-1]), interpolation[0][rows], interpolation[1][rows])
+    return layer.mlp(torch.cat([dense, skip.reshape(batch * count, -1)[rows]], dim=-1))
+
+
+def test_the_first_layer_before_the_gather_and_the_interpolation_equals_the_mlp_of_the_concatenation():
+    """SetAbstraction and FeaturePropagation apply their first linear layer before gathering or
+    interpolating (PointMLP.split_first): the outputs and first-layer gradients of the MLP of the
+    concatenated features, training (batch norm on batch statistics) and folded (a bias)."""
+    torch.manual_seed(0)
+    network = SSCLNet(NetworkConfig())
+    geometry, encoded = network.encode(_cloud(points=2048), torch.rand(2, 2048, 6))
+    encoded = [features.detach() for features in encoded]
+    rows = torch.randperm(2 * 2048)[:700]  # the last step only, as the planner decodes foreground points
+    for folded in (False, True):
+        if folded:
+            fuse_for_inference(network)
+        cases = [
+            (layer, lambda f, layer=layer, depth=depth: f(layer, geometry, depth, encoded[depth]))
+            for depth, layer in enumerate(network.encoder)
+        ]
+        for step, layer in enumerate(network.segmentation_decoder.layers):
+            dense_level = len(encoded) - 2 - step
+            sparse = torch.randn(*encoded[dense_level + 1].shape[:2], layer.mlp[0].in_features - encoded[dense_level].shape[-1])
+            interpolation, at = (
+                geometry.interpolation[dense_level],
+                rows if dense_level == 0 else torch.arange(encoded[dense_level].shape[:2].numel()),
+            )
+            cases.append((layer, lambda f, layer=layer, args=(interpolation, sparse, encoded[dense_level], at): f(layer, *args)))
+        for layer, call in cases:
+            first = layer.mlp[0].weight
+            split = call(lambda module, *args: module(*args))
+            split_gradient = torch.autograd.grad(split.square().sum(), first)[0] if not folded else None
+            whole = call(_concatenated_set_abstraction if hasattr(layer, "level") else _concatenated_propagation)
+            torch.testing.assert_close(split, whole, atol=2e-5, rtol=1e-4)
+            if not folded:  # as a whole: a max-pool's winner may change at a near tie
+                whole_gradient = torch.autograd.grad(whole.square().sum(), first)[0]
+                assert (split_gradient - whole_gradient).norm() < 1e-3 * whole_gradient.norm()
 
 
 def test_three_nn_weights_interpolate_exactly_at_sparse_points():
