@@ -676,6 +676,24 @@
   command: python -m model.evaluation --out results/s28_float --stages simulation --methods sscl --sim-scenes 10, then --methods geometric into the same folder, and python -m tools.robot.arm_experiment --out results/s28_arm_same --methods sscl --scenes 10, then --methods geometric into the same folder, then --methods sscl,geometric --floating results/s28_float/attempts.csv --report results/s28_arm_same/report.md (commit d285621; the sscl arm rows were played in results/s28_arm and copied); python -m model.evaluation --out results/s22_float --stages simulation --methods sscl --sim-scenes 10 and python -m tools.robot.arm_experiment --out results/s22_arm --methods sscl,geometric --scenes 10 --minutes 70 --floating docs/evaluation/issue24/float_s20/attempts.csv --floating results/s22_float/attempts.csv --report results/s22_arm/report.md, its folder holding session 20's antipodal rows first (commit 39dd7de); python -m tools.robot.arm_experiment --out results/s20_arm --methods sscl,geometric --scenes 10 --minutes 75 (commit 92ffcbb; its first scenes at 5ea2a4a, the same planner); python -m model.evaluation --out results/s20_float --stages simulation --methods sscl --sim-scenes 10, then --methods geometric into the same folder (commit 92ffcbb); python -m model.evaluation --out results/s17_float --stages simulation --methods sscl --sim-scenes 10 (commit 879b8fa); python -m model.evaluation --out results/s15_float --stages simulation --methods sscl --sim-scenes 10 (commit a3449e0); python -m model.evaluation --out results/s13_float --stages simulation --methods sscl --sim-scenes 10, then --methods geometric into the same folder (commit 338a176; the geometric run finished at ed6e824, the simulation unchanged); python -m model.evaluation --out results/float_unit05 --stages simulation --methods sscl,sscl_refined --sim-scenes 10 (the bundled weights, commit 7f9e930); python -m model.evaluation --out results/eval --stages simulation --sim-scenes 10; python -m tools.robot.arm_experiment --out results/s14_kg3 --methods geometric,sscl --scenes 5 --hand-only and --out results/s14_arm --methods sscl,geometric --scenes 10 (commit 97aee24; the capsule rows by the same hand-only command at 734ee88); python -m tools.robot.arm_experiment --out results/arm10 --methods sscl,geometric --scenes 10 (commit 319205d)
   commit: d285621, 39dd7de, 92ffcbb, 879b8fa, a3449e0, 338a176, 97aee24, 734ee88, 7f9e930 and 319205d
 - kind: bench
+  title: Speed with the geometric fill on and the first layers before the gather (session 30's machine, an AMD EPYC)
+  about: >-
+    The same benchmark and protocol (nothing else running: the arm experiment stopped with SIGSTOP)
+    at commit ee5441c, on session 30's machine: an AMD EPYC at 2.0 GHz with AVX2, 2 cores, far
+    slower on this workload than sessions 24 and 27's AMD machines and session 28's Intel one. The
+    issue's reference code (bc870e7, `python -m model.pipeline.bench --runs 5` in a worktree) read
+    954 ms before this run and 1038 ms after it for the 640 x 480 total: this commit's 665 ms is
+    0.64-0.70x of it. Contact-GraspNet's CPU port is 5.7x slower at 640 x 480 and 6.1x at 1280 x
+    720 (600 ms in-process wall); through HTTP at 1280 x 720 the client's wall is 750-754 ms; the
+    service peaks at 706 MB. The sample's views are not short of grasps, so the geometric fill
+    does not run on them. The forward's own change (PointMLP.split_first) is measured
+    interleaved in one process instead (`python -m tools.bench.forward_against c57ea19 --runs
+    10`; docs/lab/2026-12-16-inference-speed.md, session 30): the machine's drift between whole
+    benchmark runs is larger than it.
+  files: [docs/evaluation/bench/pipeline_s30.json]
+  command: python -m tools.bench.pipeline --runs 5 --http --reference --unrefined --out results/bench_s30.json
+  commit: ee5441c
+- kind: bench
   title: Speed with the sheet rank (session 28's machine, an Intel Xeon)
   about: >-
     The same benchmark and protocol (nothing else running) at commit a7986f2, on session 28's

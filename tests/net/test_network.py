@@ -416,3 +416,30 @@ def test_distributed_training_keeps_replicas_identical(tmp_path):
     assert summary["world_size"] == 2 and summary["steps"] == 3
     first, second = summary["replica_checksums"]
     assert first == second
+
+
+def test_the_interleaved_benchmark_swaps_a_commits_layer_code_in_and_out():
+    """tools.bench.forward_against times another commit's network code in this process: with
+    ``use(True)`` the layers run c57ea19's methods (before PointMLP.split_first: the same outputs
+    up to float rounding), with ``use(False)`` this tree's own again."""
+    from tools.bench.forward_against import switcher
+
+    if subprocess.run(["git", "cat-file", "-e", "c57ea19"], cwd=ROOT, capture_output=True).returncode != 0:
+        pytest.skip("needs the repository's history (c57ea19)")
+    from model.net.pointnet2 import SetAbstraction
+
+    own = SetAbstraction.forward
+    use = switcher("c57ea19")
+    torch.manual_seed(0)
+    network, xyz, features = SSCLNet(NetworkConfig()).eval(), _cloud(points=1024), torch.rand(2, 1024, 6)
+    with torch.no_grad():
+        mine = network(xyz, features)
+        use(True)
+        try:
+            assert SetAbstraction.forward.__code__.co_filename == "c57ea19:model/net/pointnet2.py"
+            theirs = network(xyz, features)
+        finally:
+            use(False)
+    assert SetAbstraction.forward is own
+    for name, value in mine.items():
+        torch.testing.assert_close(theirs[name], value, atol=1e-4, rtol=1e-4)
