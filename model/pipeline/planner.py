@@ -532,11 +532,11 @@ def geometric_candidates(
     if len(seeds) > FILL_SEEDS:
         seeds = np.random.default_rng(options.seed).choice(seeds, FILL_SEEDS, replace=False)
     likely = share(object_probability > options.fill_probability) > 0
-    if not likely.any():
-        return Selection(GraspSet.empty(), np.zeros(0, np.float32), np.zeros(0, np.float32))
-    grasps = antipodal_grasps_near(points, estimate_normals(points), seeds, gripper, FILL_CONFIG, required=likely)
-    grasps = grasps[np.argsort(-grasps.scores, kind="stable")]
-    grasps.object_ids = labels[member[grasps.object_ids]]
+    grasps = GraspSet.empty()
+    if likely.any():
+        grasps = antipodal_grasps_near(points, estimate_normals(points), seeds, gripper, FILL_CONFIG, required=likely)
+        grasps = grasps[np.argsort(-grasps.scores, kind="stable")]
+        grasps.object_ids = labels[member[grasps.object_ids]]
     count = len(grasps)
     unscored = np.zeros(count, np.float32)
     return Selection(
@@ -788,12 +788,8 @@ class GraspPlanner:
                 # Below every grasp of the network's own: scores in [0, 1] times the least of those.
                 turned.grasps.scores *= selection.grasps.scores.min()
                 selection, dropped = distinct(Selection.concatenate([selection, turned]), options), dropped + turned_dropped
-            candidates = (
-                geometric_candidates(cloud, output.object_probability, labels, off_support, self.gripper, options)
-                if options.geometric_fill and 0 < len(selection) < options.max_grasps
-                else Selection(GraspSet.empty(), np.zeros(0), np.zeros(0))
-            )
-            if len(candidates):
+            if options.geometric_fill and 0 < len(selection) < options.max_grasps:
+                candidates = geometric_candidates(cloud, output.object_probability, labels, off_support, self.gripper, options)
                 # The distinct ones only, a few per grasp missing: the re-check is the costly part.
                 leaders = pose_nms(
                     candidates.grasps, max(options.distinct_distance, options.nms_distance), options.nms_angle, MAX_RECHECKED
@@ -856,4 +852,5 @@ class GraspPlanner:
             passed = [distinct(Selection.concatenate([*passed, chunk[clear & guard_keeps]]), options)]
             if len(passed[0]) >= options.max_grasps and options.max_grasps_per_instance is None:
                 break
-        return passed[0], dropped, refine_seconds
+        # No candidates: the loop never ran, and ``ranked`` is the empty selection.
+        return (passed[0] if passed else ranked), dropped, refine_seconds

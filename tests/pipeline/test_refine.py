@@ -205,6 +205,19 @@ def test_a_view_still_short_is_filled_by_antipodal_grasps_on_likely_object_point
     assert not on_bar(background.grasps).any()
 
 
+def test_a_fill_with_no_likely_object_point_leaves_the_networks_grasps_and_their_fits(gripper):
+    """The geometric fill with nothing to seed from (no point more likely object than
+    ``fill_probability``): an empty fill, not an error, and the network's grasps as they were,
+    their refined contacts and qualities kept."""
+    planned = bar_and_cube_planner(gripper, bar_probability=0.6)
+    alone = planned(crosswise_fill=False, geometric_fill=False)
+    result = planned(crosswise_fill=False, geometric_fill=True, fill_probability=1.0)
+    assert 0 < len(result.grasps) < 100 and not result.geometric.any()
+    np.testing.assert_array_equal(result.grasps.translations, alone.grasps.translations)
+    assert result.contacts is not None and result.quality is not None
+    np.testing.assert_array_equal(result.quality, alone.quality)
+
+
 def test_distinct_grasps_are_apart_by_the_distance_or_the_angle(gripper):
     """PlannerOptions.distinct_distance (3 cm by default): after the fit and the re-check, no two
     grasps of an instance are within 3 cm and 30 degrees of each other; at 0 many are."""
