@@ -123,6 +123,14 @@ class GraspOptions(Strict):
     )
     num_points: int = Field(20000, ge=1024, le=MAX_POINTS_OPTION)
     recheck: bool = Field(True, description="exact point-in-gripper re-check of the final grasps")
+    collision_gripper: str | None = Field(
+        None,
+        min_length=1,
+        max_length=64,
+        description="a named gripper (GET /v1/model lists them) for the exact re-check and the support guard, when the robot's "
+        "hand sweeps more than the gripper the model was trained for (kinova-kg3: the Jaco2's three-finger hand); fewer grasps "
+        "pass, each clear of the observed cloud for that hand; default: the model's gripper",
+    )
     refine: bool = Field(
         True,
         description="fit each candidate to the observed surface before the re-check (turns about the approach, centring, width) "
@@ -304,6 +312,7 @@ class ModelInfo(Strict):
     architecture: str
     parameters: int
     gripper: dict
+    collision_grippers: list[str] = Field(default_factory=list, description="the named grippers options.collision_gripper may ask for")
     data_card: dict
 
 

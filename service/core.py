@@ -36,7 +36,7 @@ from clients.schemas import (
     ViewerData,
 )
 from model.geometry.camera import Intrinsics
-from model.geometry.gripper import gripper_from_metadata, load_gripper
+from model.geometry.gripper import GripperGeometry, gripper_from_metadata, gripper_names, load_gripper
 from model.geometry.support import camera_up
 from model.net.checkpoint import BUNDLED_WEIGHTS, load_network, read_metadata
 from model.net.network import parameter_count
@@ -234,9 +234,23 @@ def _to_options(request: GraspRequest) -> PlannerOptions:
         frame = np.asarray(request.camera_pose) if request.workspace.frame == "base" else None
         workspace = Workspace(tuple(request.workspace.lower), tuple(request.workspace.upper), frame)
     # The request's options carry the planner's names; an option the request leaves unset keeps the planner's default.
-    named = {name: value for name, value in options.model_dump().items() if not (name == "guard_min_points" and value is None)}
+    named = {
+        name: value
+        for name, value in options.model_dump(exclude={"collision_gripper"}).items()
+        if not (name == "guard_min_points" and value is None)
+    }
     up = None if request.camera_pose is None else tuple(camera_up(np.asarray(request.camera_pose)).tolist())
-    return PlannerOptions(**named, workspace=workspace, up=up)
+    return PlannerOptions(**named, workspace=workspace, up=up, collision_gripper=_collision_gripper(options.collision_gripper))
+
+
+def _collision_gripper(name: str | None) -> GripperGeometry | None:
+    """The named gripper a request's re-check asks for. Names only: a path would let a client read
+    the server's files."""
+    if name is None:
+        return None
+    if name not in gripper_names():
+        raise InvalidObservation("options.collision_gripper", f"unknown gripper {name!r}; the named ones are {gripper_names()}")
+    return load_gripper(name)
 
 
 _IMAGE_DECODER = ThreadPoolExecutor(max_workers=2, thread_name_prefix="decode")
@@ -280,6 +294,7 @@ class GraspService:
             architecture="SSCL: PointNet++ encoder + segmentation/grasp/collision decoders (Li et al. 2021, Table I)",
             parameters=parameter_count(network),
             gripper=self.gripper.as_dict(),
+            collision_grippers=gripper_names(),
             data_card={
                 k: v
                 for k, v in self.metadata.items()

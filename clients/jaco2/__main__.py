@@ -193,7 +193,7 @@ def run(args: argparse.Namespace) -> int:
         except RobotUnavailable as error:
             raise CommandError(ROBOT, str(error)) from None
     try:
-        options = GraspOptions(num_points=args.num_points)
+        options = GraspOptions(num_points=args.num_points, collision_gripper=config.hand.collision_gripper)
     except ValidationError as error:
         raise CommandError(BAD_INPUT, f"--num-points: {error.errors()[0]['msg']}") from None
     with GraspClient(args.server, token=args.token) as client:

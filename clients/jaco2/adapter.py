@@ -43,8 +43,13 @@ class HandConfig:
     # m, the hand's body about the tool frame's origin, as a sphere: what must clear the table when
     # a grasp comes from the side (a hand YAML may leave it out)
     palm_radius: float = 0.04
+    # The service's named gripper that models this hand for its re-check (options.collision_gripper;
+    # GET /v1/model lists them); None: the model's own, the parallel gripper it was trained for.
+    collision_gripper: str | None = None
 
     def __post_init__(self) -> None:
+        if self.collision_gripper is not None and not (isinstance(self.collision_gripper, str) and self.collision_gripper):
+            raise ValueError(f"hand collision_gripper must be a gripper name, got {self.collision_gripper!r}")
         for name, (low, high) in HAND_RANGES.items():
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not low < value <= high:
@@ -147,6 +152,10 @@ class AdapterConfig:
     # ill-conditioned (their error is the real one over cos ThetaY), so a reached pose can be
     # reported as aborted. ThetaY = asin(tool z . base x): no turn about the approach changes it.
     max_euler_pitch_deg: float = 80.0
+    # A grasp point this close to one that failed on the same pile (``plan``'s ``avoid``) is refused:
+    # an attempt that did not lift the object leaves it mostly where it was, and the service, asked
+    # again, proposes the same grasp first again.
+    retry_distance: float = 0.02
 
     def __post_init__(self) -> None:
         if self.robot not in ROBOTS:
@@ -308,12 +317,24 @@ class Jaco2Adapter:
         return None, poses, joints
 
     def plan(
-        self, grasps: list[GraspOut], base_from_camera: np.ndarray | None = None, with_arm: bool = True
+        self,
+        grasps: list[GraspOut],
+        base_from_camera: np.ndarray | None = None,
+        with_arm: bool = True,
+        avoid: np.ndarray | None = None,
     ) -> tuple[Plan | None, list[tuple[GraspOut, str]]]:
         """The best-scoring grasp that passes every check (``check``), its plan, and why the others
-        were refused. ``base_from_camera`` may be left out when the service answered with base-frame poses."""
+        were refused. ``base_from_camera`` may be left out when the service answered with base-frame
+        poses. ``avoid``: the base-frame grasp points (K, 3) of the attempts that failed on this
+        pile; a grasp within ``retry_distance`` of one is refused."""
         rejected = []
+        failed = np.zeros((0, 3)) if avoid is None else np.asarray(avoid, dtype=float).reshape(-1, 3)
         for grasp in sorted(grasps, key=lambda g: -g.score):
+            if len(failed):
+                nearest = float(np.min(np.linalg.norm(failed - self.base_grasp(grasp, base_from_camera)[1], axis=1)))
+                if nearest < self.config.retry_distance:
+                    rejected.append((grasp, f"tried before: {nearest * 1000:.0f} mm from a grasp that failed"))
+                    continue
             reason, poses, joints = self.check(grasp, base_from_camera, with_arm)
             if reason is not None:
                 rejected.append((grasp, reason))

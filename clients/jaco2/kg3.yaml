@@ -4,6 +4,7 @@ stroke: 0.17          # widest opening between the fingers (fully open)
 tool_offset: 0.068    # the driver's tool frame -> the point between the fingertips, along tool +z
 closed_turns: 6800.0  # finger position (Kinova turns) when fully closed; 0 is fully open
 palm_radius: 0.04     # the hand's body about the tool frame (the simulated palm: a 0.035 m sphere)
+collision_gripper: kinova-kg3  # the service's gripper boxes of this hand, for its re-check of the pile
 # stroke and tool_offset are measured on the simulated hand (tools.robot.jaco2_sim.measure_hand:
 # the tips' opening fully open, and the median depth at which they close on objects 2-12 cm wide:
 # 68-70 mm, 61 mm at 12 cm); a test keeps the two in step.

@@ -113,6 +113,10 @@ class PlannerOptions:
     max_grasps: int = 50
     target_instance: int | None = None
     recheck: bool = True
+    # The gripper of the exact re-check and the guard; None: the planner's own, the one the weights
+    # were trained for. A robot's hand that sweeps more than that one (the KG-3's two opposed
+    # fingers stand 4 cm apart) asks for its own, so that its grasps are clear of the pile for it.
+    collision_gripper: GripperGeometry | None = None
     min_inner_points: int = 5  # a re-checked grasp must hold at least this many observed points
     guard_min_points: int = GUARD_MIN_POINTS  # ... this many of them off the support plane (0: no guard)
     refine: bool = True  # fit each candidate to the observed surface before the re-check, and rank by the fit (model.pipeline.refine)
@@ -573,6 +577,11 @@ def top_k(grasps: GraspSet, per_instance: int | None, overall: int) -> np.ndarra
     return order[ranks < per_instance][:overall]
 
 
+def gripper_reach(gripper: GripperGeometry) -> float:
+    """The farthest any part of ``gripper`` gets from its grasp point: crops the re-check cloud."""
+    return float(gripper.bounding_radius(np.array([gripper.max_width]), np.array([gripper.max_depth]))[0])
+
+
 def recheck(
     grasps: GraspSet,
     gripper: GripperGeometry,
@@ -632,8 +641,7 @@ class GraspPlanner:
         self.network = network.to(device)
         self.gripper = gripper
         self.device = torch.device(device)
-        # The farthest any part of the gripper gets from its grasp point: crops the re-check cloud.
-        self.reach = float(gripper.bounding_radius(np.array([gripper.max_width]), np.array([gripper.max_depth]))[0])
+        self.reach = gripper_reach(gripper)
 
     @staticmethod
     def support(observation: Observation, options: PlannerOptions, rng: np.random.Generator) -> SupportPlane:
@@ -820,6 +828,8 @@ class GraspPlanner:
         refinement took. The exact test is (grasps x points), so it runs in chunks of twice the
         grasps asked for, each against the points near it, until enough pass."""
         guarded = options.guard_min_points > 0 and not off_support.all()
+        checked_with = options.collision_gripper or self.gripper
+        reach = gripper_reach(checked_with)
         # Fitted to the points off the support: a table between the fingertips is not a contact.
         object_points = cloud.points[off_support]
         object_normals = normals[off_support] if options.refine else None
@@ -841,10 +851,10 @@ class GraspPlanner:
                 refine_seconds += time.perf_counter() - refine_started
             clear, guard_keeps = recheck(
                 chunk.grasps,
-                self.gripper,
+                checked_with,
                 cloud.points,
                 off_support,
-                self.reach,
+                reach,
                 options.min_inner_points,
                 options.guard_min_points if guarded else 0,
             )

@@ -95,6 +95,23 @@ def test_unreachable_below_table_and_too_wide_grasps_are_rejected_with_reasons()
     assert reason is not None and "unreachable" in reason
 
 
+def test_a_grasp_near_one_that_failed_is_refused_and_the_next_one_planned():
+    """``plan``'s ``avoid``: the grasp points (base frame) of the attempts that failed on this pile.
+    The best grasp, 1 cm from one of them, is refused as tried before; the next, 5 cm away, is
+    planned; without ``avoid``, the best is."""
+    adapter = Jaco2Adapter(AdapterConfig(table_height=0.0))
+    camera = np.eye(4)
+    camera[:3, 3] = [0.01, 0.0, 0.0]  # a camera frame apart from the base frame: the points compare in the base's
+    best = _grasp([0.3, -0.3, 0.12], DOWN, np.array([1.0, 0, 0]), score=0.9)
+    other = _grasp([0.3, -0.25, 0.12], DOWN, np.array([1.0, 0, 0]), score=0.6)
+    failed = np.array([[0.32, -0.3, 0.12], [0.0, 0.5, 0.1]])  # the first 1 cm from the best's point in the base frame
+    plan, rejected = adapter.plan([other, best], camera, avoid=failed)
+    assert plan.grasp.score == 0.6
+    assert [(g.score, reason) for g, reason in rejected] == [(0.9, "tried before: 10 mm from a grasp that failed")]
+    assert adapter.plan([other, best], camera)[0].grasp.score == 0.9
+    assert adapter.plan([other, best], camera, avoid=np.zeros((0, 3)))[0].grasp.score == 0.9
+
+
 def test_a_side_grasp_low_over_the_table_is_refused_for_the_palm_and_the_hand_alone_skips_the_arms_checks():
     adapter = Jaco2Adapter(AdapterConfig(table_height=0.0))
     sideways = np.array([1.0, 0.0, 0.0])  # the approach along the table, closing across it (z)
@@ -154,6 +171,7 @@ def test_robot_name_prefixes_the_actions_and_the_base_frame(tmp_path):
 def test_the_hand_comes_from_its_yaml_and_bounds_the_opening(tmp_path):
     hand = HandConfig.load("kg3")
     assert (hand.name, hand.stroke, hand.tool_offset, hand.palm_radius) == ("kinova-kg3", 0.17, 0.068, 0.04)
+    assert hand.collision_gripper == "kinova-kg3"  # the service's boxes of this hand, asked for with every request
     narrow = tmp_path / "narrow.yaml"
     narrow.write_text("name: narrow\nstroke: 0.05\ntool_offset: 0.12\nclosed_turns: 6800\n")
     adapter = Jaco2Adapter(AdapterConfig(hand=HandConfig.load(narrow)))
@@ -164,7 +182,11 @@ def test_the_hand_comes_from_its_yaml_and_bounds_the_opening(tmp_path):
     poses = wide.tool_poses(grasp, np.eye(4))
     fingertip = np.asarray(grasp.translation) + grasp.depth * DOWN
     np.testing.assert_allclose(poses["grasp"][:3, 3], fingertip - hand.tool_offset * DOWN, atol=1e-9)
-    for text, problem in (("name: x\nstroke: -1\ntool_offset: 0.1\nclosed_turns: 1\n", "stroke"), ("name: x\ngrip: 1\n", "unknown")):
+    for text, problem in (
+        ("name: x\nstroke: -1\ntool_offset: 0.1\nclosed_turns: 1\n", "stroke"),
+        ("name: x\ngrip: 1\n", "unknown"),
+        ("name: x\nstroke: 0.1\ntool_offset: 0.1\nclosed_turns: 1\ncollision_gripper: 3\n", "collision_gripper"),
+    ):
         narrow.write_text(text)
         with pytest.raises(ValueError, match=problem):
             HandConfig.load(narrow)

@@ -185,6 +185,23 @@ def test_the_hand_yaml_is_calibrated_on_the_simulated_hand():
     assert np.all((depths > 0.055) & (depths < 0.075))  # the tips close 6-7 cm ahead of the tool frame
 
 
+def test_the_hands_collision_gripper_holds_the_simulated_fingers():
+    """kinova-kg3.yaml, the service's boxes of the KG-3 (kg3.yaml's collision_gripper): as tall as
+    fingers 2 and 3 stand apart with their pads, each finger box as thick as a pad plus what the
+    adapter opens beyond the grasp's width on that side, starting where the fingers do."""
+    from clients.jaco2.adapter import AdapterConfig, HandConfig
+    from model.geometry.gripper import load_gripper
+    from tools.robot.jaco2_sim import FINGER_PAD, FINGER_Y
+
+    hand = HandConfig.load("kg3")
+    boxes = load_gripper(hand.collision_gripper)
+    assert boxes.height == pytest.approx(2 * FINGER_Y + FINGER_PAD[1])
+    assert boxes.finger_width == pytest.approx(FINGER_PAD[0] + AdapterConfig().open_margin / 2)
+    # The fingers start at the tool frame, tool_offset behind their tips, and the tips sit one grasp
+    # depth past the grasp point: the boxes start there for the network's typical depths, 2-3 cm.
+    assert hand.tool_offset - 0.03 <= boxes.base_depth <= hand.tool_offset - 0.02
+
+
 def test_an_arm_driven_into_the_table_has_collided_and_aborts():
     from model.data.scenes import TableSimulation
     from tools.robot.jaco2_sim import world_from_arm_base
@@ -273,6 +290,38 @@ def test_an_arm_scene_writes_a_row_per_attempt_and_resumes(tmp_path):
     targeted = [row for row in log.rows() if row["method"] == "stand-in_target"]
     assert targeted and all(row["target"] != "" for row in targeted)
     assert all(row["picked_target"] == str(int(row["object"] == row["target"] and row["success"] == "1")) for row in targeted)
+
+
+def test_a_grasp_that_missed_is_not_tried_again_on_the_same_pile():
+    """The scene loop's retry memory: a source that proposes one grasp in the air beside the pile
+    misses with it, and is then refused it as tried before, which ends the scene; without the
+    memory the arm misses with it again."""
+    from model.evaluation.robot.simulation import ExperimentConfig
+    from tools.robot.arm_experiment import run_arm_scene
+
+    def in_the_air(frame, base_from_camera, pixel):
+        plan = _grasp_plan([0.3, -0.3, 0.12])  # in the base frame, 12 cm above the table, away from the pile
+        camera_from_base = np.linalg.inv(base_from_camera)
+        base = plan.grasp
+        translation = camera_from_base[:3, :3] @ np.asarray(base.translation) + camera_from_base[:3, 3]
+        rotation = camera_from_base[:3, :3] @ np.asarray(base.rotation)
+        return [
+            base.model_copy(
+                update={
+                    "translation": tuple(translation),
+                    "rotation": tuple(map(tuple, rotation)),
+                    "translation_base": base.translation,
+                    "rotation_base": base.rotation,
+                }
+            )
+        ]
+
+    config = ExperimentConfig(object_counts=(2,), scenes_per_count=1, max_attempts=2)
+    remembered = list(run_arm_scene(in_the_air, 2, 0, config))
+    assert [row["outcome"] for row in remembered] == ["missed", "rejected"]
+    assert remembered[1]["reason"].startswith("tried before: 0 mm") and remembered[1]["scene_done"] == 1
+    forgotten = list(run_arm_scene(in_the_air, 2, 0, config, retry_memory=False))
+    assert [row["outcome"] for row in forgotten] == ["missed", "missed"]
 
 
 def test_floating_rows_take_each_method_from_the_last_file_that_has_it(tmp_path):

@@ -36,7 +36,7 @@ def test_an_unknown_gripper_is_refused_by_name_before_anything_runs(command, cap
         main([*command[1:], "--gripper", "robotiq-3f"])
     assert exit_info.value.code == 2
     error = capsys.readouterr().err
-    assert "--gripper" in error and "'robotiq-3f' is neither one of ['graspnet']" in error
+    assert "--gripper" in error and f"'robotiq-3f' is neither one of {gripper_names()}" in error
 
 
 def test_training_refuses_an_unknown_gripper(capsys):

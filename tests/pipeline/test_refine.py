@@ -218,6 +218,31 @@ def test_a_fill_with_no_likely_object_point_leaves_the_networks_grasps_and_their
     np.testing.assert_array_equal(result.quality, alone.quality)
 
 
+def test_a_collision_gripper_that_sweeps_more_refuses_what_its_fingers_would_enter(gripper):
+    """PlannerOptions.collision_gripper, on ``bar_and_cube_planner``'s scene: the network's gripper
+    holds the cube, whose grasp stands 21 cm from the bar along the grasp's height axis. Boxes
+    30 cm tall along that axis stay clear of the bar and keep the grasp; boxes 50 cm tall reach the
+    bar, and the re-check with them refuses it. Named as the planner's own, the same grasps."""
+    from dataclasses import replace
+
+    from model.geometry.boxes import points_in_gripper_local
+    from model.pipeline.planner import gripper_reach
+
+    planned = bar_and_cube_planner(gripper, bar_probability=0.6)  # the network finds the cube only
+    plain = dict(crosswise_fill=False, geometric_fill=False)
+    own = planned(**plain).grasps
+    assert len(own) > 0 and np.all(own.translations[:, 0] > 0.19), "the cube's grasps"
+    np.testing.assert_array_equal(planned(collision_gripper=gripper, **plain).grasps.translations, own.translations)
+    bar, _ = box_surface([-0.015, -0.07, 0.49], [0.015, 0.07, 0.6], 3000)  # the scene's cloud, as it builds it
+    cube, _ = box_surface([0.2, -0.015, 0.49], [0.23, 0.015, 0.6])
+    points = np.concatenate([bar, cube])
+    for height, refused in ((0.3, False), (0.5, True)):
+        tall = replace(gripper, name="tall", height=height)
+        assert points_in_gripper_local(own, tall, points, gripper_reach(tall))[0].all() == refused
+        checked = planned(collision_gripper=tall, **plain).grasps
+        assert len(checked) == (0 if refused else len(own)), height
+
+
 def test_distinct_grasps_are_apart_by_the_distance_or_the_angle(gripper):
     """PlannerOptions.distinct_distance (3 cm by default): after the fit and the re-check, no two
     grasps of an instance are within 3 cm and 30 degrees of each other; at 0 many are."""

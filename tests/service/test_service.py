@@ -120,6 +120,11 @@ def _bad_bodies(view):
         "sheet factor above 1": ({**good, "options": {"instance_sheet_factor": 2.0}}, "instance_sheet_factor"),
         "crosswise fill not a boolean": ({**good, "options": {"crosswise_fill": "sometimes"}}, "crosswise_fill"),
         "geometric fill not a boolean": ({**good, "options": {"geometric_fill": "maybe"}}, "geometric_fill"),
+        "unknown collision gripper": ({**good, "options": {"collision_gripper": "robotiq-3f"}}, "collision_gripper"),
+        "collision gripper as a path": (
+            {**good, "options": {"collision_gripper": "model/config/grippers/graspnet.yaml"}},
+            "collision_gripper",
+        ),
         "empty workspace": ({**good, "workspace": {"lower": [5, 5, 5], "upper": [6, 6, 6]}}, "workspace"),
         "unknown option": ({**good, "options": {"bogus": 1}}, "bogus"),
         "unknown field": ({**good, "dpeth": "x"}, "dpeth"),
@@ -148,6 +153,8 @@ BAD_CASES = [
     "height limit not a number",
     "crosswise fill not a boolean",
     "geometric fill not a boolean",
+    "unknown collision gripper",
+    "collision gripper as a path",
     "empty workspace",
     "unknown option",
     "unknown field",
@@ -430,6 +437,34 @@ def test_the_geometric_fill_through_json_multipart_and_grpc(bundled_client, view
     assert [g.geometric for g in detect_over_grpc(BUNDLED_WEIGHTS, request).grasps] == flags
     request.options.geometric_fill = False
     assert not any(g.geometric for g in detect_over_grpc(BUNDLED_WEIGHTS, request).grasps)
+
+
+def test_a_collision_gripper_through_json_multipart_and_grpc(bundled_client, view):
+    """options.collision_gripper: the re-check with a named gripper that sweeps more than the
+    model's (the KG-3's boxes, 6 cm tall) passes fewer of the network's grasps, fills the rest as a
+    short view is filled; GET /v1/model names the grippers; the same answer through every encoding."""
+    client = bundled_client
+    assert "kinova-kg3" in client.get("/v1/model").json()["collision_grippers"]
+    body = rgbd_body(view)
+    body["options"].update(crosswise_fill=False, geometric_fill=False)
+    own = client.post("/grasps", json=body).json()["grasps"]
+    body["options"]["collision_gripper"] = "kinova-kg3"
+    hand = client.post("/grasps", json=body).json()["grasps"]
+    assert 0 < len(hand) < len(own), "the taller fingers refuse some of the model gripper's grasps"
+    body["options"]["collision_gripper"] = "graspnet"  # the model's own, by name: the same list
+    assert client.post("/grasps", json=body).json()["grasps"] == own
+    body["options"]["collision_gripper"] = "kinova-kg3"
+    files = {
+        "depth": ("depth.png", png_bytes(view.depth_image), "image/png"),
+        "color": ("color.png", png_bytes(view.color_image), "image/png"),
+    }
+    form = {"intrinsics": json.dumps(body["intrinsics"]), "options": json.dumps(body["options"])}
+    assert client.post("/grasps", files=files, data=form).json()["grasps"] == hand
+    request = grasp_pb2.GraspRequest(
+        depth=png_bytes(view.depth_image), color=png_bytes(view.color_image), intrinsics=grasp_pb2.Intrinsics(**intrinsics_json(view)),
+        options=grasp_pb2.Options(num_points=2048, crosswise_fill=False, geometric_fill=False, collision_gripper="kinova-kg3"),
+    )  # fmt: skip
+    assert [list(g.translation) for g in detect_over_grpc(BUNDLED_WEIGHTS, request).grasps] == [g["translation"] for g in hand]
 
 
 def _near_pairs(translations, rotations, instances, distance=0.03) -> int:

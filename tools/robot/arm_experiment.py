@@ -10,7 +10,9 @@ arm stands at the table's -x edge (``ARM_BASE_IN_WORLD``); the camera is a stati
 table from 0.5 m for every capture (``camera_setup``).
 
 * ``sscl``: the bundled weights behind the real service, ``python -m service`` started by this
-  command on a free loopback port and asked over HTTP by ``clients.http``, exactly as on a robot.
+  command on a free loopback port and asked over HTTP by ``clients.http``, exactly as on a robot:
+  with the hand's ``collision_gripper`` (``kg3.yaml``) as the Jaco2 client sends it, or with
+  ``--model-gripper-check`` the model's own gripper.
 * ``geometric``: the learning-free antipodal baseline, called in-process (it is not a service);
   its grasps go to the same adapter.
 
@@ -52,6 +54,7 @@ import pybullet
 from clients.http import GraspClient
 from clients.jaco2.adapter import AdapterConfig, Calibration, Jaco2Adapter
 from clients.jaco2.kinematics import HOME_JOINTS, inverse_kinematics
+from clients.schemas import GraspOptions
 from model.data.scenes import PhysicsExploded, TableSimulation
 from model.evaluation.peers import METHODS, PEERS, make_method
 from model.evaluation.records import CsvLog
@@ -122,11 +125,13 @@ def run_arm_scene(
     pick_target: bool = False,
     camera: str = "stand",
     hand_only: bool = False,
+    retry_memory: bool = True,
 ):
     """Yield one row per attempt of one pile cleared by the arm (the last has scene_done = 1);
     with ``pick_target``, each attempt asks for one visible object, drawn at random; ``camera``:
     ``stand`` (the floating experiment's viewpoint) or ``hand`` (``camera_setup``); with
-    ``hand_only``, the KG-3 hand without the arm (``FloatingKG3``) clears the pile instead."""
+    ``hand_only``, the KG-3 hand without the arm (``FloatingKG3``) clears the pile instead. With
+    ``retry_memory``, the adapter refuses the grasps near one that failed on this pile (its ``avoid``)."""
     if hand_only and camera != "stand":
         raise ValueError("the hand alone has no arm to carry a camera: use the stand camera")
     rng = np.random.default_rng(seed)
@@ -136,6 +141,7 @@ def run_arm_scene(
         calibration, rest = camera_setup(camera, arm.world_from_base, pile.camera_pose)
         arm.reset(rest)
         adapter = Jaco2Adapter(AdapterConfig(table_height=0.0))
+        failed: list[np.ndarray] = []  # the grasp points of this pile's executed attempts that lifted nothing
         for attempt_index in range(config.max_attempts):
             attempt = arm_attempt(
                 propose,
@@ -147,7 +153,10 @@ def run_arm_scene(
                 functools.partial(pile.meshes_and_albedos, simulation),
                 rng,
                 pick_target,
+                np.array(failed) if retry_memory else None,
             )
+            if attempt.grasp_point is not None and attempt.outcome != "success":
+                failed.append(attempt.grasp_point)
             row = {
                 "attempt": attempt_index,
                 "proposed": attempt.grasps,
@@ -275,16 +284,13 @@ def make_players(
     pick_target: bool = False,
     camera: str = "stand",
     hand_only: bool = False,
+    retry_memory: bool = True,
 ) -> dict:
     """One scene player per grasp source, named by the source and the mode (``sscl``,
     ``sscl_target``, ``geometric_hand``, ``geometric_kg3``, ...), so the modes' rows stay apart in one CSV."""
     suffix = ("_target" if pick_target else "") + ("_hand" if camera == "hand" else "") + ("_kg3" if hand_only else "")
-    return {
-        name + suffix: functools.partial(
-            run_arm_scene, source, config=config, picture=picture, pick_target=pick_target, camera=camera, hand_only=hand_only
-        )
-        for name, source in sources.items()
-    }
+    modes = dict(config=config, picture=picture, pick_target=pick_target, camera=camera, hand_only=hand_only, retry_memory=retry_memory)
+    return {name + suffix: functools.partial(run_arm_scene, source, **modes) for name, source in sources.items()}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -313,6 +319,17 @@ def main(argv: list[str] | None = None) -> int:
         action="store_true",
         help="the KG-3 hand alone, floating as the parallel gripper does (rows named <method>_kg3): the hand's losses apart from the arm's",
     )
+    parser.add_argument(
+        "--model-gripper-check",
+        action="store_true",
+        help="the served method's re-check with the model's gripper, not the hand's (options.collision_gripper unset; "
+        "the clients did so before session 31)",
+    )
+    parser.add_argument(
+        "--no-retry-memory",
+        action="store_true",
+        help="let the adapter choose a grasp near one that failed on the same pile (the experiment did so before session 31)",
+    )
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s")
     logging.getLogger("httpx").setLevel(logging.WARNING)  # not a line per request
@@ -336,10 +353,16 @@ def main(argv: list[str] | None = None) -> int:
         for name in methods:
             if PEERS[name].served:
                 client = stack.enter_context(GraspClient(stack.enter_context(running_service())[0], timeout=120))
-                sources[name] = service_source(client)
+                hand_gripper = None if args.model_gripper_check else AdapterConfig().hand.collision_gripper
+                sources[name] = service_source(client, GraspOptions(collision_gripper=hand_gripper))
             else:
                 sources[name] = method_source(make_method(name, args.gripper))
-        run_experiment(attempts, make_players(sources, config, args.picture, args.target, args.camera, args.hand_only), config, deadline)
+        run_experiment(
+            attempts,
+            make_players(sources, config, args.picture, args.target, args.camera, args.hand_only, not args.no_retry_memory),
+            config,
+            deadline,
+        )
     for (method, count), figures in summarize_arm(attempts.rows()).items():
         print(method, count, {name: round(value, 3) for name, value in figures.items()})
     if args.report is not None:

@@ -606,6 +606,7 @@ class ArmAttempt:
     seconds: float
     target_body: int | None = None  # the object asked for, when picking one
     gripped_body: int | None = None  # the object between the fingers when they closed
+    grasp_point: np.ndarray | None = None  # (3,) the planned grasp's point in the arm's base frame
 
 
 def target_pixel(instance: np.ndarray, index: int) -> tuple[int, int] | None:
@@ -634,6 +635,7 @@ def arm_attempt(
     meshes_and_albedos,
     rng: np.random.Generator,
     pick_target: bool = False,
+    avoid: np.ndarray | None = None,
 ) -> ArmAttempt:
     """Render the scene from the calibrated camera (a static one, or on the tool at the arm's
     current pose), ask ``propose`` for grasps, plan with the adapter and execute on the simulated
@@ -641,7 +643,8 @@ def arm_attempt(
     ``simulation.bodies`` and their colours (plus the table's). With ``pick_target``, one visible
     object is drawn by ``rng`` and asked for by a pixel on it. The arm itself is not rendered. The
     arm is left where the plan ended (``arm.reset`` sends it home). ``arm`` may also be the hand
-    alone (``FloatingKG3``): the adapter then checks only what the hand needs."""
+    alone (``FloatingKG3``): the adapter then checks only what the hand needs. ``avoid``: the
+    base-frame grasp points of the attempts that failed on this pile (the adapter's ``plan``)."""
     from model.data.render import render
 
     started = time.perf_counter()
@@ -667,18 +670,22 @@ def arm_attempt(
         between = sorted(executor.between_fingers_at_close & set(simulation.bodies))
         return between[0] if between else None
 
+    point = None
+
     def ended(outcome: str, reason: str = "", done: list[str] | None = None, body: int | None = None) -> ArmAttempt:
         collided = arm.collided(simulation.table, simulation.bodies)
         if outcome in ("aborted", "missed", "slip") and collided:
             outcome, reason = "collision", f"{outcome}: {reason}".rstrip(": ")
-        return ArmAttempt(len(grasps), outcome, reason, done or [], body, collided, time.perf_counter() - started, target, gripped())
+        seconds = time.perf_counter() - started
+        return ArmAttempt(len(grasps), outcome, reason, done or [], body, collided, seconds, target, gripped(), point)
 
     arm.clear_contacts()
     if not grasps:
         return ended("no grasp")
-    plan, rejected = adapter.plan(grasps, base_from_camera, with_arm=arm.has_arm)
+    plan, rejected = adapter.plan(grasps, base_from_camera, with_arm=arm.has_arm, avoid=avoid)
     if plan is None:
         return ended("rejected", rejected[0][1])
+    point = adapter.base_grasp(plan.grasp, base_from_camera)[1]
     try:
         done = executor.execute(plan)
     except ExecutionAborted as error:
