@@ -13,18 +13,20 @@ import argparse
 import copy
 import statistics
 import time
+from pathlib import Path
 
 import numpy as np
 import torch
 
 from model import SAMPLE_VIEWS
 from model.data.views import load_view, view_paths
+from model.evaluation.peers.sscl import calibrated_planner
 from model.geometry.gripper import load_gripper
-from model.net.checkpoint import BUNDLED_WEIGHTS, load_network
+from model.net.checkpoint import BUNDLED_WEIGHTS
 from model.net.network import Decoder
 from model.net.pointnet2 import PointMLP
 from model.pipeline.observation import Observation
-from model.pipeline.planner import GraspPlanner, PlannerOptions, run_network
+from model.pipeline.planner import PlannerOptions, run_network
 
 
 def median_ms(function, runs: int) -> float:
@@ -60,12 +62,12 @@ def largest_difference(first, second) -> float:
 
 def main() -> None:
     parser = argparse.ArgumentParser()
-    parser.add_argument("--weights", default=str(BUNDLED_WEIGHTS))
+    parser.add_argument("--weights", type=Path, default=BUNDLED_WEIGHTS)
     parser.add_argument("--runs", type=int, default=5)
     args = parser.parse_args()
     torch.set_num_threads(2)
     torch._dynamo.config.recompile_limit = 256  # one graph per module instance: the network has about 60 MLPs
-    planner = GraspPlanner(load_network(args.weights), load_gripper())
+    planner = calibrated_planner(load_gripper(), args.weights)  # as served: the weights' operating point
     eager = planner.network  # as served: batch norm folded
     options, rng = PlannerOptions(), np.random.default_rng(0)
     prepared = []
