@@ -5,9 +5,11 @@ from __future__ import annotations
 
 import contextlib
 import os
+import signal
 import socket
 import subprocess
 import sys
+import threading
 import time
 
 import httpx
@@ -22,11 +24,15 @@ def free_port() -> int:
 @contextlib.contextmanager
 def running_service(settings: dict[str, str] | None = None, ready_seconds: float = 120.0):
     """Starts the service with these SSCL_* ``settings`` on top of the environment, waits for
-    ``/readyz``, yields its URL and its process, and stops it with SIGTERM (its drain) at the end."""
+    ``/readyz``, yields its URL and its process, and stops it with SIGTERM (its drain) at the end.
+    A SIGTERM to this process ends the block too (SystemExit), so that a tool stopped with ``kill``
+    does not leave its service running."""
     port = free_port()
     environment = {**os.environ, "SSCL_HOST": "127.0.0.1", "SSCL_PORT": str(port), "SSCL_LOG_LEVEL": "WARNING", **(settings or {})}
     process = subprocess.Popen([sys.executable, "-m", "service"], env=environment)
     url = f"http://127.0.0.1:{port}"
+    in_main_thread = threading.current_thread() is threading.main_thread()  # only there may a handler be set
+    previous = signal.signal(signal.SIGTERM, _exit_on_sigterm) if in_main_thread else None
     try:
         deadline = time.monotonic() + ready_seconds
         while True:
@@ -45,3 +51,9 @@ def running_service(settings: dict[str, str] | None = None, ready_seconds: float
             process.wait(timeout=60)
         except subprocess.TimeoutExpired:
             process.kill()
+        if in_main_thread:  # None: a handler not set from Python, which cannot be put back
+            signal.signal(signal.SIGTERM, signal.SIG_DFL if previous is None else previous)
+
+
+def _exit_on_sigterm(signum, _frame) -> None:
+    raise SystemExit(128 + signum)

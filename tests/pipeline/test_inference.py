@@ -1,5 +1,8 @@
 """Inference stages with real geometry, and the pipeline's handling of bad input."""
 
+import os
+from pathlib import Path
+
 import numpy as np
 import pytest
 import torch
@@ -29,6 +32,8 @@ from model.pipeline.planner import (
 )
 
 TOP_DOWN = np.stack([[0, 0, -1.0], [1.0, 0, 0], [0, -1.0, 0]], axis=1)  # approach -z, closing +x
+
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def _about_approach(rotation, angle):
@@ -321,6 +326,29 @@ def test_the_benchmark_times_the_pipeline_with_and_without_the_refinement(random
     timings = in_process(random_planner, [sample_view], PlannerOptions(num_points=2048, graspable_threshold=0.0), 2, unrefined=True)
     assert len(timings["wall"]) == len(timings["wall, unrefined"]) == len(timings["total, unrefined"]) == 2
     assert "refine" in timings and all(u <= w for u, w in zip(timings["total, unrefined"], timings["wall, unrefined"]))
+
+
+def test_a_tool_stopped_with_sigterm_stops_its_service():
+    """tools.serving.running_service in a process that is then sent SIGTERM, as ``kill`` does to a
+    background experiment: the block ends, and the service it started is gone too."""
+    import signal
+    import subprocess
+    import sys
+
+    script = (
+        "import time\nfrom tools.serving import running_service\n"
+        "with running_service({'SSCL_TORCH_THREADS': '1'}) as (url, service):\n"
+        "    print(service.pid, flush=True)\n    time.sleep(600)\n"
+    )
+    tool = subprocess.Popen([sys.executable, "-c", script], cwd=ROOT, stdout=subprocess.PIPE, text=True)
+    try:
+        service_pid = int(tool.stdout.readline())
+        tool.send_signal(signal.SIGTERM)
+        assert tool.wait(timeout=90) == 128 + signal.SIGTERM
+    finally:
+        tool.kill()
+    with pytest.raises(ProcessLookupError):
+        os.kill(service_pid, 0)
 
 
 def test_the_benchmark_serves_from_a_process_of_its_own():
