@@ -227,7 +227,8 @@ def scene_hash(request: GraspRequest) -> str:
     return digest.hexdigest()[:24]
 
 
-def _to_options(request: GraspRequest) -> PlannerOptions:
+def _to_options(request: GraspRequest, grippers: dict[str, GripperGeometry]) -> PlannerOptions:
+    """The planner's options of ``request``; ``grippers``: the named grippers its re-check may ask for."""
     options = request.options
     workspace = None
     if request.workspace is not None:
@@ -240,17 +241,11 @@ def _to_options(request: GraspRequest) -> PlannerOptions:
         if not (name == "guard_min_points" and value is None)
     }
     up = None if request.camera_pose is None else tuple(camera_up(np.asarray(request.camera_pose)).tolist())
-    return PlannerOptions(**named, workspace=workspace, up=up, collision_gripper=_collision_gripper(options.collision_gripper))
-
-
-def _collision_gripper(name: str | None) -> GripperGeometry | None:
-    """The named gripper a request's re-check asks for. Names only: a path would let a client read
-    the server's files."""
-    if name is None:
-        return None
-    if name not in gripper_names():
-        raise InvalidObservation("options.collision_gripper", f"unknown gripper {name!r}; the named ones are {gripper_names()}")
-    return load_gripper(name)
+    # By name only, from those loaded at start-up: a path would let a client read the server's files.
+    name = options.collision_gripper
+    if name is not None and name not in grippers:
+        raise InvalidObservation("options.collision_gripper", f"unknown gripper {name!r}; the named ones are {sorted(grippers)}")
+    return PlannerOptions(**named, workspace=workspace, up=up, collision_gripper=None if name is None else grippers[name])
 
 
 _IMAGE_DECODER = ThreadPoolExecutor(max_workers=2, thread_name_prefix="decode")
@@ -282,6 +277,7 @@ class GraspService:
         network = load_network(settings.weights, settings.device)
         self.metadata = read_metadata(settings.weights)
         self.gripper = gripper_from_metadata(self.metadata)
+        self.collision_grippers = {name: load_gripper(name) for name in gripper_names()}  # options.collision_gripper
         if settings.gripper and load_gripper(settings.gripper) != self.gripper:
             raise ValueError(
                 f"SSCL_GRIPPER={settings.gripper} is not the gripper {settings.weights} was trained for "
@@ -294,7 +290,7 @@ class GraspService:
             architecture="SSCL: PointNet++ encoder + segmentation/grasp/collision decoders (Li et al. 2021, Table I)",
             parameters=parameter_count(network),
             gripper=self.gripper.as_dict(),
-            collision_grippers=gripper_names(),
+            collision_grippers=sorted(self.collision_grippers),
             data_card={
                 k: v
                 for k, v in self.metadata.items()
@@ -373,7 +369,7 @@ class GraspService:
 
     def _plan(self, request: GraspRequest, scene_id: str) -> CachedScene:
         observation, color = decode_observation(request, self.settings.max_pixels)
-        options = _to_options(request)
+        options = _to_options(request, self.collision_grippers)
         result = self.planner.plan(observation, options)
         for stage, value in result.timings.items():
             self.metrics.latency.labels(stage).observe(value / 1000)

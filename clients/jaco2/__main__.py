@@ -194,8 +194,10 @@ def run(args: argparse.Namespace) -> int:
             raise CommandError(ROBOT, str(error)) from None
     try:
         options = GraspOptions(num_points=args.num_points, collision_gripper=config.hand.collision_gripper)
-    except ValidationError as error:
-        raise CommandError(BAD_INPUT, f"--num-points: {error.errors()[0]['msg']}") from None
+    except ValidationError as error:  # the flag's value, or the hand YAML's gripper name
+        first = error.errors()[0]
+        source = "--num-points" if first["loc"][0] == "num_points" else f"hand {first['loc'][0]}"
+        raise CommandError(BAD_INPUT, f"{source}: {first['msg']}") from None
     with GraspClient(args.server, token=args.token) as client:
         try:
             result = client.grasps(observation.model_copy(update={"options": options, "camera_pose": _rows(base_from_camera)}))
