@@ -325,7 +325,9 @@ class GraspResponse(Strict):
     grasps: list[GraspOut]
     reason: str | None = Field(None, description="why there is no grasp, when there is none")
     below_operating_point: bool = Field(
-        False, description="no grasp passed the model's thresholds; these are the best below them (each passed the gripper re-check)"
+        False,
+        description="no grasp passed the model's thresholds; these are the best below them and the fills "
+        "(each passed the gripper re-check; where the network found no object, the geometric fill's alone)",
     )
     timings_ms: dict[str, float]
     support_plane: SupportPlaneOut | None = Field(None, description="the observation's dominant support, camera frame")

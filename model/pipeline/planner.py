@@ -31,8 +31,8 @@ Stages (each a small function with arrays in and out, timed in ``result.timings`
 
 Objects are visible but no grasp passes the thresholds and the re-check: the planner then ranks
 every point of a found instance the same way, so a client gets the best the network has (flagged
-``below_operating_point``) rather than nothing; it returns nothing only when no candidate at all
-passes the exact re-check.
+``below_operating_point``) rather than nothing, filled like any other answer when short; it
+returns nothing only when neither those candidates nor the fills pass the exact re-check.
 
 Bad input raises ``InvalidObservation`` naming the field; an observation that is valid but yields
 no grasp gives an empty result whose ``reason`` says why.
@@ -541,6 +541,8 @@ def geometric_candidates(
         grasps = antipodal_grasps_near(points, estimate_normals(points), seeds, gripper, FILL_CONFIG, required=likely)
         grasps = grasps[np.argsort(-grasps.scores, kind="stable")]
         grasps.object_ids = labels[member[grasps.object_ids]]
+        if options.target_instance is not None:  # a target query's fill holds its target only
+            grasps = grasps[grasps.object_ids == options.target_instance]
     count = len(grasps)
     unscored = np.zeros(count, np.float32)
     return Selection(
@@ -553,6 +555,12 @@ def geometric_candidates(
         None,
         np.ones(count, bool),
     )
+
+
+def lowest_score(selection: Selection) -> float:
+    """The factor that puts a fill's scores (in [0, 1]) below every grasp of ``selection``: the
+    least of its scores, or 1 when it holds none."""
+    return float(selection.grasps.scores.min()) if len(selection) else 1.0
 
 
 def distinct(selection: Selection, options: PlannerOptions) -> Selection:
@@ -712,8 +720,10 @@ class GraspPlanner:
         ranking_ms = 1000 * (time.perf_counter() - clock)
         selection, dropped = self._select(cloud, output, labels, options, thresholds, timings, off_support, rank, normals)
         below = False
-        if len(selection) == 0 and (labels > 0).any():
-            selection, dropped = self._select(cloud, output, labels, options, OperatingPoint(0.0, 0.0), timings, off_support, rank, normals)
+        if len(selection) == 0:  # also when no instance was found: the fills may still find grasps
+            selection, dropped = self._select(
+                cloud, output, labels, options, OperatingPoint(0.0, 0.0), timings, off_support, rank, normals, last_resort=True
+            )
             below = len(selection) > 0
         timings["nms"] += ranking_ms  # the instances' rank belongs to the selection, which the NMS stage times
         grasps = selection.grasps
@@ -760,10 +770,13 @@ class GraspPlanner:
         off_support: np.ndarray,
         rank: np.ndarray,
         normals: np.ndarray | None = None,
+        last_resort: bool = False,
     ) -> tuple[Selection, int]:
         """Stages 4-7: the final grasps with their probabilities (and fits, when refined), and how
         many candidates the support guard dropped (``off_support``: the cloud's points off the
-        support plane; ``rank``: ``instance_rank``)."""
+        support plane; ``rank``: ``instance_rank``). ``last_resort``: the pass below the operating
+        point, whose fills run even when none of the network's candidates passed, or when there
+        were none."""
         clock = time.perf_counter()
         candidates, collision_free, graspable = select_grasps(cloud, output, labels, self.gripper, options, thresholds, rank)
         survivors = pose_nms(candidates, options.nms_distance, options.nms_angle)
@@ -772,7 +785,7 @@ class GraspPlanner:
         clock = time.perf_counter()
         selection = Selection(grasps, collision_free, graspable)
         dropped, refine_seconds = 0, 0.0
-        if options.recheck and len(grasps):
+        if options.recheck and (len(grasps) or last_resort):
             ranked = top_k(grasps, None, MAX_RECHECKED)
             if options.distinct_distance > 0:
                 # Each group of near neighbours' best first, the rest after as its stand-ins: the
@@ -788,15 +801,16 @@ class GraspPlanner:
             selection, dropped, fitting = self._fit_and_check(candidates, cloud, options, off_support, normals)
             refine_seconds += fitting
             # Not when the network's candidates give none: the planner's answer is then its best
-            # below the operating point (``finish``), filled in turn.
-            if options.crosswise_fill and 0 < len(selection) < options.max_grasps:
+            # below the operating point (``finish``), filled in turn, even when those give none
+            # either (a hand's boxes larger than the training gripper's refuse every candidate).
+            fills = last_resort or len(selection) > 0
+            if options.crosswise_fill and fills and len(selection) < options.max_grasps:
                 turned, turned_dropped, fitting = self._fit_and_check(crosswise(candidates), cloud, options, off_support, normals)
                 refine_seconds += fitting
                 turned.crosswise = np.ones(len(turned), bool)
-                # Below every grasp of the network's own: scores in [0, 1] times the least of those.
-                turned.grasps.scores *= selection.grasps.scores.min()
+                turned.grasps.scores *= lowest_score(selection)
                 selection, dropped = distinct(Selection.concatenate([selection, turned]), options), dropped + turned_dropped
-            if options.geometric_fill and 0 < len(selection) < options.max_grasps:
+            if options.geometric_fill and fills and len(selection) < options.max_grasps:
                 candidates = geometric_candidates(cloud, output.object_probability, labels, off_support, self.gripper, options)
                 # The distinct ones only, a few per grasp missing: the re-check is the costly part.
                 leaders = pose_nms(
@@ -807,7 +821,7 @@ class GraspPlanner:
                 # re-checked until the grasps still missing pass.
                 missing = replace(options, refine=False, max_grasps=options.max_grasps - len(selection))
                 filled, filled_dropped, _ = self._fit_and_check(candidates, cloud, missing, off_support, normals)
-                filled.grasps.scores *= selection.grasps.scores.min()  # below every grasp of the network's own
+                filled.grasps.scores *= lowest_score(selection)
                 selection, dropped = distinct(Selection.concatenate([selection, filled]), options), dropped + filled_dropped
         best = top_k(selection.grasps, options.max_grasps_per_instance, options.max_grasps)
         timings["recheck"] = 1000 * (time.perf_counter() - clock - refine_seconds)

@@ -291,8 +291,10 @@ def test_empty_workspace_and_bad_points_raise(random_planner, sample_view):
 
 def test_no_graspable_point_gives_an_empty_result_with_a_reason(random_planner, sample_view):
     observation = Observation.from_points(sample_view.points, sample_view.colors)
-    # Unrefined: the random network's poses all fail the exact re-check (a fit could rescue some).
-    result = random_planner.plan(observation, PlannerOptions(num_points=1024, graspable_threshold=1.0, refine=False))
+    # Unrefined: the random network's poses all fail the exact re-check (a fit could rescue some),
+    # and without the fills, which would rescue the last pass.
+    plain = PlannerOptions(num_points=1024, graspable_threshold=1.0, refine=False, crosswise_fill=False, geometric_fill=False)
+    result = random_planner.plan(observation, plain)
     assert len(result.grasps) == 0 and result.reason
 
 

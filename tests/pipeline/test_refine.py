@@ -116,11 +116,12 @@ def test_an_approach_family_turns_a_tilted_approach_onto_the_surface_normal(grip
     assert len(alone.grasps) == 0 or np.degrees(np.arccos(alone.grasps.rotations[0][:, 0] @ APPROACH)) == pytest.approx(30.0, abs=0.5)
 
 
-def bar_and_cube_planner(gripper, bar_probability: float = 1.0):
+def bar_and_cube_planner(gripper, bar_probability: float = 1.0, found: bool = True):
     """A 14 cm bar and a 3 cm cube, and a stand-in network whose candidates are their top faces,
     approached from above and closing along y (along the bar, too long for the 10 cm opening):
     ``plan(**options)`` runs the planner's stages after the forward on them. Below 1,
-    ``bar_probability`` is the bar's object probability, and the network finds the cube only."""
+    ``bar_probability`` is the bar's object probability, and the network finds the cube only;
+    not ``found``, it finds no foreground point at all."""
     import torch
 
     from model.geometry.pointcloud import Cloud
@@ -136,6 +137,7 @@ def bar_and_cube_planner(gripper, bar_probability: float = 1.0):
     if bar_probability < 1.0:
         probability[: len(bar)] = bar_probability
         top[: len(bar)] = False
+    top &= found
     output = NetworkOutput(
         foreground=top,
         embedding=None,
@@ -205,6 +207,34 @@ def test_a_view_still_short_is_filled_by_antipodal_grasps_on_likely_object_point
     assert not on_bar(background.grasps).any()
 
 
+def test_a_view_where_the_network_finds_no_object_gets_the_geometric_fill_alone(gripper):
+    """No foreground point, but points the segmentation calls likely object (the bar at 0.6, the
+    cube at 1, both below a threshold that left none): the last pass's geometric fill holds them,
+    every grasp flagged, of no instance and below the operating point; with the fill off, none and
+    the reason."""
+    planned = bar_and_cube_planner(gripper, bar_probability=0.6, found=False)
+    result = planned()
+    assert len(result.grasps) > 0 and result.geometric.all() and result.below_operating_point and result.reason is None
+    assert result.instances == [] and np.all(result.grasps.object_ids == 0)
+    on_bar = np.abs(result.grasps.translations[:, 0]) < 0.1
+    assert on_bar.any() and (~on_bar).any(), "both objects held"
+    off = planned(geometric_fill=False)
+    assert len(off.grasps) == 0 and off.reason == "no object found in the cloud"
+
+
+def test_a_target_querys_fill_holds_its_target_only(gripper):
+    """options.target_instance with the geometric fill, on ``bar_and_cube_planner``'s scene with
+    the network finding the cube only: the whole scene's fill holds the bar (of no instance), the
+    cube's query gets the cube's grasps only, its fill's among them."""
+    planned = bar_and_cube_planner(gripper, bar_probability=0.6)
+    scene = planned(crosswise_fill=False)
+    assert np.any(scene.grasps.object_ids == 0), "the scene's fill holds the bar, which no instance covers"
+    cube = scene.instances[0].id
+    target = planned(crosswise_fill=False, target_instance=cube)
+    assert len(target.grasps) > 0 and target.geometric.any() and np.all(target.grasps.object_ids == cube)
+    assert np.all(target.grasps.translations[:, 0] > 0.19), "on the cube"
+
+
 def test_a_fill_with_no_likely_object_point_leaves_the_networks_grasps_and_their_fits(gripper):
     """The geometric fill with nothing to seed from (no point more likely object than
     ``fill_probability``): an empty fill, not an error, and the network's grasps as they were,
@@ -241,6 +271,33 @@ def test_a_collision_gripper_that_sweeps_more_refuses_what_its_fingers_would_ent
         assert points_in_gripper_local(own, tall, points, gripper_reach(tall))[0].all() == refused
         checked = planned(collision_gripper=tall, **plain).grasps
         assert len(checked) == (0 if refused else len(own)), height
+
+
+def test_when_the_recheck_refuses_every_candidate_the_fills_still_run(gripper):
+    """The planner's last pass, below the operating point, fills even when none of the network's
+    candidates passes: on ``bar_and_cube_planner``'s scene with the network finding the cube only,
+    boxes 50 cm tall refuse every grasp of the network's, at the operating point and below it.
+    Turned crosswise, the cube's candidates stand their tall fingers beside the cube, clear of
+    the bar, and antipodal grasps join them: grasps, each flagged as a fill, where the planner
+    used to answer none."""
+    from dataclasses import replace
+
+    from model.geometry.boxes import points_in_gripper_local
+    from model.pipeline.planner import gripper_reach
+
+    planned = bar_and_cube_planner(gripper, bar_probability=0.6)
+    tall = replace(gripper, name="tall", height=0.5)
+    unfilled = planned(collision_gripper=tall, crosswise_fill=False, geometric_fill=False)
+    assert len(unfilled.grasps) == 0 and unfilled.reason == "no candidate grasp passes the gripper re-check"
+    filled = planned(collision_gripper=tall)
+    assert len(filled.grasps) > 0 and filled.reason is None and filled.below_operating_point
+    assert filled.crosswise.any() and filled.geometric.any()
+    np.testing.assert_array_equal(filled.crosswise | filled.geometric, np.ones(len(filled.grasps), bool))
+    assert filled.grasps.scores[filled.geometric].max() <= filled.grasps.scores[filled.crosswise].min()
+    bar, _ = box_surface([-0.015, -0.07, 0.49], [0.015, 0.07, 0.6], 3000)
+    cube, _ = box_surface([0.2, -0.015, 0.49], [0.23, 0.015, 0.6])
+    collides = points_in_gripper_local(filled.grasps, tall, np.concatenate([bar, cube]), gripper_reach(tall))[0]
+    assert not collides.any(), "every fill passed the tall boxes' re-check"
 
 
 def test_distinct_grasps_are_apart_by_the_distance_or_the_angle(gripper):

@@ -560,7 +560,8 @@ def test_the_sheet_rank_through_json_multipart_and_grpc(view, monkeypatch):
 
 def test_the_foreground_threshold_through_json_multipart_and_grpc(client, weights, view):
     """options.foreground_threshold: unset is the model's own (GET /v1/model), and 1.0 leaves no
-    object point, so no grasp and the reason; the same option through every encoding."""
+    object point: grasps of the geometric fill alone, of no instance, and with that fill off no
+    grasp and the reason; the same option through every encoding."""
     stored = client.get("/v1/model").json()["data_card"].get("operating_point", {})  # these test weights store none
     model_threshold = stored.get("foreground_threshold", OperatingPoint().foreground_threshold)
     body = rgbd_body(view, num_points=2048)
@@ -571,6 +572,10 @@ def test_the_foreground_threshold_through_json_multipart_and_grpc(client, weight
     body["options"]["foreground_threshold"] = 0.0
     assert client.post("/grasps", json=body).json()["instances"], "every point is an object point at 0"
     body["options"]["foreground_threshold"] = 1.0
+    filled = client.post("/grasps", json=body).json()  # no instance: the last pass's geometric fill alone
+    assert filled["instances"] == [] and filled["grasps"] and filled["below_operating_point"]
+    assert all(grasp["geometric"] and grasp["instance_id"] == 0 for grasp in filled["grasps"])
+    body["options"]["geometric_fill"] = False
     strict = client.post("/grasps", json=body).json()
     assert strict["grasps"] == [] and strict["reason"] == "no object found in the cloud"
     files = {"depth": ("depth.png", png_bytes(view.depth_image), "image/png")}
@@ -578,7 +583,7 @@ def test_the_foreground_threshold_through_json_multipart_and_grpc(client, weight
     assert client.post("/grasps", files=files, data=form).json()["reason"] == "no object found in the cloud"
     request = grasp_pb2.GraspRequest(
         depth=png_bytes(view.depth_image), intrinsics=grasp_pb2.Intrinsics(**intrinsics_json(view)),
-        options=grasp_pb2.Options(num_points=2048, foreground_threshold=1.0),
+        options=grasp_pb2.Options(num_points=2048, foreground_threshold=1.0, geometric_fill=False),
     )  # fmt: skip
     response = detect_over_grpc(weights, request)
     assert len(response.grasps) == 0 and response.reason == "no object found in the cloud"
