@@ -264,7 +264,7 @@ class GraspOut(Strict):
     graspable_probability: float | None = Field(
         None,
         description="predicted graspable probability; score = graspable_probability x collision_free_probability "
-        "x the instance's confidence^10 (x quality^2 when refined; x the least score of the others when crosswise or geometric; x the height "
+        "x the instance's confidence^10 (x quality^2 when refined; x the least score above 0 of the others when crosswise or geometric; x the height "
         "rank of an instance high above the support, options.instance_height_limit; x options.instance_sheet_factor for an "
         "instance that is an upright sheet), the rank",
     )
@@ -293,7 +293,7 @@ class GraspOut(Strict):
     geometric: bool = Field(
         False,
         description="an antipodal grasp of the learning-free sampler that fills a view short of grasps (options.geometric_fill): "
-        "its probabilities are 0 (no network prediction), its score the antipodal figure x the least score of the others",
+        "its probabilities are 0 (no network prediction), its score the antipodal figure x the least score above 0 of the others",
     )
 
 

@@ -558,9 +558,13 @@ def geometric_candidates(
 
 
 def lowest_score(selection: Selection) -> float:
-    """The factor that puts a fill's scores (in [0, 1]) below every grasp of ``selection``: the
-    least of its scores, or 1 when it holds none."""
-    return float(selection.grasps.scores.min()) if len(selection) else 1.0
+    """The factor that puts a fill's scores (in [0, 1]) below every grasp of ``selection`` that
+    scores above 0: the least of those, or 1 when there is none. Not the least of all: a grasp
+    whose fit found no antipodal pose scores 0 (quality 0), and every fill scaled by 0 would tie
+    with it, the fill's own order lost (half the grasps of the classic views, session 32)."""
+    scores = selection.grasps.scores
+    positive = scores[scores > 0]
+    return float(positive.min()) if len(positive) else 1.0
 
 
 def distinct(selection: Selection, options: PlannerOptions) -> Selection:

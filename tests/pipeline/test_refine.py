@@ -235,6 +235,23 @@ def test_a_target_querys_fill_holds_its_target_only(gripper):
     assert np.all(target.grasps.translations[:, 0] > 0.19), "on the cube"
 
 
+def test_fills_rank_below_every_grasp_that_scores_and_above_those_that_score_0():
+    """``lowest_score``, the factor of a fill's scores: the least positive score of the grasps so
+    far, so that a network grasp whose fit found no contact patch (quality 0, score 0) does not
+    scale every fill to 0 and erase their order; 1 when nothing scores above 0."""
+    from model.pipeline.planner import Selection, lowest_score
+
+    def selection(*scores):
+        count = len(scores)
+        grasps = GraspSet(np.zeros((count, 3)), np.tile(np.eye(3), (count, 1, 1)), 0.05, 0.02, 0.02, np.array(scores, float), 1)
+        return Selection(grasps, np.ones(count, np.float32), np.ones(count, np.float32))
+
+    assert lowest_score(selection(0.5, 0.2, 0.0)) == pytest.approx(0.2)
+    assert lowest_score(selection(0.0, 0.0)) == 1.0 and lowest_score(selection()) == 1.0
+    fills = np.array([0.9, 0.6, 0.3]) * lowest_score(selection(0.5, 0.2, 0.0))
+    assert np.all(np.diff(fills) < 0) and fills.min() > 0.0 and fills.max() <= 0.2
+
+
 def test_a_fill_with_no_likely_object_point_leaves_the_networks_grasps_and_their_fits(gripper):
     """The geometric fill with nothing to seed from (no point more likely object than
     ``fill_probability``): an empty fill, not an error, and the network's grasps as they were,

@@ -188,10 +188,10 @@ def test_target_queries_by_id_pixel_and_point(client, view):
     scene = client.post("/grasps", json=body).json()
     assert scene["instances"], "the sample has objects"
     # The rank: the network's probabilities x the instance's confidence^power x the fit's quality^2,
-    # and for a grasp filled crosswise, x the least score of the network's own.
+    # and for a grasp filled crosswise, x the least score above 0 of the network's own.
     confidence, power = {i["id"]: i["confidence"] for i in scene["instances"]}, PlannerOptions().instance_confidence_power
     assert all(0.0 < c <= 1.0 for c in confidence.values())
-    least_own = min((g["score"] for g in scene["grasps"] if not g["crosswise"]), default=1.0)
+    least_own = min((g["score"] for g in scene["grasps"] if not g["crosswise"] and g["score"] > 0), default=1.0)
     for grasp in scene["grasps"]:
         expected = grasp["graspable_probability"] * grasp["collision_free_probability"] * confidence[grasp["instance_id"]] ** power
         expected *= (grasp["quality"] ** 2 if grasp["refined"] else 0.0) * (least_own if grasp["crosswise"] else 1.0)
@@ -373,8 +373,9 @@ def bundled_client():
 
 def test_the_crosswise_fill_through_json_multipart_and_grpc(bundled_client, view):
     """options.crosswise_fill (on by default): a view short of max_grasps is filled by candidates
-    turned 90 degrees about their approach, each flagged and ranked below every grasp that is not;
-    false returns the network's own only, the same grasps; the same option through every encoding."""
+    turned 90 degrees about their approach, each flagged and ranked below every grasp that is not
+    and scores above 0 (a fit with no contact patch scores 0); false returns the network's own
+    only, the same grasps; the same option through every encoding."""
     client = bundled_client
     body = rgbd_body(view)
     body["options"]["max_grasps"] = 1000  # far more than this view's candidates give
@@ -382,7 +383,8 @@ def test_the_crosswise_fill_through_json_multipart_and_grpc(bundled_client, view
     filled = client.post("/grasps", json=body).json()["grasps"]
     flags = [g["crosswise"] for g in filled]
     assert any(flags) and not all(flags)
-    assert flags == sorted(flags), "every filled grasp ranks below the network's own"
+    scoring = min(g["score"] for g in filled if not g["crosswise"] and g["score"] > 0)
+    assert max(g["score"] for g in filled if g["crosswise"]) <= scoring, "every filled grasp ranks below the network's own"
     body["options"]["crosswise_fill"] = False
     alone = client.post("/grasps", json=body).json()["grasps"]
     assert alone == [g for g in filled if not g["crosswise"]]
@@ -406,8 +408,8 @@ def test_the_crosswise_fill_through_json_multipart_and_grpc(bundled_client, view
 def test_the_geometric_fill_through_json_multipart_and_grpc(bundled_client, view):
     """options.geometric_fill (on by default): a view still short of max_grasps after the crosswise
     fill gets antipodal grasps, each flagged, without network probabilities and ranked below every
-    grasp that is not; false returns the same list without them; the same option through every
-    encoding."""
+    grasp that is not and scores above 0; false returns the same list without them (less a grasp
+    scoring 0 that gave way to one); the same option through every encoding."""
     client = bundled_client
     body = rgbd_body(view)
     body["options"]["max_grasps"] = 1000  # far more than this view's candidates give
@@ -415,13 +417,17 @@ def test_the_geometric_fill_through_json_multipart_and_grpc(bundled_client, view
     filled = client.post("/grasps", json=body).json()["grasps"]
     flags = [g["geometric"] for g in filled]
     assert any(flags) and not all(flags)
-    assert flags == sorted(flags), "every geometric grasp ranks below the others"
     geometric = [g for g in filled if g["geometric"]]
     assert all(g["graspable_probability"] == 0.0 and g["collision_free_probability"] == 0.0 and not g["crosswise"] for g in geometric)
-    assert max(g["score"] for g in geometric) <= min(g["score"] for g in filled if not g["geometric"])
+    scoring = min(g["score"] for g in filled if not g["geometric"] and g["score"] > 0)
+    assert max(g["score"] for g in geometric) <= scoring, "every geometric grasp ranks below the others"
+    assert min(g["score"] for g in geometric) > 0, "none scaled to 0 by a grasp whose fit found no contact"
     body["options"]["geometric_fill"] = False
     alone = client.post("/grasps", json=body).json()["grasps"]
-    assert alone == [g for g in filled if not g["geometric"]]
+    # The same grasps that score, in the same order; one that scores 0 may give way to a fill
+    # within 3 cm and 30 degrees of it (distinct grasps), which now ranks above it.
+    scoring = lambda grasps: [g for g in grasps if not g["geometric"] and g["score"] > 0]  # noqa: E731
+    assert scoring(alone) == scoring(filled) and len(alone) >= len(filled) - len(geometric)
     files = {
         "depth": ("depth.png", png_bytes(view.depth_image), "image/png"),
         "color": ("color.png", png_bytes(view.color_image), "image/png"),
