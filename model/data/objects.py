@@ -195,6 +195,13 @@ def scaled_mesh(spec: ObjectSpec) -> o3d.geometry.TriangleMesh:
     return o3d_mesh(load_mesh(spec.visual_mesh), spec.scale)
 
 
+def object_extents(spec: ObjectSpec) -> np.ndarray:
+    """The sides of the object's oriented bounding box, in metres, thinnest first."""
+    mesh = load_mesh(spec.visual_mesh).copy()
+    mesh.apply_transform(np.diag([*spec.scale, 1.0]))
+    return np.sort(mesh.bounding_box_oriented.primitive.extents)
+
+
 @cache
 def usable_objects(split: str) -> tuple[ObjectSpec, ...]:
     """The split's objects whose meshes load; an unreadable one is skipped with a logged reason."""

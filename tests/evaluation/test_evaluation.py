@@ -220,6 +220,22 @@ def test_simulated_gripper_lifts_a_cube_and_misses_beside_it(gripper):
     assert outcomes == [True, False]
 
 
+def test_robot_piles_hold_only_objects_the_gripper_fits_across(gripper):
+    from model.data.objects import object_extents
+
+    fit = ExperimentConfig().object_fit_width
+    assert fit <= gripper.max_width
+    names = {spec.name for spec in simulation.robot_objects(fit)}
+    # A domino lying flat is 11 cm across, the concave box 22 cm: no 10 cm opening takes either from above.
+    assert "domino" not in names and "concave_box" not in names
+    assert {"jenga", "stone", "torus", "toy_cylinder"} <= names  # long, or wide and flat, but one side fits
+    assert np.allclose(object_extents(get_object("shape_sorter")), 0.06, atol=0.003)  # the 6 cm cube
+    assert len(simulation.robot_objects(1.0)) == len(simulation.usable_objects("novel"))
+    with TableSimulation() as table:
+        pile = simulation.set_up_pile(table, 10, np.random.default_rng(0), fit)
+        assert {spec.name for spec, _ in pile.placed.values()} <= names
+
+
 def _one_grasp_method(frame):
     """A stand-in planner: one top-down grasp 20 cm in front of the camera."""
     return GraspSet([[0.0, 0.0, 0.2]], grasp_rotation(np.array([[0.0, 0, 1]]), np.array([[1.0, 0, 0]])), [0.05], [0.02], 0.02, [1.0], [1])
@@ -255,7 +271,9 @@ def test_a_rejected_drop_redraws_the_layout(tmp_path, gripper, monkeypatch):
     play = functools.partial(simulation.run_scene, _one_grasp_method, gripper, config=config)
     simulation.run_scene_layouts(log, "stand-in", play, 3, 0, config)
     rows = log.rows()
-    assert [(r["layout"], r["attempt"], r["scene_done"]) for r in rows] == [("1", "0", "0"), ("1", "1", "1")]
+    # The first layout is rejected; the rows are the next one's that came to rest (layout 1 or later).
+    assert len({r["layout"] for r in rows}) == 1 and int(rows[0]["layout"]) >= 1
+    assert [(r["attempt"], r["scene_done"]) for r in rows] == [("0", "0"), ("1", "1")]
     assert int(rows[0]["placed"]) >= 2
 
 

@@ -136,7 +136,7 @@ def run_arm_scene(
         raise ValueError("the hand alone has no arm to carry a camera: use the stand camera")
     rng = np.random.default_rng(seed)
     with TableSimulation() as simulation:
-        pile = set_up_pile(simulation, count, rng)
+        pile = set_up_pile(simulation, count, rng, config.object_fit_width)
         arm = FloatingKG3(simulation.client) if hand_only else SimulatedJaco2(simulation.client, world_from_arm_base())
         calibration, rest = camera_setup(camera, arm.world_from_base, pile.camera_pose)
         arm.reset(rest)

@@ -28,7 +28,7 @@ import numpy as np
 import pybullet
 from scipy.spatial.transform import Rotation
 
-from model.data.objects import ObjectSpec, scaled_mesh, usable_objects
+from model.data.objects import ObjectSpec, object_extents, scaled_mesh, usable_objects
 from model.data.render import random_albedos, render, sample_viewpoint
 from model.data.scenes import PhysicsExploded, TableSimulation, drop_objects
 from model.evaluation.peers import Frame, Method
@@ -70,6 +70,12 @@ class ExperimentConfig:
     # A pile that never comes to rest (or diverges) when dropped is redrawn from the next layout
     # seed, the same for every method, so each object count still gets its scenes.
     layouts_per_scene: int = 4
+    # The piles hold the novel objects whose two thinner sides fit this opening (the parallel
+    # gripper's, the narrower of the two hands), so that each can be taken from above lying on its
+    # widest face. The domino (11 x 22 cm lying flat) and the concave box (22 x 22 cm, simulated as
+    # its hull) fit no 10 cm gripper: until session 33 they stayed in the piles and ended most
+    # scenes in a run of failed attempts on them, for every method.
+    object_fit_width: float = 0.10
 
 
 class SimulatedGripper:
@@ -199,10 +205,16 @@ class Pile:
         return render(*self.meshes_and_albedos(simulation), self.intrinsics, self.camera_pose, rng)
 
 
-def set_up_pile(simulation: TableSimulation, count: int, rng: np.random.Generator) -> Pile:
-    """Drop ``count`` novel objects drawn by ``rng`` and place the camera: the same pile and view
-    for every method, and for the floating gripper and the arm, given the same seed."""
-    catalogue = usable_objects("novel")
+def robot_objects(fit_width: float) -> list[ObjectSpec]:
+    """The novel objects whose two thinner sides are narrower than ``fit_width`` (ExperimentConfig.object_fit_width)."""
+    return [spec for spec in usable_objects("novel") if object_extents(spec)[1] < fit_width]
+
+
+def set_up_pile(simulation: TableSimulation, count: int, rng: np.random.Generator, fit_width: float) -> Pile:
+    """Drop ``count`` of the objects of ``robot_objects(fit_width)`` drawn by ``rng`` and place the
+    camera: the same pile and view for every method, and for the floating gripper and the arm,
+    given the same seed."""
+    catalogue = robot_objects(fit_width)
     specs = [catalogue[i] for i in rng.choice(len(catalogue), count, replace=count > len(catalogue))]
     on_table = drop_objects(simulation, specs, rng)
     albedos = random_albedos(rng, len(specs))
@@ -227,7 +239,7 @@ def run_scene(method: Method, gripper: GripperGeometry, count: int, seed: int, c
     """Yield one dict per attempt of one scene (the last has scene_done = 1)."""
     rng = np.random.default_rng(seed)
     with TableSimulation() as simulation:
-        pile = set_up_pile(simulation, count, rng)
+        pile = set_up_pile(simulation, count, rng, config.object_fit_width)
         hand = SimulatedGripper(simulation.client, gripper)
         for attempt in range(config.max_attempts):
             view = pile.render(simulation, rng)
