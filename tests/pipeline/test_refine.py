@@ -116,6 +116,11 @@ def test_an_approach_family_turns_a_tilted_approach_onto_the_surface_normal(grip
     assert len(alone.grasps) == 0 or np.degrees(np.arccos(alone.grasps.rotations[0][:, 0] @ APPROACH)) == pytest.approx(30.0, abs=0.5)
 
 
+def bar_and_cube():
+    """The points and normals of ``bar_and_cube_planner``'s scene: a bar 14 cm long and a 3 cm cube 20 cm beside it."""
+    return box_surface([-0.015, -0.07, 0.49], [0.015, 0.07, 0.6], 3000), box_surface([0.2, -0.015, 0.49], [0.23, 0.015, 0.6])
+
+
 def bar_and_cube_planner(gripper, bar_probability: float = 1.0, found: bool = True):
     """A 14 cm bar and a 3 cm cube, and a stand-in network whose candidates are their top faces,
     approached from above and closing along y (along the bar, too long for the 10 cm opening):
@@ -128,8 +133,7 @@ def bar_and_cube_planner(gripper, bar_probability: float = 1.0, found: bool = Tr
     from model.net.network import SSCLNet
     from model.pipeline.planner import GraspPlanner, NetworkOutput, PlannerOptions
 
-    bar, bar_normals = box_surface([-0.015, -0.07, 0.49], [0.015, 0.07, 0.6], 3000)
-    cube, cube_normals = box_surface([0.2, -0.015, 0.49], [0.23, 0.015, 0.6])
+    (bar, bar_normals), (cube, cube_normals) = bar_and_cube()
     points = np.concatenate([bar, cube]).astype(np.float32)
     count = len(points)
     top = np.abs(points[:, 2] - 0.49) < 1e-6
@@ -280,9 +284,7 @@ def test_a_collision_gripper_that_sweeps_more_refuses_what_its_fingers_would_ent
     own = planned(**plain).grasps
     assert len(own) > 0 and np.all(own.translations[:, 0] > 0.19), "the cube's grasps"
     np.testing.assert_array_equal(planned(collision_gripper=gripper, **plain).grasps.translations, own.translations)
-    bar, _ = box_surface([-0.015, -0.07, 0.49], [0.015, 0.07, 0.6], 3000)  # the scene's cloud, as it builds it
-    cube, _ = box_surface([0.2, -0.015, 0.49], [0.23, 0.015, 0.6])
-    points = np.concatenate([bar, cube])
+    points = np.concatenate([cloud for cloud, _ in bar_and_cube()])
     for height, refused in ((0.3, False), (0.5, True)):
         tall = replace(gripper, name="tall", height=height)
         assert points_in_gripper_local(own, tall, points, gripper_reach(tall))[0].all() == refused
@@ -311,9 +313,7 @@ def test_when_the_recheck_refuses_every_candidate_the_fills_still_run(gripper):
     assert filled.crosswise.any() and filled.geometric.any()
     np.testing.assert_array_equal(filled.crosswise | filled.geometric, np.ones(len(filled.grasps), bool))
     assert filled.grasps.scores[filled.geometric].max() <= filled.grasps.scores[filled.crosswise].min()
-    bar, _ = box_surface([-0.015, -0.07, 0.49], [0.015, 0.07, 0.6], 3000)
-    cube, _ = box_surface([0.2, -0.015, 0.49], [0.23, 0.015, 0.6])
-    collides = points_in_gripper_local(filled.grasps, tall, np.concatenate([bar, cube]), gripper_reach(tall))[0]
+    collides = points_in_gripper_local(filled.grasps, tall, np.concatenate([cloud for cloud, _ in bar_and_cube()]), gripper_reach(tall))[0]
     assert not collides.any(), "every fill passed the tall boxes' re-check"
 
 

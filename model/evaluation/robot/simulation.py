@@ -6,7 +6,8 @@ the two fingers are prismatic links that close along the grasp frame's y axis un
 Its frame is the GraspNet grasp frame, so a grasp's pose places it directly; the fingers are
 ``max_depth`` long, so the body sits (depth - max_depth) along the approach from t.
 
-An attempt (``attempt``): render one oblique RGB-D view of what is on the table (the data engine's
+A pile holds the novel objects a 10 cm opening fits across (``robot_objects``). An attempt
+(``attempt``): render one oblique RGB-D view of what is on the table (the data engine's
 renderer and noise model), ask the method for grasps, take the best one, open, move to 10 cm before
 it, approach, close, lift 15 cm, wait 1 s. Success: the grasped object is above the table and
 touches both fingers. A success removes the object. A scene ends after 15 attempts, when the table
