@@ -46,6 +46,8 @@ class RefineConfig:
     clearance: float = 0.012  # width = contact extent + this (6 mm a side)
     width_margin: float = 0.01  # the fit sees the points within the network's opening plus this a side
     contact_band: float = 0.003  # points this close to a jaw's extreme form its contact patch
+    tip_band: float = 0.005  # points this close to the fingertips' plane are at the tips
+    over_face: bool = True  # a jaw over a face, not beside one, counts as a side that fits at 0
     depth_past_contact: float = 0.01
     fit_depth: bool = False  # depth from the contacts (lowered AP: off); False: the network's
     neighbours: int = 1024  # nearest points searched per grasp: a 9 cm disc at 4 points per cm^2 (20,000 points over 0.5 m^2)
@@ -168,10 +170,20 @@ def refine_grasps(
     # the edge of a top face there is not where the finger touches.
     alignment = np.abs(closing @ padded_normals.transpose(0, 2, 1))  # (G, P, K)
     facing = alignment > 0.5
-    left = slab & (y <= low[..., None] + config.contact_band) & facing
-    right = slab & (y >= high[..., None] - config.contact_band) & facing
+    near_low = slab & (y <= low[..., None] + config.contact_band)
+    near_high = slab & (y >= high[..., None] - config.contact_band)
+    left, right = near_low & facing, near_high & facing
     # A single view often sees one side only: the figure is the mean over the patches that were seen.
-    sides = left.any(axis=-1).astype(np.float32) + right.any(axis=-1)
+    # A jaw whose nearest points face away from it and lie at its fingertips is over a face, not
+    # beside one: the surface runs on under the fingertip (the rim of a wide, flat object grasped
+    # with one jaw beside its side and the other over its top). That side was seen: it counts, as 0.
+    at_tips = x > grasps.depths[:, None, None] - config.tip_band
+    over_low, over_high = (
+        near.any(axis=-1) & ~(near & facing).any(axis=-1) & ~(near & ~at_tips).any(axis=-1) for near in (near_low, near_high)
+    )
+    if not config.over_face:
+        over_low, over_high = np.zeros_like(occupied), np.zeros_like(occupied)
+    sides = left.any(axis=-1).astype(np.float32) + right.any(axis=-1) + over_low + over_high
     left_fit = (alignment * left).sum(-1) / np.maximum(left.sum(-1), 1)
     right_fit = (alignment * right).sum(-1) / np.maximum(right.sum(-1), 1)
     antipodal = (left_fit + right_fit) / np.maximum(sides, 1)

@@ -51,6 +51,34 @@ def test_a_tilted_slab_turns_the_closing_axis_onto_its_normals(gripper):
     assert result.quality[0] > 0.95
 
 
+def _seen_faces(points, normals, *outward):
+    """The points of the faces whose outward normals are given: what one view of a box sees."""
+    keep = np.zeros(len(points), bool)
+    for normal in outward:
+        keep |= np.all(np.isclose(normals, normal), axis=1)
+    return points[keep], normals[keep]
+
+
+def test_a_jaw_over_a_top_face_counts_as_a_side_that_does_not_fit(gripper):
+    """A 9 x 9 x 3 cm slab on the table, its top and one side seen. A grasp across its rim, one jaw
+    beside the side and the other over the top (the closing axis tilted 27 degrees toward the
+    camera), closes on the top at a glancing angle: that jaw's side counts, at 0, so the figure
+    halves. A 5 cm box seen the same way and grasped square keeps its one-sided figure: its far
+    jaw's nearest points, the top's far edge, lie above the fingertips, beside the unseen side."""
+    from model.geometry.frames import normalize
+
+    slab = _seen_faces(*box_surface([-0.045, -0.045, 0.57], [0.045, 0.045, 0.6]), (0, 0, -1), (-1, 0, 0))
+    approach, closing = normalize(np.array([0.5, 0.0, 1.0])), normalize(np.array([1.0, 0.0, -0.5]))
+    rim = GraspSet([[-0.03, 0.0, 0.565]], np.stack([approach, closing, np.cross(approach, closing)], -1)[None], 0.06, 0.02, 0.02, 0.9, 1)
+    counted, unseen = (refine_grasps(rim, *slab, gripper, RefineConfig(over_face=over)) for over in (True, False))
+    assert counted.refined.tolist() == [True] and unseen.refined.tolist() == [True]
+    assert unseen.quality[0] > 0.85 and counted.quality[0] == pytest.approx(unseen.quality[0] / 2)
+    assert np.isnan(counted.contacts[0][1]).all(), "no patch on the top: the jaw is over it"
+    box = _seen_faces(*box_surface([-0.025, -0.025, 0.57], [0.025, 0.025, 0.6], 600), (0, 0, -1), (-1, 0, 0))
+    square = refine_grasps(grasp_at([0.0, 0.0, 0.57]), *box, gripper)
+    assert square.quality[0] > 0.95 and np.isnan(square.contacts[0][1]).all()
+
+
 def test_a_grasp_whose_refined_pose_collides_is_dropped(gripper):
     # An object wider than the gripper opens: whatever the pose, the fingers land inside it.
     points, normals = box_surface([-0.07, -0.07, 0.49], [0.07, 0.07, 0.6], 4000)
