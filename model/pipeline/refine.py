@@ -7,7 +7,7 @@ its jaws: the jaws slide along the closing axis, and open wider, only as far as 
 every observed point with clearance (a single view rarely sees the far side, so the fit never
 narrows the network's opening), and the depth can follow the contacts. A pose is scored by an
 antipodal criterion, how squarely the contact patches (the points near each jaw whose surface
-faces it) face the closing axis, minus a small cost for leaving the network's pose (its prior); a
+faces it) face the closing axis (a jaw over a face rather than beside one counting 0), minus a small cost for leaving the network's pose (its prior); a
 pose whose fingers or palm would enter the cloud is not a candidate. A grasp with no point between
 its jaws in any pose is left as it was and marked unrefined; one whose every non-empty pose
 collides is dropped. A refined grasp's score is the network's times the fit's antipodal figure
@@ -64,7 +64,7 @@ class Refined:
     kept: np.ndarray  # (G,) bool: which input grasps remain, in order
     refined: np.ndarray  # (K,) bool per remaining grasp: False = empty closing slab, left as it was
     contacts: np.ndarray  # (K, 2, 3) the two contact patches' centres, NaN where unrefined or that side was not seen
-    quality: np.ndarray  # (K,) antipodal figure in [0, 1] (mean |normal . closing| over the contact patches seen), NaN where unrefined
+    quality: np.ndarray  # (K,) antipodal figure in [0, 1] (mean |normal . closing| over the contact patches seen, a jaw over a face counting 0), NaN where unrefined
 
 
 @lru_cache(maxsize=8)  # the same few configs on every request; scipy's Rotation is slow to build
