@@ -24,6 +24,7 @@ import time
 import uuid
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
+from functools import cache
 
 import numpy as np
 import pybullet
@@ -206,9 +207,10 @@ class Pile:
         return render(*self.meshes_and_albedos(simulation), self.intrinsics, self.camera_pose, rng)
 
 
-def robot_objects(fit_width: float) -> list[ObjectSpec]:
+@cache  # every pile asks again; the bounding boxes need computing once
+def robot_objects(fit_width: float) -> tuple[ObjectSpec, ...]:
     """The novel objects whose two thinner sides are narrower than ``fit_width`` (ExperimentConfig.object_fit_width)."""
-    return [spec for spec in usable_objects("novel") if object_extents(spec)[1] < fit_width]
+    return tuple(spec for spec in usable_objects("novel") if object_extents(spec)[1] < fit_width)
 
 
 def set_up_pile(simulation: TableSimulation, count: int, rng: np.random.Generator, fit_width: float) -> Pile:
