@@ -1,5 +1,7 @@
 """Refinement against the observed surface, on hand-made clouds."""
 
+from functools import cache
+
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
@@ -144,9 +146,15 @@ def test_an_approach_family_turns_a_tilted_approach_onto_the_surface_normal(grip
     assert len(alone.grasps) == 0 or np.degrees(np.arccos(alone.grasps.rotations[0][:, 0] @ APPROACH)) == pytest.approx(30.0, abs=0.5)
 
 
+@cache
 def bar_and_cube():
-    """The points and normals of ``bar_and_cube_planner``'s scene: a bar 14 cm long and a 3 cm cube 20 cm beside it."""
-    return box_surface([-0.015, -0.07, 0.49], [0.015, 0.07, 0.6], 3000), box_surface([0.2, -0.015, 0.49], [0.23, 0.015, 0.6])
+    """The points and normals of ``bar_and_cube_planner``'s scene: a bar 14 cm long and a 3 cm cube 20 cm beside it.
+    Drawn once, read-only: ``box_surface`` draws new points at each call, and a test that checks
+    the planner's grasps against the cloud must see the planner's cloud, whatever ran before it."""
+    parts = box_surface([-0.015, -0.07, 0.49], [0.015, 0.07, 0.6], 3000), box_surface([0.2, -0.015, 0.49], [0.23, 0.015, 0.6])
+    for array in (array for part in parts for array in part):
+        array.setflags(write=False)
+    return parts
 
 
 def bar_and_cube_planner(gripper, bar_probability: float = 1.0, found: bool = True):
