@@ -74,22 +74,54 @@ def test_bad_files_each_get_one_line_naming_the_file_and_field(files, tmp_path):
     cases = [
         ({"--calib": tmp_path / "missing.yaml"}, (), ["calibration", "missing.yaml", "no such file"]),
         ({"--calib": _write(tmp_path, "short.yaml", "T_base_cam: [1, 2]\n")}, (), ["T_base_cam", "4x4"]),
-        ({"--calib": _write(tmp_path, "mirror.yaml", "T_base_cam: [[-1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]\n")}, (), ["determinant -1"]),
-        ({"--calib": _write(tmp_path, "row.yaml", "T_base_cam: [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 1, 1]]\n")}, (), ["last row"]),
+        (
+            {"--calib": _write(tmp_path, "mirror.yaml", "T_base_cam: [[-1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]\n")},
+            (),
+            ["determinant -1"],
+        ),
+        (
+            {"--calib": _write(tmp_path, "row.yaml", "T_base_cam: [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 1, 1]]\n")},
+            (),
+            ["last row"],
+        ),
         ({"--calib": _write(tmp_path, "bad.yaml", "T_base_cam: [[1, 0\n")}, (), ["calibration", "not valid YAML"]),
-        ({"--calib": _write(tmp_path, "hand.yaml", "T_tool_cam: [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]\n")}, (), ["--tool-pose"]),
+        (
+            {"--calib": _write(tmp_path, "hand.yaml", "T_tool_cam: [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]\n")},
+            (),
+            ["--tool-pose"],
+        ),
         ({"--intrinsics": tmp_path / "nope.json"}, (), ["intrinsics", "no such file"]),
         ({"--intrinsics": _write(tmp_path, "k1.json", "{fx: 1}")}, (), ["intrinsics", "not valid JSON"]),
-        ({"--intrinsics": _write(tmp_path, "k2.json", json.dumps({"fx": 600, "fy": 600, "cx": 320, "cy": 240, "width": 640}))}, (), ["intrinsics", "height"]),
-        ({"--intrinsics": _write(tmp_path, "k3.json", json.dumps({"fx": 600, "fy": 600, "cx": 160, "cy": 120, "width": 320, "height": 240}))}, (), ["depth", "intrinsics say 320x240"]),
+        (
+            {"--intrinsics": _write(tmp_path, "k2.json", json.dumps({"fx": 600, "fy": 600, "cx": 320, "cy": 240, "width": 640}))},
+            (),
+            ["intrinsics", "height"],
+        ),
+        (
+            {
+                "--intrinsics": _write(
+                    tmp_path, "k3.json", json.dumps({"fx": 600, "fy": 600, "cx": 160, "cy": 120, "width": 320, "height": 240})
+                )
+            },
+            (),
+            ["depth", "intrinsics say 320x240"],
+        ),
         ({"--color": tmp_path / "none.png"}, (), ["colour", "no such file"]),
         ({"--color": _write(tmp_path, "text.png", "not an image")}, (), ["colour", "not an image"]),
         ({"--color": _png(tmp_path, "small.png", np.zeros((10, 10, 3), np.uint8))}, (), ["colour", "is 10x10"]),
         ({"--depth": _png(tmp_path, "d8.png", np.zeros((h, w), np.uint8))}, (), ["depth", "8-bit", "millimetres"]),
         ({"--depth": _png(tmp_path, "drgb.png", np.zeros((h, w, 3), np.uint8))}, (), ["depth", "colour (RGB)"]),
         ({}, ("--tool-pose", str(_write(tmp_path, "pose.json", json.dumps({"position": [0, 0]})))), ["tool pose", "theta_xyz"]),
-        ({}, ("--hand", str(_write(tmp_path, "h1.yaml", "name: x\nstroke: 0.1\ntool_offset: 0.05\n"))), ["hand", "missing hand fields", "closed_turns"]),
-        ({}, ("--hand", str(_write(tmp_path, "h2.yaml", "name: x\nstroke: 5\ntool_offset: 0.05\nclosed_turns: 6800\n"))), ["hand", "stroke"]),
+        (
+            {},
+            ("--hand", str(_write(tmp_path, "h1.yaml", "name: x\nstroke: 0.1\ntool_offset: 0.05\n"))),
+            ["hand", "missing hand fields", "closed_turns"],
+        ),
+        (
+            {},
+            ("--hand", str(_write(tmp_path, "h2.yaml", "name: x\nstroke: 5\ntool_offset: 0.05\nclosed_turns: 6800\n"))),
+            ["hand", "stroke"],
+        ),
         ({}, ("--hand", "kg9"), ["hand", "kg9"]),
         ({}, ("--config", str(_write(tmp_path, "a.yaml", "robt: j2n6s300\n"))), ["config", "unknown adapter fields", "robt"]),
         ({}, ("--config", str(_write(tmp_path, "b.yaml", "robot: j9\n"))), ["config", "robot must be one of"]),
@@ -154,7 +186,9 @@ def test_no_grasp_passing_the_checks_gives_the_counts_per_reason(files, server, 
 
 def test_a_rosbridge_address_with_nothing_listening(files, server):
     port = free_port()
-    code, out, err = run(files, "--rosbridge", f"ws://127.0.0.1:{port}", "--robot-timeout", "2", server=server, env={"SSCL_API_TOKEN": "s3cret"})
+    code, out, err = run(
+        files, "--rosbridge", f"ws://127.0.0.1:{port}", "--robot-timeout", "2", server=server, env={"SSCL_API_TOKEN": "s3cret"}
+    )
     assert_one_line(code, err, ROBOT, f"rosbridge ws://127.0.0.1:{port}", "unreachable")
     assert out == ""
 
@@ -185,11 +219,15 @@ def test_the_camera_pointcloud2_from_rosbridge_is_planned_on(files, server, samp
     topic = "/camera/depth/color/points"
     with RosbridgePeer(clouds={topic: _cloud_message(sample_paths)}) as peer:
         url = f"ws://127.0.0.1:{peer.port}"
-        code, out, err = run(files, "--cloud-topic", topic, "--camera-rosbridge", url, "--json", server=server, env={"SSCL_API_TOKEN": "s3cret"}, rgbd=False)
+        code, out, err = run(
+            files, "--cloud-topic", topic, "--camera-rosbridge", url, "--json", server=server, env={"SSCL_API_TOKEN": "s3cret"}, rgbd=False
+        )
         assert code in (0, NO_GRASP), err
         assert json.loads(out)["proposed"] >= 0
         assert any(op.get("op") == "subscribe" and op.get("topic") == topic for op in peer.operations)
-        code, _, err = run(files, "--cloud-topic", "/nothing/here", "--camera-rosbridge", url, "--robot-timeout", "2", server=server, rgbd=False)
+        code, _, err = run(
+            files, "--cloud-topic", "/nothing/here", "--camera-rosbridge", url, "--robot-timeout", "2", server=server, rgbd=False
+        )
         assert_one_line(code, err, ROBOT, "no PointCloud2 on /nothing/here")
 
 

@@ -24,14 +24,22 @@ def test_every_figure_appears_once(tmp_path):
     page = results.render()
     bench = json.loads((results.ROOT / "docs/evaluation/bench/pipeline.json").read_text())
     total = bench["sizes"]["1280x720"]["total"]["median_ms"]
-    for figure in ("| 23.43 | 28.00 |", "| 8.17 |", "| 16.17 |", "| 27.0 | 62.1 |", f"| {total:.1f} |"):  # the last but one: best 50 and background of the weights before
+    for figure in (
+        "| 23.43 | 28.00 |",
+        "| 8.17 |",
+        "| 16.17 |",
+        "| 27.0 | 62.1 |",
+        f"| {total:.1f} |",
+    ):  # the last but one: best 50 and background of the weights before
         assert page.count(figure) == 1, figure
 
 
 def test_readme_and_the_model_card_link_to_the_page_instead_of_restating_it():
     validation = json.loads((BUNDLED_WEIGHTS.parent / "validation.json").read_text())["20000"]
     # the held-out table's rows, and the headline AP on the classic and wild views
-    restated = [f"| {name} | {validation[name]:.3f}" for name in ("instance_ari", "approach_error_nearest_median_deg", "collision_accuracy")]
+    restated = [
+        f"| {name} | {validation[name]:.3f}" for name in ("instance_ari", "approach_error_nearest_median_deg", "collision_accuracy")
+    ]
     restated += ["23.43", "16.17"]
     for document in (results.ROOT / "README.md", BUNDLED_WEIGHTS.parent / "MODEL_CARD.md"):
         text = document.read_text()

@@ -100,9 +100,14 @@ def test_back_projecting_chosen_pixels_equals_the_full_image_at_them():
     intrinsics = Intrinsics(600.0, 610.0, 322.5, 241.0, 640, 480)
     depth = np.random.default_rng(0).uniform(0.3, 1.5, (480, 640))
     pixels = np.array([0, 639, 640, 12345, 480 * 640 - 1])
-    np.testing.assert_array_equal(backproject_pixels(depth.reshape(-1)[pixels], pixels, intrinsics), backproject(depth, intrinsics).reshape(-1, 3)[pixels])
+    np.testing.assert_array_equal(
+        backproject_pixels(depth.reshape(-1)[pixels], pixels, intrinsics), backproject(depth, intrinsics).reshape(-1, 3)[pixels]
+    )
     single = backproject_pixels(depth.reshape(-1)[pixels], pixels, intrinsics, np.float32)
     assert single.dtype == np.float32  # computed in float64, stored rounded: as a cast of the float64 points
     np.testing.assert_array_equal(single, backproject_pixels(depth.reshape(-1)[pixels], pixels, intrinsics).astype(np.float32))
     u, v = 12345 % 640, 12345 // 640
-    np.testing.assert_allclose(backproject_pixels(depth.reshape(-1)[[12345]], np.array([12345]), intrinsics)[0, :2], [(u - 322.5) * depth[v, u] / 600.0, (v - 241.0) * depth[v, u] / 610.0])
+    np.testing.assert_allclose(
+        backproject_pixels(depth.reshape(-1)[[12345]], np.array([12345]), intrinsics)[0, :2],
+        [(u - 322.5) * depth[v, u] / 600.0, (v - 241.0) * depth[v, u] / 610.0],
+    )

@@ -77,7 +77,9 @@ def test_closed_form_least_eigenvectors_match_eigh():
     factors = rng.normal(size=(5000, 3, 3))
     matrices = factors @ factors.transpose(0, 2, 1)
     flat = rng.normal(size=(5000, 3, 3)) * np.array([1.0, 1.0, 1e-3])  # points on a plane, a little noise
-    matrices = np.concatenate([matrices, flat @ flat.transpose(0, 2, 1), np.tile(np.diag([1.0, 1.0, 2.0]), (5, 1, 1)), np.tile(np.eye(3), (5, 1, 1))])
+    matrices = np.concatenate(
+        [matrices, flat @ flat.transpose(0, 2, 1), np.tile(np.diag([1.0, 1.0, 2.0]), (5, 1, 1)), np.tile(np.eye(3), (5, 1, 1))]
+    )
     vectors = least_eigenvectors(*(matrices[:, i, j] for i, j in ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))))
     values, expected = np.linalg.eigh(matrices)
     np.testing.assert_allclose(np.linalg.norm(vectors, axis=1), 1.0, atol=1e-9)

@@ -109,7 +109,9 @@ def test_the_guard_drops_a_grasp_on_a_bare_plane_and_keeps_one_across_a_thin_box
     assert kept(grasps, off_support) == [False, True]
     assert kept(grasps, everything) == [False, True]  # no table points between fingers 1 cm up either
     assert recheck(grasps, gripper, cloud, off_support, 0.2, 0, 0)[1].tolist() == [True, True]  # 0: no guard
-    low = GraspSet.concatenate([_top_down_grasp([-0.1, 0.0, -0.585]), _top_down_grasp([0.1, 0.0, -0.585])])  # fingertips in the table's band
+    low = GraspSet.concatenate(
+        [_top_down_grasp([-0.1, 0.0, -0.585]), _top_down_grasp([0.1, 0.0, -0.585])]
+    )  # fingertips in the table's band
     assert kept(low, everything) == [True, True], "without the guard's split the table fills the jaws"
     assert kept(low, off_support) == [False, True]
     assert not recheck(low, gripper, cloud, off_support, 0.2, 0, 5)[0].any()  # and the fingers in the table collide

@@ -24,7 +24,9 @@ def message(points, colors=None, *, height=1, bigendian=False, point_step=32, ro
     count = len(points)
     width = count // height
     fields = [{"name": axis, "offset": 4 * i, "datatype": FLOAT32, "count": 1} for i, axis in enumerate("xyz")]
-    record = np.zeros(count, np.dtype({"names": ["x", "y", "z"], "formats": [order + "f4"] * 3, "offsets": [0, 4, 8], "itemsize": point_step}))
+    record = np.zeros(
+        count, np.dtype({"names": ["x", "y", "z"], "formats": [order + "f4"] * 3, "offsets": [0, 4, 8], "itemsize": point_step})
+    )
     for i, axis in enumerate("xyz"):
         record[axis] = points[:, i]
     raw = bytearray(record.tobytes())

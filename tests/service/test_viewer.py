@@ -48,7 +48,9 @@ def test_the_response_names_the_viewer_and_its_json_matches_the_response(client,
     assert data.support_plane.model_dump(mode="json") == response["support_plane"]
     for shown, sent in zip(data.grasps, response["grasps"]):
         assert shown.score == sent["score"] and shown.translation_base == tuple(sent["translation_base"])
-        grasp = GraspSet(np.array([sent["translation"]]), np.array([sent["rotation"]]), sent["width"], sent["depth"], sent["height"], 1.0, 1)
+        grasp = GraspSet(
+            np.array([sent["translation"]]), np.array([sent["rotation"]]), sent["width"], sent["depth"], sent["height"], 1.0, 1
+        )
         np.testing.assert_allclose(np.array(shown.boxes), box_corners(grasp, load_gripper())[0], atol=1e-5)  # the re-check's boxes
 
 
@@ -78,7 +80,9 @@ def test_a_scene_without_grasps_still_has_its_cloud(client):
 
 def test_the_json_stays_within_its_bound_on_the_largest_cloud(client, weights):
     rng = np.random.default_rng(1)
-    cloud = np.concatenate([rng.uniform(-0.3, 0.3, (MAX_POINTS_OPTION, 3)) * [1, 1, 0.1] + [0, 0, 0.7], rng.integers(0, 255, (MAX_POINTS_OPTION, 3))], 1)
+    cloud = np.concatenate(
+        [rng.uniform(-0.3, 0.3, (MAX_POINTS_OPTION, 3)) * [1, 1, 0.1] + [0, 0, 0.7], rng.integers(0, 255, (MAX_POINTS_OPTION, 3))], 1
+    )
     body = {"points": b64(npy_bytes(cloud.astype(np.float32))), "options": {"num_points": MAX_POINTS_OPTION, "max_grasps": 1000}}
     response = client.post("/grasps", json=body).json()
     size = len(client.get(f"{response['viewer']}.json").content)
@@ -154,4 +158,3 @@ def test_the_page_in_a_real_browser(tmp_path, view):
     assert len(np.unique(pixels.reshape(-1, 3), axis=0)) > 500, "colours of the cloud and the grippers"
     if os.environ.get("SSCL_UPDATE_SCREENSHOT") == "1":
         Image.open(screenshot).convert("RGB").quantize(256).save(README_SCREENSHOT, optimize=True)
-

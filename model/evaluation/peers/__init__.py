@@ -119,6 +119,20 @@ PEERS: dict[str, Peer] = {
             instances=True,
         ),
         Peer(
+            "sscl_open_unseen",
+            "model.evaluation.peers.sscl:build_open_unseen",
+            0.7,
+            "SSCL with the fit opening the jaw of a side it did not see as wide as the gripper allows",
+            instances=True,
+        ),
+        Peer(
+            "sscl_friction_facing",
+            "model.evaluation.peers.sscl:build_friction_facing",
+            0.7,
+            "SSCL with the fit's contact patches inside the friction cone (mu = 0.8) rather than 60 degrees",
+            instances=True,
+        ),
+        Peer(
             "sscl_grid_normals",
             "model.evaluation.peers.sscl:build_grid_normals",
             0.5,
