@@ -48,10 +48,6 @@ class RefineConfig:
     contact_band: float = 0.003  # points this close to a jaw's extreme form its contact patch
     tip_band: float = 0.005  # points this close to the fingertips' plane are at the tips
     over_face: bool = True  # a jaw over a face, not beside one, counts as a side that fits at 0
-    # A pose that sees one side only opens its other jaw as far as the gripper allows, when that
-    # stays clear of the cloud: the object may run on, unseen, beyond what was observed (a pebble's
-    # shoulder below its visible rim), and the jaws close on it anyway.
-    open_unseen: bool = False
     # A point faces a jaw when |n . closing| exceeds this: 0.5 (60 degrees) by default; the friction
     # cone at mu = 0.8 is 39 degrees (0.78).
     facing: float = 0.5
@@ -190,8 +186,7 @@ def refine_grasps(
     )
     if not config.over_face:
         over_low, over_high = np.zeros_like(occupied), np.zeros_like(occupied)
-    seen_low, seen_high = left.any(axis=-1) | over_low, right.any(axis=-1) | over_high
-    sides = seen_low.astype(np.float32) + seen_high
+    sides = left.any(axis=-1).astype(np.float32) + right.any(axis=-1) + over_low + over_high
     left_fit = (alignment * left).sum(-1) / np.maximum(left.sum(-1), 1)
     right_fit = (alignment * right).sum(-1) / np.maximum(right.sum(-1), 1)
     antipodal = (left_fit + right_fit) / np.maximum(sides, 1)
@@ -199,29 +194,13 @@ def refine_grasps(
     depth = np.clip(contact_x + config.depth_past_contact, gripper.min_depth, gripper.max_depth)
     if not config.fit_depth:
         depth = np.broadcast_to(grasps.depths[:, None], depth.shape)
+    # The re-centred gripper's fingers and palm against the nearby cloud.
+    centred = y - shift[..., None]
+    half = width[..., None] / 2
     tall = valid[:, None] & (np.abs(z) < gripper.height / 2)
-
-    def collision(width: np.ndarray, shift: np.ndarray) -> np.ndarray:
-        """(G, P) bool: the re-centred gripper's fingers or palm enter the nearby cloud."""
-        centred, half = y - shift[..., None], width[..., None] / 2
-        finger = (
-            (x > -gripper.base_depth) & (x < depth[..., None]) & (np.abs(centred) > half) & (np.abs(centred) < half + gripper.finger_width)
-        )
-        palm = (
-            (x > -gripper.base_depth - gripper.finger_width) & (x < -gripper.base_depth) & (np.abs(centred) < half + gripper.finger_width)
-        )
-        return np.any(tall & (finger | palm), axis=-1)
-
-    collides = collision(width, shift)
-    if config.open_unseen:
-        # The seen jaw stays where the fit put it; the other opens to the gripper's widest.
-        one_sided = occupied & (seen_low != seen_high)
-        widest = np.full_like(width, gripper.max_width)
-        seen_jaw = np.where(seen_low, shift - width / 2, shift + width / 2)
-        opened_shift = np.where(seen_low, seen_jaw + widest / 2, seen_jaw - widest / 2)
-        opens = one_sided & ~collision(widest, opened_shift)
-        width, shift = np.where(opens, widest, width), np.where(opens, opened_shift, shift)
-        collides &= ~opens
+    finger = (x > -gripper.base_depth) & (x < depth[..., None]) & (np.abs(centred) > half) & (np.abs(centred) < half + gripper.finger_width)
+    palm = (x > -gripper.base_depth - gripper.finger_width) & (x < -gripper.base_depth) & (np.abs(centred) < half + gripper.finger_width)
+    collides = np.any(tall & (finger | palm), axis=-1)
     objective = np.where(occupied & ~collides, antipodal - config.prior * offset_deg, -np.inf)
     best = np.argmax(objective, axis=1)
     rows = np.arange(count)

@@ -53,6 +53,22 @@ def test_a_tilted_slab_turns_the_closing_axis_onto_its_normals(gripper):
     assert result.quality[0] > 0.95
 
 
+def test_a_side_counts_as_a_contact_only_within_the_facing_cone(gripper):
+    # A 4 cm cube turned 45 degrees about the approach, the grasp not allowed to turn onto it: every
+    # side meets the closing axis at 45 degrees, inside the 60 degree cone of facing 0.5 and outside
+    # the 39 degree one of 0.78 (the friction cone at mu 0.8).
+    turn = Rotation.from_rotvec(np.radians(45.0) * APPROACH).as_matrix()
+    points, normals = box_surface([-0.02, -0.02, 0.49], [0.02, 0.02, 0.6])
+    points, normals = (points - [0, 0, 0.5]) @ turn.T + [0, 0, 0.5], normals @ turn.T
+    wide, narrow = (
+        refine_grasps(grasp_at([0.0, 0.0, 0.5]), points, normals, gripper, RefineConfig(turns_deg=(0.0,), facing=facing))
+        for facing in (0.5, 0.78)
+    )
+    assert wide.quality[0] == pytest.approx(np.cos(np.radians(45.0)), abs=0.01)
+    assert narrow.kept.tolist() == [True] and narrow.quality[0] == 0.0
+    assert np.isnan(narrow.contacts[0]).all(), "no contact patch on either side"
+
+
 def _seen_faces(points, normals, *outward):
     """The points of the faces whose outward normals are given: what one view of a box sees."""
     keep = np.zeros(len(points), bool)
@@ -79,23 +95,6 @@ def test_a_jaw_over_a_top_face_counts_as_a_side_that_does_not_fit(gripper):
     box = _seen_faces(*box_surface([-0.025, -0.025, 0.57], [0.025, 0.025, 0.6], 600), (0, 0, -1), (-1, 0, 0))
     square = refine_grasps(grasp_at([0.0, 0.0, 0.57]), *box, gripper)
     assert square.quality[0] > 0.95 and np.isnan(square.contacts[0][1]).all()
-
-
-def test_a_jaw_beside_an_unseen_side_opens_to_the_widest_when_clear(gripper):
-    """RefineConfig.open_unseen: a 5 cm box seen from above and from -x, grasped square across x.
-    Its +x side is unseen, so the fit opens that jaw to the gripper's widest while the seen jaw
-    stays where the fit put it; with a neighbour 2.5 cm beyond the unseen side, where the opened
-    jaw would land, the fitted opening stays. Off, the fit is as before."""
-    box = _seen_faces(*box_surface([-0.025, -0.025, 0.57], [0.025, 0.025, 0.6], 600), (0, 0, -1), (-1, 0, 0))
-    fitted, opened = (refine_grasps(grasp_at([0.0, 0.0, 0.57]), *box, gripper, RefineConfig(open_unseen=flag)) for flag in (False, True))
-    seen_jaw = lambda result: result.grasps.translations[0][0] - result.grasps.widths[0] / 2  # noqa: E731
-    assert fitted.grasps.widths[0] < 0.07 and opened.grasps.widths[0] == pytest.approx(gripper.max_width)
-    assert seen_jaw(opened) == pytest.approx(seen_jaw(fitted), abs=1e-6) and seen_jaw(fitted) < -0.025
-    assert opened.quality[0] == pytest.approx(fitted.quality[0])
-    neighbour = _seen_faces(*box_surface([0.05, -0.03, 0.56], [0.08, 0.03, 0.6], 600), (0, 0, -1))
-    crowded = [np.concatenate(parts) for parts in zip(box, neighbour)]
-    blocked = refine_grasps(grasp_at([0.0, 0.0, 0.57]), *crowded, gripper, RefineConfig(open_unseen=True))
-    assert blocked.grasps.widths[0] == pytest.approx(fitted.grasps.widths[0])
 
 
 def test_a_grasp_whose_refined_pose_collides_is_dropped(gripper):

@@ -35,7 +35,9 @@ from model.training.train import at_rows
 
 def training_step(network: SSCLNet, optimizer: torch.optim.Optimizer, batch: dict, decode: bool) -> None:
     rows = batch["rows"] if decode else None
-    labels = {k: v if k in ("xyz", "features", "row_weights") or rows is None else at_rows(v, rows) for k, v in batch.items() if k != "rows"}
+    labels = {
+        k: v if k in ("xyz", "features", "row_weights") or rows is None else at_rows(v, rows) for k, v in batch.items() if k != "rows"
+    }
     terms = sscl_loss(network(batch["xyz"], batch["features"], rows), labels, LossConfig())
     optimizer.zero_grad(set_to_none=True)
     terms["total"].backward()
@@ -81,7 +83,9 @@ def inference_profile(weights: str, points: int, runs: int) -> None:
     from model.net import network as network_module
 
     build = network_module.PointGeometry.build
-    network_module.PointGeometry.build = staticmethod(lambda *a, **k: _recorded("geometry: sampling, grouping, interpolation weights", build, *a, **k))
+    network_module.PointGeometry.build = staticmethod(
+        lambda *a, **k: _recorded("geometry: sampling, grouping, interpolation weights", build, *a, **k)
+    )
     for level, layer in enumerate(network.encoder):
         labelled(layer, f"encoder level {level + 1}")
     for name in ("grasp_decoder", "segmentation_decoder", "collision_decoder"):
@@ -90,10 +94,15 @@ def inference_profile(weights: str, points: int, runs: int) -> None:
     heads = [name for name, module in network.named_children() if name.endswith("head")]
     for name in heads:
         labelled(getattr(network, name), "heads")
-    labels = {"geometry: sampling, grouping, interpolation weights", "heads", *(f"encoder level {i + 1}" for i in range(len(network.encoder)))}
+    labels = {
+        "geometry: sampling, grouping, interpolation weights",
+        "heads",
+        *(f"encoder level {i + 1}" for i in range(len(network.encoder))),
+    }
     labels |= {name.replace("_", " ") for name in ("grasp_decoder", "segmentation_decoder", "collision_decoder")}
     totals: dict[str, list[float]] = {}
     operators = None
+
     def forward() -> None:  # as the planner runs it: the grasp heads only at predicted foreground points
         run_network(network, [cloud], [features], planner.device)
 
@@ -109,7 +118,9 @@ def inference_profile(weights: str, points: int, runs: int) -> None:
                     totals.setdefault(event.key, []).append(event.cpu_time_total / 1000)
             operators = averages
     whole = statistics.median(totals["forward"])
-    print(f"the planner's forward (run_network) of the bundled network at {points} points, {torch.get_num_threads()} threads, median of {runs} profiled runs: {whole:.0f} ms")
+    print(
+        f"the planner's forward (run_network) of the bundled network at {points} points, {torch.get_num_threads()} threads, median of {runs} profiled runs: {whole:.0f} ms"
+    )
     print("(rest: outside the labelled parts: reading the bins, softmax and the neighbourhood means, copies to numpy)")
     print("| part | ms | share |\n|---|---|---|")
     for key, values in sorted(totals.items(), key=lambda item: -statistics.median(item[1])):

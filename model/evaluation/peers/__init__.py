@@ -119,13 +119,6 @@ PEERS: dict[str, Peer] = {
             instances=True,
         ),
         Peer(
-            "sscl_open_unseen",
-            "model.evaluation.peers.sscl:build_open_unseen",
-            0.7,
-            "SSCL with the fit opening the jaw of a side it did not see as wide as the gripper allows",
-            instances=True,
-        ),
-        Peer(
             "sscl_friction_facing",
             "model.evaluation.peers.sscl:build_friction_facing",
             0.7,

@@ -7,8 +7,7 @@ without it (the network's poses and scores), ``sscl_no_guard`` without the suppo
 foreground floor, ``sscl_no_crosswise`` without the crosswise fill of a view short of grasps, ``sscl_no_geometric_fill``
 without the antipodal grasps that fill a view still short of them, ``sscl_no_distinct`` without
 the second pose-NMS after the re-check, ``sscl_no_height`` without the lower rank of instances high
-above the support, ``sscl_no_sheet`` without the lower rank of instances that are upright sheets, ``sscl_open_unseen``
-with the fit opening the jaw of an unseen side to the widest, ``sscl_friction_facing`` with the fit's
+above the support, ``sscl_no_sheet`` without the lower rank of instances that are upright sheets, ``sscl_friction_facing`` with the fit's
 contact patches inside the friction cone. ``sscl_camera_ray`` is the trivial baseline of the grasp head: the SSCL
 pipeline (same points, instances, graspable and collision probabilities, NMS and re-check) with every
 rotation and width replaced by the trivial predictor of ``model.training.metrics`` (approach along
@@ -98,14 +97,6 @@ def build_grid_normals(gripper: GripperGeometry, weights: Path, seed: int) -> Me
     """The same pipeline with the normal features from the depth image's grid instead of a k-d tree
     (``PlannerOptions.grid_normals``, issue #25): kept as the default only if the AP holds."""
     return _plan(calibrated_planner(gripper, weights), PlannerOptions(max_grasps=100, seed=seed, grid_normals=True))
-
-
-def build_open_unseen(gripper: GripperGeometry, weights: Path, seed: int) -> Method:
-    """The planner as served, its fit opening the jaw of a side it did not see as wide as the
-    gripper allows (``RefineConfig.open_unseen``)."""
-    planner = calibrated_planner(gripper, weights)
-    planner.refine_config = replace(planner.refine_config, open_unseen=True)
-    return _plan(planner, PlannerOptions(max_grasps=100, seed=seed))
 
 
 def build_friction_facing(gripper: GripperGeometry, weights: Path, seed: int) -> Method:
