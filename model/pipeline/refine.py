@@ -48,10 +48,11 @@ class RefineConfig:
     contact_band: float = 0.003  # points this close to a jaw's extreme form its contact patch
     tip_band: float = 0.005  # points this close to the fingertips' plane are at the tips
     over_face: bool = True  # a jaw over a face, not beside one, counts as a side that fits at 0
-    # A point belongs to a jaw's contact patch when |n . closing| exceeds this: the friction cone at
-    # mu = 0.8 (39 degrees). The 60-degree cone (0.5) served until session 35 lost on the
-    # validation views (docs/lab/2026-12-25-the-friction-cone-and-the-lone-stone.md).
-    facing: float = 0.78
+    # A point belongs to a jaw's contact patch when |n . closing| exceeds this (60 degrees). The
+    # friction cone at mu = 0.8 (0.78) won AP and the floating gripper's 5-object piles, but lost on
+    # the Jaco2 arm at every count, its slips up by half: not served
+    # (docs/lab/2026-12-25-the-friction-cone-and-the-lone-stone.md).
+    facing: float = 0.5
     depth_past_contact: float = 0.01
     fit_depth: bool = False  # depth from the contacts (lowered AP: off); False: the network's
     neighbours: int = 1024  # nearest points searched per grasp: a 9 cm disc at 4 points per cm^2 (20,000 points over 0.5 m^2)

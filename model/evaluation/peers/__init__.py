@@ -119,10 +119,10 @@ PEERS: dict[str, Peer] = {
             instances=True,
         ),
         Peer(
-            "sscl_wide_cone",
-            "model.evaluation.peers.sscl:build_wide_cone",
+            "sscl_friction_facing",
+            "model.evaluation.peers.sscl:build_friction_facing",
             0.7,
-            "SSCL with the fit's contact patches within 60 degrees of the closing axis (served until session 35) rather than the friction cone",
+            "SSCL with the fit's contact patches inside the friction cone (mu = 0.8) rather than 60 degrees",
             instances=True,
         ),
         Peer(

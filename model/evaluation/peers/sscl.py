@@ -7,8 +7,8 @@ without it (the network's poses and scores), ``sscl_no_guard`` without the suppo
 foreground floor, ``sscl_no_crosswise`` without the crosswise fill of a view short of grasps, ``sscl_no_geometric_fill``
 without the antipodal grasps that fill a view still short of them, ``sscl_no_distinct`` without
 the second pose-NMS after the re-check, ``sscl_no_height`` without the lower rank of instances high
-above the support, ``sscl_no_sheet`` without the lower rank of instances that are upright sheets, ``sscl_wide_cone`` with the fit's
-contact patches within 60 degrees of the closing axis rather than the friction cone. ``sscl_camera_ray`` is the trivial baseline of the grasp head: the SSCL
+above the support, ``sscl_no_sheet`` without the lower rank of instances that are upright sheets, ``sscl_friction_facing`` with the fit's
+contact patches inside the friction cone. ``sscl_camera_ray`` is the trivial baseline of the grasp head: the SSCL
 pipeline (same points, instances, graspable and collision probabilities, NMS and re-check) with every
 rotation and width replaced by the trivial predictor of ``model.training.metrics`` (approach along
 the camera ray, closing along camera x, the training-mean width). SSCL beats it only where its grasp
@@ -99,11 +99,11 @@ def build_grid_normals(gripper: GripperGeometry, weights: Path, seed: int) -> Me
     return _plan(calibrated_planner(gripper, weights), PlannerOptions(max_grasps=100, seed=seed, grid_normals=True))
 
 
-def build_wide_cone(gripper: GripperGeometry, weights: Path, seed: int) -> Method:
-    """The planner as served until session 35: a point faces a jaw within 60 degrees of the closing
-    axis (``RefineConfig.facing`` 0.5) rather than inside the friction cone at mu = 0.8 (0.78)."""
+def build_friction_facing(gripper: GripperGeometry, weights: Path, seed: int) -> Method:
+    """The planner as served, its fit taking a point as facing a jaw only inside the friction cone
+    at mu = 0.8 (``RefineConfig.facing`` 0.78, 39 degrees, against 0.5)."""
     planner = calibrated_planner(gripper, weights)
-    planner.refine_config = replace(planner.refine_config, facing=0.5)
+    planner.refine_config = replace(planner.refine_config, facing=0.78)
     return _plan(planner, PlannerOptions(max_grasps=100, seed=seed))
 
 
