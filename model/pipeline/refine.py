@@ -50,7 +50,7 @@ class RefineConfig:
     over_face: bool = True  # a jaw over a face, not beside one, counts as a side that fits at 0
     # A point belongs to a jaw's contact patch when |n . closing| exceeds this (60 degrees). The
     # friction cone at mu = 0.8 (0.78) won AP and the floating gripper's 5-object piles, but lost on
-    # the Jaco2 arm at every count, its slips up by half: not served
+    # the Jaco2 arm at every count, its slips up by a third: not served
     # (docs/lab/2026-12-25-the-friction-cone-and-the-lone-stone.md).
     facing: float = 0.5
     depth_past_contact: float = 0.01

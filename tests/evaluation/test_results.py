@@ -24,13 +24,8 @@ def test_every_figure_appears_once(tmp_path):
     page = results.render()
     bench = json.loads((results.ROOT / "docs/evaluation/bench/pipeline.json").read_text())
     total = bench["sizes"]["1280x720"]["total"]["median_ms"]
-    for figure in (
-        "| 23.43 | 28.00 |",
-        "| 8.17 |",
-        "| 16.17 |",
-        "| 27.0 | 62.1 |",
-        f"| {total:.1f} |",
-    ):  # the last but one: best 50 and background of the weights before
+    # the last but one: best 50 and background of the weights before
+    for figure in ("| 23.43 | 28.00 |", "| 8.17 |", "| 16.17 |", "| 27.0 | 62.1 |", f"| {total:.1f} |"):
         assert page.count(figure) == 1, figure
 
 

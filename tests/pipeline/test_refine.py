@@ -18,6 +18,12 @@ def grasp_at(centre, closing=CLOSING, width=0.06, depth=0.02) -> GraspSet:
     return GraspSet(np.asarray(centre, float)[None], rotation[None], width, depth, 0.02, 0.9, 1)
 
 
+def _turned_about_the_approach(points, normals, degrees):
+    """The rotation and the cloud turned by it about the approach axis through the grasp point (0, 0, 0.5)."""
+    turn = Rotation.from_rotvec(np.radians(degrees) * APPROACH).as_matrix()
+    return turn, (points - [0, 0, 0.5]) @ turn.T + [0, 0, 0.5], normals @ turn.T
+
+
 def test_a_box_under_a_jaw_is_moved_between_the_jaws(gripper):
     # A 2.3 cm box from 1.5 to 3.8 cm along the closing axis: the network's 6 cm jaws (+-3 cm) sit on it.
     points, normals = box_surface([0.015, -0.04, 0.49], [0.038, 0.04, 0.6])
@@ -42,9 +48,7 @@ def test_a_box_wider_than_the_opening_widens_it(gripper):
 
 def test_a_tilted_slab_turns_the_closing_axis_onto_its_normals(gripper):
     # A 2 cm slab standing on the table, turned 12 degrees about the approach from the grasp's closing axis.
-    turn = Rotation.from_rotvec(np.radians(12.0) * APPROACH).as_matrix()
-    points, normals = box_surface([-0.01, -0.05, 0.49], [0.01, 0.05, 0.6])
-    points, normals = (points - [0, 0, 0.5]) @ turn.T + [0, 0, 0.5], normals @ turn.T
+    turn, points, normals = _turned_about_the_approach(*box_surface([-0.01, -0.05, 0.49], [0.01, 0.05, 0.6]), 12.0)
     search = RefineConfig(tilt_deg=8.0)  # the default turns, and tilts
     result = refine_grasps(grasp_at([0.0, 0.0, 0.5]), points, normals, gripper, search)
     closing = result.grasps.rotations[0][:, 1]
@@ -57,9 +61,7 @@ def test_a_side_counts_as_a_contact_only_within_the_facing_cone(gripper):
     # A 4 cm cube turned 45 degrees about the approach, the grasp not allowed to turn onto it: every
     # side meets the closing axis at 45 degrees, inside the 60 degree cone of facing 0.5 and outside
     # the 39 degree one of 0.78 (the friction cone at mu 0.8).
-    turn = Rotation.from_rotvec(np.radians(45.0) * APPROACH).as_matrix()
-    points, normals = box_surface([-0.02, -0.02, 0.49], [0.02, 0.02, 0.6])
-    points, normals = (points - [0, 0, 0.5]) @ turn.T + [0, 0, 0.5], normals @ turn.T
+    _, points, normals = _turned_about_the_approach(*box_surface([-0.02, -0.02, 0.49], [0.02, 0.02, 0.6]), 45.0)
     wide, narrow = (
         refine_grasps(grasp_at([0.0, 0.0, 0.5]), points, normals, gripper, RefineConfig(turns_deg=(0.0,), facing=facing))
         for facing in (0.5, 0.78)

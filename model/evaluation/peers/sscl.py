@@ -27,12 +27,14 @@ from model.geometry.grasp import GraspSet
 from model.geometry.gripper import GripperGeometry
 from model.net.checkpoint import load_network, read_metadata
 from model.pipeline.planner import GraspPlanner, OperatingPoint, PlannerOptions
+from model.pipeline.refine import RefineConfig
 from model.training.metrics import trivial_grasp_axes
 
 
-def calibrated_planner(gripper: GripperGeometry, weights: Path) -> GraspPlanner:
-    """The planner of ``weights`` at the operating point stored with them."""
-    return GraspPlanner(load_network(weights), gripper, operating_point=OperatingPoint.from_metadata(read_metadata(weights)))
+def calibrated_planner(gripper: GripperGeometry, weights: Path, refine_config: RefineConfig | None = None) -> GraspPlanner:
+    """The planner of ``weights`` at the operating point stored with them (the fit as served unless ``refine_config``)."""
+    operating_point = OperatingPoint.from_metadata(read_metadata(weights))
+    return GraspPlanner(load_network(weights), gripper, operating_point=operating_point, refine_config=refine_config)
 
 
 def _plan(planner: GraspPlanner, options: PlannerOptions) -> Method:
@@ -102,9 +104,7 @@ def build_grid_normals(gripper: GripperGeometry, weights: Path, seed: int) -> Me
 def build_friction_facing(gripper: GripperGeometry, weights: Path, seed: int) -> Method:
     """The planner as served, its fit taking a point as facing a jaw only inside the friction cone
     at mu = 0.8 (``RefineConfig.facing`` 0.78, 39 degrees, against 0.5)."""
-    planner = calibrated_planner(gripper, weights)
-    planner.refine_config = replace(planner.refine_config, facing=0.78)
-    return _plan(planner, PlannerOptions(max_grasps=100, seed=seed))
+    return _plan(calibrated_planner(gripper, weights, RefineConfig(facing=0.78)), PlannerOptions(max_grasps=100, seed=seed))
 
 
 def build_no_color(gripper: GripperGeometry, weights: Path, seed: int) -> Method:
