@@ -313,6 +313,7 @@ class ModelInfo(Strict):
     parameters: int
     gripper: dict
     collision_grippers: list[str] = Field(default_factory=list, description="the named grippers options.collision_gripper may ask for")
+    precision: str = Field("float32", description="the dtype of the network's matrix products on the serving machine (SSCL_PRECISION)")
     data_card: dict
 
 

@@ -39,7 +39,7 @@ from model.geometry.camera import Intrinsics
 from model.geometry.gripper import GripperGeometry, gripper_from_metadata, gripper_names, load_gripper
 from model.geometry.support import camera_up
 from model.net.checkpoint import BUNDLED_WEIGHTS, load_network, read_metadata
-from model.net.network import parameter_count
+from model.net.network import PRECISIONS, parameter_count
 from model.pipeline.observation import NO_COLOR_GREY, InvalidObservation, Observation, Workspace
 from model.pipeline.planner import GraspPlanner, OperatingPoint, PlannerOptions, PlanResult
 from service.decoding import DEFAULT_MAX_PIXELS, check_pixels, decode_color, decode_depth, decode_points
@@ -73,6 +73,7 @@ class Settings:
 
     weights: Path = BUNDLED_WEIGHTS
     device: str = "cpu"
+    precision: str = "auto"  # the shared MLPs' dtype: bfloat16 where the CPU has it natively (model.net.network.resolve_precision)
     workers: int = 1
     queue_size: int = 4
     cache_size: int = 32
@@ -108,6 +109,7 @@ class Settings:
         kinds = {
             "weights": Path,
             "device": str,
+            "precision": str,
             "workers": int,
             "queue_size": int,
             "cache_size": int,
@@ -131,6 +133,8 @@ class Settings:
                     values[name] = kind(environ[key])
                 except ValueError:
                     raise ValueError(f"{key}={environ[key]!r} is not a valid {kind.__name__}") from None
+        if values.get("precision", "auto") not in PRECISIONS:
+            raise ValueError(f"SSCL_PRECISION={values['precision']!r} is not one of {', '.join(PRECISIONS)}")
         return cls(**values)
 
 
@@ -283,7 +287,13 @@ class GraspService:
                 f"SSCL_GRIPPER={settings.gripper} is not the gripper {settings.weights} was trained for "
                 f"({self.gripper.name}: {self.gripper.as_dict()}); unset it or use weights trained for it"
             )
-        self.planner = GraspPlanner(network, self.gripper, settings.device, operating_point=OperatingPoint.from_metadata(self.metadata))
+        self.planner = GraspPlanner(
+            network,
+            self.gripper,
+            settings.device,
+            operating_point=OperatingPoint.from_metadata(self.metadata),
+            precision=settings.precision,
+        )
         self.model_info = ModelInfo(
             name="sscl",
             version=str(self.metadata.get("version", "0.1.0")),
@@ -291,6 +301,7 @@ class GraspService:
             parameters=parameter_count(network),
             gripper=self.gripper.as_dict(),
             collision_grippers=sorted(self.collision_grippers),
+            precision=self.planner.precision_name,
             data_card={
                 k: v
                 for k, v in self.metadata.items()

@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass, field
+from pathlib import Path
 
 import torch
 import torch.nn.functional as F
@@ -350,4 +351,37 @@ def fuse_for_inference(network: SSCLNet) -> SSCLNet:
             del module._modules[name]
         for position, layer in enumerate(fused):
             module.add_module(str(position), layer)
+    return network
+
+
+PRECISIONS = ("auto", "float32", "bfloat16")
+NATIVE_BFLOAT16_FLAGS = ("avx512_bf16", "amx_bf16")  # /proc/cpuinfo flags of a CPU with bfloat16 dot products
+
+
+def native_bfloat16(cpuinfo: Path = Path("/proc/cpuinfo")) -> bool:
+    """Whether this CPU multiplies bfloat16 matrices in hardware (AVX-512 BF16 or AMX). Without
+    them oneDNN emulates bfloat16, slower than float32; where the flags cannot be read, no."""
+    try:
+        flags = next((line.split(":", 1)[1].split() for line in cpuinfo.read_text().splitlines() if line.startswith("flags")), [])
+    except OSError:
+        return False
+    return any(flag in flags for flag in NATIVE_BFLOAT16_FLAGS)
+
+
+def resolve_precision(precision: str, device: torch.device) -> torch.dtype:
+    """The dtype of the shared MLPs' matrix products for ``precision`` (one of ``PRECISIONS``):
+    ``auto`` is bfloat16 on a CPU that has it natively, else float32."""
+    if precision not in PRECISIONS:
+        raise ValueError(f"precision must be one of {', '.join(PRECISIONS)}, got {precision!r}")
+    if precision == "auto":
+        return torch.bfloat16 if device.type == "cpu" and native_bfloat16() else torch.float32
+    return getattr(torch, precision)
+
+
+def set_precision(network: SSCLNet, dtype: torch.dtype) -> SSCLNet:
+    """Cast the weights of every shared MLP to ``dtype``, in place: their matrix products run in
+    it, and the geometry, buffers and outputs stay float32 (``PointMLP``). Returns the network."""
+    for module in network.modules():
+        if isinstance(module, PointMLP):
+            module.to(dtype)
     return network

@@ -112,17 +112,18 @@ def interpolate(sparse: torch.Tensor, index: torch.Tensor, weight: torch.Tensor)
     """Weighted sum of rows: sparse (M, C), index and weight (R, k) -> (R, C).
 
     As a CSR matrix product: about 5x faster on the CPU than gathering (R, k, C) and summing, and
-    differentiable with respect to ``sparse``.
+    differentiable with respect to ``sparse``. In float32 whatever ``sparse``'s dtype (MKL's sparse
+    product has no bfloat16 kernel), returned in that dtype.
     """
     rows, k = index.shape
     matrix = torch.sparse_csr_tensor(
         torch.arange(0, rows * k + 1, k, device=index.device),
         index.reshape(-1),
-        weight.reshape(-1).to(sparse.dtype),
+        weight.reshape(-1).float(),
         size=(rows, sparse.shape[0]),
         check_invariants=False,  # built right here: row pointers are exact, indices in range
     )
-    return torch.sparse.mm(matrix, sparse)
+    return torch.sparse.mm(matrix, sparse.float()).to(sparse.dtype)
 
 
 @dataclass(frozen=True)
@@ -181,7 +182,9 @@ class PointGeometry:
 class PointMLP(nn.Sequential):
     """Shared per-point MLP on channels-last features (..., C): linear layers with batch norm and
     ReLU (the last layer bare when ``final_activation`` is False). Linear on (points, C) is the
-    faster layout for these matrix products on the CPU."""
+    faster layout for these matrix products on the CPU. Each linear layer computes in its weights'
+    dtype and the MLP returns its input's, so a network whose layers alone are cast
+    (``set_precision``) keeps float32 geometry and outputs."""
 
     def __init__(self, widths: list[int], final_activation: bool = True):
         layers: list[nn.Module] = []
@@ -194,16 +197,23 @@ class PointMLP(nn.Sequential):
 
     def forward(self, features: torch.Tensor) -> torch.Tensor:
         shape = features.shape
-        out = super().forward(features.reshape(-1, shape[-1]))
-        return out.reshape(*shape[:-1], out.shape[-1])
+        out = self._layers(features.reshape(-1, shape[-1]), list(self))
+        return out.to(features.dtype).reshape(*shape[:-1], out.shape[-1])
+
+    @staticmethod
+    def _layers(out: torch.Tensor, layers: list[nn.Module]) -> torch.Tensor:
+        for layer in layers:
+            out = layer(out.to(layer.weight.dtype) if isinstance(layer, nn.Linear) else out)
+        return out
 
     def split_first(self, moved: torch.Tensor, moved_to, kept: torch.Tensor, kept_first: bool = False) -> torch.Tensor:
         """The MLP of ``cat([moved_to(moved), kept], -1)`` (``cat([kept, moved_to(moved)], -1)``
         with ``kept_first``) for a linear ``moved_to`` (a gather or an interpolation), with its
         first layer applied to ``moved`` before ``moved_to``: the same sums (up to float rounding)
         at the fewer rows of ``moved``, and no concatenated copy. ``moved`` (M, C), ``kept`` (R, C2)
-        -> (R, C')."""
-        first, width = self[0], moved.shape[-1]
+        -> (R, C'), in ``kept``'s dtype."""
+        first, width, returned = self[0], moved.shape[-1], kept.dtype
+        moved, kept = moved.to(first.weight.dtype), kept.to(first.weight.dtype)
         moved_columns, kept_columns = (slice(-width, None), slice(0, -width)) if kept_first else (slice(0, width), slice(width, None))
         # The bias goes with the moved part: a gather keeps it, and interpolation weights sum to 1.
         projected = (
@@ -212,9 +222,7 @@ class PointMLP(nn.Sequential):
             else torch.addmm(first.bias, moved, first.weight[:, moved_columns].T)
         )
         out = moved_to(projected).addmm_(kept, first.weight[:, kept_columns].T)
-        for layer in list(self)[1:]:
-            out = layer(out)
-        return out
+        return self._layers(out, list(self)[1:]).to(returned)
 
 
 class SetAbstraction(nn.Module):

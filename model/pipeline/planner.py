@@ -65,7 +65,7 @@ from model.geometry.pointcloud import (
     voxel_average,
 )
 from model.geometry.support import NO_SUPPORT, SupportPlane, estimate_support_plane, height_feature, support_beneath
-from model.net.network import SSCLNet, fuse_for_inference
+from model.net.network import SSCLNet, fuse_for_inference, resolve_precision, set_precision
 from model.pipeline.clustering import BANDWIDTH, SPATIAL_WEIGHT, instance_space, mean_shift
 from model.pipeline.nms import pose_nms
 from model.pipeline.observation import InvalidObservation, Observation, Workspace
@@ -645,15 +645,27 @@ class GraspPlanner:
         fuse: bool = True,
         operating_point: OperatingPoint = OperatingPoint(),
         refine_config: RefineConfig | None = None,
+        precision: str = "auto",
     ):
         self.operating_point = operating_point
         self.refine_config = refine_config or RefineConfig()  # how options.refine fits grasps (model.pipeline.refine)
+        self.device = torch.device(device)
+        # ``auto``: the shared MLPs' products in bfloat16 where the CPU has it natively, the whole
+        # pipeline 14 % faster there, its outputs within the bounds a test states and its AP within
+        # the noise of the point sampling (docs/lab/2026-12-25-bfloat16-and-fewer-points.md).
+        self.precision = resolve_precision(precision, self.device)
         # Batch norms folded into the linear layers before them: same outputs, a faster forward (a test compares).
         network = fuse_for_inference(copy.deepcopy(network)) if fuse else network.eval()
-        self.network = network.to(device)
+        if self.precision != torch.float32:  # cast a copy: the caller's network stays as it was
+            network = set_precision(network if fuse else copy.deepcopy(network), self.precision)
+        self.network = network.to(self.device)
         self.gripper = gripper
-        self.device = torch.device(device)
         self.reach = gripper_reach(gripper)
+
+    @property
+    def precision_name(self) -> str:
+        """The network's compute dtype as ``PRECISIONS`` names it."""
+        return str(self.precision).removeprefix("torch.")
 
     @staticmethod
     def support(observation: Observation, options: PlannerOptions, rng: np.random.Generator) -> SupportPlane:

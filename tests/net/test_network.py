@@ -11,9 +11,21 @@ import numpy as np
 import pytest
 import torch
 
+import model.net.network as network_module
 from model import SAMPLE_VIEWS
 from model.net.checkpoint import load_network, save_weights
-from model.net.network import NetworkConfig, SSCLNet, choose_bin, closing_bin_angles, closing_reference, fuse_for_inference, parameter_count
+from model.net.network import (
+    NetworkConfig,
+    SSCLNet,
+    choose_bin,
+    closing_bin_angles,
+    closing_reference,
+    fuse_for_inference,
+    native_bfloat16,
+    parameter_count,
+    resolve_precision,
+    set_precision,
+)
 from model.net.pointnet2 import ball_query, farthest_point_sample, gather, interpolate, three_nn
 from model.training.train import TrainConfig, added_inputs, initialize_from, train
 
@@ -443,3 +455,33 @@ def test_the_interleaved_benchmark_swaps_a_commits_layer_code_in_and_out():
     assert SetAbstraction.forward is own
     for name, value in mine.items():
         torch.testing.assert_close(theirs[name], value, atol=1e-4, rtol=1e-4)
+
+
+def test_native_bfloat16_reads_the_cpu_flags_and_says_no_when_it_cannot(tmp_path):
+    with_flags = tmp_path / "with"
+    with_flags.write_text("processor\t: 0\nflags\t\t: fpu sse2 avx512f avx512_bf16 avx512_vnni\n")
+    without = tmp_path / "without"
+    without.write_text("processor\t: 0\nflags\t\t: fpu sse2 avx512f avx512bw\n")
+    assert native_bfloat16(with_flags) and not native_bfloat16(without)
+    assert not native_bfloat16(tmp_path / "missing")
+
+
+def test_precision_names_are_checked_and_auto_follows_the_hardware(monkeypatch):
+    with pytest.raises(ValueError, match="precision must be one of auto, float32, bfloat16, got 'fp16'"):
+        resolve_precision("fp16", torch.device("cpu"))
+    assert resolve_precision("float32", torch.device("cpu")) == torch.float32
+    assert resolve_precision("bfloat16", torch.device("cpu")) == torch.bfloat16
+    for native, expected in ((True, torch.bfloat16), (False, torch.float32)):
+        monkeypatch.setattr(network_module, "native_bfloat16", lambda native=native: native)
+        assert resolve_precision("auto", torch.device("cpu")) == expected
+    assert resolve_precision("auto", torch.device("meta")) == torch.float32  # auto casts on the CPU only
+
+
+def test_set_precision_casts_the_shared_mlps_only_and_the_outputs_stay_float32():
+    torch.manual_seed(0)
+    network = set_precision(fuse_for_inference(SSCLNet(NetworkConfig(approach_bins=60, closing_bins=12))), torch.bfloat16)
+    assert all(parameter.dtype == torch.bfloat16 for parameter in network.parameters())
+    assert network.approach_directions.dtype == torch.float32  # buffers: the bins' directions keep their precision
+    with torch.no_grad():
+        outputs = network(_cloud(points=1024), torch.rand(2, 1024, 6))
+    assert {value.dtype for value in outputs.values() if value.is_floating_point()} == {torch.float32}

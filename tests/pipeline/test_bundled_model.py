@@ -172,3 +172,33 @@ def test_the_foreground_threshold_is_the_operating_points_or_the_options(network
     np.testing.assert_array_equal(planner.forward([cloud], [features], PlannerOptions(foreground_threshold=0.95))[0].foreground, strict)
     background = view.instance_image.reshape(-1)[cloud.pixels] == 0
     assert np.sum(strict & background) <= np.sum(default & background)
+
+
+def _angles_deg(first: np.ndarray, second: np.ndarray) -> np.ndarray:
+    return np.degrees(np.arccos(np.clip(np.abs(np.sum(first * second, axis=-1)), 0.0, 1.0)))
+
+
+def test_the_bfloat16_forward_matches_float32_on_the_sample_within_the_stated_bounds(network, gripper, views):
+    """``precision="bfloat16"``, as served on a CPU that has it natively (``auto``): on every sample view the
+    bundled network's outputs stay within these bounds of the float32 forward's. Measured (session
+    36): probabilities within 0.02, widths 0.8 mm, depths 0.3 mm, median angles 0.06 deg, and
+    1.5-4.2 % of the points' approach or jaw line in another bin (over 5 deg)."""
+    planners = {precision: GraspPlanner(network, gripper, precision=precision) for precision in ("float32", "bfloat16")}
+    options, reference = PlannerOptions(), planners["float32"]
+    for view in views:
+        observation, rng = Observation.from_rgbd(view.depth_metres, view.color_image, view.intrinsics), np.random.default_rng(0)
+        cloud, features = reference.prepare(observation, options, rng, reference.support(observation, options, rng))
+        full, half = (run_network(planner.network, [cloud], [features], planner.device)[0] for planner in planners.values())
+        assert np.mean(full.foreground == half.foreground) > 0.999
+        both = (full.foreground & half.foreground).reshape(-1)
+        for name, bound in (
+            ("object_probability", 0.05),
+            ("graspable", 0.05),
+            ("collision_free", 0.05),
+            ("width", 0.002),
+            ("depth", 0.001),
+        ):
+            assert np.abs(getattr(full, name) - getattr(half, name)).reshape(-1)[both].max() < bound, name
+        for name in ("approach", "closing"):
+            angles = _angles_deg(getattr(full, name).reshape(-1, 3), getattr(half, name).reshape(-1, 3))[both]
+            assert np.median(angles) < 0.5 and np.mean(angles > 5) < 0.08, (name, np.median(angles), np.mean(angles > 5))

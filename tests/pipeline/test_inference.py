@@ -307,7 +307,7 @@ def test_fused_network_matches_eager(gripper, sample_view):
     with torch.no_grad():
         network(xyz, features)  # non-trivial batch-norm statistics
     network.eval()
-    fused = GraspPlanner(network, gripper).network
+    fused = GraspPlanner(network, gripper, precision="float32").network  # the folding alone
     assert not any(isinstance(m, (torch.nn.BatchNorm1d, torch.nn.BatchNorm2d)) for m in fused.modules())
     with torch.inference_mode():
         eager, fast = network(xyz, features), fused(xyz, features)
@@ -322,11 +322,15 @@ def test_mean_shift_of_degenerate_embeddings_gives_one_cluster_instead_of_failin
     assert labels.shape == (500,) and np.all(labels == 0) and modes.shape == (1, 16)
 
 
-def test_the_benchmark_times_the_pipeline_with_and_without_the_refinement(random_planner, sample_view):
+def test_the_benchmark_times_the_pipeline_with_and_without_the_refinement_and_at_another_precision(random_planner, sample_view):
     from tools.bench.pipeline import in_process
 
-    timings = in_process(random_planner, [sample_view], PlannerOptions(num_points=2048, graspable_threshold=0.0), 2, unrefined=True)
-    assert len(timings["wall"]) == len(timings["wall, unrefined"]) == len(timings["total, unrefined"]) == 2
+    reduced = GraspPlanner(SSCLNet(), random_planner.gripper, precision="bfloat16")
+    options = PlannerOptions(num_points=2048, graspable_threshold=0.0)
+    timings = in_process(random_planner, [sample_view], options, 2, unrefined=True, other=reduced)
+    assert (
+        len(timings["wall"]) == len(timings["wall, unrefined"]) == len(timings["total, unrefined"]) == len(timings["wall, bfloat16"]) == 2
+    )
     assert "refine" in timings and all(u <= w for u, w in zip(timings["total, unrefined"], timings["wall, unrefined"]))
 
 

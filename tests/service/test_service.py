@@ -13,6 +13,7 @@ import numpy as np
 import open3d as o3d
 import pytest
 import schemathesis
+import torch
 from fastapi.testclient import TestClient
 from hypothesis import HealthCheck, given, settings
 
@@ -663,3 +664,12 @@ def test_a_pointcloud2_through_json_multipart_and_grpc(client, weights, view):
     request = grasp_pb2.GraspRequest(points=ros1_bytes(msg), points_format="pointcloud2", options=grasp_pb2.Options(num_points=2048))
     response = detect_over_grpc(weights, request)
     np.testing.assert_allclose([list(g.translation) for g in response.grasps], expected, atol=1e-5)
+
+
+def test_the_precision_setting_is_checked_and_reported(weights):
+    with pytest.raises(ValueError, match="SSCL_PRECISION='half' is not one of auto, float32, bfloat16"):
+        Settings.from_env({"SSCL_PRECISION": "half"})
+    assert Settings.from_env({}).precision == "auto"
+    with TestClient(create_app(Settings.from_env({"SSCL_WEIGHTS": str(weights), "SSCL_PRECISION": "bfloat16"}))) as reduced:
+        assert reduced.get("/v1/model").json()["precision"] == "bfloat16"
+        assert reduced.app.state.service.planner.network.grasp_decoder.layers[0].mlp[0].weight.dtype == torch.bfloat16

@@ -2,7 +2,7 @@
 Contact-GraspNet's CPU port on the same frames, all in one run (a benchmark, not a test).
 
     python -m tools.bench.pipeline [--weights PATH] [--runs 5] [--points 20000] [--http] [--reference]
-        [--unrefined] [--views DIR ...] [--out bench.json]
+        [--unrefined] [--precision P] [--compare-precision P] [--views DIR ...] [--out bench.json]
 
 For each view folder (default: the committed 640 x 480 sample and the two 1280 x 720 views,
 ``model.SAMPLE_VIEWS`` and ``model.SAMPLE_VIEWS_1280X720``) it prints the median and p90 of each
@@ -11,7 +11,9 @@ same weights on loopback (``python -m service`` in its own process, as deployed)
 client-side wall and the server's own total. ``--reference`` times Contact-GraspNet
 (``model.evaluation.peers``, in a process of its own with glibc's default heap) on the same frames and prints our in-process median as a ratio of its
 own. ``--unrefined`` also times the pipeline without the refinement (``refine=False``) on the same
-frames, interleaved run by run, and prints what the refinement adds to the median. Then clustering and NMS the paper's way on the same network outputs (scikit-learn MeanShift and
+frames, interleaved run by run, and prints what the refinement adds to the median; ``--compare-precision``
+the pipeline at another precision of the network (``float32``, or ``bfloat16``) the same way,
+against ``--precision`` (default ``auto``, as served: bfloat16 on a CPU that has it natively). Then clustering and NMS the paper's way on the same network outputs (scikit-learn MeanShift and
 the plain-loop pose-NMS), and the process's peak RSS. The first line states the machine.
 """
 
@@ -38,7 +40,7 @@ from model import SAMPLE_VIEWS, SAMPLE_VIEWS_1280X720
 from model.data.views import View, load_view, view_paths
 from model.geometry.gripper import gripper_from_metadata, load_gripper
 from model.net.checkpoint import BUNDLED_WEIGHTS, load_network, read_metadata
-from model.net.network import SSCLNet
+from model.net.network import PRECISIONS, SSCLNet
 from model.pipeline.nms import pose_nms, pose_nms_reference
 from model.pipeline.observation import Observation
 from model.pipeline.planner import GraspPlanner, OperatingPoint, PlannerOptions, group_instances, select_grasps
@@ -73,21 +75,29 @@ def _stats(values: list[float]) -> dict[str, float]:
 
 
 def in_process(
-    planner: GraspPlanner, views: list[View], options: PlannerOptions, runs: int, unrefined: bool = False
+    planner: GraspPlanner,
+    views: list[View],
+    options: PlannerOptions,
+    runs: int,
+    unrefined: bool = False,
+    other: GraspPlanner | None = None,
 ) -> dict[str, list[float]]:
     """Frame to grasps: the back-projection of the RGB-D frame (``observation``), then the plan;
     ``wall`` is both, as Contact-GraspNet's figure includes its own back-projection. ``unrefined``:
-    each plan is followed by the same one without the refinement (``..., unrefined`` entries)."""
-    planner.plan(Observation.from_rgbd(views[0].depth_metres, views[0].color_image, views[0].intrinsics), options)  # warm-up
-    variants = [("", options)] + ([(", unrefined", replace(options, refine=False))] if unrefined else [])
+    each plan is followed by the same one without the refinement (``..., unrefined`` entries);
+    ``other``: and by this planner's, the same one at another precision (``..., <its precision>``)."""
+    variants = [("", planner, options)] + ([(", unrefined", planner, replace(options, refine=False))] if unrefined else [])
+    variants += [(f", {other.precision_name}", other, options)] if other is not None else []
+    for _, variant_planner, _ in variants:  # warm-up
+        variant_planner.plan(Observation.from_rgbd(views[0].depth_metres, views[0].color_image, views[0].intrinsics), options)
     timings: dict[str, list[float]] = {}
     for _ in range(runs):
         for view in views:
-            for suffix, variant in variants:
+            for suffix, variant_planner, variant in variants:
                 started = time.perf_counter()
                 observation = Observation.from_rgbd(view.depth_metres, view.color_image, view.intrinsics)
                 observed = 1000 * (time.perf_counter() - started)
-                result = planner.plan(observation, variant)
+                result = variant_planner.plan(observation, variant)
                 timings.setdefault(f"wall{suffix}", []).append(1000 * (time.perf_counter() - started))
                 if suffix:
                     timings.setdefault(f"total{suffix}", []).append(result.timings["total"])
@@ -200,6 +210,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--http", action="store_true", help="also time POST /grasps (JSON and multipart) through the service on loopback")
     parser.add_argument("--reference", action="store_true", help="also time Contact-GraspNet's CPU port on the same frames")
     parser.add_argument("--unrefined", action="store_true", help="also time the pipeline without the refinement, on the same frames")
+    parser.add_argument("--precision", choices=PRECISIONS, default="auto", help="the shared MLPs' dtype (default: as served)")
+    parser.add_argument("--compare-precision", choices=PRECISIONS, help="also time the pipeline at this precision, on the same frames")
     parser.add_argument("--out", type=Path, help="write every figure as JSON here too")
     args = parser.parse_args(argv)
     logging.getLogger("httpx").setLevel(logging.WARNING)  # not a line per request
@@ -211,16 +223,21 @@ def main(argv: list[str] | None = None) -> int:
     else:
         network, label, gripper = SSCLNet().eval(), "untrained weights (no checkpoint found)", load_gripper()
     point = OperatingPoint.from_metadata(read_metadata(args.weights)) if args.weights.is_file() else OperatingPoint()
-    planner, options = GraspPlanner(network, gripper, operating_point=point), PlannerOptions(num_points=args.points)  # as served
+    planner, options = (
+        GraspPlanner(network, gripper, operating_point=point, precision=args.precision),
+        PlannerOptions(num_points=args.points),
+    )
+    other = GraspPlanner(network, gripper, operating_point=point, precision=args.compare_precision) if args.compare_precision else None
     folders = args.views or [folder for folder in (SAMPLE_VIEWS, SAMPLE_VIEWS_1280X720) if view_paths(folder)]
-    report = {"machine": machine(), "weights": label, "points": args.points, "runs": args.runs, "sizes": {}}
+    precision = planner.precision_name
+    report = {"machine": machine(), "weights": label, "points": args.points, "runs": args.runs, "precision": precision, "sizes": {}}
     print(f"machine: {report['machine']}")
-    print(f"weights: {label}; {args.points} points; {args.runs} runs per view")
+    print(f"weights: {label}; {args.points} points; {args.runs} runs per view; precision {precision} (--precision {args.precision})")
     measured = {}
     for folder in folders:
         view_files = view_paths(folder)
         views = [load_view(path) for path in view_files]
-        timings = in_process(planner, views, options, args.runs, args.unrefined)
+        timings = in_process(planner, views, options, args.runs, args.unrefined, other)
         if args.reference:
             timings["contact_graspnet"] = reference(view_files, args.runs, gripper, args.threads)
         ours, theirs = paper_way(planner, views, options)
@@ -229,7 +246,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.http:
         # The service as deployed, in a process of its own: beside this process's torch threads, a
         # service in a thread ran slower than it serves (session 15).
-        with running_service({"SSCL_WEIGHTS": str(args.weights), "SSCL_TORCH_THREADS": str(args.threads)}) as (url, service):
+        environment = {"SSCL_WEIGHTS": str(args.weights), "SSCL_TORCH_THREADS": str(args.threads), "SSCL_PRECISION": args.precision}
+        with running_service(environment) as (url, service):
             for views, timings in measured.values():
                 timings.update(over_http(url, views, options, args.runs))
             report["service_peak_rss_mb"] = peak_rss_mb(service.pid)
@@ -241,6 +259,7 @@ def main(argv: list[str] | None = None) -> int:
             "wall",
             "total, unrefined",
             "wall, unrefined",
+            *(f"{stage}, {other.precision_name}" for stage in ("total", "wall") if other is not None),
             *sorted(k for k in timings if k.startswith("http")),
             "contact_graspnet",
             "cluster + NMS, ours",
@@ -257,6 +276,11 @@ def main(argv: list[str] | None = None) -> int:
             added = float(np.median(timings["total"]) - np.median(timings["total, unrefined"]))
             report["sizes"][size]["refinement adds to the median total, ms"] = added
             print(f"the refinement adds {added:.1f} ms to the median total (same run, interleaved)")
+        if other is not None:
+            compared = other.precision_name
+            ratio = float(np.median(timings[f"wall, {compared}"]) / np.median(timings["wall"]))
+            report["sizes"][size][f"wall in {compared} / wall"] = ratio
+            print(f"the wall in {compared} against {precision}: {ratio:.2f}x (medians, same run, interleaved)")
         print(f"grasps per view: median {np.median(timings['grasps']):.0f}")
     report["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     print(f"peak RSS of this process: {report['peak_rss_mb']:.0f} MB")

@@ -126,6 +126,13 @@ PEERS: dict[str, Peer] = {
             instances=True,
         ),
         Peer(
+            "sscl_float32",
+            "model.evaluation.peers.sscl:build_float32",
+            0.45,
+            "SSCL with its network in float32 (served in bfloat16 on a CPU that has it natively)",
+            instances=True,
+        ),
+        Peer(
             "sscl_grid_normals",
             "model.evaluation.peers.sscl:build_grid_normals",
             0.5,

@@ -8,7 +8,8 @@ foreground floor, ``sscl_no_crosswise`` without the crosswise fill of a view sho
 without the antipodal grasps that fill a view still short of them, ``sscl_no_distinct`` without
 the second pose-NMS after the re-check, ``sscl_no_height`` without the lower rank of instances high
 above the support, ``sscl_no_sheet`` without the lower rank of instances that are upright sheets, ``sscl_friction_facing`` with the fit's
-contact patches inside the friction cone. ``sscl_camera_ray`` is the trivial baseline of the grasp head: the SSCL
+contact patches inside the friction cone, ``sscl_float32`` with the network in float32 throughout
+(the served one runs in bfloat16 on a CPU that has it natively). ``sscl_camera_ray`` is the trivial baseline of the grasp head: the SSCL
 pipeline (same points, instances, graspable and collision probabilities, NMS and re-check) with every
 rotation and width replaced by the trivial predictor of ``model.training.metrics`` (approach along
 the camera ray, closing along camera x, the training-mean width). SSCL beats it only where its grasp
@@ -31,10 +32,13 @@ from model.pipeline.refine import RefineConfig
 from model.training.metrics import trivial_grasp_axes
 
 
-def calibrated_planner(gripper: GripperGeometry, weights: Path, refine_config: RefineConfig | None = None) -> GraspPlanner:
-    """The planner of ``weights`` at the operating point stored with them (the fit as served unless ``refine_config``)."""
+def calibrated_planner(
+    gripper: GripperGeometry, weights: Path, refine_config: RefineConfig | None = None, precision: str = "auto"
+) -> GraspPlanner:
+    """The planner of ``weights`` at the operating point stored with them (the fit and the
+    precision as served unless ``refine_config`` or ``precision``)."""
     operating_point = OperatingPoint.from_metadata(read_metadata(weights))
-    return GraspPlanner(load_network(weights), gripper, operating_point=operating_point, refine_config=refine_config)
+    return GraspPlanner(load_network(weights), gripper, operating_point=operating_point, refine_config=refine_config, precision=precision)
 
 
 def _plan(planner: GraspPlanner, options: PlannerOptions) -> Method:
@@ -105,6 +109,13 @@ def build_friction_facing(gripper: GripperGeometry, weights: Path, seed: int) ->
     """The planner as served, its fit taking a point as facing a jaw only inside the friction cone
     at mu = 0.8 (``RefineConfig.facing`` 0.78, 39 degrees, against 0.5)."""
     return _plan(calibrated_planner(gripper, weights, RefineConfig(facing=0.78)), PlannerOptions(max_grasps=100, seed=seed))
+
+
+def build_float32(gripper: GripperGeometry, weights: Path, seed: int) -> Method:
+    """The planner as served, its network in float32 throughout (``SSCL_PRECISION=float32``): on a
+    CPU with native bfloat16, where the served network's shared MLPs run in bfloat16, what that
+    costs or gains; elsewhere the served planner itself."""
+    return _plan(calibrated_planner(gripper, weights, precision="float32"), PlannerOptions(max_grasps=100, seed=seed))
 
 
 def build_no_color(gripper: GripperGeometry, weights: Path, seed: int) -> Method:
