@@ -7,8 +7,12 @@
   about: >-
     GraspNet-1Billion's AP (graspnetAPI's eval_grasp) on this project's synthetic views of the classic
     world, 30 scenes x 2 views per split; docs/EVALUATION.md describes the benchmark. The first
-    three rows are session 35's, on views made on its machine (a new AMD EPYC) from the same seeds,
-    one folder: the trial peer sscl_friction_facing (the fit's contact patches inside the friction
+    eight rows are session 36's, on session 35's views and machine: the planner served since then
+    (bfloat16 where the CPU has it), the same in float32, float32 at two other sampling seeds, bfloat16
+    at one of them, fewer points in either precision (not kept), and the baseline's rows. The three
+    seeds show how much one run's AP can be trusted: another seed alone moved the mean by 1.1-1.3 AP
+    and one split by 2.7 (docs/lab/2026-12-25-bfloat16-and-fewer-points.md). The next three rows are
+    session 35's, on views made on its machine (a new AMD EPYC) from the same seeds, one folder: the trial peer sscl_friction_facing (the fit's contact patches inside the friction
     cone; not served: it lost on the arm), the served planner, and the antipodal baseline (docs/lab/2026-12-25-the-friction-cone-and-the-lone-stone.md). The next row is session
     33's. The three after it are session 32's, on views made on session 30's machine (an AMD EPYC) from the same
     seeds: the planner served since then, the same with only its first change, and the antipodal
@@ -26,6 +30,46 @@
     benchmark: SSCL 36.55 / 28.36 / 14.01.
   splits: [seen, similar, novel]
   rows:
+    - method: sscl
+      label: "served since session 36 on this CPU: the network's shared MLPs in bfloat16 (precision auto; the CPU has avx512_bf16), session 35's views (session 35's and 36's AMD EPYC); paired against the next row -0.70 +- 0.33 over the 180 views"
+      scores: docs/evaluation/issue25/s36_precision_classic/scores_graspnet.csv
+      command: "python -m model.evaluation --out results/s36_classic_bf16 --data data --splits novel,seen,similar --scenes 30 --views-per-scene 2 --methods sscl --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0 (docs/lab/2026-12-25-bfloat16-and-fewer-points.md)"
+      commit: df0834a
+    - method: sscl_float32
+      label: "the same planner in float32 (equal, view for view, to session 35's served rows below), the same views"
+      scores: docs/evaluation/issue25/s36_precision_classic/scores_graspnet.csv
+      command: "(the same folder, --methods sscl_float32)"
+      commit: df0834a
+    - method: sscl_float32_seed_1
+      label: "session 36's noise reference: float32, the planner's sampling seed 1 instead of 0, the same views; paired against float32 at seed 0 -1.26 +- 0.59"
+      scores: docs/evaluation/issue25/s36_precision_classic/scores_graspnet.csv
+      command: "(the same folder, a trial peer added to model.evaluation by a session script: PlannerOptions(seed=seed + 1))"
+      commit: df0834a
+    - method: sscl_float32_seed_2
+      label: "float32 at sampling seed 2, the same views; paired against float32 at seed 0 -1.14 +- 0.62"
+      scores: docs/evaluation/issue25/s36_precision_classic/scores_graspnet.csv
+      command: "(results/s36_seed2, the same way: seed + 2)"
+      commit: df0834a
+    - method: sscl_seed_2
+      label: "bfloat16 at sampling seed 2, the same views; paired against float32 at seed 2 +0.10 +- 0.39"
+      scores: docs/evaluation/issue25/s36_precision_classic/scores_graspnet.csv
+      command: "(results/s36_seed2, the same way)"
+      commit: df0834a
+    - method: sscl_float32_15000_points
+      label: "session 36's trial, not kept: float32 at 15,000 sampled points instead of 20,000 (another sample too), the same views; paired against float32 at 20,000 -1.65 +- 0.65"
+      scores: docs/evaluation/issue25/s36_precision_classic/scores_graspnet.csv
+      command: "(the same folder, a trial peer: PlannerOptions(num_points=15000))"
+      commit: df0834a
+    - method: sscl_15000_points
+      label: "session 36's trial, not kept: bfloat16 at 15,000 points, the same views; paired against bfloat16 at 20,000 -0.97 +- 0.60"
+      scores: docs/evaluation/issue25/s36_precision_classic/scores_graspnet.csv
+      command: "(the same folder, a trial peer)"
+      commit: df0834a
+    - method: geometric
+      label: "antipodal baseline, the same views (session 35's rows)"
+      scores: docs/evaluation/issue25/s36_precision_classic/scores_graspnet.csv
+      command: "(session 35's rows, copied: a learning-free method plays the same on every run)"
+      commit: b8c47e0
     - method: sscl_friction_facing
       label: "session 35's trial, not served: the fit's contact patches inside the friction cone at mu 0.8 (facing 0.78), this machine's views (session 35's AMD EPYC); paired against the next row: seen -0.24 +- 0.53, similar +1.69 +- 0.57, novel +1.13 +- 0.53"
       scores: docs/evaluation/issue24/s35_classic/scores_graspnet.csv
@@ -252,11 +296,27 @@
     The same AP on 60 views of the `wild` split (docs/DATA.md: held-out object families, bins and
     large tables, pedestals, far cameras, noiseless and ToF sensors), every method in one run.
     The scorer's object points are now sampled with a fixed seed (before: about 0.4 AP of noise between reruns).
-    The first two rows are session 34's, on session 32's views (docs/lab/2026-12-25-the-friction-cone-and-the-lone-stone.md).
+    The first three rows are session 36's, on session 35's machine's views: the served planner in bfloat16 and in float32, and the antipodal baseline (docs/lab/2026-12-25-bfloat16-and-fewer-points.md).
+    The next two rows are session 34's, on session 32's views (docs/lab/2026-12-25-the-friction-cone-and-the-lone-stone.md).
     The next three rows are session 32's, on that machine's views (docs/lab/2026-12-24-the-last-pass-filled.md).
     Further down, the rank with the instance's confidence (session 15) and the refinement's ablation (issue #24) on the views of session 12's run.
   splits: [wild]
   rows:
+    - method: sscl
+      label: "served since session 36 on this CPU (bfloat16), session 35's machine's views; paired against the next row -0.19 +- 0.45 (val_classic +0.36 +- 0.58, val_varied -0.51 +- 0.55 on the validation views of the same run)"
+      scores: docs/evaluation/issue25/s36_precision_wild_val/scores_graspnet.csv
+      command: "python -m model.evaluation --out results/s36_more_bf16 --data data --splits wild,val_classic,val_varied --scenes 30 --views-per-scene 2 --methods sscl,sscl_float32 --stages ap --scorer graspnet --ablation-steps 0 --sim-scenes 0"
+      commit: df0834a
+    - method: sscl_float32
+      label: "the same planner in float32, the same views"
+      scores: docs/evaluation/issue25/s36_precision_wild_val/scores_graspnet.csv
+      command: "(the same run)"
+      commit: df0834a
+    - method: geometric
+      label: "antipodal baseline, the same views"
+      scores: docs/evaluation/issue25/s36_precision_wild_val/scores_graspnet.csv
+      command: "(the same folder, --methods geometric)"
+      commit: df0834a
     - method: sscl
       label: "served since session 33 (a jaw over a face counts at 0), session 32's views; paired against the next-but-one row +0.08 +- 0.24"
       scores: docs/evaluation/issue23/s34_wild/scores_graspnet.csv
@@ -598,8 +658,9 @@
     Per view, the share of a method's best 50 grasps that have an object point between the jaws, and
     the share of the support and background points the SSCL segmentation head labels object
     (model.evaluation.world_figures); means over the views of the AP run above.
-  files: [docs/evaluation/issue23/s34_wild/world_figures.csv, docs/evaluation/issue23/s32_wild_fix/world_figures.csv, docs/evaluation/issue23/s32_wild/world_figures.csv, docs/evaluation/issue23/s29_wild/world_figures.csv, docs/evaluation/issue23/s28_wild/world_figures.csv, docs/evaluation/issue23/s27_wild_grouped/world_figures.csv, docs/evaluation/issue23/s27_wild_final/world_figures.csv, docs/evaluation/issue24/s26_wild_crosswise/world_figures.csv, docs/evaluation/issue25/s26_wild_grid/world_figures.csv, docs/evaluation/issue25/s26_wild_kd/world_figures.csv, docs/evaluation/issue25/s26_wild_bundled/world_figures.csv, docs/evaluation/issue23/s22_wild_bundled/world_figures.csv, docs/evaluation/issue23/s21_wild_bundled/world_figures.csv, docs/evaluation/issue23/s21_wild_A/world_figures.csv, docs/evaluation/issue23/s21_wild_B/world_figures.csv, docs/evaluation/issue23/s21_wild_mid/world_figures.csv, docs/evaluation/issue23/s20_offsupport4_plain_fg03/world_figures.csv, docs/evaluation/issue23/s19_offsupport4_fg03/world_figures.csv, docs/evaluation/issue23/s19_offsupport4_fg02/world_figures.csv, docs/evaluation/issue23/s19_semantic_per_point_new_machine/world_figures.csv, docs/evaluation/issue23/s19_bundled_new_machine/world_figures.csv, docs/evaluation/issue23/s17_bundled/world_figures.csv, docs/evaluation/issue23/s17_mixed/world_figures.csv, docs/evaluation/issue23/s18_semantic_per_point/world_figures.csv, docs/evaluation/issue24/confidence/world_figures.csv, docs/evaluation/issue23/s16_continued/world_figures.csv, docs/evaluation/issue24/confidence30/world_figures.csv, docs/evaluation/issue24/ranked/world_figures.csv, docs/evaluation/issue23/wild_fg09_all/world_figures.csv, docs/evaluation/issue23/wild_fg05/world_figures.csv, docs/evaluation/issue23/wild_unit05/world_figures.csv, docs/evaluation/wild/world_figures.csv, docs/evaluation/issue23/wild23/world_figures.csv]
+  files: [docs/evaluation/issue25/s36_precision_wild_val/world_figures.csv, docs/evaluation/issue23/s34_wild/world_figures.csv, docs/evaluation/issue23/s32_wild_fix/world_figures.csv, docs/evaluation/issue23/s32_wild/world_figures.csv, docs/evaluation/issue23/s29_wild/world_figures.csv, docs/evaluation/issue23/s28_wild/world_figures.csv, docs/evaluation/issue23/s27_wild_grouped/world_figures.csv, docs/evaluation/issue23/s27_wild_final/world_figures.csv, docs/evaluation/issue24/s26_wild_crosswise/world_figures.csv, docs/evaluation/issue25/s26_wild_grid/world_figures.csv, docs/evaluation/issue25/s26_wild_kd/world_figures.csv, docs/evaluation/issue25/s26_wild_bundled/world_figures.csv, docs/evaluation/issue23/s22_wild_bundled/world_figures.csv, docs/evaluation/issue23/s21_wild_bundled/world_figures.csv, docs/evaluation/issue23/s21_wild_A/world_figures.csv, docs/evaluation/issue23/s21_wild_B/world_figures.csv, docs/evaluation/issue23/s21_wild_mid/world_figures.csv, docs/evaluation/issue23/s20_offsupport4_plain_fg03/world_figures.csv, docs/evaluation/issue23/s19_offsupport4_fg03/world_figures.csv, docs/evaluation/issue23/s19_offsupport4_fg02/world_figures.csv, docs/evaluation/issue23/s19_semantic_per_point_new_machine/world_figures.csv, docs/evaluation/issue23/s19_bundled_new_machine/world_figures.csv, docs/evaluation/issue23/s17_bundled/world_figures.csv, docs/evaluation/issue23/s17_mixed/world_figures.csv, docs/evaluation/issue23/s18_semantic_per_point/world_figures.csv, docs/evaluation/issue24/confidence/world_figures.csv, docs/evaluation/issue23/s16_continued/world_figures.csv, docs/evaluation/issue24/confidence30/world_figures.csv, docs/evaluation/issue24/ranked/world_figures.csv, docs/evaluation/issue23/wild_fg09_all/world_figures.csv, docs/evaluation/issue23/wild_fg05/world_figures.csv, docs/evaluation/issue23/wild_unit05/world_figures.csv, docs/evaluation/wild/world_figures.csv, docs/evaluation/issue23/wild23/world_figures.csv]
   labels:
+    docs/evaluation/issue25/s36_precision_wild_val/world_figures.csv: "served since session 36 (bfloat16 on this CPU), in float32, and the antipodal baseline, session 35's machine's views (df0834a):"
     docs/evaluation/issue23/s34_wild/world_figures.csv: "served since session 33, session 32's views (session 34, a839323):"
     docs/evaluation/issue23/s32_wild_fix/world_figures.csv: "served since session 32 (the last pass filled; fills ranked by the least score above 0), session 32's views:"
     docs/evaluation/issue23/s32_wild/world_figures.csv: "session 32, the last pass filled alone (3d9bd24), with the antipodal baseline, the same views:"
@@ -711,7 +772,9 @@
   about: >-
     PyBullet, 10 scenes per object count, the same piles for every method; success = lifted and still
     held, completion = objects removed / objects placed (docs/EVALUATION.md). The arm rows drive the
-    client's adapter on a simulated j2n6s300. The first rows are session 35's, on its machine and
+    client's adapter on a simulated j2n6s300. The first rows are session 36's, on session 35's
+    machine and session 33's piles: the planner served since then, its network in bfloat16 on this
+    CPU (docs/lab/2026-12-25-bfloat16-and-fewer-points.md). Then session 35's, on its machine and
     session 33's piles: the served planner and the trial of the fit's contact patches inside the
     friction cone (sscl_friction_facing; not served), on the floating gripper beside the antipodal
     baseline, whose rows equal session 33's attempt for attempt, and on the arm (whose baseline is
@@ -749,6 +812,8 @@
     the weights of each experiment's time: issue #7's for the floating gripper, cdfd308's for the arm.
   experiments:
     docs/evaluation/issue24/arm_s35/arm_attempts.csv: "Jaco2 arm, session 35, session 33's piles: the served planner (sscl, facing 0.5) and the friction cone (sscl_friction_facing: the rows the service played with facing 0.78 at ed768f5, renamed); the baseline is the geometric rows of arm_s33"
+    docs/evaluation/issue24/float_s36/attempts.csv: "floating gripper, session 36, session 33's piles, session 35's machine: the planner served since session 36 (sscl: bfloat16 on this CPU)"
+    docs/evaluation/issue24/arm_s36/arm_attempts.csv: "Jaco2 arm, session 36, session 33's piles, session 35's machine: the planner served since session 36 (sscl: bfloat16 on this CPU); the baseline is the geometric rows of arm_s33"
     docs/evaluation/issue24/float_s35/attempts.csv: "floating gripper, session 35, session 33's piles: the served planner (sscl), the trial of the friction cone (sscl_friction_facing, facing 0.78) and the antipodal baseline, one process each, side by side"
     docs/evaluation/issue24/float_s33/attempts.csv: "floating gripper, session 33, the piles of the 13 objects a 10 cm opening fits across: the served planner of 86a672a (as session 32's) and the antipodal baseline, one folder"
     docs/evaluation/issue24/float_s33_over/attempts.csv: "floating gripper, session 33: the planner served since cd369d2 (a jaw over a face counts at 0), the same piles"
@@ -774,9 +839,26 @@
     docs/evaluation/issue23/float_unit05/attempts.csv: floating gripper, the bundled weights (7f9e930)
     docs/evaluation/attempts.csv: floating gripper
     docs/evaluation/arm/arm_attempts.csv: Jaco2 arm
-  files: [docs/evaluation/issue24/arm_s35/arm_attempts.csv, docs/evaluation/issue24/float_s35/attempts.csv, docs/evaluation/issue24/float_s33/attempts.csv, docs/evaluation/issue24/float_s33_over/attempts.csv, docs/evaluation/issue24/arm_s33_over/arm_attempts.csv, docs/evaluation/issue24/arm_s33/arm_attempts.csv, docs/evaluation/issue24/float_s32/attempts.csv, docs/evaluation/issue24/arm_s31/arm_attempts.csv, docs/evaluation/issue24/arm_s31_hand_check/arm_attempts.csv, docs/evaluation/issue24/arm_s31_memory/arm_attempts.csv, docs/evaluation/issue24/arm_s30/arm_attempts.csv, docs/evaluation/issue24/arm_s28/arm_attempts.csv, docs/evaluation/issue24/float_s28/attempts.csv, docs/evaluation/issue24/arm_s22/arm_attempts.csv, docs/evaluation/issue24/float_s22/attempts.csv, docs/evaluation/issue24/arm_s20/arm_attempts.csv, docs/evaluation/issue24/float_s20/attempts.csv, docs/evaluation/issue23/float_s17/attempts.csv, docs/evaluation/issue24/float_confidence/attempts.csv, docs/evaluation/issue24/float_ranked/attempts.csv, docs/evaluation/issue24/kg3_pads/arm_attempts.csv, docs/evaluation/issue24/kg3_capsules/arm_attempts.csv, docs/evaluation/issue24/arm_pads/arm_attempts.csv, docs/evaluation/issue23/float_unit05/attempts.csv, docs/evaluation/attempts.csv, docs/evaluation/arm/arm_attempts.csv]
-  command: python -m tools.robot.arm_experiment --out results/s35_arm --methods sscl --scenes 10 (commit ed768f5, facing 0.78 served) beside --out results/s35_arm_wide --methods sscl --scenes 10 (in a worktree of b8c47e0, facing 0.5), concatenated; python -m model.evaluation --out results/s35_float_geometric --data data --stages simulation --methods geometric --sim-scenes 10 beside the same with --out results/s35_float_sscl --methods sscl and --out results/s35_float_facing --methods sscl_friction_facing (commit d14e6e4 for the last; its three attempts.csv concatenated); python -m model.evaluation --out results/s33_float --stages simulation --methods sscl --sim-scenes 10 beside --out results/s33_float --stages simulation --methods geometric --sim-scenes 10 (one folder, commit 86a672a), then --out results/s33_float_over --stages simulation --methods sscl --sim-scenes 10 (commit cd369d2); python -m tools.robot.arm_experiment --out results/s33_arm --methods sscl --scenes 10 beside --out results/s33_arm --methods geometric --scenes 10 (one folder, commit 86a672a; the two floating runs beside them), then --out results/s33_arm_over --methods sscl --scenes 10 (commit cd369d2, beside the AP run and the CI); python -m model.evaluation --out results/s32_float_fix --stages simulation --methods sscl --sim-scenes 10 (commit 4763dd9), beside --out results/s32_float --stages simulation --methods geometric --sim-scenes 10 (commit 3d9bd24; the baseline does not use the planner), their rows in one CSV; python -m tools.robot.arm_experiment --out results/s31_arm_sscl_kg3_memory --methods sscl --scenes 10 and --out results/s31_arm_geometric_memory --methods geometric --scenes 10 (side by side), their CSVs concatenated into results/s31_arm_same, then --out results/s31_arm_same --methods sscl,geometric --scenes 10 --floating docs/evaluation/issue24/float_s28/attempts.csv --report results/s31_arm_same/report.md (commit 3684212); --out results/s31_arm_sscl_kg3 --methods sscl --scenes 10 (3684212's tree before the memory, as --no-retry-memory gives today) and --out results/s31_arm_sscl_memory --methods sscl --scenes 10 --model-gripper-check (stopped after 8 piles); python -m tools.robot.arm_experiment --out results/s30_arm_sscl --methods sscl --scenes 10 and --out results/s30_arm_geometric --methods geometric --scenes 10 (side by side, one torch thread each), their CSVs concatenated into results/s30_arm_same, then --out results/s30_arm_same --methods sscl,geometric --scenes 10 --floating docs/evaluation/issue24/float_s28/attempts.csv --report results/s30_arm_same/report.md (commit c57ea19); python -m model.evaluation --out results/s28_float --stages simulation --methods sscl --sim-scenes 10, then --methods geometric into the same folder, and python -m tools.robot.arm_experiment --out results/s28_arm_same --methods sscl --scenes 10, then --methods geometric into the same folder, then --methods sscl,geometric --floating results/s28_float/attempts.csv --report results/s28_arm_same/report.md (commit d285621; the sscl arm rows were played in results/s28_arm and copied); python -m model.evaluation --out results/s22_float --stages simulation --methods sscl --sim-scenes 10 and python -m tools.robot.arm_experiment --out results/s22_arm --methods sscl,geometric --scenes 10 --minutes 70 --floating docs/evaluation/issue24/float_s20/attempts.csv --floating results/s22_float/attempts.csv --report results/s22_arm/report.md, its folder holding session 20's antipodal rows first (commit 39dd7de); python -m tools.robot.arm_experiment --out results/s20_arm --methods sscl,geometric --scenes 10 --minutes 75 (commit 92ffcbb; its first scenes at 5ea2a4a, the same planner); python -m model.evaluation --out results/s20_float --stages simulation --methods sscl --sim-scenes 10, then --methods geometric into the same folder (commit 92ffcbb); python -m model.evaluation --out results/s17_float --stages simulation --methods sscl --sim-scenes 10 (commit 879b8fa); python -m model.evaluation --out results/s15_float --stages simulation --methods sscl --sim-scenes 10 (commit a3449e0); python -m model.evaluation --out results/s13_float --stages simulation --methods sscl --sim-scenes 10, then --methods geometric into the same folder (commit 338a176; the geometric run finished at ed6e824, the simulation unchanged); python -m model.evaluation --out results/float_unit05 --stages simulation --methods sscl,sscl_refined --sim-scenes 10 (the bundled weights, commit 7f9e930); python -m model.evaluation --out results/eval --stages simulation --sim-scenes 10; python -m tools.robot.arm_experiment --out results/s14_kg3 --methods geometric,sscl --scenes 5 --hand-only and --out results/s14_arm --methods sscl,geometric --scenes 10 (commit 97aee24; the capsule rows by the same hand-only command at 734ee88); python -m tools.robot.arm_experiment --out results/arm10 --methods sscl,geometric --scenes 10 (commit 319205d)
-  commit: cd369d2, 86a672a, 4763dd9, 3d9bd24, 3684212, c57ea19, d285621, 39dd7de, 92ffcbb, 879b8fa, a3449e0, 338a176, 97aee24, 734ee88, 7f9e930 and 319205d
+  files: [docs/evaluation/issue24/float_s36/attempts.csv, docs/evaluation/issue24/arm_s36/arm_attempts.csv, docs/evaluation/issue24/arm_s35/arm_attempts.csv, docs/evaluation/issue24/float_s35/attempts.csv, docs/evaluation/issue24/float_s33/attempts.csv, docs/evaluation/issue24/float_s33_over/attempts.csv, docs/evaluation/issue24/arm_s33_over/arm_attempts.csv, docs/evaluation/issue24/arm_s33/arm_attempts.csv, docs/evaluation/issue24/float_s32/attempts.csv, docs/evaluation/issue24/arm_s31/arm_attempts.csv, docs/evaluation/issue24/arm_s31_hand_check/arm_attempts.csv, docs/evaluation/issue24/arm_s31_memory/arm_attempts.csv, docs/evaluation/issue24/arm_s30/arm_attempts.csv, docs/evaluation/issue24/arm_s28/arm_attempts.csv, docs/evaluation/issue24/float_s28/attempts.csv, docs/evaluation/issue24/arm_s22/arm_attempts.csv, docs/evaluation/issue24/float_s22/attempts.csv, docs/evaluation/issue24/arm_s20/arm_attempts.csv, docs/evaluation/issue24/float_s20/attempts.csv, docs/evaluation/issue23/float_s17/attempts.csv, docs/evaluation/issue24/float_confidence/attempts.csv, docs/evaluation/issue24/float_ranked/attempts.csv, docs/evaluation/issue24/kg3_pads/arm_attempts.csv, docs/evaluation/issue24/kg3_capsules/arm_attempts.csv, docs/evaluation/issue24/arm_pads/arm_attempts.csv, docs/evaluation/issue23/float_unit05/attempts.csv, docs/evaluation/attempts.csv, docs/evaluation/arm/arm_attempts.csv]
+  command: python -m model.evaluation --out results/s36_float_sscl --data data --stages simulation --methods sscl --sim-scenes 10 and python -m tools.robot.arm_experiment --out results/s36_arm --methods sscl --scenes 10 (commit df0834a); python -m tools.robot.arm_experiment --out results/s35_arm --methods sscl --scenes 10 (commit ed768f5, facing 0.78 served) beside --out results/s35_arm_wide --methods sscl --scenes 10 (in a worktree of b8c47e0, facing 0.5), concatenated; python -m model.evaluation --out results/s35_float_geometric --data data --stages simulation --methods geometric --sim-scenes 10 beside the same with --out results/s35_float_sscl --methods sscl and --out results/s35_float_facing --methods sscl_friction_facing (commit d14e6e4 for the last; its three attempts.csv concatenated); python -m model.evaluation --out results/s33_float --stages simulation --methods sscl --sim-scenes 10 beside --out results/s33_float --stages simulation --methods geometric --sim-scenes 10 (one folder, commit 86a672a), then --out results/s33_float_over --stages simulation --methods sscl --sim-scenes 10 (commit cd369d2); python -m tools.robot.arm_experiment --out results/s33_arm --methods sscl --scenes 10 beside --out results/s33_arm --methods geometric --scenes 10 (one folder, commit 86a672a; the two floating runs beside them), then --out results/s33_arm_over --methods sscl --scenes 10 (commit cd369d2, beside the AP run and the CI); python -m model.evaluation --out results/s32_float_fix --stages simulation --methods sscl --sim-scenes 10 (commit 4763dd9), beside --out results/s32_float --stages simulation --methods geometric --sim-scenes 10 (commit 3d9bd24; the baseline does not use the planner), their rows in one CSV; python -m tools.robot.arm_experiment --out results/s31_arm_sscl_kg3_memory --methods sscl --scenes 10 and --out results/s31_arm_geometric_memory --methods geometric --scenes 10 (side by side), their CSVs concatenated into results/s31_arm_same, then --out results/s31_arm_same --methods sscl,geometric --scenes 10 --floating docs/evaluation/issue24/float_s28/attempts.csv --report results/s31_arm_same/report.md (commit 3684212); --out results/s31_arm_sscl_kg3 --methods sscl --scenes 10 (3684212's tree before the memory, as --no-retry-memory gives today) and --out results/s31_arm_sscl_memory --methods sscl --scenes 10 --model-gripper-check (stopped after 8 piles); python -m tools.robot.arm_experiment --out results/s30_arm_sscl --methods sscl --scenes 10 and --out results/s30_arm_geometric --methods geometric --scenes 10 (side by side, one torch thread each), their CSVs concatenated into results/s30_arm_same, then --out results/s30_arm_same --methods sscl,geometric --scenes 10 --floating docs/evaluation/issue24/float_s28/attempts.csv --report results/s30_arm_same/report.md (commit c57ea19); python -m model.evaluation --out results/s28_float --stages simulation --methods sscl --sim-scenes 10, then --methods geometric into the same folder, and python -m tools.robot.arm_experiment --out results/s28_arm_same --methods sscl --scenes 10, then --methods geometric into the same folder, then --methods sscl,geometric --floating results/s28_float/attempts.csv --report results/s28_arm_same/report.md (commit d285621; the sscl arm rows were played in results/s28_arm and copied); python -m model.evaluation --out results/s22_float --stages simulation --methods sscl --sim-scenes 10 and python -m tools.robot.arm_experiment --out results/s22_arm --methods sscl,geometric --scenes 10 --minutes 70 --floating docs/evaluation/issue24/float_s20/attempts.csv --floating results/s22_float/attempts.csv --report results/s22_arm/report.md, its folder holding session 20's antipodal rows first (commit 39dd7de); python -m tools.robot.arm_experiment --out results/s20_arm --methods sscl,geometric --scenes 10 --minutes 75 (commit 92ffcbb; its first scenes at 5ea2a4a, the same planner); python -m model.evaluation --out results/s20_float --stages simulation --methods sscl --sim-scenes 10, then --methods geometric into the same folder (commit 92ffcbb); python -m model.evaluation --out results/s17_float --stages simulation --methods sscl --sim-scenes 10 (commit 879b8fa); python -m model.evaluation --out results/s15_float --stages simulation --methods sscl --sim-scenes 10 (commit a3449e0); python -m model.evaluation --out results/s13_float --stages simulation --methods sscl --sim-scenes 10, then --methods geometric into the same folder (commit 338a176; the geometric run finished at ed6e824, the simulation unchanged); python -m model.evaluation --out results/float_unit05 --stages simulation --methods sscl,sscl_refined --sim-scenes 10 (the bundled weights, commit 7f9e930); python -m model.evaluation --out results/eval --stages simulation --sim-scenes 10; python -m tools.robot.arm_experiment --out results/s14_kg3 --methods geometric,sscl --scenes 5 --hand-only and --out results/s14_arm --methods sscl,geometric --scenes 10 (commit 97aee24; the capsule rows by the same hand-only command at 734ee88); python -m tools.robot.arm_experiment --out results/arm10 --methods sscl,geometric --scenes 10 (commit 319205d)
+  commit: df0834a, cd369d2, 86a672a, 4763dd9, 3d9bd24, 3684212, c57ea19, d285621, 39dd7de, 92ffcbb, 879b8fa, a3449e0, 338a176, 97aee24, 734ee88, 7f9e930 and 319205d
+- kind: bench
+  title: Speed with bfloat16 where the CPU has it (session 36, session 35's machine, an AMD EPYC with AVX-512 BF16)
+  about: >-
+    The same benchmark and protocol (nothing else running) at commit df0834a, with the network's
+    shared MLPs in bfloat16 (precision auto on this CPU) and the float32 pipeline interleaved on the
+    same frames (--compare-precision float32). The issue's reference code (bc870e7, `python -m
+    model.pipeline.bench --runs 5` in a worktree) read 410.2 ms before this run and 343.4 ms after
+    it for the 640 x 480 total: this run's 221.7 ms is 0.54-0.65x of it (issue #25 asks 0.6x). At
+    1280 x 720 the in-process wall is 200.8 ms (asks 250), the client's wall through HTTP 293.2 ms
+    as JSON and 272.3 ms as multipart (asks 300), and the service peaks at 645 MB (asks 1 GB).
+    Contact-GraspNet's CPU port is 8.2x slower at 1280 x 720 (asks 8x) and 6.8x at 640 x 480. The
+    float32 wall is 1.19-1.21x the bfloat16 one. This machine drifts by 15-20 % within minutes: an
+    earlier run of the same commit read 0.47-0.48x of the reference at 640 x 480 and 8.9x against
+    Contact-GraspNet, but 374-398 ms through HTTP (docs/lab/2026-12-25-bfloat16-and-fewer-points.md).
+  files: [docs/evaluation/bench/pipeline_s36.json]
+  command: python -m tools.bench.pipeline --runs 5 --http --reference --unrefined --compare-precision float32 --out results/s36_bench_final.json
+  commit: df0834a
 - kind: bench
   title: Speed of the planner served since session 33 (session 35's machine, an AMD EPYC)
   about: >-
