@@ -22,7 +22,7 @@ from model.pipeline.planner import (
     run_network,
 )
 from model.training.dataset import ViewDataset
-from model.training.metrics import ValidationMetrics
+from model.training.metrics import ValidationMetrics, angle_degrees
 
 
 @pytest.fixture(scope="module")
@@ -174,10 +174,6 @@ def test_the_foreground_threshold_is_the_operating_points_or_the_options(network
     assert np.sum(strict & background) <= np.sum(default & background)
 
 
-def _angles_deg(first: np.ndarray, second: np.ndarray) -> np.ndarray:
-    return np.degrees(np.arccos(np.clip(np.abs(np.sum(first * second, axis=-1)), 0.0, 1.0)))
-
-
 def test_the_bfloat16_forward_matches_float32_on_the_sample_within_the_stated_bounds(network, gripper, views):
     """``precision="bfloat16"``, as served on a CPU that has it natively (``auto``): on every sample view the
     bundled network's outputs stay within these bounds of the float32 forward's. Measured (session
@@ -200,5 +196,5 @@ def test_the_bfloat16_forward_matches_float32_on_the_sample_within_the_stated_bo
         ):
             assert np.abs(getattr(full, name) - getattr(half, name)).reshape(-1)[both].max() < bound, name
         for name in ("approach", "closing"):
-            angles = _angles_deg(getattr(full, name).reshape(-1, 3), getattr(half, name).reshape(-1, 3))[both]
+            angles = angle_degrees(getattr(full, name).reshape(-1, 3), getattr(half, name).reshape(-1, 3), symmetric=True)[both]
             assert np.median(angles) < 0.5 and np.mean(angles > 5) < 0.08, (name, np.median(angles), np.mean(angles > 5))

@@ -88,8 +88,8 @@ def in_process(
     ``other``: and by this planner's, the same one at another precision (``..., <its precision>``)."""
     variants = [("", planner, options)] + ([(", unrefined", planner, replace(options, refine=False))] if unrefined else [])
     variants += [(f", {other.precision_name}", other, options)] if other is not None else []
-    for _, variant_planner, _ in variants:  # warm-up
-        variant_planner.plan(Observation.from_rgbd(views[0].depth_metres, views[0].color_image, views[0].intrinsics), options)
+    for warmed in [planner] + ([other] if other is not None else []):  # warm-up, once per planner
+        warmed.plan(Observation.from_rgbd(views[0].depth_metres, views[0].color_image, views[0].intrinsics), options)
     timings: dict[str, list[float]] = {}
     for _ in range(runs):
         for view in views:
